@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.20)
+project(jamfam VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release by default: the tool is numerics-bound and the tests run protocol 1 many times.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(JAMFAM_BUILD_TESTS "Build the Catch2 unit tests" ON)
+option(JAMFAM_BUILD_BENCH "Build the opt-in benchmarks in bench/" OFF)
+
+# ---- Dependencies: all from Debian 12 packages (scripts/install-deps.sh) ----
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(Threads REQUIRED)
+
+# SuiteSparse 5.12 ships no CMake config: find headers and libraries into one target.
+find_path(SUITESPARSE_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
+foreach(lib umfpack spqr cholmod amd colamd camd ccolamd suitesparseconfig)
+  find_library(SUITESPARSE_${lib}_LIBRARY ${lib} REQUIRED)
+  list(APPEND SUITESPARSE_LIBRARIES ${SUITESPARSE_${lib}_LIBRARY})
+endforeach()
+find_package(BLAS REQUIRED)
+find_package(LAPACK REQUIRED)
+add_library(jamfam_suitesparse INTERFACE)
+target_include_directories(jamfam_suitesparse SYSTEM INTERFACE ${SUITESPARSE_INCLUDE_DIR})
+target_link_libraries(jamfam_suitesparse INTERFACE ${SUITESPARSE_LIBRARIES} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+
+# nauty: headers under nauty/ (nausparse.h) and the multiarch nauty.h; its TLS macro needs
+# _Thread_local spelled for C++.
+find_path(NAUTY_INCLUDE_DIR nauty.h PATH_SUFFIXES nauty REQUIRED)
+find_library(NAUTY_LIBRARY nauty REQUIRED)
+add_library(jamfam_nauty INTERFACE)
+target_include_directories(jamfam_nauty SYSTEM INTERFACE ${NAUTY_INCLUDE_DIR})
+target_compile_definitions(jamfam_nauty INTERFACE _Thread_local=thread_local)
+target_link_libraries(jamfam_nauty INTERFACE ${NAUTY_LIBRARY})
+
+if(JAMFAM_BUILD_TESTS)
+  find_package(Catch2 2.13 REQUIRED)
+endif()
+
+# ---- The library ----
+add_library(jamfam_core
+  src/jamfam/cell.cpp
+  src/jamfam/model.cpp
+  src/jamfam/fire.cpp
+  src/jamfam/sparse_lu.cpp
+  src/jamfam/network.cpp
+  src/jamfam/network_key.cpp
+  src/jamfam/protocol.cpp
+  src/jamfam/packing_io.cpp
+)
+target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(jamfam_core PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(jamfam_core PUBLIC JAMFAM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(jamfam_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE jamfam_suitesparse jamfam_nauty fmt::fmt)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
+add_executable(jamfam app/main.cpp)
+target_link_libraries(jamfam PRIVATE jamfam_core CLI11::CLI11 fmt::fmt Threads::Threads)
+target_compile_options(jamfam PRIVATE -Wall -Wextra)
+endif()
+
+if(JAMFAM_BUILD_TESTS)
+  enable_testing()
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
+    add_subdirectory(tests)
+  endif()
+endif()
+if(JAMFAM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scratch/smoke.cpp)
+  add_executable(smoke scratch/smoke.cpp)
+  target_link_libraries(smoke PRIVATE jamfam_core)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scratch/steps.cpp)
+  add_executable(steps scratch/steps.cpp)
+  target_link_libraries(steps PRIVATE jamfam_core)
+endif()

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Install jamfam's build dependencies from Debian 12 packages (apt-get), skipping
+# packages that are already present. Safe to run repeatedly.
+set -euo pipefail
+pkgs=(
+  build-essential cmake pkg-config
+  libeigen3-dev          # Eigen 3.4: dense and sparse linear algebra
+  libsuitesparse-dev     # UMFPACK / SPQR / CHOLMOD for the Newton solves
+  coinor-libipopt-dev    # Ipopt (onset as an NLP; later issues)
+  libcgal-dev            # CGAL regular triangulations (neighbour search; later issues)
+  catch2                 # Catch2 2.13 unit tests
+  libnauty2-dev          # nauty: canonical labelling for network keys
+  libsqlite3-dev         # the catalogue (later issues)
+  libcli11-dev           # command line of the jamfam executable
+  nlohmann-json3-dev     # JSON Lines packing format
+  libfmt-dev             # formatting
+)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#pkgs[@]} packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,78 @@
+#include "jamfam/cell.hpp"
+
+#include <string>
+
+#include "jamfam/errors.hpp"
+
+namespace jamfam {
+
+template <int D>
+Cell<D>::Cell(double L, double gamma) : L_(L), gamma_(gamma) {
+  if (!(std::isfinite(L) && L > 0.0))
+    throw InvalidArgument("cell: L must be finite and > 0, got " + std::to_string(L));
+  if (!std::isfinite(gamma))
+    throw InvalidArgument("cell: shear strain gamma must be finite, got " + std::to_string(gamma));
+  h_ = Mat<D>::Identity() * L;
+  h_(0, 1) = gamma * L;
+  h_inv_ = h_.inverse();
+}
+
+template <int D>
+Vec<D> Cell<D>::lattice(const IVec<D>& n) const {
+  Vec<D> v;
+  for (int k = 0; k < D; ++k) v[k] = n[k];
+  return h_ * v;
+}
+
+template <int D>
+IVec<D> Cell<D>::wrap(Vec<D>& x) const {
+  Vec<D> s = h_inv_ * x;
+  IVec<D> m{};
+  for (int k = 0; k < D; ++k) {
+    m[k] = static_cast<int>(std::floor(s[k]));
+    s[k] -= m[k];
+    if (s[k] >= 1.0) {  // floor of a value just below an integer can round up
+      s[k] -= 1.0;
+      m[k] += 1;
+    }
+  }
+  x = h_ * s;
+  return m;
+}
+
+template <int D>
+std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
+                                          const std::function<double(int, int)>& cutoff) {
+  std::vector<ImagePair<D>> out;
+  const int n = static_cast<int>(x.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < n; ++j) {
+      const Vec<D> dx = x[j] - x[i];
+      cell.for_each_image(dx, cutoff(i, j), [&](const IVec<D>& img, const Vec<D>& r) {
+        if (i == j) {
+          // Self-images: skip n = 0 and keep one of each +-n pair.
+          bool zero = true, positive = false;
+          for (int k = D - 1; k >= 0; --k) {
+            if (img[k] != 0) {
+              zero = false;
+              positive = img[k] > 0;
+              break;
+            }
+          }
+          if (zero || !positive) return;
+        }
+        out.push_back({i, j, img, r});
+      });
+    }
+  }
+  return out;
+}
+
+template class Cell<2>;
+template class Cell<3>;
+template std::vector<ImagePair<2>> all_image_pairs(const Cell<2>&, const std::vector<Vec<2>>&,
+                                                   const std::function<double(int, int)>&);
+template std::vector<ImagePair<3>> all_image_pairs(const Cell<3>&, const std::vector<Vec<3>>&,
+                                                   const std::function<double(int, int)>&);
+
+}  // namespace jamfam

@@ -1,0 +1,117 @@
+// Lees-Edwards cell: a small value type (after HOOMD-blue's BoxDim).
+//
+// Lattice vectors (physics.md sec. 1): a1 = (L, 0[, 0]), a2 = (gamma L, L[, 0]),
+// a3 = (0, 0, L). The cell matrix h has these as columns, so a point with affine
+// (fractional) coordinates s is at x = h s. h is upper triangular with the only off-diagonal
+// entry h(0,1) = gamma L; det h = L^D whatever gamma, so phi does not depend on gamma.
+//
+// Preconditions: L > 0 and finite; gamma finite (any real value: gamma and gamma + 1 give
+// the same lattice). Both are validated by the constructor (throws InvalidArgument).
+#pragma once
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <vector>
+
+namespace jamfam {
+
+template <int D>
+using Vec = Eigen::Matrix<double, D, 1>;
+template <int D>
+using Mat = Eigen::Matrix<double, D, D>;
+template <int D>
+using IVec = std::array<int, D>;
+
+template <int D>
+class Cell {
+  static_assert(D == 2 || D == 3, "jamfam models D = 2 and D = 3 only");
+
+ public:
+  Cell(double L, double gamma);
+
+  double L() const { return L_; }
+  double gamma() const { return gamma_; }
+  // Cell volume (area in 2D): L^D, independent of gamma.
+  double volume() const { return std::pow(L_, D); }
+  const Mat<D>& h() const { return h_; }
+  const Mat<D>& h_inv() const { return h_inv_; }
+
+  // Lattice translation n1 a1 + n2 a2 (+ n3 a3) = h n.
+  Vec<D> lattice(const IVec<D>& n) const;
+  Vec<D> to_affine(const Vec<D>& x) const { return h_inv_ * x; }
+  Vec<D> to_cartesian(const Vec<D>& s) const { return h_ * s; }
+
+  // Wrap x into the cell (affine coordinates in [0,1)^D); returns the lattice vector m
+  // with x = x_wrapped + h m.
+  IVec<D> wrap(Vec<D>& x) const;
+
+  // Calls visit(n, r) for EVERY lattice vector n with |dx + h n| < cutoff, where r = dx + h n.
+  // The enumeration is exact (bounds by back-substitution through the triangular h, last
+  // component first: y before x in 2D, the Lees-Edwards order), not a minimum image; so
+  // it is correct for any gamma and for disks wider than L/2. cutoff must be > 0.
+  template <class Visit>
+  void for_each_image(const Vec<D>& dx, double cutoff, Visit&& visit) const;
+
+ private:
+  double L_, gamma_;
+  Mat<D> h_, h_inv_;
+};
+
+// One pair (i, j) through one image: r = x_j - x_i + h n. For i == j only images with
+// n lexicographically positive are listed (each self-image pair once).
+template <int D>
+struct ImagePair {
+  int i, j;
+  IVec<D> n;
+  Vec<D> r;
+};
+
+// Every pair (i <= j) and image with |r| < cutoff(i, j). All pairs, all images: O(N^2).
+template <int D>
+std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
+                                          const std::function<double(int, int)>& cutoff);
+
+// ---- implementation of the template member ----
+template <int D>
+template <class Visit>
+void Cell<D>::for_each_image(const Vec<D>& dx, double cutoff, Visit&& visit) const {
+  // Shift dx to the principal cell first so the integer ranges below are small.
+  Vec<D> s = h_inv_ * dx;
+  IVec<D> base{};
+  for (int k = 0; k < D; ++k) {
+    base[k] = -static_cast<int>(std::floor(s[k] + 0.5));
+    s[k] += base[k];
+  }
+  IVec<D> n{};
+  const double rc2 = cutoff * cutoff;
+  // Component k of r depends only on n_k..n_{D-1} (h upper triangular): fix n from the
+  // last component down, carrying the remaining squared budget.
+  auto rec = [&](auto&& self, int k, double budget, Vec<D>& r) -> void {
+    double c = 0.0;  // component k of h (s + n) without the n_k L term
+    c += h_(k, k) * s[k];
+    for (int m = k + 1; m < D; ++m) c += h_(k, m) * (s[m] + n[m]);
+    const double rad = std::sqrt(budget);
+    const int lo = static_cast<int>(std::ceil((-rad - c) / h_(k, k)));
+    const int hi = static_cast<int>(std::floor((rad - c) / h_(k, k)));
+    for (int nk = lo; nk <= hi; ++nk) {
+      const double rk = c + h_(k, k) * nk;
+      const double left = budget - rk * rk;
+      if (left <= 0.0) continue;
+      n[k] = nk;
+      r[k] = rk;
+      if (k == 0) {
+        IVec<D> full;
+        for (int m = 0; m < D; ++m) full[m] = n[m] + base[m];
+        visit(full, static_cast<const Vec<D>&>(r));
+      } else {
+        self(self, k - 1, left, r);
+      }
+    }
+    n[k] = 0;
+  };
+  Vec<D> r = Vec<D>::Zero();
+  rec(rec, D - 1, rc2, r);
+}
+
+}  // namespace jamfam

@@ -1,0 +1,135 @@
+#include "jamfam/fire.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "jamfam/errors.hpp"
+
+namespace jamfam {
+
+void FireParams::validate() const {
+  auto need = [](bool ok, const char* what) {
+    if (!ok) throw InvalidArgument(std::string("FireParams: ") + what);
+  };
+  need(dt_start > 0 && std::isfinite(dt_start), "dt_start must be > 0");
+  need(dt_max >= dt_start, "dt_max must be >= dt_start");
+  need(dt_min > 0 && dt_min <= dt_start, "dt_min must be in (0, dt_start]");
+  need(n_delay >= 0, "n_delay must be >= 0");
+  need(f_inc > 1, "f_inc must be > 1");
+  need(f_dec > 0 && f_dec < 1, "f_dec must be in (0, 1)");
+  need(alpha_start > 0 && alpha_start < 1, "alpha_start must be in (0, 1)");
+  need(f_alpha > 0 && f_alpha <= 1, "f_alpha must be in (0, 1]");
+  need(max_iterations > 0, "max_iterations must be > 0");
+  need(f_tol > 0 && k_tol > 0, "f_tol and k_tol must be > 0");
+  need(f_tol_rel >= 0 && k_tol_rel >= 0, "f_tol_rel and k_tol_rel must be >= 0");
+  need(energy_floor >= 0, "energy_floor must be >= 0");
+}
+
+std::string to_string(FireStatus s) {
+  switch (s) {
+    case FireStatus::Converged: return "converged";
+    case FireStatus::EnergyFloor: return "energy-floor";
+    case FireStatus::MaxIterations: return "max-iterations";
+    case FireStatus::NonFinite: return "non-finite";
+  }
+  return "?";
+}
+
+template <int D>
+static double eval_forces(FireState<D>& s, const EnergyFn<D>& fn) {
+  s.energy = fn(s.x, &s.f);
+  for (auto& g : s.f) g = -g;
+  return s.energy;
+}
+
+template <int D>
+FireState<D> fire_init(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0) {
+  FireState<D> s;
+  s.x = std::move(x);
+  s.v.assign(s.x.size(), Vec<D>::Zero());
+  s.dt = p.dt_start * t0;
+  s.alpha = p.alpha_start;
+  eval_forces(s, fn);
+  return s;
+}
+
+template <int D>
+void fire_step(FireState<D>& s, const EnergyFn<D>& fn, const FireParams& p, double t0) {
+  const std::size_t n = s.x.size();
+  double P = 0.0;
+  for (std::size_t k = 0; k < n; ++k) P += s.f[k].dot(s.v[k]);
+  if (P > 0.0) {
+    if (++s.n_positive > p.n_delay) {
+      s.dt = std::min(s.dt * p.f_inc, p.dt_max * t0);
+      s.alpha *= p.f_alpha;
+    }
+  } else {
+    s.n_positive = 0;
+    s.dt = std::max(s.dt * p.f_dec, p.dt_min * t0);
+    s.alpha = p.alpha_start;
+    // FIRE 2.0: undo half of the last move, stop.
+    for (std::size_t k = 0; k < n; ++k) {
+      s.x[k] -= 0.5 * s.dt * s.v[k];
+      s.v[k].setZero();
+    }
+    eval_forces(s, fn);
+  }
+  // Semi-implicit Euler: velocity first, mix, then position.
+  double vn2 = 0.0, fn2 = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    s.v[k] += s.dt * s.f[k];
+    vn2 += s.v[k].squaredNorm();
+    fn2 += s.f[k].squaredNorm();
+  }
+  if (fn2 > 0.0) {
+    const double mix = s.alpha * std::sqrt(vn2 / fn2);
+    for (std::size_t k = 0; k < n; ++k) s.v[k] = (1.0 - s.alpha) * s.v[k] + mix * s.f[k];
+  }
+  for (std::size_t k = 0; k < n; ++k) s.x[k] += s.dt * s.v[k];
+  eval_forces(s, fn);
+  ++s.iterations;
+}
+
+template <int D>
+FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p,
+                            double t0) {
+  // t0 is also the small diameter sigma_S (m = eps = 1), the length of the force scale.
+  FireState<D> s = fire_init<D>(std::move(x), fn, p, t0);
+  const double n = static_cast<double>(s.x.size());
+  auto max_force = [&] {
+    double m = 0.0;
+    for (const auto& f : s.f) m = std::max(m, f.squaredNorm());
+    return std::sqrt(m);
+  };
+  auto kinetic = [&] {
+    double k = 0.0;
+    for (const auto& v : s.v) k += 0.5 * v.squaredNorm();
+    return k;
+  };
+  for (;;) {
+    if (!std::isfinite(s.energy)) return {FireStatus::NonFinite, s.x, s.energy, NAN, s.iterations};
+    if (s.energy / n <= p.energy_floor)
+      return {FireStatus::EnergyFloor, s.x, s.energy, max_force(), s.iterations};
+    const double fm = max_force();
+    if (!std::isfinite(fm)) return {FireStatus::NonFinite, s.x, s.energy, fm, s.iterations};
+    const double vpn = s.energy / n;
+    if (fm <= std::max(p.f_tol, p.f_tol_rel * std::sqrt(vpn) / t0) &&
+        kinetic() / n <= std::max(p.k_tol, p.k_tol_rel * vpn))
+      return {FireStatus::Converged, s.x, s.energy, fm, s.iterations};
+    if (s.iterations >= p.max_iterations)
+      return {FireStatus::MaxIterations, s.x, s.energy, fm, s.iterations};
+    fire_step(s, fn, p, t0);
+  }
+}
+
+#define JAMFAM_INSTANTIATE(D)                                                                   \
+  template FireState<D> fire_init(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&,   \
+                                  double);                                                      \
+  template void fire_step(FireState<D>&, const EnergyFn<D>&, const FireParams&, double);        \
+  template FireResult<D> fire_minimise(std::vector<Vec<D>>, const EnergyFn<D>&,                 \
+                                       const FireParams&, double);
+JAMFAM_INSTANTIATE(2)
+JAMFAM_INSTANTIATE(3)
+#undef JAMFAM_INSTANTIATE
+
+}  // namespace jamfam

@@ -1,0 +1,152 @@
+#include "jamfam/model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "jamfam/errors.hpp"
+
+namespace jamfam {
+
+std::vector<double> bidisperse_shat(int N) {
+  if (N < 2 || N % 2 != 0)
+    throw InvalidArgument("N must be even and >= 2 for a 50/50 bidisperse mixture, got N = " +
+                          std::to_string(N));
+  std::vector<double> s(N, 1.0);
+  for (int i = N / 2; i < N; ++i) s[i] = kDiameterRatio;
+  return s;
+}
+
+double unit_ball_volume(int D) { return D == 2 ? std::numbers::pi / 4.0 : std::numbers::pi / 6.0; }
+
+double packing_fraction(int D, const std::vector<double>& shat, double a, double L) {
+  double sum = 0.0;
+  for (double s : shat) sum += std::pow(a * s, D);
+  return unit_ball_volume(D) * sum / std::pow(L, D);
+}
+
+double scale_for_phi(int D, const std::vector<double>& shat, double phi, double L) {
+  const double phi1 = packing_fraction(D, shat, 1.0, L);
+  return std::pow(phi / phi1, 1.0 / D);
+}
+
+template <int D>
+void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x,
+                        const std::vector<double>& shat, double a_now, double skin_now) {
+  i.clear(), j.clear(), shift.clear(), image.clear(), shat_ij.clear();
+  skin = skin_now;
+  a_built = a_now;
+  x_built = x;
+  shat_max = *std::max_element(shat.begin(), shat.end());
+  auto pairs = all_image_pairs<D>(cell, x, [&](int p, int q) {
+    return a_now * 0.5 * (shat[p] + shat[q]) + skin_now;
+  });
+  for (const auto& p : pairs) {
+    i.push_back(p.i);
+    j.push_back(p.j);
+    image.push_back(p.n);
+    shift.push_back(cell.lattice(p.n));
+    shat_ij.push_back(0.5 * (shat[p.i] + shat[p.j]));
+  }
+}
+
+template <int D>
+bool PairList<D>::stale(const std::vector<Vec<D>>& x, double a) const {
+  if (x.size() != x_built.size()) return true;
+  double d2 = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) d2 = std::max(d2, (x[k] - x_built[k]).squaredNorm());
+  return 2.0 * std::sqrt(d2) + std::max(0.0, a - a_built) * shat_max >= skin;
+}
+
+template <int D>
+double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
+                       std::vector<Vec<D>>* grad) {
+  if (grad) {
+    grad->assign(x.size(), Vec<D>::Zero());
+  }
+  double v = 0.0;
+  const std::size_t np = pl.size();
+  for (std::size_t p = 0; p < np; ++p) {
+    const int i = pl.i[p], j = pl.j[p];
+    const Vec<D> r = x[j] - x[i] + pl.shift[p];
+    const double sigma = a * pl.shat_ij[p];
+    const double r2 = r.squaredNorm();
+    if (r2 >= sigma * sigma) continue;
+    const double rn = std::sqrt(r2);
+    const auto d = HarmonicPair::eval(rn, sigma);
+    v += d.v;
+    if (grad && i != j) {  // a self-image pair has r independent of x
+      const Vec<D> g = (d.dv / rn) * r;  // dV/dx_j
+      (*grad)[j] += g;
+      (*grad)[i] -= g;
+    }
+  }
+  return v;
+}
+
+template <int D>
+Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec<D>>& x,
+                                    double a) {
+  const int n = static_cast<int>(x.size()) * D;
+  std::vector<Eigen::Triplet<double>> t;
+  for (std::size_t p = 0; p < pl.size(); ++p) {
+    const int i = pl.i[p], j = pl.j[p];
+    if (i == j) continue;
+    const Vec<D> r = x[j] - x[i] + pl.shift[p];
+    const double sigma = a * pl.shat_ij[p];
+    const double rn = r.norm();
+    if (rn >= sigma) continue;
+    const auto d = HarmonicPair::eval(rn, sigma);
+    const Vec<D> u = r / rn;
+    const Mat<D> K = d.d2v * u * u.transpose() + (d.dv / rn) * (Mat<D>::Identity() - u * u.transpose());
+    for (int k = 0; k < D; ++k)
+      for (int l = 0; l < D; ++l) {
+        t.emplace_back(D * i + k, D * i + l, K(k, l));
+        t.emplace_back(D * j + k, D * j + l, K(k, l));
+        t.emplace_back(D * i + k, D * j + l, -K(k, l));
+        t.emplace_back(D * j + k, D * i + l, -K(k, l));
+      }
+  }
+  Eigen::SparseMatrix<double> H(n, n);
+  H.setFromTriplets(t.begin(), t.end());
+  return H;
+}
+
+template <int D>
+Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x,
+                     double a) {
+  Mat<D> s = Mat<D>::Zero();
+  for (std::size_t p = 0; p < pl.size(); ++p) {
+    const Vec<D> r = x[pl.j[p]] - x[pl.i[p]] + pl.shift[p];
+    const double sigma = a * pl.shat_ij[p];
+    const double rn = r.norm();
+    if (rn >= sigma) continue;
+    const double f = -HarmonicPair::eval(rn, sigma).dv;
+    s += (f / rn) * r * r.transpose();
+  }
+  return s / cell.volume();
+}
+
+template <int D>
+StressInvariants<D> stress_invariants(const Mat<D>& sigma) {
+  const Mat<D> sym = 0.5 * (sigma + sigma.transpose());
+  Eigen::SelfAdjointEigenSolver<Mat<D>> es(sym, Eigen::EigenvaluesOnly);
+  const auto& ev = es.eigenvalues();  // ascending
+  return {sym.trace() / D, 0.5 * (ev[D - 1] - ev[0])};
+}
+
+#define JAMFAM_INSTANTIATE(D)                                                                   \
+  template struct PairList<D>;                                                                  \
+  template double energy_gradient(const PairList<D>&, const std::vector<Vec<D>>&, double,       \
+                                  std::vector<Vec<D>>*);                                        \
+  template Eigen::SparseMatrix<double> hessian(const PairList<D>&, const std::vector<Vec<D>>&,  \
+                                               double);                                         \
+  template Mat<D> virial_stress(const Cell<D>&, const PairList<D>&, const std::vector<Vec<D>>&, \
+                                double);                                                        \
+  template StressInvariants<D> stress_invariants(const Mat<D>&);
+JAMFAM_INSTANTIATE(2)
+JAMFAM_INSTANTIATE(3)
+#undef JAMFAM_INSTANTIATE
+
+}  // namespace jamfam

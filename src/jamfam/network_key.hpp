@@ -1,0 +1,29 @@
+// Canonical key of a periodic contact network (a "voltage graph": each contact carries the
+// lattice image n of r_c = x_j - x_i + h n).
+//
+// Invariant under: relabelling particles of the same size; moving any particle by a lattice
+// vector (a gauge change n_c -> n_c + m_i - m_j on its contacts); global translation (the
+// key does not use positions). Two networks with the same graph but different windings get
+// different keys. Not identified: the inversion r -> -r (a distinct but symmetric packing).
+//
+// Method: nauty canonically labels the graph whose vertices are the particles (coloured by
+// size and rattler status) and one vertex per contact (so multi-contacts through different
+// images are kept apart). Under each automorphism of that graph the voltages are gauge-fixed
+// on a canonical BFS spanning forest; the key is the lexicographically least voltage list.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "jamfam/network.hpp"
+
+namespace jamfam {
+
+// Throws NumericError if the automorphism group is larger than 200000 elements (no
+// disordered packing comes close; a crystal might).
+template <int D>
+std::string network_key(const ContactNetwork<D>& net, const std::vector<double>& shat);
+
+// 16-hex-digit FNV-1a digest of a key, for display only (the key itself is the identity).
+std::string key_digest(const std::string& key);
+
+}  // namespace jamfam

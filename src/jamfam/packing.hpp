@@ -1,0 +1,60 @@
+// The packing record: what jamfam writes and reads (docs/packing-format.md), and its JSON
+// form "jamfam.packing/1", one object per line (JSON Lines) for collections.
+#pragma once
+#include <cstdint>
+#include <istream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "jamfam/network.hpp"
+
+namespace jamfam {
+
+inline constexpr const char* kPackingFormat = "jamfam.packing/1";
+
+struct Provenance {
+  std::uint64_t seed = 0;
+  std::string protocol;  // "protocol1", "relax", ...
+  std::string method;    // "fire+bisection+newton", "fire+fast+newton", ...
+  nlohmann::json params; // resolved Params of every solver used
+  std::string version = JAMFAM_VERSION;
+};
+
+template <int D>
+struct Packing {
+  Configuration<D> cfg;  // positions wrapped into the cell
+  double phi = NAN;
+  std::vector<Contact<D>> contacts;  // images consistent with the wrapped positions
+  std::vector<int> rattlers;
+  Mat<D> stress = Mat<D>::Zero();  // virial of the P = 1 self-stress
+  double pressure = NAN, tau_over_p = NAN;
+  Certificate cert;
+  std::string network_key;
+  Provenance prov;
+};
+
+// Build the record from an exact onset: wrap positions (updating contact images so that
+// r_c = x_j - x_i + h n still holds), compute the key.
+template <int D>
+Packing<D> make_packing(const Onset<D>& onset, Provenance prov);
+
+template <int D>
+nlohmann::json to_json(const Packing<D>& p);
+
+// Parse and validate one record (throws FormatError naming the field and the problem):
+// format string, dim, N, finite positions inside the cell, positive diameters,
+// contact indices in range.
+template <int D>
+Packing<D> packing_from_json(const nlohmann::json& j);
+
+// The configuration alone (gamma, L, diameters, positions), as `jamfam check` re-derives
+// everything from it; validates the same way.
+template <int D>
+Configuration<D> configuration_from_json(const nlohmann::json& j);
+
+// Read a JSON Lines stream: one parsed object per non-empty line. Throws FormatError with
+// the line number for non-JSON or truncated lines, and for an empty stream.
+std::vector<nlohmann::json> read_json_lines(std::istream& in, const std::string& name);
+
+}  // namespace jamfam

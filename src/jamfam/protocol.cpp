@@ -1,0 +1,245 @@
+#include "jamfam/protocol.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "jamfam/errors.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/rng.hpp"
+
+namespace jamfam {
+
+std::string to_string(Finish f) { return f == Finish::Bisection ? "bisection" : "fast"; }
+
+void Protocol1Params::validate() const {
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) throw InvalidArgument("Protocol1Params: " + what);
+  };
+  need(phi0 > 0 && phi0 < 0.5, "phi0 must be in (0, 0.5), got " + std::to_string(phi0));
+  need(dphi0 > 0 && dphi0 < 0.1, "dphi0 must be in (0, 0.1), got " + std::to_string(dphi0));
+  need(v_low > 0 && v_high > v_low, "need 0 < v_low < v_high");
+  need(dphi_min > 0 && dphi_min < dphi0, "need 0 < dphi_min < dphi0");
+  need(phi_max > phi0 && phi_max < 1.0, "need phi0 < phi_max < 1");
+  need(max_minimisations > 0, "max_minimisations must be > 0");
+  need(skin > 0 && skin < 1.0, "skin must be in (0, 1) small diameters");
+  need(fast_v_max >= v_high, "fast_v_max must be >= v_high");
+  fire.validate();
+  contact.validate();
+  newton.validate();
+  cert.validate();
+}
+
+template <int D>
+Configuration<D> random_configuration(int N, double gamma, double phi0, std::uint64_t seed,
+                                      double L) {
+  Configuration<D> cfg;
+  cfg.L = L;
+  cfg.gamma = gamma;
+  cfg.shat = bidisperse_shat(N);
+  cfg.a = scale_for_phi(D, cfg.shat, phi0, L);
+  const Cell<D> cell = cfg.cell();  // validates gamma, L
+  Rng rng(seed);
+  cfg.x.resize(N);
+  for (auto& xi : cfg.x) {
+    Vec<D> s;
+    for (int k = 0; k < D; ++k) s[k] = rng.uniform();
+    xi = cell.to_cartesian(s);
+  }
+  return cfg;
+}
+
+namespace {
+template <int D>
+struct Energy {
+  const Configuration<D>& cfg;
+  Cell<D> cell;
+  double skin;
+  PairList<D> pl;
+  double operator()(const std::vector<Vec<D>>& x, std::vector<Vec<D>>* grad) {
+    if (pl.stale(x, cfg.a)) pl.build(cell, x, cfg.shat, cfg.a, skin);
+    return energy_gradient(pl, x, cfg.a, grad);
+  }
+};
+template <int D>
+double small_diameter(const Configuration<D>& cfg) {
+  return cfg.a * *std::min_element(cfg.shat.begin(), cfg.shat.end());
+}
+template <int D>
+double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& b) {
+  double s = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]).squaredNorm();
+  return std::sqrt(s);
+}
+}  // namespace
+
+template <int D>
+bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp,
+                     double skin) {
+  if (net.n_backbone() == net.N) return true;
+  // Inflate the diameters by 1e-9 so that settled rattlers keep a gap above kTouchTol.
+  const double a_settle = cfg.a * (1.0 + 1e-9);
+  const Cell<D> cell = cfg.cell();
+  PairList<D> pl;
+  auto rebuild = [&](const std::vector<Vec<D>>& x) {
+    pl.build(cell, x, cfg.shat, a_settle, skin * small_diameter(cfg));
+    PairList<D> keep = pl;  // only pairs with a rattler move; backbone-backbone pairs are exact
+    keep.i.clear(), keep.j.clear(), keep.shift.clear(), keep.image.clear(), keep.shat_ij.clear();
+    for (std::size_t k = 0; k < pl.size(); ++k) {
+      if (!net.rattler[pl.i[k]] && !net.rattler[pl.j[k]]) continue;
+      keep.i.push_back(pl.i[k]), keep.j.push_back(pl.j[k]), keep.shift.push_back(pl.shift[k]);
+      keep.image.push_back(pl.image[k]), keep.shat_ij.push_back(pl.shat_ij[k]);
+    }
+    pl = std::move(keep);
+  };
+  rebuild(cfg.x);
+  EnergyFn<D> fn = [&](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) {
+    if (pl.stale(x, a_settle)) rebuild(x);
+    const double v = energy_gradient(pl, x, a_settle, g);
+    for (int k = 0; k < net.N; ++k)
+      if (!net.rattler[k]) (*g)[k].setZero();  // the backbone is held at the exact onset
+    return v;
+  };
+  FireParams q = fp;
+  q.energy_floor = 0.0;  // rattlers must end with no overlap at all
+  auto r = fire_minimise<D>(cfg.x, fn, q, small_diameter(cfg));
+  if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) return false;
+  for (int k = 0; k < net.N; ++k)
+    if (net.rattler[k]) cfg.x[k] = r.x[k];
+  return r.energy == 0.0;
+}
+
+template <int D>
+FireResult<D> relax(Configuration<D>& cfg, const FireParams& fp, double skin) {
+  fp.validate();
+  Energy<D> e{cfg, cfg.cell(), skin * small_diameter(cfg), {}};
+  EnergyFn<D> fn = [&e](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) { return e(x, g); };
+  auto r = fire_minimise<D>(cfg.x, fn, fp, small_diameter(cfg));
+  cfg.x = r.x;
+  return r;
+}
+
+template <int D>
+Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p) {
+  p.validate();
+  Protocol1Result<D> res;
+  const int N = cfg.N();
+  double phi = p.phi0;
+  cfg.a = scale_for_phi(D, cfg.shat, phi, cfg.L);
+  // The pair-list skin is fixed in absolute units at the start (diameters only grow ~25%).
+  Energy<D> energy{cfg, cfg.cell(), p.skin * small_diameter(cfg), {}};
+  EnergyFn<D> fn = [&energy](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) {
+    return energy(x, g);
+  };
+  auto minimise = [&]() -> bool {
+    auto r = fire_minimise<D>(cfg.x, fn, p.fire, small_diameter(cfg));
+    ++res.minimisations;
+    res.fire_iterations += r.iterations;
+    cfg.x = std::move(r.x);
+    res.v_fire = r.energy / N;
+    if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) {
+      res.failure = "FIRE " + to_string(r.status) + " at phi = " + std::to_string(phi);
+      return false;
+    }
+    return true;
+  };
+  auto try_onset = [&]() -> bool {
+    ++res.newton_attempts;
+    res.phi_fire = phi;
+    res.onset = exact_onset(cfg, p.contact, p.newton, p.cert);
+    if (res.onset.newton.status == NewtonStatus::Converged) {
+      // Rattlers were not moved by Newton; let them find a place in their cage with the
+      // backbone frozen, then re-derive everything from the exact configuration alone with
+      // the touch tolerance: exactly what `jamfam check` will do with the written record.
+      Configuration<D> exact = res.onset.cfg;
+      if (!settle_rattlers(exact, res.onset.net, p.fire, p.skin)) {
+        res.certified = false;
+        res.failure = "not certified: a rattler does not fit in its cage at the onset";
+        return false;
+      }
+      res.onset = exact_onset(exact, ContactParams{kTouchTol}, p.newton, p.cert);
+    }
+    res.certified = res.onset.cert.certified;
+    res.failure = res.certified ? "" : "not certified: " + res.onset.cert.reason;
+    return res.certified;
+  };
+  if (!minimise()) return res;
+  double dphi = p.dphi0;
+  int dir = +1;
+  for (;;) {
+    if (res.minimisations >= p.max_minimisations) {
+      res.failure = "no onset after " + std::to_string(res.minimisations) + " minimisations";
+      return res;
+    }
+    if (phi > p.phi_max) {
+      res.failure = "no onset below phi_max = " + std::to_string(p.phi_max);
+      return res;
+    }
+    const std::vector<Vec<D>> before = cfg.x;
+    const double phi_before = phi;
+    phi += dir * dphi;
+    cfg.a = scale_for_phi(D, cfg.shat, phi, cfg.L);
+    const long it0 = res.fire_iterations;
+    if (!minimise()) return res;
+    const double v = res.v_fire;
+    res.steps.push_back({phi_before, dir * dphi, v, config_distance(before, cfg.x),
+                         res.fire_iterations - it0});
+    if (v >= p.v_low && v <= p.v_high) {
+      try_onset();
+      return res;
+    }
+    const bool jammed = v > p.v_high;
+    if (p.finish == Finish::Fast && jammed && v <= p.fast_v_max && try_onset()) return res;
+    if (jammed && dir > 0) dir = -1, dphi *= 0.5;
+    else if (!jammed && dir < 0) dir = +1, dphi *= 0.5;
+    if (dphi < p.dphi_min) {
+      res.failure = "bisection step below dphi_min at phi = " + std::to_string(phi) +
+                    " (V/N = " + std::to_string(v) + ")";
+      res.certified = false;
+      return res;
+    }
+  }
+}
+
+template <int D>
+Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Protocol1Params& p) {
+  p.validate();
+  return protocol1_from(random_configuration<D>(N, gamma, p.phi0, seed), p);
+}
+
+#define JAMFAM_INSTANTIATE(D)                                                                   \
+  template Configuration<D> random_configuration(int, double, double, std::uint64_t, double);   \
+  template Protocol1Result<D> protocol1(int, double, std::uint64_t, const Protocol1Params&);    \
+  template Protocol1Result<D> protocol1_from(Configuration<D>, const Protocol1Params&);         \
+  template FireResult<D> relax(Configuration<D>&, const FireParams&, double);              \
+  template bool settle_rattlers(Configuration<D>&, const ContactNetwork<D>&, const FireParams&, \
+                                double);
+JAMFAM_INSTANTIATE(2)
+JAMFAM_INSTANTIATE(3)
+#undef JAMFAM_INSTANTIATE
+
+}  // namespace jamfam
+
+namespace jamfam {
+nlohmann::json to_json(const FireParams& p) {
+  return {{"variant", "FIRE 2.0 (Guenole 2020), semi-implicit Euler, half step back"},
+          {"dt_start", p.dt_start}, {"dt_max", p.dt_max}, {"dt_min", p.dt_min},
+          {"time_unit", "sqrt(m sigma_S^2 / eps)"}, {"n_delay", p.n_delay}, {"f_inc", p.f_inc},
+          {"f_dec", p.f_dec}, {"alpha_start", p.alpha_start}, {"f_alpha", p.f_alpha},
+          {"max_iterations", p.max_iterations}, {"f_tol", p.f_tol}, {"f_tol_rel", p.f_tol_rel},
+          {"k_tol", p.k_tol}, {"k_tol_rel", p.k_tol_rel},
+          {"energy_floor", p.energy_floor}};
+}
+nlohmann::json to_json(const Protocol1Params& p) {
+  return {{"phi0", p.phi0}, {"dphi0", p.dphi0}, {"v_low", p.v_low}, {"v_high", p.v_high},
+          {"dphi_min", p.dphi_min}, {"phi_max", p.phi_max},
+          {"max_minimisations", p.max_minimisations}, {"skin", p.skin},
+          {"finish", to_string(p.finish)}, {"fast_v_max", p.fast_v_max},
+          {"fire", to_json(p.fire)},
+          {"contact", {{"gap_threshold", p.contact.gap_threshold}}},
+          {"newton", {{"residual_tol", p.newton.residual_tol},
+                      {"max_iterations", p.newton.max_iterations},
+                      {"max_step", p.newton.max_step}}},
+          {"cert", {{"force_tol", p.cert.force_tol}, {"gap_tol", p.cert.gap_tol},
+                    {"residual_tol", p.cert.residual_tol}}}};
+}
+}  // namespace jamfam

@@ -1,0 +1,97 @@
+// Protocol 1 of the paper: isotropic compression at fixed shear strain gamma.
+//
+// From random positions at phi0 (seeded), grow all diameters by d phi, FIRE-minimise,
+// and bisect on d phi: decompress with a halved step when V/N > v_high, compress with a
+// halved step when a decompression leaves V/N < v_low, stop when v_low <= V/N <= v_high
+// (the paper's rule, V_max = 1e-16). Then read the network and make the onset exact
+// by Newton (network.hpp).
+//
+// Finish modes:
+//  - Bisection: bisect all the way into the [1e-16, 2e-16] window, then Newton.
+//  - Fast: at the first jammed minimum with V/N <= fast_v_max, try Newton + certificate on
+//    the network there; if it certifies, stop; otherwise keep bisecting (and try again at
+//    every further jammed minimum below fast_v_max). Decompressing a jammed isostatic
+//    packing keeps its network until the onset, so both modes land on the same packing;
+//    tests/test_protocol.cpp checks that on 100+ seeds.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "jamfam/fire.hpp"
+#include "jamfam/network.hpp"
+
+namespace jamfam {
+
+enum class Finish { Bisection, Fast };
+std::string to_string(Finish f);
+
+struct Protocol1Params {
+  double phi0 = 0.4;       // initial packing fraction of the random start (paper: < 0.5)
+  double dphi0 = 1e-3;     // initial compression step (the O'Hern group's usual choice)
+  double v_low = 1e-16;    // V/(N eps) window: the paper's V_max
+  double v_high = 2e-16;
+  double dphi_min = 1e-14; // the bisection fails (reported) below this step
+  double phi_max = 0.95;   // give up if no onset below this phi (2D: no disk packing is denser)
+  long max_minimisations = 5000;
+  double skin = 0.3;       // pair-list skin, in units of the small diameter
+  Finish finish = Finish::Fast;
+  double fast_v_max = 1e-10;  // Fast: try Newton at jammed minima with V/N below this
+  FireParams fire;
+  ContactParams contact;
+  NewtonParams newton;
+  CertParams cert;
+  void validate() const;
+};
+
+// One protocol step: the packing fraction before it, the signed step, V/N after relaxation,
+// and l = sqrt(sum_i |x_i(after relaxation) - x_i(before the step)|^2) (config-space
+// distance; units of L). Compression steps give the paper's l1.
+struct StepRecord {
+  double phi, dphi, v_per_n, l;
+  long fire_iterations;
+};
+
+template <int D>
+struct Protocol1Result {
+  bool certified = false;
+  std::string failure;  // empty if certified
+  Onset<D> onset;       // the exact onset (valid when the Newton stage ran)
+  double phi_fire = NAN;   // phi of the FIRE packing handed to Newton
+  double v_fire = NAN;     // its V/N
+  std::vector<StepRecord> steps;
+  long fire_iterations = 0;
+  long minimisations = 0;
+  int newton_attempts = 0;
+};
+
+// Random start: positions uniform in the cell (affine coordinates from Rng(seed)).
+template <int D>
+Configuration<D> random_configuration(int N, double gamma, double phi0, std::uint64_t seed,
+                                      double L = 1.0);
+
+template <int D>
+Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Protocol1Params& p);
+
+// Protocol 1 from a given start configuration (its a is ignored; phi0 of p is used).
+template <int D>
+Protocol1Result<D> protocol1_from(Configuration<D> start, const Protocol1Params& p);
+
+// Move the rattlers of cfg (FIRE, backbone frozen) until no pair involving a rattler
+// overlaps at diameters a (1 + 1e-9). Returns false if that minimum has V > 0.
+template <int D>
+bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp,
+                     double skin);
+
+// FIRE-minimise cfg in place at its own a and gamma (the pair list is rebuilt as needed).
+template <int D>
+FireResult<D> relax(Configuration<D>& cfg, const FireParams& fp, double skin);
+
+}  // namespace jamfam
+
+#include <nlohmann/json.hpp>
+namespace jamfam {
+// The resolved parameters as JSON (written into every output's provenance).
+nlohmann::json to_json(const FireParams& p);
+nlohmann::json to_json(const Protocol1Params& p);
+}  // namespace jamfam

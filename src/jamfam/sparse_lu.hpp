@@ -1,0 +1,34 @@
+// Square sparse LU by UMFPACK (SuiteSparse), split as analyse / factorise / solve so that
+// the symbolic analysis is reused while the sparsity pattern holds (the continuation and
+// the Newton iterations on one contact network keep the pattern).
+#pragma once
+#include <Eigen/Sparse>
+#include <memory>
+
+namespace jamfam {
+
+enum class LuStatus { Ok, Singular, NotAnalysed, Failed };
+
+class SparseLU {
+ public:
+  SparseLU();
+  ~SparseLU();
+  SparseLU(const SparseLU&) = delete;
+  SparseLU& operator=(const SparseLU&) = delete;
+
+  // Symbolic analysis of A's pattern (A compressed, column-major, square).
+  LuStatus analyse(const Eigen::SparseMatrix<double>& A);
+  // Numeric factorisation; A must have the pattern given to analyse().
+  LuStatus factorise(const Eigen::SparseMatrix<double>& A);
+  // Solve A x = b (transpose = false) or A^T x = b (transpose = true).
+  LuStatus solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, bool transpose = false) const;
+  // Reciprocal condition estimate from the last factorisation (UMFPACK's RCOND).
+  double rcond() const { return rcond_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  double rcond_ = 0.0;
+};
+
+}  // namespace jamfam
