@@ -59,6 +59,7 @@ add_library(jamfam_core
   src/jamfam/network_key.cpp
   src/jamfam/protocol.cpp
   src/jamfam/packing_io.cpp
+  src/jamfam/check.cpp
 )
 target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(jamfam_core PRIVATE -Wall -Wextra -Wpedantic)
@@ -89,4 +90,12 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scratch/steps.cpp)
   add_executable(steps scratch/steps.cpp)
   target_link_libraries(steps PRIVATE jamfam_core)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scratch/diag.cpp)
+  add_executable(diag scratch/diag.cpp)
+  target_link_libraries(diag PRIVATE jamfam_core)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scratch/diag2.cpp)
+  add_executable(diag2 scratch/diag2.cpp)
+  target_link_libraries(diag2 PRIVATE jamfam_core)
 endif()

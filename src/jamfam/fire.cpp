@@ -38,7 +38,12 @@ std::string to_string(FireStatus s) {
 template <int D>
 static double eval_forces(FireState<D>& s, const EnergyFn<D>& fn) {
   s.energy = fn(s.x, &s.f);
-  for (auto& g : s.f) g = -g;
+  double m = 0.0;
+  for (auto& g : s.f) {
+    g = -g;
+    m = std::max(m, g.squaredNorm());
+  }
+  s.max_force = std::sqrt(m);
   return s.energy;
 }
 
@@ -96,11 +101,6 @@ FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const 
   // t0 is also the small diameter sigma_S (m = eps = 1), the length of the force scale.
   FireState<D> s = fire_init<D>(std::move(x), fn, p, t0);
   const double n = static_cast<double>(s.x.size());
-  auto max_force = [&] {
-    double m = 0.0;
-    for (const auto& f : s.f) m = std::max(m, f.squaredNorm());
-    return std::sqrt(m);
-  };
   auto kinetic = [&] {
     double k = 0.0;
     for (const auto& v : s.v) k += 0.5 * v.squaredNorm();
@@ -109,10 +109,11 @@ FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const 
   for (;;) {
     if (!std::isfinite(s.energy)) return {FireStatus::NonFinite, s.x, s.energy, NAN, s.iterations};
     if (s.energy / n <= p.energy_floor)
-      return {FireStatus::EnergyFloor, s.x, s.energy, max_force(), s.iterations};
-    const double fm = max_force();
+      return {FireStatus::EnergyFloor, s.x, s.energy, s.max_force, s.iterations};
+    const double fm = s.max_force;
     if (!std::isfinite(fm)) return {FireStatus::NonFinite, s.x, s.energy, fm, s.iterations};
     const double vpn = s.energy / n;
+    // (K is only summed once the force test passes: it is the rarer check.)
     if (fm <= std::max(p.f_tol, p.f_tol_rel * std::sqrt(vpn) / t0) &&
         kinetic() / n <= std::max(p.k_tol, p.k_tol_rel * vpn))
       return {FireStatus::Converged, s.x, s.energy, fm, s.iterations};

@@ -15,10 +15,14 @@ namespace jamfam {
 
 // Parameters of FIRE 2.0. Times are in units of t0 = sqrt(m sigma_S^2 / eps) where sigma_S
 // is the small diameter (the caller passes t0, see fire_minimise); forces in eps/L.
+// dt: the harmonic contact frequency is ~ 1/sigma and a disk with z contacts has
+// omega_max ~ 3/sigma_S, so semi-implicit Euler is stable below dt ~ 0.7 t0. Measured
+// (bench/, N = 32 protocol 1): dt_max = 1.0 t0 (Bitzek's 10 x 0.1) makes FIRE thrash and
+// costs 7x more than dt_max = 0.5 t0; starting at dt_max is fastest, so dt_start = dt_max.
 struct FireParams {
-  double dt_start = 0.1;    // initial step, in t0
-  double dt_max = 1.0;      // 10 dt_start (Bitzek et al.)
-  double dt_min = 0.002;    // 0.02 dt_start (FIRE 2.0)
+  double dt_start = 0.5;    // initial step, in t0
+  double dt_max = 0.5;      // cap on the adaptive step, in t0
+  double dt_min = 0.01;     // 0.02 dt_start (FIRE 2.0)
   int n_delay = 5;          // N_min: uphill-free steps before dt may grow (Bitzek: 5)
   double f_inc = 1.1;       // dt growth factor
   double f_dec = 0.5;       // dt shrink factor on an uphill step
@@ -47,6 +51,7 @@ template <int D>
 struct FireState {
   std::vector<Vec<D>> x, v, f;  // positions, velocities, forces (-grad V)
   double energy = 0.0;
+  double max_force = 0.0;  // max_i |F_i| at x
   double dt = 0.0, alpha = 0.0;
   int n_positive = 0;
   long iterations = 0;

@@ -34,21 +34,15 @@ double scale_for_phi(int D, const std::vector<double>& shat, double phi, double 
 template <int D>
 void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                         const std::vector<double>& shat, double a_now, double skin_now) {
-  i.clear(), j.clear(), shift.clear(), image.clear(), shat_ij.clear();
+  pairs.clear();
   skin = skin_now;
   a_built = a_now;
   x_built = x;
   shat_max = *std::max_element(shat.begin(), shat.end());
-  auto pairs = all_image_pairs<D>(cell, x, [&](int p, int q) {
+  auto found = all_image_pairs<D>(cell, x, [&](int p, int q) {
     return a_now * 0.5 * (shat[p] + shat[q]) + skin_now;
   });
-  for (const auto& p : pairs) {
-    i.push_back(p.i);
-    j.push_back(p.j);
-    image.push_back(p.n);
-    shift.push_back(cell.lattice(p.n));
-    shat_ij.push_back(0.5 * (shat[p.i] + shat[p.j]));
-  }
+  for (const auto& p : found) pairs.push_back({p.i, p.j, 0.5 * (shat[p.i] + shat[p.j]), cell.lattice(p.n), p.n});
 }
 
 template <int D>
@@ -66,11 +60,10 @@ double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, doub
     grad->assign(x.size(), Vec<D>::Zero());
   }
   double v = 0.0;
-  const std::size_t np = pl.size();
-  for (std::size_t p = 0; p < np; ++p) {
-    const int i = pl.i[p], j = pl.j[p];
-    const Vec<D> r = x[j] - x[i] + pl.shift[p];
-    const double sigma = a * pl.shat_ij[p];
+  for (const auto& pp : pl.pairs) {
+    const int i = pp.i, j = pp.j;
+    const Vec<D> r = x[j] - x[i] + pp.shift;
+    const double sigma = a * pp.shat_ij;
     const double r2 = r.squaredNorm();
     if (r2 >= sigma * sigma) continue;
     const double rn = std::sqrt(r2);
@@ -90,11 +83,11 @@ Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec
                                     double a) {
   const int n = static_cast<int>(x.size()) * D;
   std::vector<Eigen::Triplet<double>> t;
-  for (std::size_t p = 0; p < pl.size(); ++p) {
-    const int i = pl.i[p], j = pl.j[p];
+  for (const auto& pp : pl.pairs) {
+    const int i = pp.i, j = pp.j;
     if (i == j) continue;
-    const Vec<D> r = x[j] - x[i] + pl.shift[p];
-    const double sigma = a * pl.shat_ij[p];
+    const Vec<D> r = x[j] - x[i] + pp.shift;
+    const double sigma = a * pp.shat_ij;
     const double rn = r.norm();
     if (rn >= sigma) continue;
     const auto d = HarmonicPair::eval(rn, sigma);
@@ -117,9 +110,9 @@ template <int D>
 Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x,
                      double a) {
   Mat<D> s = Mat<D>::Zero();
-  for (std::size_t p = 0; p < pl.size(); ++p) {
-    const Vec<D> r = x[pl.j[p]] - x[pl.i[p]] + pl.shift[p];
-    const double sigma = a * pl.shat_ij[p];
+  for (const auto& pp : pl.pairs) {
+    const Vec<D> r = x[pp.j] - x[pp.i] + pp.shift;
+    const double sigma = a * pp.shat_ij;
     const double rn = r.norm();
     if (rn >= sigma) continue;
     const double f = -HarmonicPair::eval(rn, sigma).dv;

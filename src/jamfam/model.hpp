@@ -44,18 +44,22 @@ struct HarmonicPair {
 // 2 * (max displacement since build) + (a - a_built) * max(shat_ij) < skin; callers ask
 // `stale()` and rebuild. Built by the exact all-images search (fine for N <= 64).
 template <int D>
+struct ListedPair {
+  int i, j;
+  double shat_ij;  // (shat_i + shat_j) / 2
+  Vec<D> shift;    // h n: r_ij = x_j - x_i + shift
+  IVec<D> image;   // n
+};
+template <int D>
 struct PairList {
-  std::vector<int> i, j;
-  std::vector<Vec<D>> shift;   // h n: r_ij = x_j - x_i + shift
-  std::vector<IVec<D>> image;  // n
-  std::vector<double> shat_ij; // (shat_i + shat_j) / 2
+  std::vector<ListedPair<D>> pairs;
   std::vector<Vec<D>> x_built;
   double a_built = 0.0, skin = 0.0, shat_max = 0.0;
 
   void build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const std::vector<double>& shat,
              double a, double skin);
   bool stale(const std::vector<Vec<D>>& x, double a) const;
-  std::size_t size() const { return i.size(); }
+  std::size_t size() const { return pairs.size(); }
 };
 
 // Total energy V (units eps) and, if grad != nullptr, dV/dx_i (size N, units eps/L).

@@ -92,6 +92,7 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   // Under labelling lambda(v) = pos[g[v]], gauge-fix and list voltages in edge-label order.
   std::vector<int> best;
   std::vector<std::pair<int, int>> ends;  // (lo, hi) particle labels per edge label
+  for (int sign : {+1, -1})
   for (const auto& aut : group) {
     std::vector<int> lam(n);
     for (int v = 0; v < n; ++v) lam[v] = pos[aut[v]];
@@ -104,6 +105,7 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
     for (int c = 0; c < nc; ++c) {
       const auto& ct = net.contacts[c];
       E e{lam[ct.i], lam[ct.j], ct.n};
+      for (auto& q : e.volt) q *= sign;  // sign -1: the inverted packing r -> -r
       if (e.lo > e.hi) {
         std::swap(e.lo, e.hi);
         for (auto& q : e.volt) q = -q;

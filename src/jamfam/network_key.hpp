@@ -3,13 +3,16 @@
 //
 // Invariant under: relabelling particles of the same size; moving any particle by a lattice
 // vector (a gauge change n_c -> n_c + m_i - m_j on its contacts); global translation (the
-// key does not use positions). Two networks with the same graph but different windings get
-// different keys. Not identified: the inversion r -> -r (a distinct but symmetric packing).
+// key does not use positions); and the inversion r -> -r (n_c -> -n_c), a symmetry of every
+// Lees-Edwards cell: a packing and its 180-degree rotation are one packing. Two networks
+// with the same graph but different windings get different keys. Not identified: the
+// mirror x -> -x, which maps gamma to -gamma (a symmetry of the cell only at gamma = 0, 1/2).
 //
 // Method: nauty canonically labels the graph whose vertices are the particles (coloured by
 // size and rattler status) and one vertex per contact (so multi-contacts through different
-// images are kept apart). Under each automorphism of that graph the voltages are gauge-fixed
-// on a canonical BFS spanning forest; the key is the lexicographically least voltage list.
+// images are kept apart). Under each automorphism of that graph, and for n and -n, the
+// voltages are gauge-fixed on a canonical BFS spanning forest; the key is the
+// lexicographically least voltage list.
 #pragma once
 #include <string>
 #include <vector>

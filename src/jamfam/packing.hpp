@@ -32,6 +32,7 @@ struct Packing {
   Certificate cert;
   std::string network_key;
   Provenance prov;
+  nlohmann::json extra = nlohmann::json::object();  // optional fields merged into the record
 };
 
 // Build the record from an exact onset: wrap positions (updating contact images so that

@@ -99,6 +99,7 @@ json to_json(const Packing<D>& p) {
                      {"method", p.prov.method},
                      {"params", p.prov.params},
                      {"version", p.prov.version}};
+  for (auto it = p.extra.begin(); it != p.extra.end(); ++it) j[it.key()] = it.value();
   return j;
 }
 

@@ -82,14 +82,8 @@ bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const 
   PairList<D> pl;
   auto rebuild = [&](const std::vector<Vec<D>>& x) {
     pl.build(cell, x, cfg.shat, a_settle, skin * small_diameter(cfg));
-    PairList<D> keep = pl;  // only pairs with a rattler move; backbone-backbone pairs are exact
-    keep.i.clear(), keep.j.clear(), keep.shift.clear(), keep.image.clear(), keep.shat_ij.clear();
-    for (std::size_t k = 0; k < pl.size(); ++k) {
-      if (!net.rattler[pl.i[k]] && !net.rattler[pl.j[k]]) continue;
-      keep.i.push_back(pl.i[k]), keep.j.push_back(pl.j[k]), keep.shift.push_back(pl.shift[k]);
-      keep.image.push_back(pl.image[k]), keep.shat_ij.push_back(pl.shat_ij[k]);
-    }
-    pl = std::move(keep);
+    // Only pairs with a rattler move; backbone-backbone pairs are exact.
+    std::erase_if(pl.pairs, [&](const ListedPair<D>& q) { return !net.rattler[q.i] && !net.rattler[q.j]; });
   };
   rebuild(cfg.x);
   EnergyFn<D> fn = [&](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) {

@@ -34,7 +34,7 @@ struct Protocol1Params {
   double dphi_min = 1e-14; // the bisection fails (reported) below this step
   double phi_max = 0.95;   // give up if no onset below this phi (2D: no disk packing is denser)
   long max_minimisations = 5000;
-  double skin = 0.3;       // pair-list skin, in units of the small diameter
+  double skin = 0.15;      // pair-list skin, in small diameters (measured: 0.1-0.2 is flat)
   Finish finish = Finish::Fast;
   double fast_v_max = 1e-10;  // Fast: try Newton at jammed minima with V/N below this
   FireParams fire;

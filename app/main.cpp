@@ -1,0 +1,377 @@
+// jamfam: the command-line front end. The only place that parses arguments and paths; it
+// calls the library and maps its typed errors to messages and exit codes:
+//   0 success; 1 `check` found a packing that is not certified or disagrees with its record;
+//   2 bad input (arguments, file contents); 3 `jam`: some seeds did not give a certified
+//   packing (each is reported on stderr); 4 I/O error; 5 internal numeric failure.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "jamfam/check.hpp"
+#include "jamfam/errors.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
+#include "jamfam/protocol.hpp"
+
+namespace fs = std::filesystem;
+using namespace jamfam;
+
+namespace {
+
+struct ExitError {
+  int code;
+  std::string message;
+};
+
+double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
+// Run work(k) for k in [0, count) on `threads` threads; emit(k, result) is called in order
+// of k (so output does not depend on the thread count) as soon as results are ready.
+void run_ordered(long count, int threads, const std::function<std::string(long)>& work,
+                 const std::function<void(long, const std::string&)>& emit) {
+  std::vector<std::optional<std::string>> done(count);
+  std::mutex mu;
+  std::condition_variable cv;
+  std::atomic<long> next{0};
+  std::exception_ptr error;
+  auto worker = [&] {
+    for (;;) {
+      const long k = next++;
+      if (k >= count) return;
+      std::string r;
+      try {
+        r = work(k);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!error) error = std::current_exception();
+        next = count;
+        cv.notify_all();
+        return;
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      done[k] = std::move(r);
+      cv.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  const int nt = static_cast<int>(std::min<long>(threads, count));
+  for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+  for (long k = 0; k < count; ++k) {
+    std::unique_lock<std::mutex> lock(mu);
+    cv.wait(lock, [&] { return done[k].has_value() || error; });
+    if (error) break;
+    std::string r = std::move(*done[k]);
+    done[k].reset();
+    lock.unlock();
+    emit(k, r);
+  }
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+// Output to FILE goes to FILE.part, flushed line by line, renamed to FILE only when the run
+// completes: an interrupted run never leaves a file that looks complete.
+class Output {
+ public:
+  explicit Output(const std::string& path) : path_(path) {
+    if (path_.empty() || path_ == "-") return;
+    const fs::path p(path_);
+    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+    if (!fs::is_directory(dir))
+      throw ExitError{4, "output directory '" + dir.string() + "' does not exist (for -o " + path_ + ")"};
+    part_ = path_ + ".part";
+    file_.open(part_, std::ios::out | std::ios::trunc);
+    if (!file_) throw ExitError{4, "cannot open '" + part_ + "' for writing"};
+  }
+  void line(const std::string& s) {
+    std::ostream& os = part_.empty() ? std::cout : file_;
+    os << s << '\n';
+    os.flush();
+    if (!os) throw ExitError{4, "write failed on '" + (part_.empty() ? "stdout" : part_) + "'"};
+  }
+  void commit() {
+    if (part_.empty()) return;
+    file_.close();
+    std::error_code ec;
+    fs::rename(part_, path_, ec);
+    if (ec) throw ExitError{4, "cannot rename '" + part_ + "' to '" + path_ + "': " + ec.message()};
+  }
+
+ private:
+  std::string path_, part_;
+  std::ofstream file_;
+};
+
+std::vector<nlohmann::json> read_records(const std::string& path) {
+  if (fs::is_directory(path)) throw ExitError{2, "'" + path + "' is a directory, not a packing file"};
+  std::ifstream in(path);
+  if (!in) throw ExitError{4, "cannot open '" + path + "' for reading"};
+  return read_json_lines(in, path);
+}
+
+int record_dim(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object() || !j.contains("dim") || !j["dim"].is_number_integer())
+    throw FormatError(where + ": field 'dim' missing or not an integer");
+  const int d = j["dim"].get<int>();
+  if (d != 2 && d != 3) throw FormatError(where + ": dim must be 2 or 3, got " + std::to_string(d));
+  return d;
+}
+
+int default_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
+
+// ---------------- jam ----------------
+struct JamArgs {
+  int n = 0;
+  double gamma = 0.0;
+  long long seed = 0;
+  long long count = 1;
+  std::string out;
+  int threads = 0;
+  std::string finish = "fast";
+  double phi0 = Protocol1Params{}.phi0;
+  double dphi = Protocol1Params{}.dphi0;
+  bool trace = false;
+  bool quiet = false;
+};
+
+int cmd_jam(const JamArgs& a) {
+  if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
+  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large: the all-images pair search supports N <= 1024"};
+  if (!std::isfinite(a.gamma)) throw ExitError{2, "--gamma must be a finite number"};
+  if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
+  if (a.count < 1 || a.count > 100'000'000) throw ExitError{2, "--count must be in [1, 1e8], got " + std::to_string(a.count)};
+  if (a.seed > std::numeric_limits<long long>::max() - a.count)
+    throw ExitError{2, "--seed + --count overflows the seed range [0, 2^63)"};
+  if (a.threads < 0) throw ExitError{2, "--threads must be >= 1"};
+  Protocol1Params p;
+  if (a.finish == "fast") p.finish = Finish::Fast;
+  else if (a.finish == "bisection") p.finish = Finish::Bisection;
+  else throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
+  p.phi0 = a.phi0;
+  p.dphi0 = a.dphi;
+  p.validate();
+  const nlohmann::json params = to_json(p);
+  const int threads = a.threads > 0 ? a.threads : default_threads();
+  Output out(a.out);
+  long failed = 0, certified = 0;
+  double cpu_total = 0.0;
+  std::mutex cpu_mu;
+  run_ordered(
+      a.count, threads,
+      [&](long k) -> std::string {
+        const auto seed = static_cast<std::uint64_t>(a.seed + k);
+        const auto t0 = std::chrono::steady_clock::now();
+        auto r = protocol1<2>(a.n, a.gamma, seed, p);
+        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        {
+          std::lock_guard<std::mutex> lock(cpu_mu);
+          cpu_total += ms;
+        }
+        if (!r.certified) return "F" + std::to_string(seed) + "\t" + r.failure;
+        Provenance prov{seed, "protocol1", p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton", params, JAMFAM_VERSION};
+        Packing<2> pk = make_packing(r.onset, prov);
+        pk.extra["protocol_stats"] = {{"minimisations", r.minimisations}, {"fire_iterations", r.fire_iterations},
+                                      {"newton_iterations", r.onset.newton.iterations},
+                                      {"phi_fire", r.phi_fire}, {"v_per_n_fire", r.v_fire}};
+        if (a.trace) {
+          nlohmann::json steps = nlohmann::json::array();
+          for (const auto& s : r.steps) steps.push_back({s.phi, s.dphi, s.v_per_n, s.l, s.fire_iterations});
+          pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}}, {"steps", steps}};
+        }
+        char summary[512];
+        std::snprintf(summary, sizeof summary,
+                      "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
+                      static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
+                      static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
+        return "C" + std::string(summary) + "\n" + to_json(pk).dump();
+      },
+      [&](long, const std::string& r) {
+        if (r[0] == 'F') {
+          ++failed;
+          const auto tab = r.find('\t');
+          std::cerr << "seed " << r.substr(1, tab - 1) << ": FAILED: " << r.substr(tab + 1) << '\n';
+          return;
+        }
+        ++certified;
+        const auto nl = r.find('\n');
+        if (!a.quiet) std::cerr << r.substr(1, nl - 1) << '\n';
+        out.line(r.substr(nl + 1));
+      });
+  out.commit();
+  std::fprintf(stderr, "jam: N = %d, gamma = %g: %ld/%lld certified, %ld failed; %.2f ms per packing (wall, summed over threads)\n",
+               a.n, a.gamma, certified, a.count, failed, cpu_total / static_cast<double>(a.count));
+  return failed > 0 ? 3 : 0;
+}
+
+// ---------------- check ----------------
+int cmd_check(const std::string& path, int threads) {
+  const auto recs = read_records(path);
+  long bad = 0;
+  run_ordered(
+      static_cast<long>(recs.size()), threads > 0 ? threads : default_threads(),
+      [&](long k) -> std::string {
+        const std::string where = path + ":" + std::to_string(k + 1);
+        CheckReport rep;
+        try {
+          rep = record_dim(recs[k], where) == 2 ? check_packing<2>(recs[k]) : check_packing<3>(recs[k]);
+        } catch (const FormatError& e) {
+          return "FAIL " + where + ": unreadable record: " + e.what();
+        } catch (const InvalidArgument& e) {
+          return "FAIL " + where + ": " + e.what();
+        }
+        char buf[256];
+        std::snprintf(buf, sizeof buf, "%s %s: phi_J = %.15f key %s", rep.ok ? "OK  " : "FAIL", where.c_str(), rep.phi,
+                      rep.network_key.empty() ? "-" : key_digest(rep.network_key).c_str());
+        std::string line = buf;
+        for (const auto& pr : rep.problems) line += "\n      " + pr;
+        return line;
+      },
+      [&](long, const std::string& line) {
+        if (line.rfind("FAIL", 0) == 0) ++bad;
+        std::cout << line << '\n';
+      });
+  std::cout << "check: " << recs.size() - bad << "/" << recs.size() << " certified and consistent\n";
+  return bad > 0 ? 1 : 0;
+}
+
+// ---------------- relax ----------------
+template <int D>
+std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
+  Configuration<D> cfg = configuration_from_json<D>(rec);
+  auto r = relax(cfg, fp, Protocol1Params{}.skin);
+  // Record the relaxed configuration with its physical (not normalised) forces.
+  Packing<D> pk;
+  pk.cfg = cfg;
+  const Cell<D> cell = cfg.cell();
+  for (auto& x : pk.cfg.x) cell.wrap(x);
+  pk.phi = packing_fraction(D, cfg.shat, cfg.a, cfg.L);
+  PairList<D> pl;
+  pl.build(cell, pk.cfg.x, cfg.shat, cfg.a, 0.0);
+  for (const auto& q : pl.pairs) {
+    const Vec<D> rv = pk.cfg.x[q.j] - pk.cfg.x[q.i] + q.shift;
+    const double rn = rv.norm(), sigma = cfg.a * q.shat_ij;
+    if (q.i == q.j || rn >= sigma) continue;
+    pk.contacts.push_back({q.i, q.j, q.image, -HarmonicPair::eval(rn, sigma).dv});
+  }
+  pk.stress = virial_stress(cell, pl, pk.cfg.x, cfg.a);
+  const auto inv = stress_invariants<D>(pk.stress);
+  pk.pressure = inv.pressure;
+  pk.tau_over_p = inv.pressure > 0 ? inv.tau / inv.pressure : NAN;
+  pk.cert.reason = "relaxed configuration, not an onset: forces are physical (eps/L), not normalised";
+  pk.prov.protocol = "relax";
+  pk.prov.method = "fire";
+  pk.prov.params = to_json(fp);
+  if (rec.contains("provenance") && rec["provenance"].contains("seed")) pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
+  pk.extra["relax"] = {{"status", to_string(r.status)}, {"iterations", r.iterations},
+                       {"energy_per_particle", r.energy / cfg.N()}, {"max_force", r.max_force}};
+  return to_json(pk).dump();
+}
+
+int cmd_relax(const std::string& path, const std::string& outpath, int threads) {
+  const auto recs = read_records(path);
+  FireParams fp;
+  Output out(outpath);
+  long bad = 0;
+  run_ordered(
+      static_cast<long>(recs.size()), threads > 0 ? threads : default_threads(),
+      [&](long k) -> std::string {
+        const std::string where = path + ":" + std::to_string(k + 1);
+        try {
+          return "R" + (record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp) : relax_record<3>(recs[k], fp));
+        } catch (const FormatError& e) {
+          return "F" + where + ": unreadable record: " + e.what();
+        }
+      },
+      [&](long, const std::string& r) {
+        if (r[0] == 'F') {
+          ++bad;
+          std::cerr << r.substr(1) << '\n';
+        } else {
+          out.line(r.substr(1));
+        }
+      });
+  if (bad > 0) throw ExitError{2, std::to_string(bad) + " record(s) of '" + path + "' could not be read; no output written"};
+  out.commit();
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"jamfam: jammed packings of bidisperse harmonic disks in a Lees-Edwards cell"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", JAMFAM_VERSION);
+
+  JamArgs ja;
+  auto* jam = app.add_subcommand("jam", "certified jammed packings by protocol 1 (compression at fixed gamma), JSON Lines");
+  jam->add_option("--n", ja.n, "number of disks N (even; half small, half large)")->required();
+  jam->add_option("--gamma", ja.gamma, "shear strain gamma of the Lees-Edwards cell (any finite real)")->required();
+  jam->add_option("--seed", ja.seed, "first seed S (packings from seeds S ... S+K-1)")->required();
+  jam->add_option("--count", ja.count, "number of seeds K")->capture_default_str();
+  jam->add_option("-o,--output", ja.out, "output file (JSON Lines; written as FILE.part, renamed when done); default stdout");
+  jam->add_option("--threads", ja.threads, "worker threads (default: all cores); results do not depend on it");
+  jam->add_option("--finish", ja.finish, "onset finish: 'fast' (early Newton) or 'bisection' (to the 1e-16 window)")->capture_default_str();
+  jam->add_option("--phi0", ja.phi0, "packing fraction of the random start (< 0.5)")->capture_default_str();
+  jam->add_option("--dphi", ja.dphi, "initial compression step d phi")->capture_default_str();
+  jam->add_flag("--trace", ja.trace, "add each protocol step (phi, dphi, V/N, l, FIRE iterations) to the record");
+  jam->add_flag("-q,--quiet", ja.quiet, "no per-packing summary on stderr");
+
+  std::string check_file;
+  int check_threads = 0;
+  auto* check = app.add_subcommand("check", "re-derive each packing from gamma, diameters and positions; exit 1 unless all are certified and consistent");
+  check->add_option("FILE", check_file, "JSON Lines packing file")->required();
+  check->add_option("--threads", check_threads, "worker threads (default: all cores)");
+
+  std::string relax_file, relax_out;
+  int relax_threads = 0;
+  auto* rel = app.add_subcommand("relax", "FIRE-minimise each configuration at its own phi and gamma (plain energy minimisation)");
+  rel->add_option("FILE", relax_file, "JSON Lines packing file")->required();
+  rel->add_option("-o,--output", relax_out, "output file (default stdout)");
+  rel->add_option("--threads", relax_threads, "worker threads (default: all cores)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    if (*jam) return cmd_jam(ja);
+    if (*check) return cmd_check(check_file, check_threads);
+    if (*rel) return cmd_relax(relax_file, relax_out, relax_threads);
+  } catch (const ExitError& e) {
+    std::cerr << "jamfam: error: " << e.message << '\n';
+    return e.code;
+  } catch (const InvalidArgument& e) {
+    std::cerr << "jamfam: invalid argument: " << e.what() << '\n';
+    return 2;
+  } catch (const FormatError& e) {
+    std::cerr << "jamfam: bad input: " << e.what() << '\n';
+    return 2;
+  } catch (const IoError& e) {
+    std::cerr << "jamfam: I/O error: " << e.what() << '\n';
+    return 4;
+  } catch (const NumericError& e) {
+    std::cerr << "jamfam: numeric failure: " << e.what() << '\n';
+    return 5;
+  } catch (const std::exception& e) {
+    std::cerr << "jamfam: internal error: " << e.what() << '\n';
+    return 5;
+  }
+  return 0;
+}

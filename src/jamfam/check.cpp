@@ -1,0 +1,90 @@
+#include "jamfam/check.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
+
+namespace jamfam {
+
+namespace {
+std::string fmt_double(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+// Contact identity independent of orientation: (min, max, image from min to max).
+template <int D>
+std::tuple<int, int, IVec<D>> canonical(const Contact<D>& c) {
+  if (c.i < c.j) return {c.i, c.j, c.n};
+  IVec<D> m;
+  for (int d = 0; d < D; ++d) m[d] = -c.n[d];
+  return {c.j, c.i, m};
+}
+}  // namespace
+
+template <int D>
+CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& tol) {
+  const Packing<D> stored = packing_from_json<D>(record);
+  const Configuration<D> cfg = configuration_from_json<D>(record);
+  CheckReport rep;
+  auto problem = [&](std::string s) { rep.problems.push_back(std::move(s)); };
+
+  const Onset<D> on = exact_onset(cfg, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+  rep.certified = on.cert.certified;
+  if (!on.cert.certified) problem("not certified: " + on.cert.reason);
+  if (!on.newton.residual_history.empty() && on.newton.residual_history.front() > tol.start_residual)
+    problem("positions are not an exact onset: max |g_c| = " + fmt_double(on.newton.residual_history.front()) +
+            " > " + fmt_double(tol.start_residual) + " (overlapping or separated contacts)");
+  const double phi = packing_fraction(D, cfg.shat, cfg.a, cfg.L);
+  rep.phi = phi;
+  if (std::abs(phi - stored.phi) > tol.phi)
+    problem("phi: stored " + fmt_double(stored.phi) + ", from diameters " + fmt_double(phi));
+  if (!stored.cert.certified) problem("the record itself says it is not certified");
+
+  if (on.cert.n_backbone > 0 && on.newton.status == NewtonStatus::Converged) {
+    Packing<D> derived = make_packing(on, Provenance{});
+    rep.network_key = derived.network_key;
+    if (derived.network_key != stored.network_key) problem("network_key differs from the re-derived key");
+    std::vector<int> rs = stored.rattlers, rd = derived.rattlers;
+    std::sort(rs.begin(), rs.end());
+    if (rs != rd) problem("rattlers differ from the re-derived rattlers");
+    // Contacts and forces, matched orientation-free.
+    std::map<std::tuple<int, int, IVec<D>>, double> fd;
+    for (const auto& c : derived.contacts) fd[canonical(c)] = c.force;
+    if (fd.size() != stored.contacts.size()) {
+      problem("contact count: stored " + std::to_string(stored.contacts.size()) + ", re-derived " +
+              std::to_string(fd.size()));
+    } else {
+      for (const auto& c : stored.contacts) {
+        auto it = fd.find(canonical(c));
+        if (it == fd.end()) {
+          problem("stored contact (" + std::to_string(c.i) + "," + std::to_string(c.j) + ") is not a contact");
+          break;
+        }
+        if (!(std::abs(it->second - c.force) <= tol.force)) {
+          problem("force of contact (" + std::to_string(c.i) + "," + std::to_string(c.j) + "): stored " +
+                  fmt_double(c.force) + ", re-derived " + fmt_double(it->second));
+          break;
+        }
+      }
+    }
+    if (!((derived.stress - stored.stress).cwiseAbs().maxCoeff() <= tol.stress)) problem("stress differs");
+    if (!(std::abs(derived.pressure - stored.pressure) <= tol.stress)) problem("pressure differs");
+    if (!(std::abs(derived.tau_over_p - stored.tau_over_p) <= tol.stress)) problem("tau_over_p differs");
+  }
+  rep.ok = rep.problems.empty();
+  return rep;
+}
+
+template CheckReport check_packing<2>(const nlohmann::json&, const CheckTolerances&);
+template CheckReport check_packing<3>(const nlohmann::json&, const CheckTolerances&);
+
+}  // namespace jamfam
