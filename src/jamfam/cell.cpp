@@ -18,6 +18,11 @@ Cell<D>::Cell(double L, double gamma) : L_(L), gamma_(gamma) {
 }
 
 template <int D>
+void Cell<D>::throw_nonfinite_separation() {
+  throw InvalidArgument("cell: pair search got a non-finite separation or cutoff (NaN or inf position)");
+}
+
+template <int D>
 Vec<D> Cell<D>::lattice(const IVec<D>& n) const {
   Vec<D> v;
   for (int k = 0; k < D; ++k) v[k] = n[k];

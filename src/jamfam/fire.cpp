@@ -99,6 +99,8 @@ template <int D>
 FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p,
                             double t0) {
   // t0 is also the small diameter sigma_S (m = eps = 1), the length of the force scale.
+  for (const auto& xi : x)
+    if (!xi.allFinite()) return {FireStatus::NonFinite, x, NAN, NAN, 0};
   FireState<D> s = fire_init<D>(std::move(x), fn, p, t0);
   const double n = static_cast<double>(s.x.size());
   auto kinetic = [&] {

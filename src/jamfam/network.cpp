@@ -181,7 +181,9 @@ NewtonResult<D> newton_onset(const Configuration<D>& cfg, const ContactNetwork<D
   const Cell<D> cell = cfg.cell();
   Eigen::VectorXd u = sys.pack(res.x, res.a);
   SparseLU lu;
-  bool analysed = false;
+  bool analysed = false, polished = false;
+  std::vector<Vec<D>> best_x;
+  double best_a = 0.0, best_rn = INFINITY;
   for (int it = 0;; ++it) {
     const Eigen::VectorXd g = sys.residual(cell, res.x, res.a);
     const double rn = g.cwiseAbs().maxCoeff();
@@ -191,8 +193,19 @@ NewtonResult<D> newton_onset(const Configuration<D>& cfg, const ContactNetwork<D
       return res;
     }
     if (rn <= p.residual_tol) {
-      res.status = NewtonStatus::Converged;
-      return res;
+      // Polish: one more step after reaching the tolerance takes a quadratically converging
+      // iterate from just below 1e-13 to round-off (~1e-16), so phi_J is reproducible to
+      // ~1e-15 rather than to ~kappa * 1e-13. Kept only if it lowers the residual.
+      if (polished || rn <= 1e-15) {
+        res.status = NewtonStatus::Converged;
+        if (polished && rn > best_rn) {
+          res.x = best_x, res.a = best_a;
+          res.residual_history.back() = best_rn;
+        }
+        return res;
+      }
+      polished = true;
+      best_x = res.x, best_a = res.a, best_rn = rn;
     }
     if (it >= p.max_iterations) {
       res.status = NewtonStatus::MaxIterations;

@@ -1,0 +1,15 @@
+include(Catch)
+add_executable(jamfam_tests
+  test_main.cpp
+  test_cell.cpp
+  test_model.cpp
+  test_fire.cpp
+  test_network.cpp
+  test_key.cpp
+  test_protocol.cpp
+  test_io.cpp
+)
+target_link_libraries(jamfam_tests PRIVATE jamfam_core Catch2::Catch2)
+target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)
+catch_discover_tests(jamfam_tests)
+add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:jamfam>)

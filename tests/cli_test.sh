@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# CLI end-to-end checks: bad input gives a clear message naming the input and a non-zero
+# exit; jam output is certified by check; output does not depend on --threads.
+set -u
+J="$1"
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail=0
+expect_fail() {  # expect_fail "pattern" args...
+  local pat="$1"; shift
+  local out rc
+  out=$("$J" "$@" 2>&1 >/dev/null); rc=$?
+  if [ $rc -eq 0 ] || ! grep -qi -- "$pat" <<<"$out"; then
+    echo "FAIL: jamfam $* -> rc=$rc, stderr: $out (wanted non-zero and /$pat/)"; fail=1
+  fi
+}
+expect_fail "even"        jam --n 7 --gamma 0.1 --seed 0
+expect_fail "even"        jam --n 0 --gamma 0.1 --seed 0
+expect_fail "too large"   jam --n 1000000 --gamma 0.1 --seed 0
+expect_fail "gamma"       jam --n 6 --gamma nan --seed 0
+expect_fail "gamma"       jam --n 6 --gamma inf --seed 0
+expect_fail "seed"        jam --n 6 --gamma 0.1 --seed -1
+expect_fail "seed"        jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 2
+expect_fail "count"       jam --n 6 --gamma 0.1 --seed 0 --count 0
+expect_fail "directory"   jam --n 6 --gamma 0.1 --seed 0 -o "$T/no/such/dir/out.jsonl"
+expect_fail "finish"      jam --n 6 --gamma 0.1 --seed 0 --finish maybe
+expect_fail "cannot open" check "$T/missing.jsonl"
+: > "$T/empty.jsonl";          expect_fail "empty"      check "$T/empty.jsonl"
+echo "not json" > "$T/text.jsonl"; expect_fail "not valid JSON" check "$T/text.jsonl"
+expect_fail "directory"   check "$T"
+
+# A good run: certified by check, no .part left, identical for 1 and 2 threads.
+"$J" jam --n 6 --gamma 0.3 --seed 10 --count 6 --threads 1 -q -o "$T/a.jsonl" 2>/dev/null || { echo "FAIL: jam"; fail=1; }
+"$J" jam --n 6 --gamma 0.3 --seed 10 --count 6 --threads 2 -q -o "$T/b.jsonl" 2>/dev/null || { echo "FAIL: jam threads"; fail=1; }
+cmp -s "$T/a.jsonl" "$T/b.jsonl" || { echo "FAIL: output depends on --threads"; fail=1; }
+[ ! -e "$T/a.jsonl.part" ] || { echo "FAIL: .part left behind"; fail=1; }
+"$J" check "$T/a.jsonl" >/dev/null || { echo "FAIL: check rejects jam output"; fail=1; }
+[ "$(wc -l < "$T/a.jsonl")" -eq 6 ] || { echo "FAIL: expected 6 records"; fail=1; }
+
+# Truncated file: check names the line; a tampered phi fails with exit 1.
+head -c 500 "$T/a.jsonl" > "$T/cut.jsonl"; expect_fail "cut.jsonl:1" check "$T/cut.jsonl"
+sed '2s/"phi":0\./"phi":0.1/' "$T/a.jsonl" > "$T/tampered.jsonl"
+"$J" check "$T/tampered.jsonl" >/dev/null 2>&1; rc=$?
+[ $rc -eq 1 ] || { echo "FAIL: tampered phi: rc=$rc, wanted 1"; fail=1; }
+# relax runs on the same file and writes one record per input.
+"$J" relax "$T/a.jsonl" -o "$T/r.jsonl" || { echo "FAIL: relax"; fail=1; }
+[ "$(wc -l < "$T/r.jsonl")" -eq 6 ] || { echo "FAIL: relax record count"; fail=1; }
+"$J" --help >/dev/null && "$J" jam --help >/dev/null && "$J" check --help >/dev/null && "$J" relax --help >/dev/null \
+  || { echo "FAIL: --help"; fail=1; }
+[ $fail -eq 0 ] && echo "cli_test: all passed"
+exit $fail

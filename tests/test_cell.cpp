@@ -1,0 +1,105 @@
+#include <catch2/catch.hpp>
+#include <set>
+
+#include "helpers.hpp"
+#include "jamfam/cell.hpp"
+#include "jamfam/errors.hpp"
+
+using namespace jamfam;
+
+namespace {
+// Brute force: every lattice vector with |n_k| <= 6 (far more than any cutoff < 2L needs).
+template <int D>
+std::set<std::tuple<int, int, std::array<int, D>>> brute_pairs(const Cell<D>& cell,
+                                                              const std::vector<Vec<D>>& x,
+                                                              double rc) {
+  std::set<std::tuple<int, int, std::array<int, D>>> out;
+  const int R = 6;
+  const int n = static_cast<int>(x.size());
+  for (int i = 0; i < n; ++i)
+    for (int j = i; j < n; ++j) {
+      std::array<int, D> m{};
+      std::function<void(int)> rec = [&](int k) {
+        if (k == D) {
+          if (i == j) {
+            bool zero = true, pos = false;
+            for (int q = D - 1; q >= 0; --q)
+              if (m[q] != 0) {
+                zero = false;
+                pos = m[q] > 0;
+                break;
+              }
+            if (zero || !pos) return;
+          }
+          if ((x[j] - x[i] + cell.lattice(m)).norm() < rc) out.insert({i, j, m});
+          return;
+        }
+        for (int v = -R; v <= R; ++v) {
+          m[k] = v;
+          rec(k + 1);
+        }
+      };
+      rec(0);
+    }
+  return out;
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE_SIG("all_image_pairs finds exactly the brute-force image pairs", "[cell]",
+                       ((int D), D), 2, 3) {
+  for (double gamma : {0.0, 0.3, 0.5, 0.9, -0.4}) {
+    for (int N : {2, 6}) {
+      // N = 6 at phi 0.8: large disks ~0.47 L wide; cutoff = the largest diameter + skin.
+      auto cfg = test::random_cfg<D>(N, gamma, 0.8, 7 + N);
+      const double rc = cfg.a * 1.4 * 1.3;
+      Cell<D> cell = cfg.cell();
+      auto fast = all_image_pairs<D>(cell, cfg.x, [&](int, int) { return rc; });
+      std::set<std::tuple<int, int, std::array<int, D>>> got;
+      for (const auto& p : fast) {
+        got.insert({p.i, p.j, p.n});
+        REQUIRE((p.r - (cfg.x[p.j] - cfg.x[p.i] + cell.lattice(p.n))).norm() < 1e-14);
+      }
+      CAPTURE(gamma, N);
+      REQUIRE(got.size() == fast.size());  // no duplicates
+      REQUIRE(got == brute_pairs<D>(cell, cfg.x, rc));
+      REQUIRE(!got.empty());
+    }
+  }
+}
+
+TEST_CASE("multiple images of one pair at N = 6 and gamma = 0.5 are all found", "[cell]") {
+  // Two large disks 0.47 L wide one above the other at distance L/2: at gamma = 0.5 the
+  // pair touches through n = (0,0) and n = (0,-1) shifted by the tilt; a minimum image
+  // would keep one.
+  Cell<2> cell(1.0, 0.5);
+  std::vector<Vec<2>> x{Vec<2>(0.25, 0.25), Vec<2>(0.5, 0.75)};
+  auto pairs = all_image_pairs<2>(cell, x, [](int i, int j) { return i == j ? 0.0 : 0.6; });
+  std::set<std::array<int, 2>> imgs;
+  for (const auto& p : pairs)
+    if (p.i != p.j) imgs.insert(p.n);
+  // r = (0.25, 0.5) + n1 (1,0) + n2 (0.5,1): |r| < 0.6 for (0,0) and (0,-1) -> (-0.25,-0.5).
+  REQUIRE(imgs == std::set<std::array<int, 2>>{{0, 0}, {0, -1}});
+}
+
+TEST_CASE("wrap puts points in the cell and returns the lattice shift", "[cell]") {
+  for (double gamma : {0.0, 0.5, -0.4, 2.7}) {
+    Cell<2> cell(1.0, gamma);
+    jamfam::Rng rng(3);
+    for (int k = 0; k < 100; ++k) {
+      Vec<2> x(10 * rng.uniform() - 5, 10 * rng.uniform() - 5);
+      Vec<2> w = x;
+      auto m = cell.wrap(w);
+      const Vec<2> s = cell.to_affine(w);
+      REQUIRE(s.minCoeff() >= 0.0);
+      REQUIRE(s.maxCoeff() < 1.0);
+      REQUIRE((w + cell.lattice(m) - x).norm() < 1e-12);
+    }
+  }
+}
+
+TEST_CASE("Cell rejects non-finite strain and bad L", "[cell][bad-input]") {
+  REQUIRE_THROWS_AS(Cell<2>(1.0, NAN), InvalidArgument);
+  REQUIRE_THROWS_AS(Cell<2>(1.0, INFINITY), InvalidArgument);
+  REQUIRE_THROWS_AS(Cell<2>(0.0, 0.1), InvalidArgument);
+  REQUIRE_THROWS_AS(Cell<3>(-1.0, 0.1), InvalidArgument);
+}

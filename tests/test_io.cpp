@@ -1,0 +1,96 @@
+#include <catch2/catch.hpp>
+#include <sstream>
+
+#include "helpers.hpp"
+#include "jamfam/check.hpp"
+#include "jamfam/errors.hpp"
+#include "jamfam/packing.hpp"
+
+using namespace jamfam;
+using nlohmann::json;
+
+namespace {
+json record(int N, double gamma, std::uint64_t seed) {
+  auto on = test::certified_onset(N, gamma, seed);
+  Provenance prov{seed, "protocol1", "fire+fast+newton", to_json(Protocol1Params{}), JAMFAM_VERSION};
+  return to_json(make_packing(on, prov));
+}
+}  // namespace
+
+TEST_CASE("packing record round trip: JSON -> Packing -> JSON is the identity", "[io]") {
+  const json j = record(16, -0.35, 4);
+  const auto p = packing_from_json<2>(j);
+  REQUIRE(to_json(p) == j);
+  const json back = json::parse(j.dump());  // text round trip keeps every double exactly
+  REQUIRE(back == j);
+  REQUIRE(j["format"] == kPackingFormat);
+  for (const char* f : {"dim", "N", "L", "gamma", "phi", "diameters", "positions", "contacts", "rattlers", "stress",
+                        "pressure", "tau_over_p", "certificate", "network_key", "provenance"})
+    REQUIRE(j.contains(f));
+}
+
+TEST_CASE("check certifies a fresh record and catches every tampered field", "[io][check]") {
+  const json j = record(16, 0.2, 6);
+  REQUIRE(check_packing<2>(j).ok);
+  auto tampered = [&](auto edit) {
+    json t = j;
+    edit(t);
+    return check_packing<2>(t);
+  };
+  REQUIRE_FALSE(tampered([](json& t) { t["phi"] = t["phi"].get<double>() + 1e-9; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["network_key"] = "k1;d2;n16;bogus"; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["contacts"][0]["force"] = t["contacts"][0]["force"].get<double>() * 1.01; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["contacts"].erase(0); }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["certified"] = false; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["tau_over_p"] = 0.0; }).ok);
+  // Overlapping positions: grow one diameter so it overlaps its contacts by 1e-6.
+  auto ov = tampered([](json& t) { t["diameters"][0] = t["diameters"][0].get<double>() * (1 + 1e-6); });
+  REQUIRE_FALSE(ov.ok);
+  // Move one position: contacts open, the network is no longer the stored one.
+  auto mv = tampered([](json& t) { t["positions"][3][0] = t["positions"][3][0].get<double>() + 1e-3; });
+  REQUIRE_FALSE(mv.ok);
+}
+
+TEST_CASE("check accepts a record at negative gamma and at gamma > 1", "[io][check]") {
+  REQUIRE(check_packing<2>(record(6, -0.9, 2)).ok);
+  REQUIRE(check_packing<2>(record(6, 1.3, 2)).ok);
+}
+
+TEST_CASE("bad records: clear FormatError naming the field", "[io][bad-input]") {
+  const json j = record(6, 0.1, 1);
+  auto err = [&](auto edit) {
+    json t = j;
+    edit(t);
+    try {
+      packing_from_json<2>(t);
+    } catch (const FormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  REQUIRE_THAT(err([](json& t) { t["positions"][2][0] = nullptr; }), Catch::Contains("positions[2]"));  // NaN is written as null
+  REQUIRE_THAT(err([](json& t) { t["positions"][1][1] = 1.5; }), Catch::Contains("outside the cell"));
+  REQUIRE_THAT(err([](json& t) { t["format"] = "other/1"; }), Catch::Contains("format"));
+  REQUIRE_THAT(err([](json& t) { t.erase("gamma"); }), Catch::Contains("gamma"));
+  REQUIRE_THAT(err([](json& t) { t["gamma"] = "0.1"; }), Catch::Contains("gamma"));
+  REQUIRE_THAT(err([](json& t) { t["diameters"][0] = -0.1; }), Catch::Contains("diameters[0]"));
+  REQUIRE_THAT(err([](json& t) { t["N"] = 7; }), Catch::Contains("N = 7"));
+  REQUIRE_THAT(err([](json& t) { t["dim"] = 3; }), Catch::Contains("dim"));
+  REQUIRE_THAT(err([](json& t) { t["contacts"][0]["j"] = 99; }), Catch::Contains("out of range"));
+}
+
+TEST_CASE("JSON Lines reader: empty, truncated and non-JSON input", "[io][bad-input]") {
+  {
+    std::istringstream in("");
+    REQUIRE_THROWS_WITH(read_json_lines(in, "empty.jsonl"), Catch::Contains("empty"));
+  }
+  {
+    const std::string line = record(6, 0.1, 1).dump();
+    std::istringstream in(line + "\n" + line.substr(0, line.size() / 2) + "\n");
+    REQUIRE_THROWS_WITH(read_json_lines(in, "cut.jsonl"), Catch::Contains("cut.jsonl:2"));
+  }
+  {
+    std::istringstream in("hello world\n");
+    REQUIRE_THROWS_AS(read_json_lines(in, "text.txt"), FormatError);
+  }
+}

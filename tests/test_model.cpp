@@ -1,0 +1,170 @@
+#include <catch2/catch.hpp>
+
+#include "helpers.hpp"
+#include "jamfam/errors.hpp"
+#include "jamfam/model.hpp"
+
+using namespace jamfam;
+using test::energy_of;
+
+namespace {
+template <int D>
+std::vector<double> flat(const std::vector<Vec<D>>& v) {
+  std::vector<double> f;
+  for (const auto& x : v)
+    for (int k = 0; k < D; ++k) f.push_back(x[k]);
+  return f;
+}
+// Relative tolerance for quantities that are sums of O(N) terms computed two ways.
+constexpr double kSameTol = 1e-12;
+}  // namespace
+
+TEMPLATE_TEST_CASE_SIG("gradient matches central finite differences, every entry", "[model][fd]",
+                       ((int D), D), 2, 3) {
+  for (double gamma : {0.0, 0.37, -0.8}) {
+    auto c = test::random_cfg<D>(8, gamma, 0.9, 11);
+    std::vector<Vec<D>> g;
+    const double v = energy_of(c, &g);
+    REQUIRE(v > 1e-3);  // overlapping: a nonzero gradient to compare
+    double gmax = 0;
+    for (const auto& gi : g) gmax = std::max(gmax, gi.cwiseAbs().maxCoeff());
+    REQUIRE(gmax > 1e-2);
+    for (int i = 0; i < c.N(); ++i)
+      for (int k = 0; k < D; ++k) {
+        auto cp = c, cm = c;
+        cp.x[i][k] += test::kFdStep;
+        cm.x[i][k] -= test::kFdStep;
+        const double fd = (energy_of(cp) - energy_of(cm)) / (2 * test::kFdStep);
+        CAPTURE(gamma, i, k);
+        REQUIRE(std::abs(fd - g[i][k]) <= test::kFdTol * gmax);
+      }
+  }
+}
+
+TEMPLATE_TEST_CASE_SIG("sparse Hessian matches finite differences of the gradient, every entry",
+                       "[model][fd]", ((int D), D), 2, 3) {
+  auto c = test::random_cfg<D>(6, 0.3, 0.85, 5);
+  PairList<D> pl;
+  pl.build(c.cell(), c.x, c.shat, c.a, 0.0);
+  const Eigen::MatrixXd H = Eigen::MatrixXd(hessian(pl, c.x, c.a));
+  REQUIRE(H.cwiseAbs().maxCoeff() > 1.0);
+  const int n = D * c.N();
+  Eigen::MatrixXd fd(n, n);
+  for (int i = 0; i < c.N(); ++i)
+    for (int k = 0; k < D; ++k) {
+      auto cp = c, cm = c;
+      cp.x[i][k] += test::kFdStep;
+      cm.x[i][k] -= test::kFdStep;
+      std::vector<Vec<D>> gp, gm;
+      energy_gradient(pl, cp.x, c.a, &gp);  // same pair list: displacements << skin 0 are fine
+      energy_gradient(pl, cm.x, c.a, &gm);
+      const auto fp = flat<D>(gp), fm = flat<D>(gm);
+      for (int r = 0; r < n; ++r) fd(r, D * i + k) = (fp[r] - fm[r]) / (2 * test::kFdStep);
+    }
+  REQUIRE((fd - H).cwiseAbs().maxCoeff() <= test::kFdTol * H.cwiseAbs().maxCoeff() * 10);
+  REQUIRE((H - H.transpose()).cwiseAbs().maxCoeff() < 1e-12);
+}
+
+TEST_CASE("pair law near contact r -> sigma: derivatives by finite differences", "[model][fd]") {
+  const double sigma = 0.3;
+  for (double r : {0.5 * sigma, sigma * (1 - 1e-2), sigma * (1 - 1e-4)}) {
+    const double h = std::min(1e-7, 0.1 * (sigma - r));
+    const auto d = HarmonicPair::eval(r, sigma);
+    REQUIRE(d.dv < 0);  // repulsive
+    const double fd1 = (HarmonicPair::eval(r + h, sigma).v - HarmonicPair::eval(r - h, sigma).v) / (2 * h);
+    const double fd2 = (HarmonicPair::eval(r + h, sigma).dv - HarmonicPair::eval(r - h, sigma).dv) / (2 * h);
+    REQUIRE(fd1 == Approx(d.dv).epsilon(1e-5));
+    REQUIRE(fd2 == Approx(d.d2v).epsilon(1e-5));
+  }
+  const auto out = HarmonicPair::eval(sigma, sigma);
+  REQUIRE(out.v == 0.0);
+  REQUIRE(out.dv == 0.0);
+}
+
+TEMPLATE_TEST_CASE_SIG("energy invariances: translation, relabelling, lattice shift, period, mirror",
+                       "[model][invariance]", ((int D), D), 2, 3) {
+  for (double gamma : {0.0, 0.3, 0.5, -0.4}) {
+    auto c = test::random_cfg<D>(8, gamma, 0.85, 21);
+    const double v0 = energy_of(c);
+    REQUIRE(v0 > 1e-3);
+    const Cell<D> cell = c.cell();
+    CAPTURE(gamma);
+    {  // global translation
+      auto t = c;
+      Vec<D> shift;
+      for (int k = 0; k < D; ++k) shift[k] = 0.123 + 0.1 * k;
+      for (auto& x : t.x) x += shift;
+      REQUIRE(energy_of(t) == Approx(v0).epsilon(kSameTol));
+    }
+    {  // relabelling within a species: reverse the small ones, rotate the large ones
+      auto t = c;
+      const int h = c.N() / 2;
+      for (int k = 0; k < h; ++k) t.x[k] = c.x[h - 1 - k];
+      for (int k = 0; k < h; ++k) t.x[h + k] = c.x[h + (k + 1) % h];
+      REQUIRE(energy_of(t) == Approx(v0).epsilon(kSameTol));
+    }
+    {  // one particle by a lattice vector
+      auto t = c;
+      IVec<D> n{};
+      n[0] = 2;
+      n[1] = -3;
+      t.x[3] += cell.lattice(n);
+      REQUIRE(energy_of(t) == Approx(v0).epsilon(kSameTol));
+    }
+    {  // gamma -> gamma + 1: the same lattice
+      auto t = c;
+      t.gamma = gamma + 1.0;
+      REQUIRE(energy_of(t) == Approx(v0).epsilon(kSameTol));
+      t.gamma = gamma - 2.0;
+      REQUIRE(energy_of(t) == Approx(v0).epsilon(kSameTol));
+    }
+    {  // mirror x -> -x with gamma -> -gamma
+      auto t = c;
+      t.gamma = -gamma;
+      for (auto& x : t.x) x[0] = -x[0];
+      REQUIRE(energy_of(t) == Approx(v0).epsilon(kSameTol));
+    }
+  }
+}
+
+TEMPLATE_TEST_CASE_SIG("virial stress: Sigma_xy = -(1/L^D) dV/dgamma and P = a dV/da / (D L^D)",
+                       "[model][fd]", ((int D), D), 2, 3) {
+  auto c = test::random_cfg<D>(8, 0.2, 0.85, 4);
+  PairList<D> pl;
+  pl.build(c.cell(), c.x, c.shat, c.a, 0.0);
+  const Mat<D> S = virial_stress(c.cell(), pl, c.x, c.a);
+  REQUIRE(S.trace() > 1e-3);
+  // dV/dgamma at fixed affine coordinates s (x = h(gamma) s).
+  auto at_gamma = [&](double g) {
+    auto t = c;
+    const Cell<D> c0 = c.cell(), c1(c.L, g);
+    for (auto& x : t.x) x = c1.to_cartesian(c0.to_affine(x));
+    t.gamma = g;
+    return energy_of(t);
+  };
+  const double h = 1e-6;
+  const double dvdg = (at_gamma(c.gamma + h) - at_gamma(c.gamma - h)) / (2 * h);
+  REQUIRE(S(0, 1) == Approx(-dvdg / c.cell().volume()).epsilon(1e-6));
+  auto at_a = [&](double a) {
+    auto t = c;
+    t.a = a;
+    return energy_of(t);
+  };
+  const double dvda = (at_a(c.a * (1 + h)) - at_a(c.a * (1 - h))) / (2 * h * c.a);
+  const auto inv = stress_invariants<D>(S);
+  REQUIRE(inv.pressure == Approx(c.a * dvda / (D * c.cell().volume())).epsilon(1e-6));
+  REQUIRE(inv.tau >= 0);
+}
+
+TEST_CASE("bidisperse mixture: N odd or < 2 is rejected; phi and a are inverse", "[model][bad-input]") {
+  REQUIRE_THROWS_AS(bidisperse_shat(7), InvalidArgument);
+  REQUIRE_THROWS_AS(bidisperse_shat(0), InvalidArgument);
+  auto s = bidisperse_shat(6);
+  REQUIRE(s == std::vector<double>{1, 1, 1, 1.4, 1.4, 1.4});
+  for (int D : {2, 3}) {
+    const double a = scale_for_phi(D, s, 0.77, 1.0);
+    REQUIRE(packing_fraction(D, s, a, 1.0) == Approx(0.77).epsilon(1e-14));
+  }
+  // 2D: N = 6 at phi = 0.77 -> large disks ~0.47 L (the figure).
+  REQUIRE(1.4 * scale_for_phi(2, s, 0.77, 1.0) == Approx(0.466).margin(0.005));
+}

@@ -1,0 +1,88 @@
+#include <catch2/catch.hpp>
+#include <cstring>
+
+#include "helpers.hpp"
+#include "jamfam/errors.hpp"
+#include "jamfam/network_key.hpp"
+
+using namespace jamfam;
+
+TEST_CASE("protocol 1 is deterministic: same seed, same packing, bit for bit", "[protocol]") {
+  Protocol1Params p;
+  auto a = protocol1<2>(16, 0.25, 77, p);
+  auto b = protocol1<2>(16, 0.25, 77, p);
+  REQUIRE(a.certified);
+  REQUIRE(std::memcmp(&a.onset.phi, &b.onset.phi, sizeof(double)) == 0);
+  REQUIRE(a.onset.cfg.x.size() == b.onset.cfg.x.size());
+  for (std::size_t k = 0; k < a.onset.cfg.x.size(); ++k)
+    REQUIRE(std::memcmp(a.onset.cfg.x[k].data(), b.onset.cfg.x[k].data(), 2 * sizeof(double)) == 0);
+  REQUIRE(a.fire_iterations == b.fire_iterations);
+  REQUIRE(a.steps.size() == b.steps.size());
+  auto c = protocol1<2>(16, 0.25, 78, p);
+  REQUIRE(c.onset.phi != a.onset.phi);
+}
+
+TEST_CASE("protocol 1 step records chain up and give l for every step", "[protocol]") {
+  auto r = protocol1<2>(16, 0.1, 3, Protocol1Params{});
+  REQUIRE(r.certified);
+  REQUIRE(static_cast<long>(r.steps.size()) == r.minimisations - 1);
+  for (std::size_t k = 0; k + 1 < r.steps.size(); ++k)
+    REQUIRE(r.steps[k + 1].phi == Approx(r.steps[k].phi + r.steps[k].dphi).margin(1e-15));
+  double l_comp = 0;
+  for (const auto& s : r.steps) {
+    REQUIRE(s.l >= 0);
+    if (s.dphi > 0) l_comp += s.l;
+  }
+  REQUIRE(l_comp > 0);  // compression moves particles
+  REQUIRE(r.steps.front().dphi == Protocol1Params{}.dphi0);
+}
+
+// The fast path (early Newton) must land on the packing the full bisection finds.
+TEST_CASE("fast finish and full bisection agree on network key and phi_J (>= 100 seeds each N)",
+          "[protocol][fast-vs-bisection]") {
+  struct Case {
+    int N;
+    double gamma;
+    int seeds;
+  };
+  for (const Case cs : {Case{6, 0.5, 100}, Case{16, 0.1, 100}, Case{32, 0.1, 100}}) {
+    Protocol1Params fast, full;
+    fast.finish = Finish::Fast;
+    full.finish = Finish::Bisection;
+    int both = 0;
+    for (int s = 0; s < cs.seeds; ++s) {
+      auto a = protocol1<2>(cs.N, cs.gamma, s, fast);
+      auto b = protocol1<2>(cs.N, cs.gamma, s, full);
+      if (!a.certified || !b.certified) continue;
+      ++both;
+      CAPTURE(cs.N, s);
+      REQUIRE(network_key(a.onset.net, a.onset.cfg.shat) == network_key(b.onset.net, b.onset.cfg.shat));
+      REQUIRE(std::abs(a.onset.phi - b.onset.phi) <= 1e-10);
+    }
+    REQUIRE(both >= cs.seeds * 95 / 100);
+  }
+}
+
+TEST_CASE("phi_J after Newton is reproducible to 1e-13 across re-solves", "[protocol]") {
+  for (std::uint64_t s = 0; s < 10; ++s) {
+    auto on = test::certified_onset(32, 0.1, s);
+    auto again = exact_onset(on.cfg, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+    REQUIRE(again.cert.certified);
+    REQUIRE(std::abs(again.phi - on.phi) <= 1e-13);
+  }
+}
+
+TEST_CASE("protocol parameters are validated", "[protocol][bad-input]") {
+  Protocol1Params p;
+  p.phi0 = 0.6;
+  REQUIRE_THROWS_AS(protocol1<2>(6, 0.1, 0, p), InvalidArgument);
+  REQUIRE_THROWS_AS(protocol1<2>(7, 0.1, 0, Protocol1Params{}), InvalidArgument);
+  REQUIRE_THROWS_AS(protocol1<2>(6, NAN, 0, Protocol1Params{}), InvalidArgument);
+}
+
+TEST_CASE("protocol 1 works in 3D (compiled and exercised)", "[protocol][3d]") {
+  auto r = protocol1<3>(16, 0.1, 1, Protocol1Params{});
+  INFO(r.failure);
+  REQUIRE(r.certified);
+  REQUIRE(r.onset.cert.n_contacts == 3 * r.onset.cert.n_backbone - 2);
+}
