@@ -307,9 +307,21 @@ Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp,
     return out;
   };
   if (cert.n_backbone == 0) return fail("no backbone: every particle is a rattler (unjammed)");
-  if (cert.n_contacts > out.net.isostatic_count())
+  auto rigidity_rank = [&](const Configuration<D>& c) {
+    ContactSystem<D> sys(out.net, c.shat);
+    Eigen::SPQR<Eigen::SparseMatrix<double>> qr;
+    qr.compute(sys.rigidity_matrix(c.cell(), c.x));
+    return static_cast<int>(qr.rank());
+  };
+  const int full_rank = D * cert.n_backbone - D;
+  if (cert.n_contacts > out.net.isostatic_count()) {
+    // Say what kind: a rigid network with Nc - rank self-stresses, or a floppy one.
+    const int rank = rigidity_rank(cfg0);
+    cert.rank_deficit = full_rank - rank;
     return fail("hyperstatic: Nc = " + std::to_string(cert.n_contacts) + " > D N' - D + 1 = " +
-                std::to_string(out.net.isostatic_count()));
+                std::to_string(out.net.isostatic_count()) + " (rigidity rank " + std::to_string(rank) + " of " +
+                std::to_string(full_rank) + ", " + std::to_string(cert.n_contacts - rank) + " self-stresses)");
+  }
   if (cert.n_contacts < out.net.isostatic_count())
     return fail("hypostatic: Nc = " + std::to_string(cert.n_contacts) + " < D N' - D + 1 = " +
                 std::to_string(out.net.isostatic_count()));
@@ -321,14 +333,7 @@ Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp,
     return fail("newton: " + to_string(out.newton.status));
   if (!(out.cfg.a > 0)) return fail("newton: non-positive diameter scale");
   out.phi = packing_fraction(D, out.cfg.shat, out.cfg.a, out.cfg.L);
-  ContactSystem<D> sys(out.net, out.cfg.shat);
-  {
-    const auto R = sys.rigidity_matrix(out.cfg.cell(), out.cfg.x);
-    Eigen::SPQR<Eigen::SparseMatrix<double>> qr;
-    qr.compute(R);
-    const int full = D * cert.n_backbone - D;
-    cert.rank_deficit = full - static_cast<int>(qr.rank());
-  }
+  cert.rank_deficit = full_rank - rigidity_rank(out.cfg);
   if (!solve_self_stress(out.cfg, out.net)) return fail("self-stress: singular contact system");
   cert.min_force = INFINITY;
   for (const auto& c : out.net.contacts) cert.min_force = std::min(cert.min_force, c.force);
