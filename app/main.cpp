@@ -42,46 +42,51 @@ double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC
 
 // Run work(k) for k in [0, count) on `threads` threads; emit(k, result) is called in order
 // of k (so output does not depend on the thread count) as soon as results are ready.
+// Work is handed out in chunks so memory stays bounded whatever the count.
 void run_ordered(long count, int threads, const std::function<std::string(long)>& work,
                  const std::function<void(long, const std::string&)>& emit) {
-  std::vector<std::optional<std::string>> done(count);
-  std::mutex mu;
-  std::condition_variable cv;
-  std::atomic<long> next{0};
-  std::exception_ptr error;
-  auto worker = [&] {
-    for (;;) {
-      const long k = next++;
-      if (k >= count) return;
-      std::string r;
-      try {
-        r = work(k);
-      } catch (...) {
+  const long chunk = std::max<long>(1024, 64L * threads);
+  for (long base = 0; base < count; base += chunk) {
+    const long n = std::min(chunk, count - base);
+    std::vector<std::optional<std::string>> done(n);
+    std::mutex mu;
+    std::condition_variable cv;
+    std::atomic<long> next{0};
+    std::exception_ptr error;
+    auto worker = [&] {
+      for (;;) {
+        const long k = next++;
+        if (k >= n) return;
+        std::string r;
+        try {
+          r = work(base + k);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(mu);
+          if (!error) error = std::current_exception();
+          next = n;
+          cv.notify_all();
+          return;
+        }
         std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = count;
+        done[k] = std::move(r);
         cv.notify_all();
-        return;
       }
-      std::lock_guard<std::mutex> lock(mu);
-      done[k] = std::move(r);
-      cv.notify_all();
+    };
+    std::vector<std::thread> pool;
+    const int nt = static_cast<int>(std::min<long>(threads, n));
+    for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+    for (long k = 0; k < n; ++k) {
+      std::unique_lock<std::mutex> lock(mu);
+      cv.wait(lock, [&] { return done[k].has_value() || error; });
+      if (error) break;
+      std::string r = std::move(*done[k]);
+      done[k].reset();
+      lock.unlock();
+      emit(base + k, r);
     }
-  };
-  std::vector<std::thread> pool;
-  const int nt = static_cast<int>(std::min<long>(threads, count));
-  for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
-  for (long k = 0; k < count; ++k) {
-    std::unique_lock<std::mutex> lock(mu);
-    cv.wait(lock, [&] { return done[k].has_value() || error; });
-    if (error) break;
-    std::string r = std::move(*done[k]);
-    done[k].reset();
-    lock.unlock();
-    emit(k, r);
+    for (auto& t : pool) t.join();
+    if (error) std::rethrow_exception(error);
   }
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 // Output to FILE goes to FILE.part, flushed line by line, renamed to FILE only when the run
@@ -152,7 +157,8 @@ struct JamArgs {
 int cmd_jam(const JamArgs& a) {
   if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
   if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large: the all-images pair search supports N <= 1024"};
-  if (!std::isfinite(a.gamma)) throw ExitError{2, "--gamma must be a finite number"};
+  if (!std::isfinite(a.gamma) || std::abs(a.gamma) > kMaxAbsGamma)
+    throw ExitError{2, "--gamma must be a finite number with |gamma| <= 1e6 (the lattice has period 1 in gamma)"};
   if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
   if (a.count < 1 || a.count > 100'000'000) throw ExitError{2, "--count must be in [1, 1e8], got " + std::to_string(a.count)};
   if (a.seed > std::numeric_limits<long long>::max() - a.count)

@@ -19,6 +19,7 @@ expect_fail "even"        jam --n 0 --gamma 0.1 --seed 0
 expect_fail "too large"   jam --n 1000000 --gamma 0.1 --seed 0
 expect_fail "gamma"       jam --n 6 --gamma nan --seed 0
 expect_fail "gamma"       jam --n 6 --gamma inf --seed 0
+expect_fail "gamma"       jam --n 6 --gamma 1e300 --seed 0
 expect_fail "seed"        jam --n 6 --gamma 0.1 --seed -1
 expect_fail "seed"        jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 2
 expect_fail "count"       jam --n 6 --gamma 0.1 --seed 0 --count 0

@@ -12,6 +12,11 @@ Cell<D>::Cell(double L, double gamma) : L_(L), gamma_(gamma) {
     throw InvalidArgument("cell: L must be finite and > 0, got " + std::to_string(L));
   if (!std::isfinite(gamma))
     throw InvalidArgument("cell: shear strain gamma must be finite, got " + std::to_string(gamma));
+  // Integer image offsets must fit in an int; the lattice is periodic in gamma with period 1,
+  // so a user with a larger strain can reduce it (not done silently here: positions change).
+  if (std::abs(gamma) > kMaxAbsGamma)
+    throw InvalidArgument("cell: |gamma| must be <= 1e6 (the lattice has period 1 in gamma), got " +
+                          std::to_string(gamma));
   h_ = Mat<D>::Identity() * L;
   h_(0, 1) = gamma * L;
   h_inv_ = h_.inverse();

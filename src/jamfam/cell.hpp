@@ -5,8 +5,8 @@
 // (fractional) coordinates s is at x = h s. h is upper triangular with the only off-diagonal
 // entry h(0,1) = gamma L; det h = L^D whatever gamma, so phi does not depend on gamma.
 //
-// Preconditions: L > 0 and finite; gamma finite (any real value: gamma and gamma + 1 give
-// the same lattice). Both are validated by the constructor (throws InvalidArgument).
+// Preconditions: L > 0 and finite; gamma finite with |gamma| <= 1e6 (gamma and gamma + 1
+// give the same lattice). Both are validated by the constructor (throws InvalidArgument).
 #pragma once
 #include <Eigen/Dense>
 #include <array>
@@ -22,6 +22,8 @@ template <int D>
 using Mat = Eigen::Matrix<double, D, D>;
 template <int D>
 using IVec = std::array<int, D>;
+
+inline constexpr double kMaxAbsGamma = 1e6;
 
 template <int D>
 class Cell {
