@@ -74,7 +74,13 @@ void run_ordered(long count, int threads, const std::function<std::string(long)>
     };
     std::vector<std::thread> pool;
     const int nt = static_cast<int>(std::min<long>(threads, n));
-    for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+    try {
+      for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+    } catch (...) {  // could not start a thread: stop the started ones cleanly
+      next = n;
+      for (auto& t : pool) t.join();
+      throw ExitError{4, "cannot start " + std::to_string(nt) + " threads"};
+    }
     for (long k = 0; k < n; ++k) {
       std::unique_lock<std::mutex> lock(mu);
       cv.wait(lock, [&] { return done[k].has_value() || error; });
@@ -137,6 +143,11 @@ int record_dim(const nlohmann::json& j, const std::string& where) {
   return d;
 }
 
+constexpr int kMaxThreads = 256;
+int resolve_threads(int t) {
+  if (t < 0 || t > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256], got " + std::to_string(t)};
+  return t;
+}
 int default_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
 
 // ---------------- jam ----------------
@@ -158,12 +169,12 @@ int cmd_jam(const JamArgs& a) {
   if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
   if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large: the all-images pair search supports N <= 1024"};
   if (!std::isfinite(a.gamma) || std::abs(a.gamma) > kMaxAbsGamma)
-    throw ExitError{2, "--gamma must be a finite number with |gamma| <= 1e6 (the lattice has period 1 in gamma)"};
+    throw ExitError{2, "--gamma must be a finite number with |gamma| <= 1e3 (the lattice has period 1 in gamma: reduce it)"};
   if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
   if (a.count < 1 || a.count > 100'000'000) throw ExitError{2, "--count must be in [1, 1e8], got " + std::to_string(a.count)};
   if (a.seed > std::numeric_limits<long long>::max() - a.count)
     throw ExitError{2, "--seed + --count overflows the seed range [0, 2^63)"};
-  if (a.threads < 0) throw ExitError{2, "--threads must be >= 1"};
+  if (a.threads < 0 || a.threads > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256]"};
   Protocol1Params p;
   if (a.finish == "fast") p.finish = Finish::Fast;
   else if (a.finish == "bisection") p.finish = Finish::Bisection;
@@ -190,9 +201,14 @@ int cmd_jam(const JamArgs& a) {
         }
         if (!r.certified) return "F" + std::to_string(seed) + "\t" + r.failure;
         Provenance prov{seed, "protocol1", p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton", params, JAMFAM_VERSION};
-        Packing<2> pk = make_packing(r.onset, prov);
+        Packing<2> pk;
+        try {
+          pk = make_packing(r.onset, prov);
+        } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
+          return "F" + std::to_string(seed) + "\t" + e.what();
+        }
         pk.extra["protocol_stats"] = {{"minimisations", r.minimisations}, {"fire_iterations", r.fire_iterations},
-                                      {"newton_iterations", r.onset.newton.iterations},
+                                      {"newton_iterations", r.newton_first.iterations},
                                       {"phi_fire", r.phi_fire}, {"v_per_n_fire", r.v_fire}};
         if (a.trace) {
           nlohmann::json steps = nlohmann::json::array();
@@ -229,7 +245,7 @@ int cmd_check(const std::string& path, int threads) {
   const auto recs = read_records(path);
   long bad = 0;
   run_ordered(
-      static_cast<long>(recs.size()), threads > 0 ? threads : default_threads(),
+      static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
       [&](long k) -> std::string {
         const std::string where = path + ":" + std::to_string(k + 1);
         CheckReport rep;
@@ -282,7 +298,9 @@ std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
   pk.prov.protocol = "relax";
   pk.prov.method = "fire";
   pk.prov.params = to_json(fp);
-  if (rec.contains("provenance") && rec["provenance"].contains("seed")) pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
+  if (rec.contains("provenance") && rec["provenance"].is_object() && rec["provenance"].contains("seed") &&
+      rec["provenance"]["seed"].is_number_unsigned())
+    pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
   pk.extra["relax"] = {{"status", to_string(r.status)}, {"iterations", r.iterations},
                        {"energy_per_particle", r.energy / cfg.N()}, {"max_force", r.max_force}};
   return to_json(pk).dump();
@@ -294,7 +312,7 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads) 
   Output out(outpath);
   long bad = 0;
   run_ordered(
-      static_cast<long>(recs.size()), threads > 0 ? threads : default_threads(),
+      static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
       [&](long k) -> std::string {
         const std::string where = path + ":" + std::to_string(k + 1);
         try {

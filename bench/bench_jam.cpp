@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
         auto r = protocol1<2>(N, 0.1, s, p);
         const double ms = thread_cpu_ms() - t0;
         runs[f].push_back({r.certified, ms, r.onset.phi, r.fire_iterations, r.minimisations,
-                           r.certified ? network_key(r.onset.net, r.onset.cfg.shat) : "", r.failure});
+                           r.certified ? network_key(r.onset.net, r.onset.cfg.shat, r.onset.cfg.gamma) : "", r.failure});
       }
     }
     std::vector<double> dphi;

@@ -43,6 +43,10 @@ TEST_CASE("check certifies a fresh record and catches every tampered field", "[i
   REQUIRE_FALSE(tampered([](json& t) { t["contacts"].erase(0); }).ok);
   REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["certified"] = false; }).ok);
   REQUIRE_FALSE(tampered([](json& t) { t["tau_over_p"] = 0.0; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["contacts"][1] = t["contacts"][0]; }).ok);  // duplicate contact
+  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["min_force"] = -5.0; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["rank_deficit"] = 3; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["n_contacts"] = 1; }).ok);
   // Overlapping positions: grow one diameter so it overlaps its contacts by 1e-6.
   auto ov = tampered([](json& t) { t["diameters"][0] = t["diameters"][0].get<double>() * (1 + 1e-6); });
   REQUIRE_FALSE(ov.ok);
@@ -77,6 +81,12 @@ TEST_CASE("bad records: clear FormatError naming the field", "[io][bad-input]") 
   REQUIRE_THAT(err([](json& t) { t["N"] = 7; }), Catch::Contains("N = 7"));
   REQUIRE_THAT(err([](json& t) { t["dim"] = 3; }), Catch::Contains("dim"));
   REQUIRE_THAT(err([](json& t) { t["contacts"][0]["j"] = 99; }), Catch::Contains("out of range"));
+  REQUIRE_THAT(err([](json& t) { t["contacts"][0]["image"] = {"a", 0}; }), Catch::Contains("image"));
+  REQUIRE_THAT(err([](json& t) { t["contacts"][0]["image"] = {0.5, 0}; }), Catch::Contains("integer"));
+  REQUIRE_THAT(err([](json& t) { t["rattlers"] = {"x"}; }), Catch::Contains("rattler"));
+  REQUIRE_THAT(err([](json& t) { t["N"] = 4294967328ULL; }), Catch::Contains("'N'"));
+  REQUIRE_THAT(err([](json& t) { t["certificate"]["rank_deficit"] = "x"; }), Catch::Contains("rank_deficit"));
+  REQUIRE_THAT(err([](json& t) { t["provenance"]["seed"] = -5; }), Catch::Contains("seed"));
 }
 
 TEST_CASE("JSON Lines reader: empty, truncated and non-JSON input", "[io][bad-input]") {

@@ -1,18 +1,28 @@
 #include <catch2/catch.hpp>
 
+#include <set>
+
 #include "helpers.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network.hpp"
 
 using namespace jamfam;
 
-TEST_CASE("Newton lands on the exact onset with residual <= 1e-13", "[network][newton]") {
+TEST_CASE("Newton from the FIRE packing lands on the exact onset with residual <= 1e-13", "[network][newton]") {
   for (int N : {6, 16, 32}) {
-    auto on = test::certified_onset(N, 0.1, 3, Finish::Bisection);
-    REQUIRE(on.newton.status == NewtonStatus::Converged);
-    REQUIRE(on.cert.max_residual <= 1e-13);
-    ContactSystem<2> sys(on.net, on.cfg.shat);
-    REQUIRE(sys.residual(on.cfg.cell(), on.cfg.x, on.cfg.a).cwiseAbs().maxCoeff() <= 1e-13);
+    Protocol1Params p;
+    p.finish = Finish::Bisection;
+    auto r = protocol1<2>(N, 0.1, 3, p);
+    REQUIRE(r.certified);
+    // Solve again from the FIRE packing itself (overlaps ~1e-8), not from the exact onset.
+    const auto net = read_network(r.fire_packing, ContactParams{});
+    auto nr = newton_onset(r.fire_packing, net, NewtonParams{});
+    REQUIRE(nr.status == NewtonStatus::Converged);
+    REQUIRE(nr.residual_history.front() > 1e-10);  // the start is not exact ...
+    REQUIRE(nr.iterations >= 1);
+    ContactSystem<2> sys(net, r.fire_packing.shat);
+    REQUIRE(sys.residual(r.fire_packing.cell(), nr.x, nr.a).cwiseAbs().maxCoeff() <= 1e-13);  // ... the end is
+    REQUIRE(packing_fraction(2, r.fire_packing.shat, nr.a, 1.0) == Approx(r.onset.phi).margin(1e-14));
   }
 }
 
@@ -85,8 +95,15 @@ TEST_CASE("certificate: an unjammed configuration is rejected with a reason", "[
   REQUIRE_THAT(on.cert.reason, Catch::Contains("unjammed"));
 }
 
-TEST_CASE("certificate: removing a contact or overlapping a rattler is rejected", "[network][certificate]") {
-  auto on = test::certified_onset(32, 0.1, 1);
+TEST_CASE("certificate: a separated contact or an overlapping rattler is rejected", "[network][certificate]") {
+  // A packing with a rattler (seed found by scanning; the fixture fails loudly if not).
+  Onset<2> on;
+  bool found = false;
+  for (std::uint64_t s = 0; s < 40 && !found; ++s) {
+    on = test::certified_onset(32, 0.1, s);
+    found = on.cert.n_rattlers > 0;
+  }
+  REQUIRE(found);
   {  // separate one contact: move a backbone particle away from its neighbour
     auto c = on.cfg;
     const auto& ct = on.net.contacts[0];
@@ -95,12 +112,28 @@ TEST_CASE("certificate: removing a contact or overlapping a rattler is rejected"
     auto bad = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
     REQUIRE_FALSE(bad.cert.certified);
   }
-  {  // push a backbone pair into overlap beyond the touch tolerance: the positions are not exact
+  {  // push a rattler into a backbone particle: 1e-6 overlap
     auto c = on.cfg;
-    c.a *= 1.0 + 1e-6;
+    int rat = -1;
+    for (int k = 0; k < c.N(); ++k)
+      if (on.net.rattler[k]) rat = k;
+    int nb = -1;
+    double best = 1e9;
+    Vec<2> best_r;
+    auto pairs = all_image_pairs<2>(c.cell(), c.x, [&](int, int) { return 0.6; });
+    for (const auto& p : pairs) {
+      if ((p.i != rat && p.j != rat) || p.i == p.j) continue;
+      const int other = p.i == rat ? p.j : p.i;
+      if (on.net.rattler[other]) continue;
+      const double gap = p.r.norm() - c.a * 0.5 * (c.shat[p.i] + c.shat[p.j]);
+      if (gap < best) best = gap, nb = other, best_r = p.i == rat ? Vec<2>(-p.r) : Vec<2>(p.r);
+    }
+    REQUIRE(nb >= 0);
+    // best_r points from the neighbour to the rattler; move the rattler along -best_r.
+    c.x[rat] -= (best + 1e-6) * best_r.normalized();
     auto bad = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
-    // Newton repairs a; but the first residual shows the stored state was not exact.
-    REQUIRE(bad.newton.residual_history.front() > 1e-8);
+    REQUIRE_FALSE(bad.cert.certified);
+    REQUIRE_THAT(bad.cert.reason, Catch::Contains("overlapping"));
   }
 }
 
@@ -140,26 +173,26 @@ TEST_CASE("mirror and period: a certified packing at gamma is certified at -gamm
 
 TEST_CASE("contact threshold: a plateau of thresholds reads the same network off a FIRE packing",
           "[network][threshold]") {
-  // At the 1e-16 window contact overlaps are ~1e-8 and non-contacts have gaps ~1e-3 or more:
-  // any threshold between ~-1e-10 and ~+1e-4 reads the same network; outside it fails loudly.
+  // At the 1e-16 window contact overlaps are ~1e-8 and non-contacts have gaps >~ 1e-4:
+  // thresholds between -1e-11 and +1e-6 read the same contact set; outside it fails loudly.
   Protocol1Params p;
   p.finish = Finish::Bisection;
-  auto cfg = random_configuration<2>(16, 0.1, p.phi0, 12);
-  auto r = protocol1_from(cfg, p);
-  REQUIRE(r.certified);
-  // Reconstruct the FIRE packing at the window: re-run and stop before Newton is not exposed,
-  // so use the exact onset compressed back into the window: overlaps ~ 1e-8 like FIRE's.
-  Configuration<2> fire_like = r.onset.cfg;
-  fire_like.a *= 1.0 + 1e-8;
-  relax(fire_like, FireParams{}, 0.15);
-  const auto ref = read_network(fire_like, ContactParams{});
-  REQUIRE(static_cast<int>(ref.contacts.size()) == ref.isostatic_count());
-  for (double t : {-1e-11, -1e-12, -1e-13, -1e-14, 0.0, 1e-6}) {
-    const auto net = read_network(fire_like, ContactParams{t});
-    CAPTURE(t);
-    REQUIRE(net.contacts.size() == ref.contacts.size());
+  for (std::uint64_t seed : {12u, 13u, 14u}) {
+    auto r = protocol1<2>(16, 0.1, seed, p);
+    REQUIRE(r.certified);
+    const auto& fire = r.fire_packing;  // the real FIRE packing handed to Newton
+    auto contact_set = [&](double t) {
+      std::set<std::tuple<int, int, std::array<int, 2>>> out;
+      for (const auto& c : read_network(fire, ContactParams{t}).contacts) out.insert({c.i, c.j, c.n});
+      return out;
+    };
+    const auto ref = contact_set(ContactParams{}.gap_threshold);
+    REQUIRE(static_cast<int>(ref.size()) == read_network(fire, ContactParams{}).isostatic_count());
+    for (double t : {-1e-11, -1e-12, -1e-14, 0.0, 1e-6}) {
+      CAPTURE(seed, t);
+      REQUIRE(contact_set(t) == ref);
+    }
+    REQUIRE(contact_set(-1e-7).size() < ref.size());  // too strict: real contacts lost
+    REQUIRE(contact_set(0.05).size() > ref.size());   // too loose: neighbours join
   }
-  // Too strict: weak contacts are lost (or everything); too loose: near neighbours join.
-  REQUIRE(read_network(fire_like, ContactParams{-1e-7}).contacts.size() < ref.contacts.size());
-  REQUIRE(read_network(fire_like, ContactParams{0.05}).contacts.size() > ref.contacts.size());
 }

@@ -56,20 +56,59 @@ TEST_CASE("fast finish and full bisection agree on network key and phi_J (>= 100
       if (!a.certified || !b.certified) continue;
       ++both;
       CAPTURE(cs.N, s);
-      REQUIRE(network_key(a.onset.net, a.onset.cfg.shat) == network_key(b.onset.net, b.onset.cfg.shat));
+      REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, a.onset.cfg.gamma) == network_key(b.onset.net, b.onset.cfg.shat, b.onset.cfg.gamma));
       REQUIRE(std::abs(a.onset.phi - b.onset.phi) <= 1e-10);
     }
     REQUIRE(both >= cs.seeds * 95 / 100);
   }
 }
 
-TEST_CASE("phi_J after Newton is reproducible to 1e-13 across re-solves", "[protocol]") {
+TEST_CASE("phi_J is reproducible to 1e-13 across re-solves from other starts", "[protocol]") {
   for (std::uint64_t s = 0; s < 10; ++s) {
-    auto on = test::certified_onset(32, 0.1, s);
-    auto again = exact_onset(on.cfg, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
-    REQUIRE(again.cert.certified);
-    REQUIRE(std::abs(again.phi - on.phi) <= 1e-13);
+    Protocol1Params p;
+    p.finish = Finish::Bisection;
+    auto r = protocol1<2>(32, 0.1, s, p);
+    if (!r.certified) continue;
+    // (a) the FIRE packing with particles relabelled within each species (another pinned
+    //     particle, another unknown ordering), (b) the exact onset perturbed by 1e-7.
+    auto relabelled = r.fire_packing;
+    const int h = relabelled.N() / 2;
+    for (int k = 0; k < h; ++k) relabelled.x[k] = r.fire_packing.x[(k + 5) % h];
+    for (int k = 0; k < h; ++k) relabelled.x[h + k] = r.fire_packing.x[h + (h - 1 - k)];
+    auto a = exact_onset(relabelled, ContactParams{}, NewtonParams{}, CertParams{});
+    auto perturbed = r.onset.cfg;
+    Rng rng(s);
+    for (auto& x : perturbed.x) x += 1e-7 * Vec<2>(rng.uniform() - 0.5, rng.uniform() - 0.5);
+    auto b = exact_onset(perturbed, ContactParams{1e-5}, NewtonParams{}, CertParams{});
+    CAPTURE(s);
+    REQUIRE(a.newton.iterations >= 1);
+    REQUIRE(b.newton.iterations >= 1);
+    REQUIRE(std::abs(a.phi - r.onset.phi) <= 1e-13);
+    REQUIRE(std::abs(b.phi - r.onset.phi) <= 1e-13);
   }
+}
+
+TEST_CASE("protocol 1 at gamma + k is the same packing (period), reported at the user's gamma", "[protocol]") {
+  // The work is done at gamma - floor(gamma); for dyadic gamma that reduction is exact, so
+  // the runs are bit-identical up to the basis of the report. (For other gamma it differs by
+  // round-off, and the chaotic FIRE trajectory may then reach another packing.)
+  Protocol1Params p;
+  for (double g : {0.25, 0.5, -0.375}) {
+    auto a = protocol1<2>(16, g, 4, p);
+    auto b = protocol1<2>(16, g + 1.0, 4, p);
+    auto c = protocol1<2>(16, g - 3.0, 4, p);
+    REQUIRE(a.certified);
+    REQUIRE(b.certified);
+    REQUIRE(c.certified);
+    REQUIRE(b.onset.cfg.gamma == g + 1.0);
+    REQUIRE(std::abs(a.onset.phi - b.onset.phi) <= 1e-13);
+    REQUIRE(std::abs(a.onset.phi - c.onset.phi) <= 1e-13);
+    REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, g) == network_key(b.onset.net, b.onset.cfg.shat, g + 1.0));
+    REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, g) == network_key(c.onset.net, c.onset.cfg.shat, g - 3.0));
+  }
+  auto far = protocol1<2>(16, 100.1, 4, p);  // large strains work (computed at 0.1)
+  REQUIRE(far.certified);
+  REQUIRE(far.onset.cfg.gamma == 100.1);
 }
 
 TEST_CASE("protocol parameters are validated", "[protocol][bad-input]") {

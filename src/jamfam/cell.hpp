@@ -5,7 +5,7 @@
 // (fractional) coordinates s is at x = h s. h is upper triangular with the only off-diagonal
 // entry h(0,1) = gamma L; det h = L^D whatever gamma, so phi does not depend on gamma.
 //
-// Preconditions: L > 0 and finite; gamma finite with |gamma| <= 1e6 (gamma and gamma + 1
+// Preconditions: L > 0 and finite; gamma finite with |gamma| <= 1e3 (gamma and gamma + 1
 // give the same lattice). Both are validated by the constructor (throws InvalidArgument).
 #pragma once
 #include <Eigen/Dense>
@@ -23,7 +23,9 @@ using Mat = Eigen::Matrix<double, D, D>;
 template <int D>
 using IVec = std::array<int, D>;
 
-inline constexpr double kMaxAbsGamma = 1e6;
+// Cartesian coordinates reach |gamma| L, so round-off in r grows like |gamma| 1e-16 L; at
+// 1e3 it is 1e-13, the Newton tolerance. Larger strains: reduce gamma modulo 1 (same lattice).
+inline constexpr double kMaxAbsGamma = 1e3;
 
 template <int D>
 class Cell {

@@ -43,6 +43,13 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
   if (!on.newton.residual_history.empty() && on.newton.residual_history.front() > tol.start_residual)
     problem("positions are not an exact onset: max |g_c| = " + fmt_double(on.newton.residual_history.front()) +
             " > " + fmt_double(tol.start_residual) + " (overlapping or separated contacts)");
+  {  // the 50/50 mixture with diameter ratio 1.4, small ones first (packing-format.md)
+    const int N = cfg.N();
+    bool mixture = N % 2 == 0;
+    for (int k = 0; k < N && mixture; ++k)
+      mixture = std::abs(cfg.shat[k] - (k < N / 2 ? 1.0 : kDiameterRatio)) <= 1e-12;
+    if (!mixture) problem("diameters are not the 50/50 mixture with ratio 1.4 (first N/2 small)");
+  }
   const double phi = packing_fraction(D, cfg.shat, cfg.a, cfg.L);
   rep.phi = phi;
   if (std::abs(phi - stored.phi) > tol.phi)
@@ -59,6 +66,9 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
     // Contacts and forces, matched orientation-free.
     std::map<std::tuple<int, int, IVec<D>>, double> fd;
     for (const auto& c : derived.contacts) fd[canonical(c)] = c.force;
+    std::set<std::tuple<int, int, IVec<D>>> stored_set;
+    for (const auto& c : stored.contacts) stored_set.insert(canonical(c));
+    if (stored_set.size() != stored.contacts.size()) problem("the stored contact list has duplicates");
     if (fd.size() != stored.contacts.size()) {
       problem("contact count: stored " + std::to_string(stored.contacts.size()) + ", re-derived " +
               std::to_string(fd.size()));
@@ -76,6 +86,14 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
         }
       }
     }
+    // The stored certificate must say what the re-derivation says.
+    const Certificate &cs = stored.cert, &cd = derived.cert;
+    if (cs.n_contacts != cd.n_contacts || cs.n_backbone != cd.n_backbone || cs.isostatic != cd.isostatic ||
+        cs.rank_deficit != cd.rank_deficit)
+      problem("certificate counts (n_contacts, n_backbone, isostatic, rank_deficit) differ from the re-derived ones");
+    if (!(std::abs(cs.min_force - cd.min_force) <= tol.force)) problem("certificate.min_force differs");
+    if (!(std::abs(cs.min_gap - cd.min_gap) <= tol.gap)) problem("certificate.min_gap differs");
+    if (!(cs.max_residual <= CertParams{}.residual_tol)) problem("certificate.max_residual is above 1e-13");
     if (!((derived.stress - stored.stress).cwiseAbs().maxCoeff() <= tol.stress)) problem("stress differs");
     if (!(std::abs(derived.pressure - stored.pressure) <= tol.stress)) problem("pressure differs");
     if (!(std::abs(derived.tau_over_p - stored.tau_over_p) <= tol.stress)) problem("tau_over_p differs");

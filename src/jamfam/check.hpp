@@ -16,6 +16,7 @@ struct CheckTolerances {
   double phi = 1e-12;             // |phi(stored) - phi(from diameters)|
   double force = 1e-9;            // forces at P = 1 are O(0.1) and re-derived to ~1e-13
   double stress = 1e-9;           // stress and tau/P at P = 1, same reason
+  double gap = 1e-9;              // certificate.min_gap: re-derived from the same positions
 };
 
 struct CheckReport {

@@ -61,9 +61,12 @@ FireState<D> fire_init(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireP
 template <int D>
 void fire_step(FireState<D>& s, const EnergyFn<D>& fn, const FireParams& p, double t0) {
   const std::size_t n = s.x.size();
-  double P = 0.0;
-  for (std::size_t k = 0; k < n; ++k) P += s.f[k].dot(s.v[k]);
-  if (P > 0.0) {
+  double P = 0.0, v2 = 0.0;
+  for (std::size_t k = 0; k < n; ++k) P += s.f[k].dot(s.v[k]), v2 += s.v[k].squaredNorm();
+  if (v2 == 0.0) {
+    // At rest (first step, or just after an uphill reset): P = 0 says nothing about the
+    // landscape; neither grow nor shrink dt.
+  } else if (P > 0.0) {
     if (++s.n_positive > p.n_delay) {
       s.dt = std::min(s.dt * p.f_inc, p.dt_max * t0);
       s.alpha *= p.f_alpha;

@@ -18,7 +18,7 @@ void collect_automorphism(int /*count*/, int* perm, int* /*orbits*/, int /*numor
                           int /*stabvertex*/, int n) {
   if (g_generators) g_generators->emplace_back(perm, perm + n);
 }
-constexpr std::size_t kMaxGroup = 200000;
+constexpr std::size_t kMaxGroup = 20000;
 }  // namespace
 
 std::string key_digest(const std::string& key) {
@@ -30,19 +30,40 @@ std::string key_digest(const std::string& key) {
 }
 
 template <int D>
-std::string network_key(const ContactNetwork<D>& net, const std::vector<double>& shat) {
-  const int np = net.N;
+std::string network_key(const ContactNetwork<D>& net, const std::vector<double>& shat, double gamma) {
+  // Express images in the basis of gamma reduced to [0, 1): a2(gamma) = a2(gamma_r) + k a1, so
+  // n1 a1 + n2 a2(gamma) = (n1 + k n2) a1 + n2 a2(gamma_r). The key is then periodic in gamma.
+  const double kf = std::floor(gamma);
+  if (!(std::abs(kf) < 1e9)) throw InvalidArgument("network_key: gamma out of range");
+  const int k_shift = static_cast<int>(kf);
+  // Rattlers carry no contacts: they enter only as counts per size (as isolated vertices they
+  // would multiply the automorphism group by the factorial of their number).
+  std::vector<int> bb;       // backbone particles
+  std::vector<int> vid(net.N, -1);
+  for (int v = 0; v < net.N; ++v)
+    if (!net.rattler[v]) vid[v] = static_cast<int>(bb.size()), bb.push_back(v);
+  const int np = static_cast<int>(bb.size());
   const int nc = static_cast<int>(net.contacts.size());
   const int n = np + nc;
-  // Colour classes: particles by (rattler, size), then contacts.
   std::vector<double> sizes(shat.begin(), shat.end());
   std::sort(sizes.begin(), sizes.end());
   sizes.erase(std::unique(sizes.begin(), sizes.end()), sizes.end());
-  auto colour = [&](int v) -> int {
-    if (v >= np) return 2 * static_cast<int>(sizes.size());
-    const int s = static_cast<int>(std::lower_bound(sizes.begin(), sizes.end(), shat[v]) - sizes.begin());
-    return 2 * s + (net.rattler[v] ? 1 : 0);
+  auto size_rank = [&](int particle) {
+    return static_cast<int>(std::lower_bound(sizes.begin(), sizes.end(), shat[particle]) - sizes.begin());
   };
+  struct C {
+    int i, j;  // vertex ids
+    IVec<D> n;
+  };
+  std::vector<C> cts;
+  for (const auto& c : net.contacts) {
+    if (vid[c.i] < 0 || vid[c.j] < 0) throw InvalidArgument("network_key: a contact involves a rattler");
+    C e{vid[c.i], vid[c.j], c.n};
+    e.n[0] += k_shift * c.n[1];
+    cts.push_back(e);
+  }
+  // Colour classes: backbone particles by size, then contacts.
+  auto colour = [&](int v) -> int { return v >= np ? static_cast<int>(sizes.size()) : size_rank(bb[v]); };
   std::vector<int> order(n);
   for (int v = 0; v < n; ++v) order[v] = v;
   std::stable_sort(order.begin(), order.end(), [&](int u, int v) { return colour(u) < colour(v); });
@@ -53,8 +74,8 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   nauty_check(WORDSIZE, m, n, NAUTYVERSIONID);
   std::vector<graph> g(static_cast<std::size_t>(m) * n, 0), cg(static_cast<std::size_t>(m) * n, 0);
   for (int c = 0; c < nc; ++c) {
-    ADDONEEDGE(g.data(), np + c, net.contacts[c].i, m);
-    ADDONEEDGE(g.data(), np + c, net.contacts[c].j, m);
+    ADDONEEDGE(g.data(), np + c, cts[c].i, m);
+    ADDONEEDGE(g.data(), np + c, cts[c].j, m);
   }
   DEFAULTOPTIONS_GRAPH(options);
   statsblk stats;
@@ -82,7 +103,7 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
         for (int v = 0; v < n; ++v) p[v] = gen[e[v]];
         if (group.insert(p).second) {
           if (group.size() > kMaxGroup)
-            throw NumericError("network_key: automorphism group larger than 200000 elements");
+            throw NumericError("network_key: automorphism group of the contact network larger than 20000 elements (a crystal?)");
           next.push_back(std::move(p));
         }
       }
@@ -103,7 +124,7 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
     };
     std::vector<E> edges(nc);
     for (int c = 0; c < nc; ++c) {
-      const auto& ct = net.contacts[c];
+      const auto& ct = cts[c];
       E e{lam[ct.i], lam[ct.j], ct.n};
       for (auto& q : e.volt) q *= sign;  // sign -1: the inverted packing r -> -r
       if (e.lo > e.hi) {
@@ -148,7 +169,12 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   }
   // Species of each canonical particle label.
   std::ostringstream os;
-  os << "k1;d" << D << ";n" << np << ";c";
+  std::vector<int> rattlers_by_size(sizes.size(), 0);
+  for (int v = 0; v < net.N; ++v)
+    if (net.rattler[v]) ++rattlers_by_size[size_rank(v)];
+  os << "k2;d" << D << ";n" << net.N << ";r";
+  for (std::size_t s = 0; s < sizes.size(); ++s) os << (s ? "." : "") << rattlers_by_size[s];
+  os << ";c";
   for (int k = 0; k < np; ++k) os << colour(lab[k]);
   os << ";e";
   for (int k = 0; k < nc; ++k) {
@@ -158,7 +184,7 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   return os.str();
 }
 
-template std::string network_key(const ContactNetwork<2>&, const std::vector<double>&);
-template std::string network_key(const ContactNetwork<3>&, const std::vector<double>&);
+template std::string network_key(const ContactNetwork<2>&, const std::vector<double>&, double);
+template std::string network_key(const ContactNetwork<3>&, const std::vector<double>&, double);
 
 }  // namespace jamfam

@@ -21,10 +21,12 @@
 
 namespace jamfam {
 
-// Throws NumericError if the automorphism group is larger than 200000 elements (no
-// disordered packing comes close; a crystal might).
+// gamma: the cell's strain; images are re-expressed in the basis of gamma reduced to [0, 1),
+// so the key is periodic in gamma (gamma and gamma + 1 are the same lattice). Rattlers enter
+// as counts per size only. Throws NumericError if the automorphism group of the backbone
+// network exceeds 20000 elements (no disordered packing comes close; a crystal might).
 template <int D>
-std::string network_key(const ContactNetwork<D>& net, const std::vector<double>& shat);
+std::string network_key(const ContactNetwork<D>& net, const std::vector<double>& shat, double gamma);
 
 // 16-hex-digit FNV-1a digest of a key, for display only (the key itself is the identity).
 std::string key_digest(const std::string& key);

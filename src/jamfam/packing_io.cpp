@@ -31,7 +31,7 @@ Packing<D> make_packing(const Onset<D>& onset, Provenance prov) {
   p.cert = onset.cert;
   ContactNetwork<D> net = onset.net;
   net.contacts = p.contacts;
-  p.network_key = onset.cert.certified || onset.cert.n_backbone > 0 ? network_key(net, p.cfg.shat) : "";
+  p.network_key = onset.cert.certified || onset.cert.n_backbone > 0 ? network_key(net, p.cfg.shat, p.cfg.gamma) : "";
   p.prov = std::move(prov);
   return p;
 }
@@ -103,8 +103,42 @@ json to_json(const Packing<D>& p) {
   return j;
 }
 
+// An integer field within [lo, hi] (no silent truncation of 0.5 or wrap-around of 2^32 + 32).
+static long long int_in(const json& v, long long lo, long long hi, const std::string& what) {
+  if (!v.is_number_integer()) throw FormatError(what + " must be an integer");
+  const long long x = v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(hi)
+                          ? hi + 1
+                          : v.get<long long>();
+  if (x < lo || x > hi)
+    throw FormatError(what + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+                      v.dump());
+  return x;
+}
+
+template <int D>
+Configuration<D> configuration_from_json_impl(const json& j);
+template <int D>
+Packing<D> packing_from_json_impl(const json& j);
+
 template <int D>
 Configuration<D> configuration_from_json(const json& j) {
+  try {
+    return configuration_from_json_impl<D>(j);
+  } catch (const json::exception& e) {
+    throw FormatError(std::string("packing: malformed field: ") + e.what());
+  }
+}
+template <int D>
+Packing<D> packing_from_json(const json& j) {
+  try {
+    return packing_from_json_impl<D>(j);
+  } catch (const json::exception& e) {
+    throw FormatError(std::string("packing: malformed field: ") + e.what());
+  }
+}
+
+template <int D>
+Configuration<D> configuration_from_json_impl(const json& j) {
   const std::string ctx = "packing";
   if (!j.is_object()) throw FormatError(ctx + ": not a JSON object");
   if (!j.contains("format") || j["format"] != kPackingFormat)
@@ -115,9 +149,8 @@ Configuration<D> configuration_from_json(const json& j) {
   cfg.L = num(j, "L", ctx);
   cfg.gamma = num(j, "gamma", ctx);
   if (!(cfg.L > 0)) throw FormatError(ctx + ": L must be > 0");
-  if (!j.contains("N") || !j["N"].is_number_integer()) throw FormatError(ctx + ": field 'N' missing or not an integer");
-  const int N = j["N"].get<int>();
-  if (N < 1) throw FormatError(ctx + ": N must be >= 1");
+  if (!j.contains("N")) throw FormatError(ctx + ": field 'N' missing");
+  const int N = static_cast<int>(int_in(j["N"], 1, 1'000'000, ctx + ": field 'N'"));
   for (const char* key : {"diameters", "positions"})
     if (!j.contains(key) || !j[key].is_array() || static_cast<int>(j[key].size()) != N)
       throw FormatError(ctx + ": field '" + key + "' must be an array of N = " + std::to_string(N) + " entries");
@@ -152,9 +185,9 @@ Configuration<D> configuration_from_json(const json& j) {
 }
 
 template <int D>
-Packing<D> packing_from_json(const json& j) {
+Packing<D> packing_from_json_impl(const json& j) {
   Packing<D> p;
-  p.cfg = configuration_from_json<D>(j);
+  p.cfg = configuration_from_json_impl<D>(j);
   const std::string ctx = "packing";
   p.phi = num(j, "phi", ctx);
   const int N = p.cfg.N();
@@ -165,15 +198,18 @@ Packing<D> packing_from_json(const json& j) {
         !c["i"].is_number_integer() || !c["j"].is_number_integer() || !c["image"].is_array() ||
         static_cast<int>(c["image"].size()) != D)
       throw FormatError(ctx + ": a contact must be {i, j, image: [" + std::to_string(D) + " integers], force}");
+    if (!c["i"].is_number_integer() || !c["j"].is_number_integer() || c["i"].get<long long>() < 0 ||
+        c["i"].get<long long>() >= N || c["j"].get<long long>() < 0 || c["j"].get<long long>() >= N)
+      throw FormatError(ctx + ": contact index out of range [0, N)");
     ct.i = c["i"].get<int>();
     ct.j = c["j"].get<int>();
-    if (ct.i < 0 || ct.i >= N || ct.j < 0 || ct.j >= N) throw FormatError(ctx + ": contact index out of range");
-    for (int d = 0; d < D; ++d) ct.n[d] = c["image"][d].get<int>();
+    for (int d = 0; d < D; ++d)
+      ct.n[d] = static_cast<int>(int_in(c["image"][d], -1'000'000, 1'000'000, ctx + ": contact image"));
     ct.force = c.contains("force") && c["force"].is_number() ? c["force"].get<double>() : NAN;
     p.contacts.push_back(ct);
   }
   if (j.contains("rattlers") && j["rattlers"].is_array())
-    for (const auto& r : j["rattlers"]) p.rattlers.push_back(r.get<int>());
+    for (const auto& r : j["rattlers"]) p.rattlers.push_back(static_cast<int>(int_in(r, 0, N - 1, ctx + ": rattler index")));
   if (j.contains("stress") && j["stress"].is_object()) {
     for (int a = 0; a < D; ++a)
       for (int b = a; b < D; ++b) {
@@ -189,16 +225,18 @@ Packing<D> packing_from_json(const json& j) {
     p.cert.max_residual = get("max_residual");
     p.cert.min_gap = get("min_gap");
     p.cert.min_force = get("min_force");
-    p.cert.rank_deficit = c.value("rank_deficit", -1);
+    p.cert.rank_deficit = c.contains("rank_deficit") ? static_cast<int>(int_in(c["rank_deficit"], -1, 1'000'000, ctx + ": rank_deficit")) : -1;
     p.cert.isostatic = c.value("isostatic", false);
     p.cert.certified = c.value("certified", false);
-    p.cert.n_contacts = c.value("n_contacts", 0);
-    p.cert.n_backbone = c.value("n_backbone", 0);
+    p.cert.n_contacts = c.contains("n_contacts") ? static_cast<int>(int_in(c["n_contacts"], 0, 100'000'000, ctx + ": n_contacts")) : 0;
+    p.cert.n_backbone = c.contains("n_backbone") ? static_cast<int>(int_in(c["n_backbone"], 0, N, ctx + ": n_backbone")) : 0;
     p.cert.reason = c.value("reason", std::string());
   }
   p.network_key = j.value("network_key", std::string());
   if (j.contains("provenance") && j["provenance"].is_object()) {
     const auto& pv = j["provenance"];
+    if (pv.contains("seed") && !pv["seed"].is_number_unsigned())
+      throw FormatError(ctx + ": provenance.seed must be a non-negative integer");
     p.prov.seed = pv.value("seed", std::uint64_t{0});
     p.prov.protocol = pv.value("protocol", std::string());
     p.prov.method = pv.value("method", std::string());

@@ -113,7 +113,7 @@ FireResult<D> relax(Configuration<D>& cfg, const FireParams& fp, double skin) {
 }
 
 template <int D>
-Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p) {
+Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p, double report_gamma) {
   p.validate();
   Protocol1Result<D> res;
   const int N = cfg.N();
@@ -139,7 +139,9 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
   auto try_onset = [&]() -> bool {
     ++res.newton_attempts;
     res.phi_fire = phi;
+    res.fire_packing = cfg;
     res.onset = exact_onset(cfg, p.contact, p.newton, p.cert);
+    res.newton_first = res.onset.newton;
     if (res.onset.newton.status == NewtonStatus::Converged) {
       // Rattlers were not moved by Newton; let them find a place in their cage with the
       // backbone frozen, then re-derive everything from the exact configuration alone with
@@ -150,6 +152,7 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
         res.failure = "not certified: a rattler does not fit in its cage at the onset";
         return false;
       }
+      if (std::isfinite(report_gamma)) exact.gamma = report_gamma;  // same lattice, user's basis
       res.onset = exact_onset(exact, ContactParams{kTouchTol}, p.newton, p.cert);
     }
     res.certified = res.onset.cert.certified;
@@ -197,13 +200,16 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
 template <int D>
 Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Protocol1Params& p) {
   p.validate();
-  return protocol1_from(random_configuration<D>(N, gamma, p.phi0, seed), p);
+  if (!std::isfinite(gamma) || std::abs(gamma) > kMaxAbsGamma)
+    throw InvalidArgument("protocol1: gamma must be finite with |gamma| <= 1e3, got " + std::to_string(gamma));
+  const double gamma_r = gamma - std::floor(gamma);
+  return protocol1_from(random_configuration<D>(N, gamma_r, p.phi0, seed), p, gamma);
 }
 
 #define JAMFAM_INSTANTIATE(D)                                                                   \
   template Configuration<D> random_configuration(int, double, double, std::uint64_t, double);   \
   template Protocol1Result<D> protocol1(int, double, std::uint64_t, const Protocol1Params&);    \
-  template Protocol1Result<D> protocol1_from(Configuration<D>, const Protocol1Params&);         \
+  template Protocol1Result<D> protocol1_from(Configuration<D>, const Protocol1Params&, double);         \
   template FireResult<D> relax(Configuration<D>&, const FireParams&, double);              \
   template bool settle_rattlers(Configuration<D>&, const ContactNetwork<D>&, const FireParams&, \
                                 double);

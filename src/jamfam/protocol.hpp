@@ -56,7 +56,9 @@ template <int D>
 struct Protocol1Result {
   bool certified = false;
   std::string failure;  // empty if certified
-  Onset<D> onset;       // the exact onset (valid when the Newton stage ran)
+  Onset<D> onset;       // the exact onset (valid when the Newton stage ran), re-derived as check would
+  Configuration<D> fire_packing;  // the FIRE packing handed to Newton (last attempt)
+  NewtonResult<D> newton_first;   // Newton from the FIRE packing (iterations, residual history)
   double phi_fire = NAN;   // phi of the FIRE packing handed to Newton
   double v_fire = NAN;     // its V/N
   std::vector<StepRecord> steps;
@@ -70,12 +72,19 @@ template <int D>
 Configuration<D> random_configuration(int N, double gamma, double phi0, std::uint64_t seed,
                                       double L = 1.0);
 
+// Protocol 1 at strain gamma. The work is done at gamma_r = gamma - floor(gamma) in [0, 1)
+// (the same lattice, coordinates of order L) and the onset is reported at gamma, so
+// protocol1(N, gamma + k, seed) is the same packing as protocol1(N, gamma, seed) whenever
+// the reduction is exact (dyadic gamma); otherwise it differs by round-off in gamma_r.
 template <int D>
 Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Protocol1Params& p);
 
-// Protocol 1 from a given start configuration (its a is ignored; phi0 of p is used).
+// Protocol 1 from a given start configuration (its a is ignored; phi0 of p is used). The
+// onset is re-derived at report_gamma if finite (it must differ from start.gamma by an
+// integer: the same lattice), else at start.gamma.
 template <int D>
-Protocol1Result<D> protocol1_from(Configuration<D> start, const Protocol1Params& p);
+Protocol1Result<D> protocol1_from(Configuration<D> start, const Protocol1Params& p,
+                                  double report_gamma = NAN);
 
 // Move the rattlers of cfg (FIRE, backbone frozen) until no pair involving a rattler
 // overlaps at diameters a (1 + 1e-9). Returns false if that minimum has V > 0.

@@ -1,0 +1,382 @@
+#include "jamfam/catalogue.hpp"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "jamfam/errors.hpp"
+
+namespace jamfam {
+
+namespace {
+
+std::string now_utc() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+// Minimal RAII statement wrapper.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &st_, nullptr) != SQLITE_OK)
+      throw FormatError(std::string("catalogue: SQL error: ") + sqlite3_errmsg(db) + " in: " + sql);
+  }
+  ~Stmt() { sqlite3_finalize(st_); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+  Stmt& bind(int k, double v) { return check(sqlite3_bind_double(st_, k, v)); }
+  Stmt& bind(int k, long long v) { return check(sqlite3_bind_int64(st_, k, v)); }
+  Stmt& bind(int k, const std::string& v) {
+    return check(sqlite3_bind_text(st_, k, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
+  }
+  Stmt& bind_null(int k) { return check(sqlite3_bind_null(st_, k)); }
+  bool step() {
+    const int rc = sqlite3_step(st_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw IoError(std::string("catalogue: ") + sqlite3_errmsg(db_));
+  }
+  void reset() {
+    sqlite3_reset(st_);
+    sqlite3_clear_bindings(st_);
+  }
+  double d(int c) const { return sqlite3_column_double(st_, c); }
+  long long i(int c) const { return sqlite3_column_int64(st_, c); }
+  std::string s(int c) const {
+    const auto* p = sqlite3_column_text(st_, c);
+    return p ? reinterpret_cast<const char*>(p) : "";
+  }
+  bool null(int c) const { return sqlite3_column_type(st_, c) == SQLITE_NULL; }
+
+ private:
+  Stmt& check(int rc) {
+    if (rc != SQLITE_OK) throw IoError(std::string("catalogue: bind failed: ") + sqlite3_errmsg(db_));
+    return *this;
+  }
+  sqlite3* db_;
+  sqlite3_stmt* st_ = nullptr;
+};
+
+void exec(sqlite3* db, const char* sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string m = err ? err : "unknown";
+    sqlite3_free(err);
+    throw IoError("catalogue: " + m);
+  }
+}
+
+const char* kSchema = R"SQL(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE runs(
+  run_id INTEGER PRIMARY KEY,
+  info TEXT NOT NULL,          -- JSON: command, N, gammas, seeds, shard, resolved params, version
+  started TEXT NOT NULL,
+  ended TEXT,                  -- NULL while running or if interrupted
+  summary TEXT);
+CREATE TABLE packings(
+  packing_id INTEGER PRIMARY KEY,
+  gamma REAL NOT NULL,
+  network_key TEXT NOT NULL,
+  phi REAL NOT NULL,
+  tau_over_p REAL NOT NULL,
+  sxy_over_p REAL NOT NULL,
+  first_seed INTEGER NOT NULL, -- smallest seed that reached it; `record` is from that seed
+  flagged INTEGER NOT NULL DEFAULT 0,  -- 1: another row has the same key at this gamma but phi differs by > 1e-9
+  record TEXT NOT NULL);       -- the jamfam.packing/1 JSON record (positions, forces, certificate)
+CREATE INDEX packings_by_key ON packings(gamma, network_key);
+CREATE TABLE hits(
+  gamma REAL NOT NULL,
+  seed INTEGER NOT NULL,
+  packing_id INTEGER NOT NULL REFERENCES packings(packing_id),
+  PRIMARY KEY(gamma, seed));
+CREATE INDEX hits_by_packing ON hits(packing_id);
+CREATE TABLE failures(
+  gamma REAL NOT NULL,
+  seed INTEGER NOT NULL,
+  reason TEXT NOT NULL,
+  PRIMARY KEY(gamma, seed));
+)SQL";
+
+}  // namespace
+
+struct Catalogue::Impl {
+  sqlite3* db = nullptr;
+  ~Impl() {
+    if (db) sqlite3_close(db);
+  }
+};
+
+Catalogue::Catalogue(std::unique_ptr<Impl> impl, std::string path, int dim, int N)
+    : impl_(std::move(impl)), path_(std::move(path)), dim_(dim), N_(N) {}
+Catalogue::Catalogue(Catalogue&&) noexcept = default;
+Catalogue& Catalogue::operator=(Catalogue&&) noexcept = default;
+Catalogue::~Catalogue() = default;
+
+Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) {
+  namespace fs = std::filesystem;
+  const bool exists = fs::exists(path);
+  if (!exists && !create) throw IoError("catalogue '" + path + "' does not exist");
+  if (exists && fs::is_directory(path)) throw FormatError("catalogue '" + path + "' is a directory");
+  auto impl = std::make_unique<Impl>();
+  const int flags = SQLITE_OPEN_READWRITE | (exists ? 0 : SQLITE_OPEN_CREATE) | SQLITE_OPEN_NOMUTEX;
+  if (sqlite3_open_v2(path.c_str(), &impl->db, flags, nullptr) != SQLITE_OK)
+    throw IoError("cannot open catalogue '" + path + "': " + sqlite3_errmsg(impl->db));
+  sqlite3_busy_timeout(impl->db, 10000);
+  sqlite3* db = impl->db;
+  if (exists) {
+    // Validate before touching anything: an SQLite file with our meta table and version.
+    std::map<std::string, std::string> meta;
+    try {
+      Stmt q(db, "SELECT key, value FROM meta");
+      while (q.step()) meta[q.s(0)] = q.s(1);
+    } catch (const std::exception&) {
+      throw FormatError("'" + path + "' is not a jamfam catalogue (not an SQLite database, or no meta table)");
+    }
+    if (meta["format"] != "jamfam.catalogue")
+      throw FormatError("'" + path + "' is not a jamfam catalogue (meta.format missing)");
+    const int version = std::atoi(meta["schema_version"].c_str());
+    if (version > kCatalogueSchema)
+      throw FormatError("catalogue '" + path + "' has schema version " + std::to_string(version) +
+                        ", newer than this jamfam (" + std::to_string(kCatalogueSchema) + "): upgrade jamfam");
+    if (version != kCatalogueSchema)
+      throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] + "'");
+    const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
+    if (dim != 0 && fdim != dim)
+      throw FormatError("catalogue '" + path + "' holds dim = " + std::to_string(fdim) + " packings, not dim = " +
+                        std::to_string(dim));
+    if (N != 0 && fN != N)
+      throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) + ", not N = " +
+                        std::to_string(N));
+    exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
+    return Catalogue(std::move(impl), path, fdim, fN);
+  }
+  if (dim != 2 && dim != 3) throw InvalidArgument("catalogue: dim must be 2 or 3 to create one");
+  if (N < 2) throw InvalidArgument("catalogue: N must be >= 2 to create one");
+  exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
+  exec(db, "BEGIN");
+  exec(db, kSchema);
+  Stmt m(db, "INSERT INTO meta(key, value) VALUES (?, ?)");
+  for (const auto& [k, v] : std::vector<std::pair<std::string, std::string>>{
+           {"format", "jamfam.catalogue"},
+           {"schema_version", std::to_string(kCatalogueSchema)},
+           {"dim", std::to_string(dim)},
+           {"N", std::to_string(N)},
+           {"created", now_utc()},
+           {"created_by", std::string("jamfam ") + JAMFAM_VERSION}}) {
+    m.bind(1, k).bind(2, v);
+    m.step();
+    m.reset();
+  }
+  exec(db, "COMMIT");
+  return Catalogue(std::move(impl), path, dim, N);
+}
+
+long Catalogue::begin_run(const nlohmann::json& info) {
+  Stmt s(impl_->db, "INSERT INTO runs(info, started) VALUES (?, ?)");
+  s.bind(1, info.dump()).bind(2, now_utc());
+  s.step();
+  return static_cast<long>(sqlite3_last_insert_rowid(impl_->db));
+}
+
+void Catalogue::end_run(long run_id, const nlohmann::json& summary) {
+  Stmt s(impl_->db, "UPDATE runs SET ended = ?, summary = ? WHERE run_id = ?");
+  s.bind(1, now_utc()).bind(2, summary.dump()).bind(3, static_cast<long long>(run_id));
+  s.step();
+}
+
+std::vector<std::uint64_t> Catalogue::done_seeds(double gamma) const {
+  std::vector<std::uint64_t> out;
+  Stmt s(impl_->db, "SELECT seed FROM hits WHERE gamma = ?1 UNION SELECT seed FROM failures WHERE gamma = ?1");
+  s.bind(1, gamma);
+  while (s.step()) out.push_back(static_cast<std::uint64_t>(s.i(0)));
+  return out;
+}
+
+void Catalogue::insert(const std::vector<SeedResult>& batch) {
+  sqlite3* db = impl_->db;
+  exec(db, "BEGIN IMMEDIATE");
+  try {
+    Stmt seen(db, "SELECT 1 FROM hits WHERE gamma = ?1 AND seed = ?2 UNION ALL "
+                  "SELECT 1 FROM failures WHERE gamma = ?1 AND seed = ?2");
+    Stmt same_key(db, "SELECT packing_id, phi, first_seed FROM packings WHERE gamma = ? AND network_key = ?");
+    Stmt add_packing(db, "INSERT INTO packings(gamma, network_key, phi, tau_over_p, sxy_over_p, first_seed, flagged, record) "
+                         "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+    Stmt flag(db, "UPDATE packings SET flagged = 1 WHERE gamma = ? AND network_key = ?");
+    Stmt lower_seed(db, "UPDATE packings SET first_seed = ?, phi = ?, tau_over_p = ?, sxy_over_p = ?, record = ? "
+                        "WHERE packing_id = ?");
+    Stmt add_hit(db, "INSERT INTO hits(gamma, seed, packing_id) VALUES (?, ?, ?)");
+    Stmt add_fail(db, "INSERT INTO failures(gamma, seed, reason) VALUES (?, ?, ?)");
+    for (const auto& r : batch) {
+      const auto seed = static_cast<long long>(r.seed);
+      seen.bind(1, r.gamma).bind(2, seed);
+      const bool already = seen.step();
+      seen.reset();
+      if (already) continue;
+      if (!r.certified) {
+        add_fail.bind(1, r.gamma).bind(2, seed).bind(3, r.failure);
+        add_fail.step();
+        add_fail.reset();
+        continue;
+      }
+      same_key.bind(1, r.gamma).bind(2, r.network_key);
+      long match = -1;
+      long long match_seed = 0;
+      bool any_same_key = false;
+      while (same_key.step()) {
+        any_same_key = true;
+        if (std::abs(same_key.d(1) - r.phi) <= kSamePhi) match = static_cast<long>(same_key.i(0)), match_seed = same_key.i(2);
+      }
+      same_key.reset();
+      if (match < 0) {
+        add_packing.bind(1, r.gamma).bind(2, r.network_key).bind(3, r.phi).bind(4, r.tau_over_p).bind(5, r.sxy_over_p);
+        add_packing.bind(6, seed).bind(7, static_cast<long long>(any_same_key ? 1 : 0)).bind(8, r.record.dump());
+        add_packing.step();
+        add_packing.reset();
+        match = static_cast<long>(sqlite3_last_insert_rowid(db));
+        if (any_same_key) {
+          flag.bind(1, r.gamma).bind(2, r.network_key);
+          flag.step();
+          flag.reset();
+        }
+      } else if (seed < match_seed) {
+        // Keep the record of the smallest seed: the row does not depend on insertion order.
+        lower_seed.bind(1, seed).bind(2, r.phi).bind(3, r.tau_over_p).bind(4, r.sxy_over_p).bind(5, r.record.dump());
+        lower_seed.bind(6, static_cast<long long>(match));
+        lower_seed.step();
+        lower_seed.reset();
+      }
+      add_hit.bind(1, r.gamma).bind(2, seed).bind(3, static_cast<long long>(match));
+      add_hit.step();
+      add_hit.reset();
+    }
+    exec(db, "COMMIT");
+  } catch (...) {
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+std::vector<double> Catalogue::gammas() const {
+  std::vector<double> g;
+  Stmt s(impl_->db, "SELECT gamma FROM hits UNION SELECT gamma FROM failures ORDER BY 1");
+  while (s.step()) g.push_back(s.d(0));
+  return g;
+}
+
+std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const std::string& key) const {
+  std::string sql =
+      "SELECT p.packing_id, p.gamma, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.first_seed, "
+      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record FROM packings p WHERE 1";
+  if (gamma) sql += " AND p.gamma = ?1";
+  if (!key.empty()) sql += " AND p.network_key = ?2";
+  sql += " ORDER BY p.gamma, p.phi, p.network_key";
+  Stmt s(impl_->db, sql.c_str());
+  if (gamma) s.bind(1, *gamma);
+  if (!key.empty()) s.bind(2, key);
+  std::vector<PackingRow> out;
+  while (s.step())
+    out.push_back({static_cast<long>(s.i(0)), s.d(1), s.s(2), s.d(3), s.d(4), s.d(5),
+                   static_cast<std::uint64_t>(s.i(6)), static_cast<long>(s.i(7)), s.i(8) != 0, s.s(9)});
+  return out;
+}
+
+std::vector<HitRow> Catalogue::hits(std::optional<double> gamma) const {
+  std::string sql = "SELECT gamma, seed, packing_id FROM hits";
+  if (gamma) sql += " WHERE gamma = ?1";
+  sql += " ORDER BY gamma, seed";
+  Stmt s(impl_->db, sql.c_str());
+  if (gamma) s.bind(1, *gamma);
+  std::vector<HitRow> out;
+  while (s.step()) out.push_back({s.d(0), static_cast<std::uint64_t>(s.i(1)), static_cast<long>(s.i(2))});
+  return out;
+}
+
+std::vector<FailureRow> Catalogue::failures() const {
+  Stmt s(impl_->db, "SELECT gamma, seed, reason FROM failures ORDER BY gamma, seed");
+  std::vector<FailureRow> out;
+  while (s.step()) out.push_back({s.d(0), static_cast<std::uint64_t>(s.i(1)), s.s(2)});
+  return out;
+}
+
+nlohmann::json Catalogue::runs() const {
+  Stmt s(impl_->db, "SELECT run_id, info, started, ended, summary FROM runs ORDER BY run_id");
+  nlohmann::json out = nlohmann::json::array();
+  while (s.step())
+    out.push_back({{"run_id", s.i(0)}, {"info", nlohmann::json::parse(s.s(1))}, {"started", s.s(2)},
+                   {"ended", s.null(3) ? nlohmann::json(nullptr) : nlohmann::json(s.s(3))},
+                   {"summary", s.null(4) ? nlohmann::json(nullptr) : nlohmann::json::parse(s.s(4))}});
+  return out;
+}
+
+void Catalogue::merge_from(const Catalogue& other) {
+  if (other.dim_ != dim_ || other.N_ != N_)
+    throw FormatError("merge: '" + other.path_ + "' holds dim = " + std::to_string(other.dim_) + ", N = " +
+                      std::to_string(other.N_) + "; '" + path_ + "' holds dim = " + std::to_string(dim_) +
+                      ", N = " + std::to_string(N_));
+  // Each packing's first-seed hit carries its record; insert those first, then the rest.
+  const auto rows = other.packings();
+  std::map<long, const PackingRow*> by_id;
+  for (const auto& p : rows) by_id[p.id] = &p;
+  std::vector<SeedResult> first, rest;
+  for (const auto& h : other.hits()) {
+    const PackingRow& p = *by_id.at(h.packing_id);
+    SeedResult r;
+    r.gamma = h.gamma;
+    r.seed = h.seed;
+    r.certified = true;
+    r.network_key = p.network_key;
+    r.phi = p.phi;
+    r.tau_over_p = p.tau_over_p;
+    r.sxy_over_p = p.sxy_over_p;
+    if (h.seed == p.first_seed) {
+      r.record = nlohmann::json::parse(p.record);
+      first.push_back(std::move(r));
+    } else {
+      rest.push_back(std::move(r));
+    }
+  }
+  for (const auto& f : other.failures()) rest.push_back({f.gamma, f.seed, false, f.reason, "", 0, 0, 0, {}});
+  insert(first);
+  insert(rest);
+  // Keep the shard's run history.
+  for (const auto& run : other.runs()) {
+    Stmt s(impl_->db, "INSERT INTO runs(info, started, ended, summary) VALUES (?, ?, ?, ?)");
+    nlohmann::json info = run["info"];
+    info["merged_from"] = other.path_;
+    s.bind(1, info.dump()).bind(2, run["started"].get<std::string>());
+    if (run["ended"].is_null()) s.bind_null(3);
+    else s.bind(3, run["ended"].get<std::string>());
+    if (run["summary"].is_null()) s.bind_null(4);
+    else s.bind(4, run["summary"].dump());
+    s.step();
+  }
+}
+
+std::string Catalogue::canonical_dump() const {
+  std::ostringstream os;
+  os.precision(17);
+  std::map<long, std::string> key_of;
+  for (const auto& p : packings()) {
+    os << "P " << p.gamma << ' ' << p.network_key << ' ' << p.phi << ' ' << p.first_seed << ' ' << p.hits << ' '
+       << p.flagged << ' ' << p.record << '\n';
+    std::ostringstream k;
+    k.precision(17);
+    k << p.network_key << " " << p.phi;
+    key_of[p.id] = k.str();
+  }
+  for (const auto& h : hits()) os << "H " << h.gamma << ' ' << h.seed << ' ' << key_of[h.packing_id] << '\n';
+  for (const auto& f : failures()) os << "F " << f.gamma << ' ' << f.seed << ' ' << f.reason << '\n';
+  return os.str();
+}
+
+}  // namespace jamfam
