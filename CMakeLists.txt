@@ -60,17 +60,26 @@ add_library(jamfam_core
   src/jamfam/protocol.cpp
   src/jamfam/packing_io.cpp
   src/jamfam/check.cpp
+  src/jamfam/catalogue.cpp
+  src/jamfam/stats.cpp
+  src/jamfam/export.cpp
 )
 target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(jamfam_core PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(jamfam_core PUBLIC JAMFAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(jamfam_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE jamfam_suitesparse jamfam_nauty fmt::fmt)
+  PRIVATE jamfam_suitesparse jamfam_nauty fmt::fmt SQLite::SQLite3)
+
+# Protocol drivers over many seeds and catalogue statistics (issue 3).
+add_library(jamfam_enumerate enumerate/enumerate.cpp enumerate/catalogue_stats.cpp)
+target_include_directories(jamfam_enumerate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/enumerate)
+target_compile_options(jamfam_enumerate PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(jamfam_enumerate PUBLIC jamfam_core PRIVATE Threads::Threads)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
 add_executable(jamfam app/main.cpp)
-target_link_libraries(jamfam PRIVATE jamfam_core CLI11::CLI11 fmt::fmt Threads::Threads)
+target_link_libraries(jamfam PRIVATE jamfam_core jamfam_enumerate CLI11::CLI11 fmt::fmt Threads::Threads)
 target_compile_options(jamfam PRIVATE -Wall -Wextra)
 endif()
 
@@ -106,4 +115,8 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scratch/diag3.cpp)
   add_executable(diag3 scratch/diag3.cpp)
   target_link_libraries(diag3 PRIVATE jamfam_core)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/scratch/diag4.cpp)
+  add_executable(diag4 scratch/diag4.cpp)
+  target_link_libraries(diag4 PRIVATE jamfam_core)
 endif()

@@ -17,16 +17,25 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+
+#include "catalogue_stats.hpp"
+#include "enumerate.hpp"
+#include "jamfam/catalogue.hpp"
 #include "jamfam/check.hpp"
+#include "jamfam/export.hpp"
 #include "jamfam/errors.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
 #include "jamfam/packing.hpp"
 #include "jamfam/protocol.hpp"
+#include "jamfam/stats.hpp"
 
 namespace fs = std::filesystem;
 using namespace jamfam;
@@ -334,6 +343,239 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads) 
   return 0;
 }
 
+
+// ---------------- enumerate / merge / stats / export ----------------
+
+// "0.1,0.2" or "start:stop:step" (stop inclusive to 1e-9 of a step), or a mix separated by
+// commas. Values are rounded to 12 decimals so that 0:0.5:0.1 gives 0.3, not
+// 0.30000000000000004, every time (the catalogue matches gamma exactly).
+std::vector<double> parse_gammas(const std::string& spec) {
+  std::vector<double> out;
+  std::stringstream ss(spec);
+  std::string item;
+  auto num = [&](const std::string& t) {
+    std::size_t used = 0;
+    double v = NAN;
+    try {
+      v = std::stod(t, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used != t.size() || !std::isfinite(v) || std::abs(v) > kMaxAbsGamma)
+      throw ExitError{2, "--gamma: '" + t + "' is not a finite number with |gamma| <= 1e3"};
+    return v;
+  };
+  auto canon = [](double v) { return std::round(v * 1e12) / 1e12; };
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) throw ExitError{2, "--gamma: empty item in '" + spec + "'"};
+    const auto c1 = item.find(':');
+    if (c1 == std::string::npos) {
+      out.push_back(canon(num(item)));
+      continue;
+    }
+    const auto c2 = item.find(':', c1 + 1);
+    if (c2 == std::string::npos) throw ExitError{2, "--gamma: a grid is start:stop:step, got '" + item + "'"};
+    const double a = num(item.substr(0, c1)), b = num(item.substr(c1 + 1, c2 - c1 - 1)), st = num(item.substr(c2 + 1));
+    if (!(st > 0) || b < a) throw ExitError{2, "--gamma: grid '" + item + "' needs step > 0 and stop >= start"};
+    const double n = std::floor((b - a) / st + 1e-9);
+    if (n > 1e5) throw ExitError{2, "--gamma: grid '" + item + "' has more than 1e5 values"};
+    for (long k = 0; k <= static_cast<long>(n); ++k) out.push_back(canon(a + k * st));
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  if (out.empty()) throw ExitError{2, "--gamma: no values in '" + spec + "'"};
+  return out;
+}
+
+std::pair<std::uint64_t, std::uint64_t> parse_seed_range(const std::string& spec) {
+  const auto c = spec.find(':');
+  auto num = [&](const std::string& t) -> long long {
+    std::size_t used = 0;
+    long long v = -1;
+    try {
+      v = std::stoll(t, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used != t.size() || v < 0) throw ExitError{2, "--seeds: '" + t + "' is not a seed in [0, 2^63)"};
+    return v;
+  };
+  if (c == std::string::npos) throw ExitError{2, "--seeds must be A:B (seeds A ... B-1), got '" + spec + "'"};
+  const long long a = num(spec.substr(0, c)), b = num(spec.substr(c + 1));
+  if (b <= a) throw ExitError{2, "--seeds A:B needs B > A, got '" + spec + "'"};
+  return {static_cast<std::uint64_t>(a), static_cast<std::uint64_t>(b)};
+}
+
+// Progress: a bar with rate and ETA on a terminal, plain lines every 10 s otherwise.
+class Progress {
+ public:
+  explicit Progress(bool quiet) : tty_(isatty(fileno(stderr)) != 0), quiet_(quiet) {}
+  void operator()(const EnumerateProgress& p) {
+    if (quiet_) return;
+    const double rate = p.elapsed_s > 0 ? p.done / p.elapsed_s : 0.0;
+    const double eta = rate > 0 ? (p.total - p.done) / rate : 0.0;
+    const double frac = p.total > 0 ? static_cast<double>(p.done) / p.total : 1.0;
+    if (tty_) {
+      const int w = 30, fill = static_cast<int>(frac * w);
+      std::fprintf(stderr, "\r[%s%s] %5.1f%% %ld/%ld  %.0f seeds/s  ETA %.0fs  certified %ld failed %ld ",
+                   std::string(fill, '#').c_str(), std::string(w - fill, '.').c_str(), 100 * frac, p.done, p.total,
+                   rate, eta, p.certified, p.failed);
+      if (p.done == p.total) std::fprintf(stderr, "\n");
+    } else if (p.elapsed_s - last_ >= 10.0 || p.done == p.total) {
+      last_ = p.elapsed_s;
+      std::fprintf(stderr, "progress: %ld/%ld (%.1f%%) %.0f seeds/s ETA %.0fs certified %ld failed %ld\n", p.done,
+                   p.total, 100 * frac, rate, eta, p.certified, p.failed);
+    }
+  }
+
+ private:
+  bool tty_, quiet_;
+  double last_ = -1e9;
+};
+
+struct EnumArgs {
+  int n = 0;
+  std::string gamma, seeds, catalogue, shard = "1/1", finish = "fast";
+  int threads = 0;
+  bool quiet = false;
+};
+
+void print_catalogue_summary(const Catalogue& cat) {
+  std::fprintf(stderr, "%10s %8s %8s %9s %9s %9s\n", "gamma", "seeds", "failed", "distinct", "Chao1", "coverage");
+  std::map<double, long> fails;
+  for (const auto& f : cat.failures()) ++fails[f.gamma];
+  for (double g : cat.gammas()) {
+    std::vector<long> h;
+    for (const auto& p : cat.packings(g)) h.push_back(p.hits);
+    const Coverage c = coverage(h);
+    std::fprintf(stderr, "%10.6g %8ld %8ld %9ld %9.1f %9.4f\n", g, c.seeds + fails[g], fails[g], c.distinct, c.chao1,
+                 c.good_turing);
+  }
+}
+
+int cmd_enumerate(const EnumArgs& a) {
+  EnumerateParams p;
+  if (a.n < 2 || a.n % 2) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
+  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  p.N = a.n;
+  p.gammas = parse_gammas(a.gamma);
+  std::tie(p.seed_lo, p.seed_hi) = parse_seed_range(a.seeds);
+  const auto slash = a.shard.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    std::size_t u1 = 0, u2 = 0;
+    p.shard = std::stoi(a.shard.substr(0, slash), &u1);
+    p.shards = std::stoi(a.shard.substr(slash + 1), &u2);
+    if (u1 != slash || u2 != a.shard.size() - slash - 1) throw std::invalid_argument("junk");
+  } catch (const std::exception&) {
+    throw ExitError{2, "--shard must be k/K (e.g. 3/10), got '" + a.shard + "'"};
+  }
+  if (p.shards < 1 || p.shard < 1 || p.shard > p.shards)
+    throw ExitError{2, "--shard k/K needs 1 <= k <= K, got '" + a.shard + "'"};
+  p.threads = resolve_threads(a.threads) > 0 ? a.threads : default_threads();
+  if (a.finish == "fast") p.protocol.finish = Finish::Fast;
+  else if (a.finish == "bisection") p.protocol.finish = Finish::Bisection;
+  else throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
+  p.validate();
+  const fs::path cp(a.catalogue);
+  if (cp.has_parent_path() && !fs::is_directory(cp.parent_path()))
+    throw ExitError{4, "catalogue directory '" + cp.parent_path().string() + "' does not exist"};
+  Catalogue cat = Catalogue::open(a.catalogue, 2, p.N, true);
+  nlohmann::json gl = p.gammas;
+  const auto [lo, hi] = p.shard_range();
+  const long run = cat.begin_run({{"command", "enumerate"}, {"N", p.N}, {"gammas", gl}, {"seeds", {p.seed_lo, p.seed_hi}},
+                                  {"shard", a.shard}, {"shard_seeds", {lo, hi}}, {"threads", p.threads},
+                                  {"protocol", to_json(p.protocol)}, {"version", JAMFAM_VERSION}});
+  Progress prog(a.quiet);
+  const auto sum = enumerate(cat, p, [&](const EnumerateProgress& e) { prog(e); });
+  cat.end_run(run, {{"done", sum.progress.done}, {"skipped", sum.progress.skipped}, {"certified", sum.progress.certified},
+                    {"failed", sum.progress.failed}, {"elapsed_s", sum.progress.elapsed_s},
+                    {"insert_s", sum.insert_seconds}, {"batches", sum.batches}});
+  std::fprintf(stderr,
+               "enumerate: N = %d, %zu gamma values, shard %s seeds [%llu, %llu): %ld run (%ld already in the catalogue), "
+               "%ld certified, %ld failed in %.1f s wall (%.2f s in %ld insert transactions)\n",
+               p.N, p.gammas.size(), a.shard.c_str(), static_cast<unsigned long long>(lo),
+               static_cast<unsigned long long>(hi), sum.progress.done, sum.progress.skipped, sum.progress.certified,
+               sum.progress.failed, sum.progress.elapsed_s, sum.insert_seconds, sum.batches);
+  if (!a.quiet) print_catalogue_summary(cat);
+  return 0;
+}
+
+int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
+  if (inputs.empty()) throw ExitError{2, "merge: no input catalogues"};
+  std::vector<Catalogue> in;
+  for (const auto& f : inputs) {
+    if (!fs::exists(f)) throw ExitError{4, "merge: input catalogue '" + f + "' does not exist"};
+    in.push_back(Catalogue::open(f, 0, 0, false));
+  }
+  for (const auto& c : in)
+    if (c.N() != in.front().N() || c.dim() != in.front().dim())
+      throw ExitError{2, "merge: '" + c.path() + "' is for N = " + std::to_string(c.N()) + " but '" +
+                             in.front().path() + "' is for N = " + std::to_string(in.front().N())};
+  for (const auto& f : inputs)
+    if (fs::exists(out) && fs::equivalent(f, out)) throw ExitError{2, "merge: output '" + out + "' is also an input"};
+  Catalogue dst = Catalogue::open(out, in.front().dim(), in.front().N(), true);
+  for (const auto& c : in) dst.merge_from(c);
+  std::fprintf(stderr, "merge: %zu catalogues into '%s': %zu packings, %zu hits, %zu failures\n", in.size(), out.c_str(),
+               dst.packings().size(), dst.hits().size(), dst.failures().size());
+  return 0;
+}
+
+int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins) {
+  if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  if (outdir.empty()) outdir = (fs::path("results") / "stats" / fs::path(catalogue).stem()).string();
+  StatsOptions opt;
+  opt.phi_bins = phi_bins;
+  const auto s = write_stats(cat, outdir, opt);
+  print_catalogue_summary(cat);
+  const auto& gi = s["gamma_independence"];
+  std::fprintf(stderr, "gamma independence of the density of distinct packings: chi2 = %.3f, dof = %d, p = %.3g (%d phi bins)\n",
+               gi["chi2"].get<double>(), gi["dof"].get<int>(), gi["p"].get<double>(), gi["phi_bins"].get<int>());
+  const auto& m = s["mirror"];
+  std::fprintf(stderr, "mirror check: %zu gamma pairs, %ld packings without a mirror partner, max |dphi_J| = %.2e\n",
+               m["pairs"].size(), m["unmatched"].get<long>(), m["max_abs_dphi"].get<double>());
+  std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
+  std::fprintf(stderr, "stats: CSV tables and summary.json in %s (figures: scripts/plot_stats.py %s)\n", outdir.c_str(),
+               outdir.c_str());
+  return 0;
+}
+
+int cmd_export(const std::string& catalogue, const std::string& format, const std::string& gamma_s,
+               const std::string& key, const std::string& outpath) {
+  if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  if (format != "jsonl" && format != "csv" && format != "xyz")
+    throw ExitError{2, "--format must be jsonl, csv or xyz, got '" + format + "'"};
+  const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  std::optional<double> gamma;
+  if (!gamma_s.empty()) {
+    const auto g = parse_gammas(gamma_s);
+    if (g.size() != 1) throw ExitError{2, "--gamma for export takes one value"};
+    gamma = g.front();
+  }
+  const auto rows = cat.packings(gamma, key);
+  Output out(outpath);
+  if (format == "csv")
+    out.line("gamma,packing_id,key_digest,phi,hits,first_seed,tau_over_p,sxy_over_p,flagged,network_key");
+  for (const auto& p : rows) {
+    if (format == "jsonl") {
+      out.line(p.record);
+    } else if (format == "csv") {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "%.17g,%ld,%s,%.17g,%ld,%llu,%.17g,%.17g,%d,", p.gamma, p.id,
+                    key_digest(p.network_key).c_str(), p.phi, p.hits, static_cast<unsigned long long>(p.first_seed),
+                    p.tau_over_p, p.sxy_over_p, p.flagged ? 1 : 0);
+      out.line(buf + p.network_key);
+    } else {
+      std::string frame = extxyz_frame(nlohmann::json::parse(p.record));
+      frame.pop_back();  // Output::line adds the newline
+      out.line(frame);
+    }
+  }
+  out.commit();
+  std::fprintf(stderr, "export: %zu packings as %s\n", rows.size(), format.c_str());
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -368,6 +610,38 @@ int main(int argc, char** argv) {
   rel->add_option("-o,--output", relax_out, "output file (default stdout)");
   rel->add_option("--threads", relax_threads, "worker threads (default: all cores)");
 
+  EnumArgs ea;
+  auto* en = app.add_subcommand("enumerate", "protocol 1 from every seed at every gamma into an SQLite catalogue (resumable)");
+  en->add_option("--n", ea.n, "number of disks N (even)")->required();
+  en->add_option("--gamma", ea.gamma, "gamma values: a list 0.1,0.2 and/or grids start:stop:step (stop inclusive)")->required();
+  en->add_option("--seeds", ea.seeds, "seed range A:B (seeds A ... B-1)")->required();
+  en->add_option("-c,--catalogue", ea.catalogue, "catalogue file (created if missing; re-running resumes)")->required();
+  en->add_option("--shard", ea.shard, "run block k of K of the seed range (cluster arrays), e.g. 3/10")->capture_default_str();
+  en->add_option("--threads", ea.threads, "worker threads (default: all cores); results do not depend on it");
+  en->add_option("--finish", ea.finish, "onset finish: fast or bisection")->capture_default_str();
+  en->add_flag("-q,--quiet", ea.quiet, "no progress bar and no summary table");
+
+  std::vector<std::string> merge_in;
+  std::string merge_out;
+  auto* mg = app.add_subcommand("merge", "combine catalogues (shards) exactly: the same as one run over all their seeds");
+  mg->add_option("INPUTS", merge_in, "catalogue files")->required();
+  mg->add_option("-o,--output", merge_out, "output catalogue (created if missing)")->required();
+
+  std::string stats_cat, stats_out;
+  int stats_bins = 0;
+  auto* st = app.add_subcommand("stats", "enumeration statistics as CSV tables (saturation, completeness, basins, P(phi), density, gamma independence, mirror check)");
+  st->add_option("CATALOGUE", stats_cat, "catalogue file")->required();
+  st->add_option("--out", stats_out, "output directory (default results/stats/<catalogue name>)");
+  st->add_option("--phi-bins", stats_bins, "number of phi_J bins (default: about 5 packings per bin and gamma)");
+
+  std::string ex_cat, ex_fmt = "jsonl", ex_gamma, ex_key, ex_out;
+  auto* ex = app.add_subcommand("export", "write catalogued packings as JSON Lines, CSV or extended XYZ (OVITO)");
+  ex->add_option("CATALOGUE", ex_cat, "catalogue file")->required();
+  ex->add_option("--format", ex_fmt, "jsonl | csv | xyz")->capture_default_str();
+  ex->add_option("--gamma", ex_gamma, "only this gamma");
+  ex->add_option("--key", ex_key, "only this network key");
+  ex->add_option("-o,--output", ex_out, "output file (default stdout)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -378,6 +652,10 @@ int main(int argc, char** argv) {
     if (*jam) return cmd_jam(ja);
     if (*check) return cmd_check(check_file, check_threads);
     if (*rel) return cmd_relax(relax_file, relax_out, relax_threads);
+    if (*en) return cmd_enumerate(ea);
+    if (*mg) return cmd_merge(merge_in, merge_out);
+    if (*st) return cmd_stats(stats_cat, stats_out, stats_bins);
+    if (*ex) return cmd_export(ex_cat, ex_fmt, ex_gamma, ex_key, ex_out);
   } catch (const ExitError& e) {
     std::cerr << "jamfam: error: " << e.message << '\n';
     return e.code;

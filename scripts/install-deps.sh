@@ -14,6 +14,8 @@ pkgs=(
   libcli11-dev           # command line of the jamfam executable
   nlohmann-json3-dev     # JSON Lines packing format
   libfmt-dev             # formatting
+  python3-matplotlib     # figures from the CSV tables (scripts/plot_stats.py)
+  sqlite3                # the sqlite3 shell, to inspect catalogues
 )
 missing=()
 for p in "${pkgs[@]}"; do

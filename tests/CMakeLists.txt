@@ -8,8 +8,11 @@ add_executable(jamfam_tests
   test_key.cpp
   test_protocol.cpp
   test_io.cpp
+  test_catalogue.cpp
+  test_stats.cpp
 )
-target_link_libraries(jamfam_tests PRIVATE jamfam_core Catch2::Catch2)
+target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate SQLite::SQLite3 Catch2::Catch2)
 target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)
 catch_discover_tests(jamfam_tests)
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:jamfam>)
+add_test(NAME cli_enumerate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_enumerate_test.sh $<TARGET_FILE:jamfam>)

@@ -1,0 +1,172 @@
+#include "catalogue_stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "jamfam/errors.hpp"
+#include "jamfam/network.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
+#include "jamfam/stats.hpp"
+
+namespace jamfam {
+
+namespace {
+std::ofstream open_csv(const std::filesystem::path& p, const std::string& header) {
+  std::ofstream f(p);
+  if (!f) throw IoError("cannot write '" + p.string() + "'");
+  f.precision(17);
+  f << header << '\n';
+  return f;
+}
+// gamma and gamma' are mirror partners when gamma + gamma' is an integer.
+bool mirror_partners(double a, double b) {
+  const double s = a + b;
+  return std::abs(s - std::round(s)) < 1e-9;
+}
+}  // namespace
+
+std::string mirrored_key(const std::string& record_json, double gamma_partner) {
+  Configuration<2> c = configuration_from_json<2>(nlohmann::json::parse(record_json));
+  if (!mirror_partners(c.gamma, gamma_partner))
+    throw InvalidArgument("mirrored_key: gamma' must equal -gamma modulo 1");
+  for (auto& x : c.x) x[0] = -x[0];
+  c.gamma = gamma_partner;  // -gamma and gamma_partner are the same lattice
+  const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+  if (!on.cert.certified) return "";
+  return network_key(on.net, on.cfg.shat, on.cfg.gamma);
+}
+
+nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const StatsOptions& opt) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  const fs::path d(dir);
+  const auto gammas = cat.gammas();
+  const auto packings = cat.packings();
+  const auto hits = cat.hits();
+  const auto failures = cat.failures();
+  std::map<double, std::vector<const PackingRow*>> by_gamma;
+  for (const auto& p : packings) by_gamma[p.gamma].push_back(&p);
+
+  nlohmann::json summary;
+  summary["N"] = cat.N();
+  summary["catalogue"] = cat.path();
+
+  // Per gamma: saturation, coverage.
+  auto sat = open_csv(d / "saturation.csv", "gamma,seeds_tried,distinct");
+  auto comp = open_csv(d / "completeness.csv",
+                       "gamma,seeds,certified,failed,distinct,f1,f2,chao1,good_turing_coverage");
+  auto hitf = open_csv(d / "hits.csv", "gamma,packing_id,key_digest,phi,hits,first_seed,sxy_over_p,tau_over_p,flagged");
+  auto pts = open_csv(d / "points.csv", "gamma,phi,hits,sxy_over_p,tau_over_p");
+  nlohmann::json per_gamma = nlohmann::json::array();
+  double phi_lo = 1.0, phi_hi = 0.0;
+  for (const auto& p : packings) phi_lo = std::min(phi_lo, p.phi), phi_hi = std::max(phi_hi, p.phi);
+  for (double g : gammas) {
+    std::map<std::uint64_t, long> seed_to_packing;
+    for (const auto& h : hits)
+      if (h.gamma == g) seed_to_packing[h.seed] = h.packing_id;
+    long nfail = 0;
+    for (const auto& f : failures)
+      if (f.gamma == g) seed_to_packing[f.seed] = -1, ++nfail;
+    std::vector<long> order;
+    for (const auto& [s, pid] : seed_to_packing) order.push_back(pid);
+    const auto curve = saturation_curve(order);
+    // Thin the curve to <= ~400 points per gamma, keeping both ends.
+    const std::size_t stride = std::max<std::size_t>(1, curve.size() / 400);
+    for (std::size_t k = 0; k < curve.size(); ++k)
+      if (k % stride == 0 || k + 1 == curve.size()) sat << g << ',' << k + 1 << ',' << curve[k] << '\n';
+    std::vector<long> counts;
+    for (const auto* p : by_gamma[g]) {
+      counts.push_back(p->hits);
+      hitf << g << ',' << p->id << ',' << key_digest(p->network_key) << ',' << p->phi << ',' << p->hits << ','
+           << p->first_seed << ',' << p->sxy_over_p << ',' << p->tau_over_p << ',' << (p->flagged ? 1 : 0) << '\n';
+      pts << g << ',' << p->phi << ',' << p->hits << ',' << p->sxy_over_p << ',' << p->tau_over_p << '\n';
+    }
+    const Coverage cv = coverage(counts);
+    comp << g << ',' << seed_to_packing.size() << ',' << cv.seeds << ',' << nfail << ',' << cv.distinct << ','
+         << cv.f1 << ',' << cv.f2 << ',' << cv.chao1 << ',' << cv.good_turing << '\n';
+    per_gamma.push_back({{"gamma", g}, {"seeds", seed_to_packing.size()}, {"failed", nfail},
+                         {"distinct", cv.distinct}, {"chao1", cv.chao1}, {"coverage", cv.good_turing}});
+  }
+  summary["per_gamma"] = per_gamma;
+
+  // P(phi_J) (hit-weighted) and the density of distinct packings per (phi, gamma) bin.
+  long total_distinct = static_cast<long>(packings.size());
+  const int G = std::max<int>(1, static_cast<int>(gammas.size()));
+  int nb = opt.phi_bins > 0 ? opt.phi_bins
+                            : std::clamp(static_cast<int>(total_distinct / (5L * G)), 2, 40);
+  if (!(phi_hi > phi_lo)) phi_lo -= 1e-3, phi_hi += 1e-3;
+  const double lo = phi_lo, hi = phi_hi + 1e-12 * (phi_hi - phi_lo + 1.0);
+  auto ph = open_csv(d / "phi_hist.csv", "gamma,phi_lo,phi_hi,seeds,distinct");
+  std::vector<std::vector<double>> table;
+  for (double g : gammas) {
+    std::vector<double> phis_hits, phis_distinct;
+    for (const auto* p : by_gamma[g]) {
+      phis_distinct.push_back(p->phi);
+      for (long k = 0; k < p->hits; ++k) phis_hits.push_back(p->phi);
+    }
+    const auto hh = histogram(phis_hits, lo, hi, nb), hd = histogram(phis_distinct, lo, hi, nb);
+    for (int b = 0; b < nb; ++b)
+      ph << g << ',' << lo + (hi - lo) * b / nb << ',' << lo + (hi - lo) * (b + 1) / nb << ',' << hh[b] << ','
+         << hd[b] << '\n';
+    table.emplace_back(hd.begin(), hd.end());
+  }
+  // Is the density of distinct packings over phi the same at every gamma?
+  auto gi = open_csv(d / "gamma_independence.csv", "test,gamma,statistic,dof,p_value,note");
+  const Chi2 chi = chi2_homogeneity(table);
+  gi << "chi2_homogeneity,all," << chi.stat << ',' << chi.dof << ',' << chi.p
+     << ",distinct packings per phi bin across gamma values (" << nb << " bins)\n";
+  nlohmann::json ks_rows = nlohmann::json::array();
+  for (double g : gammas) {
+    std::vector<double> a, rest;
+    for (const auto& p : packings) (p.gamma == g ? a : rest).push_back(p.phi);
+    const KS ks = ks_two_sample(a, rest);
+    gi << "ks_vs_rest," << g << ',' << ks.d << ",," << ks.p << ",phi_J of distinct packings at gamma vs all other gammas\n";
+    ks_rows.push_back({{"gamma", g}, {"D", ks.d}, {"p", ks.p}});
+  }
+  summary["gamma_independence"] = {{"chi2", chi.stat}, {"dof", chi.dof}, {"p", chi.p}, {"phi_bins", nb},
+                                    {"ks_vs_rest", ks_rows}};
+
+  // Mirror check: packings at gamma and at its partner -gamma (mod 1) must correspond.
+  auto mir = open_csv(d / "mirror.csv", "gamma,gamma_partner,distinct,distinct_partner,matched,only_here,max_abs_dphi");
+  auto mun = open_csv(d / "mirror_unmatched.csv", "gamma,gamma_partner,packing_id,phi,hits");
+  nlohmann::json mrows = nlohmann::json::array();
+  double worst = 0.0;
+  long unmatched = 0;
+  for (double g : gammas) {
+    const auto partner = std::find_if(gammas.begin(), gammas.end(), [&](double h) { return mirror_partners(g, h); });
+    if (partner == gammas.end()) continue;
+    std::map<std::string, std::vector<double>> there;  // key -> phis at the partner
+    for (const auto* p : by_gamma[*partner]) there[p->network_key].push_back(p->phi);
+    long matched = 0, only = 0;
+    double maxd = 0.0;
+    for (const auto* p : by_gamma[g]) {
+      const std::string mk = mirrored_key(p->record, *partner);
+      bool ok = false;
+      auto it = there.find(mk);
+      if (it != there.end())
+        for (double phi2 : it->second)
+          if (std::abs(phi2 - p->phi) <= opt.mirror_tol) ok = true, maxd = std::max(maxd, std::abs(phi2 - p->phi));
+      if (ok) {
+        ++matched;
+      } else {
+        ++only;
+        mun << g << ',' << *partner << ',' << p->id << ',' << p->phi << ',' << p->hits << '\n';
+      }
+    }
+    mir << g << ',' << *partner << ',' << by_gamma[g].size() << ',' << by_gamma[*partner].size() << ',' << matched
+        << ',' << only << ',' << maxd << '\n';
+    worst = std::max(worst, maxd);
+    unmatched += only;
+    mrows.push_back({{"gamma", g}, {"partner", *partner}, {"matched", matched}, {"only_here", only},
+                     {"max_abs_dphi", maxd}});
+  }
+  summary["mirror"] = {{"pairs", mrows}, {"max_abs_dphi", worst}, {"unmatched", unmatched}};
+  return summary;
+}
+
+}  // namespace jamfam

@@ -1,0 +1,162 @@
+#include "enumerate.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "jamfam/errors.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
+
+namespace jamfam {
+
+void EnumerateParams::validate() const {
+  if (N < 2 || N % 2) throw InvalidArgument("enumerate: N must be even and >= 2, got " + std::to_string(N));
+  if (gammas.empty()) throw InvalidArgument("enumerate: no gamma values");
+  for (double g : gammas)
+    if (!std::isfinite(g) || std::abs(g) > kMaxAbsGamma)
+      throw InvalidArgument("enumerate: gamma must be finite with |gamma| <= 1e3");
+  if (seed_hi <= seed_lo) throw InvalidArgument("enumerate: empty seed range");
+  if (shards < 1 || shard < 1 || shard > shards)
+    throw InvalidArgument("enumerate: shard must be k/K with 1 <= k <= K, got " + std::to_string(shard) + "/" +
+                          std::to_string(shards));
+  if (threads < 1) throw InvalidArgument("enumerate: threads must be >= 1");
+  if (batch < 1) throw InvalidArgument("enumerate: batch must be >= 1");
+  protocol.validate();
+}
+
+std::pair<std::uint64_t, std::uint64_t> EnumerateParams::shard_range() const {
+  const std::uint64_t n = seed_hi - seed_lo;
+  const auto k = static_cast<std::uint64_t>(shard - 1), K = static_cast<std::uint64_t>(shards);
+  return {seed_lo + n / K * k + std::min(k, n % K), seed_lo + n / K * (k + 1) + std::min(k + 1, n % K)};
+}
+
+SeedResult run_seed(int N, double gamma, std::uint64_t seed, const Protocol1Params& p,
+                    const nlohmann::json& params_json) {
+  SeedResult r;
+  r.gamma = gamma;
+  r.seed = seed;
+  auto res = protocol1<2>(N, gamma, seed, p);
+  r.certified = res.certified;
+  if (!res.certified) {
+    r.failure = res.failure;
+    return r;
+  }
+  Provenance prov{seed, "protocol1", p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton",
+                  params_json, JAMFAM_VERSION};
+  Packing<2> pk;
+  try {
+    pk = make_packing(res.onset, prov);
+  } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
+    r.certified = false;
+    r.failure = e.what();
+    return r;
+  }
+  r.network_key = pk.network_key;
+  r.phi = pk.phi;
+  r.tau_over_p = pk.tau_over_p;
+  r.sxy_over_p = pk.stress(0, 1) / pk.pressure;
+  r.record = to_json(pk);
+  return r;
+}
+
+EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
+                           const std::function<void(const EnumerateProgress&)>& report) {
+  p.validate();
+  if (cat.N() != p.N || cat.dim() != 2)
+    throw FormatError("catalogue '" + cat.path() + "' is for N = " + std::to_string(cat.N()) + ", not N = " +
+                      std::to_string(p.N));
+  const auto [lo, hi] = p.shard_range();
+  struct Item {
+    double gamma;
+    std::uint64_t seed;
+  };
+  std::vector<Item> work;
+  EnumerateSummary sum;
+  for (double g : p.gammas) {
+    const auto done_v = cat.done_seeds(g);
+    const std::set<std::uint64_t> done(done_v.begin(), done_v.end());
+    for (std::uint64_t s = lo; s < hi; ++s) {
+      if (done.count(s)) ++sum.progress.skipped;
+      else work.push_back({g, s});
+    }
+  }
+  sum.progress.total = static_cast<long>(work.size());
+  const nlohmann::json params_json = to_json(p.protocol);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+
+  std::mutex mu;
+  std::condition_variable cv;
+  std::deque<SeedResult> ready;
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> running{0};
+  std::exception_ptr error;
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t k = next++;
+      if (k >= work.size()) break;
+      SeedResult r;
+      try {
+        r = run_seed(p.N, work[k].gamma, work[k].seed, p.protocol, params_json);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!error) error = std::current_exception();
+        next = work.size();
+        break;
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      ready.push_back(std::move(r));
+      cv.notify_one();
+    }
+    std::lock_guard<std::mutex> lock(mu);
+    --running;
+    cv.notify_one();
+  };
+  const int nt = static_cast<int>(std::min<std::size_t>(p.threads, std::max<std::size_t>(work.size(), 1)));
+  running = nt;
+  std::vector<std::thread> pool;
+  for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+
+  auto last_flush = std::chrono::steady_clock::now();
+  for (;;) {
+    std::vector<SeedResult> batch;
+    bool finished = false;
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      cv.wait_for(lock, std::chrono::milliseconds(200), [&] {
+        return static_cast<int>(ready.size()) >= p.batch || running == 0;
+      });
+      const bool due = std::chrono::steady_clock::now() - last_flush > std::chrono::seconds(1);
+      if (static_cast<int>(ready.size()) >= p.batch || running == 0 || (due && !ready.empty())) {
+        batch.assign(std::make_move_iterator(ready.begin()), std::make_move_iterator(ready.end()));
+        ready.clear();
+      }
+      finished = running == 0 && ready.empty();
+    }
+    if (!batch.empty()) {
+      const auto ti = std::chrono::steady_clock::now();
+      cat.insert(batch);
+      sum.insert_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ti).count();
+      ++sum.batches;
+      last_flush = std::chrono::steady_clock::now();
+      for (const auto& r : batch) (r.certified ? sum.progress.certified : sum.progress.failed)++;
+      sum.progress.done += static_cast<long>(batch.size());
+      sum.progress.elapsed_s = elapsed();
+      report(sum.progress);
+    }
+    if (finished) break;
+  }
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  sum.progress.elapsed_s = elapsed();
+  if (sum.batches == 0) report(sum.progress);  // nothing to do: still say so once
+  return sum;
+}
+
+}  // namespace jamfam

@@ -1,0 +1,138 @@
+#include "jamfam/stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "jamfam/errors.hpp"
+
+namespace jamfam {
+
+Coverage coverage(const std::vector<long>& hits) {
+  Coverage c;
+  for (long h : hits) {
+    if (h <= 0) continue;
+    c.seeds += h;
+    ++c.distinct;
+    c.f1 += h == 1;
+    c.f2 += h == 2;
+  }
+  const double f1 = static_cast<double>(c.f1), f2 = static_cast<double>(c.f2);
+  c.chao1 = static_cast<double>(c.distinct) + f1 * (f1 - 1.0) / (2.0 * (f2 + 1.0));
+  c.good_turing = c.seeds > 0 ? 1.0 - f1 / static_cast<double>(c.seeds) : 0.0;
+  return c;
+}
+
+std::vector<long> saturation_curve(const std::vector<long>& packing_of_seed) {
+  std::vector<long> out;
+  out.reserve(packing_of_seed.size());
+  std::set<long> seen;
+  for (long p : packing_of_seed) {
+    if (p >= 0) seen.insert(p);
+    out.push_back(static_cast<long>(seen.size()));
+  }
+  return out;
+}
+
+double gamma_q(double a, double x) {
+  if (!(a > 0) || !(x >= 0)) throw InvalidArgument("gamma_q: need a > 0 and x >= 0");
+  if (x == 0) return 1.0;
+  const double lg = std::lgamma(a);
+  if (x < a + 1.0) {  // series for P(a, x)
+    double sum = 1.0 / a, term = sum;
+    for (int n = 1; n < 10000; ++n) {
+      term *= x / (a + n);
+      sum += term;
+      if (std::abs(term) < std::abs(sum) * 1e-16) break;
+    }
+    return 1.0 - sum * std::exp(-x + a * std::log(x) - lg);
+  }
+  // Continued fraction for Q(a, x) (modified Lentz).
+  const double tiny = 1e-300;
+  double b = x + 1.0 - a, c = 1.0 / tiny, d = 1.0 / b, h = d;
+  for (int i = 1; i < 10000; ++i) {
+    const double an = -i * (i - a);
+    b += 2.0;
+    d = an * d + b;
+    if (std::abs(d) < tiny) d = tiny;
+    c = b + an / c;
+    if (std::abs(c) < tiny) c = tiny;
+    d = 1.0 / d;
+    const double del = d * c;
+    h *= del;
+    if (std::abs(del - 1.0) < 1e-16) break;
+  }
+  return std::exp(-x + a * std::log(x) - lg) * h;
+}
+
+Chi2 chi2_homogeneity(const std::vector<std::vector<double>>& table) {
+  Chi2 r;
+  if (table.size() < 2) return r;
+  const std::size_t C = table.front().size();
+  for (const auto& row : table)
+    if (row.size() != C) throw InvalidArgument("chi2_homogeneity: rows of different length");
+  std::vector<double> col(C, 0.0), rowsum;
+  double total = 0.0;
+  for (const auto& row : table) {
+    double s = 0.0;
+    for (std::size_t c = 0; c < C; ++c) col[c] += row[c], s += row[c];
+    rowsum.push_back(s);
+    total += s;
+  }
+  int cols = 0, rows = 0;
+  for (double v : col) cols += v > 0;
+  for (double v : rowsum) rows += v > 0;
+  if (cols < 2 || rows < 2 || total <= 0) return r;
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    if (rowsum[i] <= 0) continue;
+    for (std::size_t c = 0; c < C; ++c) {
+      if (col[c] <= 0) continue;
+      const double e = rowsum[i] * col[c] / total;
+      r.stat += (table[i][c] - e) * (table[i][c] - e) / e;
+    }
+  }
+  r.dof = (rows - 1) * (cols - 1);
+  r.p = gamma_q(0.5 * r.dof, 0.5 * r.stat);
+  return r;
+}
+
+KS ks_two_sample(std::vector<double> a, std::vector<double> b) {
+  KS r;
+  if (a.empty() || b.empty()) return r;
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  const double na = static_cast<double>(a.size()), nb = static_cast<double>(b.size());
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    const double x = std::min(a[i], b[j]);
+    while (i < a.size() && a[i] <= x) ++i;
+    while (j < b.size() && b[j] <= x) ++j;
+    r.d = std::max(r.d, std::abs(i / na - j / nb));
+  }
+  const double ne = na * nb / (na + nb), se = std::sqrt(ne);
+  const double lam = (se + 0.12 + 0.11 / se) * r.d;
+  // Q_KS(lambda) = 2 sum_{k>=1} (-1)^{k-1} exp(-2 k^2 lambda^2)
+  if (lam < 1e-3) return r.p = 1.0, r;
+  double sum = 0.0, sign = 1.0;
+  for (int k = 1; k <= 200; ++k) {
+    const double t = sign * std::exp(-2.0 * k * k * lam * lam);
+    sum += t;
+    if (std::abs(t) < 1e-16) break;
+    sign = -sign;
+  }
+  r.p = std::clamp(2.0 * sum, 0.0, 1.0);
+  return r;
+}
+
+std::vector<long> histogram(const std::vector<double>& v, double lo, double hi, int nbins) {
+  if (!(hi > lo) || nbins < 1) throw InvalidArgument("histogram: need hi > lo and nbins >= 1");
+  std::vector<long> h(nbins, 0);
+  for (double x : v) {
+    if (!(x >= lo && x < hi)) continue;
+    const int b = std::min(nbins - 1, static_cast<int>((x - lo) / (hi - lo) * nbins));
+    ++h[b];
+  }
+  return h;
+}
+
+}  // namespace jamfam

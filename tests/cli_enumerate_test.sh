@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# End-to-end: enumerate killed with SIGKILL mid-run and resumed ends with exactly the
+# catalogue of an uninterrupted run; shards merged equal one run; bad catalogues refused
+# without modification; stats and export run.
+set -u
+J="$1"
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail=0
+say() { echo "FAIL: $*"; fail=1; }
+dump() {  # the catalogue's content, independent of row ids and run history
+  sqlite3 "$1" "SELECT 'P', printf('%.17g', gamma), network_key, printf('%.17g', phi), first_seed, flagged, record FROM packings ORDER BY 2, 3, 4;
+                SELECT 'H', printf('%.17g', h.gamma), h.seed, p.network_key, printf('%.17g', p.phi) FROM hits h JOIN packings p USING(packing_id) ORDER BY 2, 3;
+                SELECT 'F', printf('%.17g', gamma), seed, reason FROM failures ORDER BY 2, 3;"
+}
+ARGS=(--n 16 --gamma 0.1,0.3 --seeds 0:400 --threads 2 -q)
+
+"$J" enumerate "${ARGS[@]}" -c "$T/full.sqlite" || say "uninterrupted enumerate"
+# Kill -9 at several moments, then resume with the same command.
+"$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" & pid=$!
+sleep 1.5; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+n_partial=$(sqlite3 "$T/killed.sqlite" "SELECT (SELECT COUNT(*) FROM hits) + (SELECT COUNT(*) FROM failures)" 2>/dev/null || echo 0)
+"$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" & pid=$!
+sleep 0.7; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+"$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" || say "resumed enumerate"
+[ "$(dump "$T/full.sqlite")" == "$(dump "$T/killed.sqlite")" ] || say "killed + resumed catalogue differs from an uninterrupted run"
+[ "$n_partial" -gt 0 ] && [ "$n_partial" -lt 800 ] || echo "note: the first kill left $n_partial results (wanted a mid-run kill)"
+interrupted=$(sqlite3 "$T/killed.sqlite" "SELECT COUNT(*) FROM runs WHERE ended IS NULL")
+[ "$interrupted" -ge 1 ] || say "interrupted runs should stay recorded with ended = NULL"
+
+# Shards via the CLI, merged.
+for k in 1 2 3; do "$J" enumerate "${ARGS[@]}" --shard $k/3 -c "$T/s$k.sqlite" || say "shard $k"; done
+"$J" merge "$T/s1.sqlite" "$T/s2.sqlite" "$T/s3.sqlite" -o "$T/merged.sqlite" 2>/dev/null || say "merge"
+[ "$(dump "$T/full.sqlite")" == "$(dump "$T/merged.sqlite")" ] || say "merged shards differ from one run"
+
+# Refusals leave files untouched.
+cp "$T/full.sqlite" "$T/other.sqlite"
+before=$(sha256sum "$T/other.sqlite")
+out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 0:2 -q -c "$T/other.sqlite" 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q "N = 16" <<<"$out" || say "other N: rc=$rc $out"
+[ "$before" == "$(sha256sum "$T/other.sqlite")" ] || say "catalogue modified by a refused run"
+echo "not a database" > "$T/text.sqlite"
+out=$("$J" stats "$T/text.sqlite" --out "$T/st" 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -qi "not a jamfam catalogue" <<<"$out" || say "non-SQLite file: rc=$rc $out"
+[ "$(cat "$T/text.sqlite")" == "not a database" ] || say "non-SQLite file was modified"
+sqlite3 "$T/other.sqlite" "UPDATE meta SET value='7' WHERE key='schema_version'"
+out=$("$J" enumerate "${ARGS[@]}" -c "$T/other.sqlite" 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q "newer" <<<"$out" || say "newer schema: rc=$rc $out"
+out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 5:2 -q -c "$T/x.sqlite" 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q "seeds" <<<"$out" || say "bad seed range: rc=$rc $out"
+out=$("$J" enumerate --n 6 --gamma 0:1:0 --seeds 0:2 -q -c "$T/x.sqlite" 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q "step" <<<"$out" || say "bad grid: rc=$rc $out"
+out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 0:2 --shard 4/3 -q -c "$T/x.sqlite" 2>&1); rc=$?
+[ $rc -ne 0 ] && grep -q "shard" <<<"$out" || say "bad shard: rc=$rc $out"
+
+# Stats and exports.
+"$J" stats "$T/full.sqlite" --out "$T/stats" 2>/dev/null || say "stats"
+for f in saturation completeness hits phi_hist points gamma_independence mirror; do
+  [ -s "$T/stats/$f.csv" ] || say "stats: $f.csv missing"
+done
+"$J" export "$T/full.sqlite" --format jsonl --gamma 0.1 -o "$T/e.jsonl" 2>/dev/null || say "export jsonl"
+"$J" check "$T/e.jsonl" >/dev/null || say "exported records do not pass check"
+"$J" export "$T/full.sqlite" --format csv -o "$T/e.csv" 2>/dev/null || say "export csv"
+[ "$(($(wc -l < "$T/e.csv") - 1))" -eq "$(sqlite3 "$T/full.sqlite" 'SELECT COUNT(*) FROM packings')" ] || say "csv row count"
+"$J" export "$T/full.sqlite" --format xyz --gamma 0.3 -o "$T/e.xyz" 2>/dev/null || say "export xyz"
+head -2 "$T/e.xyz" | tail -1 | grep -Eq 'Lattice="1 0 0 0\.(3 |2999)' || say "xyz lattice line"
+[ $fail -eq 0 ] && echo "cli_enumerate_test: all passed"
+exit $fail

@@ -1,0 +1,62 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "jamfam/stats.hpp"
+
+using namespace jamfam;
+
+TEST_CASE("Chao1 and Good-Turing coverage on hand-made hit counts", "[stats]") {
+  // 6 packings, hits 1,1,1,2,2,5: n = 12, f1 = 3, f2 = 2.
+  const Coverage c = coverage({1, 1, 1, 2, 2, 5});
+  REQUIRE(c.seeds == 12);
+  REQUIRE(c.distinct == 6);
+  REQUIRE(c.f1 == 3);
+  REQUIRE(c.f2 == 2);
+  REQUIRE(c.chao1 == Approx(6.0 + 3.0 * 2.0 / (2.0 * 3.0)));  // = 7
+  REQUIRE(c.good_turing == Approx(0.75));
+  // Saturated (no singletons): Chao1 = S_obs, coverage 1.
+  const Coverage s = coverage({4, 7, 3});
+  REQUIRE(s.chao1 == 3.0);
+  REQUIRE(s.good_turing == 1.0);
+}
+
+TEST_CASE("saturation curve counts distinct packings, failures count as tried", "[stats]") {
+  REQUIRE(saturation_curve({0, 1, 0, -1, 2}) == std::vector<long>{1, 2, 2, 2, 3});
+}
+
+TEST_CASE("incomplete gamma Q against closed forms", "[stats]") {
+  for (double x : {0.01, 0.5, 1.0, 3.0, 10.0, 40.0}) {
+    REQUIRE(gamma_q(1.0, x) == Approx(std::exp(-x)).epsilon(1e-12));
+    REQUIRE(gamma_q(0.5, x) == Approx(std::erfc(std::sqrt(x))).epsilon(1e-10));
+    REQUIRE(gamma_q(2.0, x) == Approx((1 + x) * std::exp(-x)).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("chi-square homogeneity on a 2x2 table with a known answer", "[stats]") {
+  // Expected 15 in every cell: chi2 = 4 * 25/15 = 20/3, dof 1, p = erfc(sqrt(10/3)).
+  const Chi2 r = chi2_homogeneity({{10, 20}, {20, 10}});
+  REQUIRE(r.stat == Approx(20.0 / 3.0));
+  REQUIRE(r.dof == 1);
+  REQUIRE(r.p == Approx(std::erfc(std::sqrt(10.0 / 3.0))).epsilon(1e-10));
+  // Proportional rows: no evidence against homogeneity. Empty columns are dropped.
+  const Chi2 h = chi2_homogeneity({{10, 20, 0}, {20, 40, 0}});
+  REQUIRE(h.stat == Approx(0.0).margin(1e-12));
+  REQUIRE(h.dof == 1);
+  REQUIRE(h.p == Approx(1.0));
+}
+
+TEST_CASE("two-sample KS: identical and disjoint samples", "[stats]") {
+  std::vector<double> a{0.1, 0.2, 0.3, 0.4, 0.5};
+  const KS same = ks_two_sample(a, a);
+  REQUIRE(same.d == 0.0);
+  REQUIRE(same.p == 1.0);
+  std::vector<double> lo, hi;
+  for (int k = 0; k < 50; ++k) lo.push_back(k), hi.push_back(100 + k);
+  const KS apart = ks_two_sample(lo, hi);
+  REQUIRE(apart.d == 1.0);
+  REQUIRE(apart.p < 1e-10);
+}
+
+TEST_CASE("histogram bins values on [lo, hi)", "[stats]") {
+  REQUIRE(histogram({0.0, 0.1, 0.5, 0.99, 1.0, -0.1}, 0.0, 1.0, 2) == std::vector<long>{2, 2});
+}
