@@ -1,2 +1,4 @@
 add_executable(bench_jam bench_jam.cpp)
 target_link_libraries(bench_jam PRIVATE jamfam_core)
+add_executable(bench_catalogue bench_catalogue.cpp)
+target_link_libraries(bench_catalogue PRIVATE jamfam_enumerate)

@@ -75,10 +75,10 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
     std::vector<long> order;
     for (const auto& [s, pid] : seed_to_packing) order.push_back(pid);
     const auto curve = saturation_curve(order);
-    // Thin the curve to <= ~400 points per gamma, keeping both ends.
-    const std::size_t stride = std::max<std::size_t>(1, curve.size() / 400);
+    // The curve is a staircase: its steps and its end describe it exactly.
     for (std::size_t k = 0; k < curve.size(); ++k)
-      if (k % stride == 0 || k + 1 == curve.size()) sat << g << ',' << k + 1 << ',' << curve[k] << '\n';
+      if (k == 0 || k + 1 == curve.size() || curve[k] != curve[k - 1])
+        sat << g << ',' << k + 1 << ',' << curve[k] << '\n';
     std::vector<long> counts;
     for (const auto* p : by_gamma[g]) {
       counts.push_back(p->hits);
@@ -117,9 +117,13 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   }
   // Is the density of distinct packings over phi the same at every gamma?
   auto gi = open_csv(d / "gamma_independence.csv", "test,gamma,statistic,dof,p_value,note");
-  const Chi2 chi = chi2_homogeneity(table);
+  // Pool sparse phi bins so every expected count is >= 5 on average (chi-square validity).
+  const auto pooled = merge_sparse_columns(table, 5.0 * static_cast<double>(table.size()));
+  const int nb_used = pooled.empty() ? 0 : static_cast<int>(pooled.front().size());
+  const Chi2 chi = chi2_homogeneity(pooled);
   gi << "chi2_homogeneity,all," << chi.stat << ',' << chi.dof << ',' << chi.p
-     << ",distinct packings per phi bin across gamma values (" << nb << " bins)\n";
+     << ",distinct packings per phi bin across gamma values (" << nb << " bins pooled to " << nb_used
+     << " with >= 5 expected per cell on average)\n";
   nlohmann::json ks_rows = nlohmann::json::array();
   for (double g : gammas) {
     std::vector<double> a, rest;
@@ -128,7 +132,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
     gi << "ks_vs_rest," << g << ',' << ks.d << ",," << ks.p << ",phi_J of distinct packings at gamma vs all other gammas\n";
     ks_rows.push_back({{"gamma", g}, {"D", ks.d}, {"p", ks.p}});
   }
-  summary["gamma_independence"] = {{"chi2", chi.stat}, {"dof", chi.dof}, {"p", chi.p}, {"phi_bins", nb},
+  summary["gamma_independence"] = {{"chi2", chi.stat}, {"dof", chi.dof}, {"p", chi.p}, {"phi_bins", nb_used},
                                     {"ks_vs_rest", ks_rows}};
 
   // Mirror check: packings at gamma and at its partner -gamma (mod 1) must correspond.

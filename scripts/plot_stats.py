@@ -55,7 +55,7 @@ def main():
     fig, ax = plt.subplots(figsize=(6, 4))
     for g in gammas:
         xs, ys = zip(*sat[g]) if sat[g] else ([], [])
-        ax.plot(xs, ys, color=gcol[g], lw=1, label=f"$\\gamma$ = {g:g}" if len(gammas) <= 8 else None)
+        ax.step(xs, ys, where="post", color=gcol[g], lw=1, rasterized=len(xs) > 2000, label=f"$\\gamma$ = {g:g}" if len(gammas) <= 8 else None)
     ax.set_xscale("log")
     ax.set_xlabel("seeds tried")
     ax.set_ylabel("distinct isostatic packings")
@@ -90,7 +90,7 @@ def main():
         h = sorted(byg[g], reverse=True)
         n = sum(h)
         if n:
-            ax.plot(range(1, len(h) + 1), [x / n for x in h], ".-", color=gcol[g], lw=0.6, ms=3)
+            ax.plot(range(1, len(h) + 1), [x / n for x in h], ".-", color=gcol[g], lw=0.6, ms=3, rasterized=len(h) > 500)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("packing rank (most frequent first)")
@@ -125,12 +125,14 @@ def main():
     gidx = {g: i for i, g in enumerate(gammas)}
     for r in ph:
         grid[bidx[(float(r["phi_lo"]), float(r["phi_hi"]))]][gidx[float(r["gamma"])]] = int(r["distinct"])
+    # Cell edges halfway between the (possibly unevenly spaced) gamma values.
     if len(gammas) > 1:
-        dg = (gammas[-1] - gammas[0]) / (len(gammas) - 1)
-        ext = [gammas[0] - dg / 2, gammas[-1] + dg / 2, bins[0][0], bins[-1][1]]
+        mids = [0.5 * (a + b) for a, b in zip(gammas, gammas[1:])]
+        gedges = [gammas[0] - (mids[0] - gammas[0])] + mids + [gammas[-1] + (gammas[-1] - mids[-1])]
     else:
-        ext = [gammas[0] - 0.01, gammas[0] + 0.01, bins[0][0], bins[-1][1]]
-    im = ax.imshow(grid, origin="lower", aspect="auto", extent=ext, cmap="magma")
+        gedges = [gammas[0] - 0.01, gammas[0] + 0.01]
+    pedges = [b[0] for b in bins] + [bins[-1][1]]
+    im = ax.pcolormesh(gedges, pedges, grid, cmap="magma", shading="flat")
     fig.colorbar(im, ax=ax, label="distinct packings per bin")
     ax.set_xlabel("shear strain $\\gamma$")
     ax.set_ylabel("packing fraction $\\phi_J$")
@@ -143,9 +145,9 @@ def main():
     pos = [(float(r["gamma"]), float(r["phi"])) for r in pts if float(r["sxy_over_p"]) >= 0]
     neg = [(float(r["gamma"]), float(r["phi"])) for r in pts if float(r["sxy_over_p"]) < 0]
     if pos:
-        ax.scatter(*zip(*pos), s=10, marker="o", color="k", label="$d\\phi/d\\gamma > 0$ ($\\Sigma_{xy} > 0$)")
+        ax.scatter(*zip(*pos), s=10, marker="o", color="k", rasterized=len(pts) > 2000, label="$d\\phi/d\\gamma > 0$ ($\\Sigma_{xy} > 0$)")
     if neg:
-        ax.scatter(*zip(*neg), s=12, marker="v", facecolors="none", edgecolors="C3",
+        ax.scatter(*zip(*neg), s=12, marker="v", facecolors="none", edgecolors="C3", rasterized=len(pts) > 2000,
                    label="$d\\phi/d\\gamma < 0$ ($\\Sigma_{xy} < 0$)")
     ax.set_xlabel("shear strain $\\gamma$")
     ax.set_ylabel("jamming packing fraction $\\phi_J$")

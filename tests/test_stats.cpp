@@ -60,3 +60,9 @@ TEST_CASE("two-sample KS: identical and disjoint samples", "[stats]") {
 TEST_CASE("histogram bins values on [lo, hi)", "[stats]") {
   REQUIRE(histogram({0.0, 0.1, 0.5, 0.99, 1.0, -0.1}, 0.0, 1.0, 2) == std::vector<long>{2, 2});
 }
+
+TEST_CASE("sparse columns are pooled until each column total reaches the minimum", "[stats]") {
+  const auto m = merge_sparse_columns({{1, 1, 5, 0, 1}, {0, 2, 5, 1, 0}}, 4.0);
+  // columns: totals 1, 3, 10, 1, 1 -> [1+3=4], [10], [1+1=2 < 4, joins the last group]
+  REQUIRE(m == std::vector<std::vector<double>>{{2, 6}, {2, 6}});
+}

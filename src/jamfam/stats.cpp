@@ -96,6 +96,30 @@ Chi2 chi2_homogeneity(const std::vector<std::vector<double>>& table) {
   return r;
 }
 
+std::vector<std::vector<double>> merge_sparse_columns(const std::vector<std::vector<double>>& table,
+                                                      double min_total) {
+  if (table.empty()) return table;
+  const std::size_t R = table.size(), C = table.front().size();
+  std::vector<std::vector<double>> out(R);
+  std::vector<double> acc(R, 0.0);
+  double acc_total = 0.0;
+  for (std::size_t c = 0; c < C; ++c) {
+    for (std::size_t r = 0; r < R; ++r) acc[r] += table[r][c], acc_total += table[r][c];
+    if (acc_total >= min_total) {
+      for (std::size_t r = 0; r < R; ++r) out[r].push_back(acc[r]), acc[r] = 0.0;
+      acc_total = 0.0;
+    }
+  }
+  if (acc_total > 0) {
+    if (out.front().empty()) {
+      for (std::size_t r = 0; r < R; ++r) out[r].push_back(acc[r]);
+    } else {
+      for (std::size_t r = 0; r < R; ++r) out[r].back() += acc[r];
+    }
+  }
+  return out;
+}
+
 KS ks_two_sample(std::vector<double> a, std::vector<double> b) {
   KS r;
   if (a.empty() || b.empty()) return r;

@@ -32,6 +32,12 @@ struct Chi2 {
 };
 Chi2 chi2_homogeneity(const std::vector<std::vector<double>>& table);
 
+// Merge adjacent columns (left to right; a short remainder joins the last group) until
+// every column total is >= min_total, so that the chi-square approximation holds
+// (expected counts >= 5 per cell need min_total >= 5 x rows).
+std::vector<std::vector<double>> merge_sparse_columns(const std::vector<std::vector<double>>& table,
+                                                      double min_total);
+
 // Two-sample Kolmogorov-Smirnov: D = sup |F_a - F_b| and the asymptotic p-value
 // Q_KS((sqrt(ne) + 0.12 + 0.11 / sqrt(ne)) D), ne = na nb / (na + nb).
 struct KS {
