@@ -521,10 +521,11 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
   return 0;
 }
 
-int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins) {
+int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bool plot) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
   if (outdir.empty()) outdir = (fs::path("results") / "stats" / fs::path(catalogue).stem()).string();
+  if (outdir.find('\'') != std::string::npos) throw ExitError{2, "--out: a directory name with a quote is not supported"};
   StatsOptions opt;
   opt.phi_bins = phi_bins;
   const auto s = write_stats(cat, outdir, opt);
@@ -536,8 +537,23 @@ int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins) {
   std::fprintf(stderr, "mirror check: %zu gamma pairs, %ld packings without a mirror partner, max |dphi_J| = %.2e\n",
                m["pairs"].size(), m["unmatched"].get<long>(), m["max_abs_dphi"].get<double>());
   std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
-  std::fprintf(stderr, "stats: CSV tables and summary.json in %s (figures: scripts/plot_stats.py %s)\n", outdir.c_str(),
-               outdir.c_str());
+  std::fprintf(stderr, "stats: CSV tables and summary.json in %s\n", outdir.c_str());
+  if (!plot) return 0;
+  // Figures: scripts/plot_stats.py (matplotlib), found next to the build tree.
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  fs::path script;
+  for (fs::path d = exe.parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
+    if (fs::exists(d / "scripts" / "plot_stats.py")) {
+      script = d / "scripts" / "plot_stats.py";
+      break;
+    }
+  if (script.empty() || !fs::exists("/usr/bin/python3"))
+    throw ExitError{4, "stats: tables written, but no figures: scripts/plot_stats.py or /usr/bin/python3 not found "
+                       "(run scripts/install-deps.sh, or use --no-plot)"};
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir + "' --title 'N = " +
+                          std::to_string(cat.N()) + "'";
+  if (std::system(cmd.c_str()) != 0) throw ExitError{4, "stats: the plotting script failed: " + cmd};
   return 0;
 }
 
@@ -629,9 +645,11 @@ int main(int argc, char** argv) {
 
   std::string stats_cat, stats_out;
   int stats_bins = 0;
-  auto* st = app.add_subcommand("stats", "enumeration statistics as CSV tables (saturation, completeness, basins, P(phi), density, gamma independence, mirror check)");
+  bool stats_no_plot = false;
+  auto* st = app.add_subcommand("stats", "enumeration statistics: CSV tables and PNG/SVG figures (saturation, completeness, basins, P(phi), density, gamma independence, mirror check)");
   st->add_option("CATALOGUE", stats_cat, "catalogue file")->required();
   st->add_option("--out", stats_out, "output directory (default results/stats/<catalogue name>)");
+  st->add_flag("--no-plot", stats_no_plot, "tables only (figures need /usr/bin/python3 with matplotlib)");
   st->add_option("--phi-bins", stats_bins, "number of phi_J bins (default: about 5 packings per bin and gamma)");
 
   std::string ex_cat, ex_fmt = "jsonl", ex_gamma, ex_key, ex_out;
@@ -654,7 +672,7 @@ int main(int argc, char** argv) {
     if (*rel) return cmd_relax(relax_file, relax_out, relax_threads);
     if (*en) return cmd_enumerate(ea);
     if (*mg) return cmd_merge(merge_in, merge_out);
-    if (*st) return cmd_stats(stats_cat, stats_out, stats_bins);
+    if (*st) return cmd_stats(stats_cat, stats_out, stats_bins, !stats_no_plot);
     if (*ex) return cmd_export(ex_cat, ex_fmt, ex_gamma, ex_key, ex_out);
   } catch (const ExitError& e) {
     std::cerr << "jamfam: error: " << e.message << '\n';

@@ -12,5 +12,4 @@ for N in 16 32; do
   ./build/jamfam enumerate --n $N --gamma 0:0.5:0.1 --seeds 0:"$SEEDS" -c results/catalogues/n$N.sqlite -q
   ./build/jamfam stats results/catalogues/n$N.sqlite --out results/enumerate/n$N 2> results/enumerate/n$N/stats.log
   cat results/enumerate/n$N/stats.log
-  /usr/bin/python3 scripts/plot_stats.py results/enumerate/n$N --title "N = $N"
 done

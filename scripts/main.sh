@@ -16,7 +16,6 @@ SEEDS=${JAMFAM_N6_SEEDS:-10000}
   -c results/catalogues/n6.sqlite -q
 ./build/jamfam stats results/catalogues/n6.sqlite --out results/enumerate/n6 2> results/enumerate/n6/stats.log
 cat results/enumerate/n6/stats.log
-/usr/bin/python3 scripts/plot_stats.py results/enumerate/n6 --title "N = 6"
 for N in 6 32; do
   out=results/core/n${N}_gamma0.1.jsonl
   ./build/jamfam jam --n "$N" --gamma 0.1 --seed 0 --count 20 -o "$out" 2> results/core/n${N}_gamma0.1.log

@@ -58,6 +58,9 @@ out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 0:2 --shard 4/3 -q -c "$T/x.sqlit
 for f in saturation completeness hits phi_hist points gamma_independence mirror; do
   [ -s "$T/stats/$f.csv" ] || say "stats: $f.csv missing"
 done
+for f in saturation completeness hit_frequencies p_phi density phi_gamma; do
+  [ -s "$T/stats/$f.png" ] && [ -s "$T/stats/$f.svg" ] || say "stats: figure $f missing"
+done
 "$J" export "$T/full.sqlite" --format jsonl --gamma 0.1 -o "$T/e.jsonl" 2>/dev/null || say "export jsonl"
 "$J" check "$T/e.jsonl" >/dev/null || say "exported records do not pass check"
 "$J" export "$T/full.sqlite" --format csv -o "$T/e.csv" 2>/dev/null || say "export csv"
