@@ -27,6 +27,8 @@
 
 #include "catalogue_stats.hpp"
 #include "enumerate.hpp"
+#include "family_tables.hpp"
+#include "trace.hpp"
 #include "jamfam/catalogue.hpp"
 #include "jamfam/check.hpp"
 #include "jamfam/export.hpp"
@@ -581,7 +583,7 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
       std::snprintf(buf, sizeof buf, "%.17g,%ld,%s,%.17g,%ld,%llu,%.17g,%.17g,%d,", p.gamma, p.id,
                     key_digest(p.network_key).c_str(), p.phi, p.hits, static_cast<unsigned long long>(p.first_seed),
                     p.tau_over_p, p.sxy_over_p, p.flagged ? 1 : 0);
-      out.line(buf + p.network_key);
+      out.line(buf + ("\"" + p.network_key + "\""));  // keys contain commas: quoted
     } else {
       std::string frame = extxyz_frame(nlohmann::json::parse(p.record));
       frame.pop_back();  // Output::line adds the newline
@@ -590,6 +592,66 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
   }
   out.commit();
   std::fprintf(stderr, "export: %zu packings as %s\n", rows.size(), format.c_str());
+  return 0;
+}
+
+int cmd_trace(const std::string& catalogue, double max_step, bool quiet) {
+  if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  TraceParams p;
+  if (max_step > 0) {
+    p.continuation.max_step = max_step;
+    p.continuation.initial_step = std::min(p.continuation.initial_step, max_step);
+  }
+  p.validate();
+  const bool tty = isatty(fileno(stderr)) != 0;
+  double last = -1e9;
+  const auto r = trace_catalogue(cat, p, [&](const TraceProgress& t) {
+    if (quiet) return;
+    const double rate = t.elapsed_s > 0 ? t.families / t.elapsed_s : 0.0;
+    if (tty) {
+      std::fprintf(stderr, "\rtrace: %ld families, %ld/%ld packings on a family, %.0f families/s   ", t.families,
+                   t.seeds_done, t.seeds_total, rate);
+    } else if (t.elapsed_s - last >= 10.0) {
+      last = t.elapsed_s;
+      std::fprintf(stderr, "trace: %ld families, %ld/%ld packings on a family\n", t.families, t.seeds_done, t.seeds_total);
+    }
+  });
+  if (tty && !quiet) std::fprintf(stderr, "\n");
+  std::fprintf(stderr, "trace: %ld new families (%ld catalogued packings on them, %ld trace errors) in %.2f s\n",
+               r.families, r.members, r.failures, r.elapsed_s);
+  return 0;
+}
+
+int cmd_families(const std::string& catalogue, std::string outdir, const std::string& csvdir, bool plot) {
+  if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  if (outdir.empty()) outdir = (fs::path("results") / "families" / fs::path(catalogue).stem()).string();
+  if (outdir.find('\'') != std::string::npos) throw ExitError{2, "--out: a directory name with a quote is not supported"};
+  const auto s = write_family_tables(cat, outdir);
+  if (!csvdir.empty()) {
+    fs::create_directories(csvdir);
+    for (const char* f : {"families.csv", "points.csv"})
+      fs::copy_file(fs::path(outdir) / f, fs::path(csvdir) / f, fs::copy_options::overwrite_existing);
+  }
+  std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
+  std::fprintf(stderr, "families: %zu families; end types %s; mirror check %s\n", s["families"].get<std::size_t>(),
+               s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
+  if (s.contains("paper_family")) std::fprintf(stderr, "paper family (N = 6): %s\n", s["paper_family"].dump().c_str());
+  if (!plot) return 0;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  fs::path script;
+  for (fs::path d = exe.parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
+    if (fs::exists(d / "scripts" / "plot_families.py")) {
+      script = d / "scripts" / "plot_families.py";
+      break;
+    }
+  if (script.empty() || !fs::exists("/usr/bin/python3"))
+    throw ExitError{4, "families: tables written, but scripts/plot_families.py or /usr/bin/python3 not found (--no-plot)"};
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir + "' --title 'N = " +
+                          std::to_string(cat.N()) + "'";
+  if (std::system(cmd.c_str()) != 0) throw ExitError{4, "families: the plotting script failed: " + cmd};
   return 0;
 }
 }  // namespace
@@ -660,6 +722,22 @@ int main(int argc, char** argv) {
   ex->add_option("--key", ex_key, "only this network key");
   ex->add_option("-o,--output", ex_out, "output file (default stdout)");
 
+  std::string tr_cat;
+  double tr_step = 0.0;
+  bool tr_quiet = false;
+  auto* trc = app.add_subcommand("trace", "trace every catalogued packing's geometrical family phi(gamma) by continuation (resumable)");
+  trc->add_option("CATALOGUE", tr_cat, "catalogue file")->required();
+  trc->add_option("--max-step", tr_step, "largest continuation step in gamma (default 0.02)");
+  trc->add_flag("-q,--quiet", tr_quiet, "no progress");
+
+  std::string fa_cat, fa_out, fa_csv;
+  bool fa_no_plot = false;
+  auto* fam = app.add_subcommand("families", "tables and figures of the traced families: the phi-gamma map, tau/P, protocol-2 panel, fits, pictures");
+  fam->add_option("CATALOGUE", fa_cat, "catalogue file")->required();
+  fam->add_option("--out", fa_out, "output directory (default results/families/<catalogue name>)");
+  fam->add_option("--csv", fa_csv, "also copy families.csv and points.csv into this directory");
+  fam->add_flag("--no-plot", fa_no_plot, "tables only");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -674,6 +752,8 @@ int main(int argc, char** argv) {
     if (*mg) return cmd_merge(merge_in, merge_out);
     if (*st) return cmd_stats(stats_cat, stats_out, stats_bins, !stats_no_plot);
     if (*ex) return cmd_export(ex_cat, ex_fmt, ex_gamma, ex_key, ex_out);
+    if (*trc) return cmd_trace(tr_cat, tr_step, tr_quiet);
+    if (*fam) return cmd_families(fa_cat, fa_out, fa_csv, !fa_no_plot);
   } catch (const ExitError& e) {
     std::cerr << "jamfam: error: " << e.message << '\n';
     return e.code;

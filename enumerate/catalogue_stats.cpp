@@ -23,23 +23,8 @@ std::ofstream open_csv(const std::filesystem::path& p, const std::string& header
   f << header << '\n';
   return f;
 }
-// gamma and gamma' are mirror partners when gamma + gamma' is an integer.
-bool mirror_partners(double a, double b) {
-  const double s = a + b;
-  return std::abs(s - std::round(s)) < 1e-9;
-}
+bool mirror_partners(double a, double b) { return gammas_mirror(a, b); }
 }  // namespace
-
-std::string mirrored_key(const std::string& record_json, double gamma_partner) {
-  Configuration<2> c = configuration_from_json<2>(nlohmann::json::parse(record_json));
-  if (!mirror_partners(c.gamma, gamma_partner))
-    throw InvalidArgument("mirrored_key: gamma' must equal -gamma modulo 1");
-  for (auto& x : c.x) x[0] = -x[0];
-  c.gamma = gamma_partner;  // -gamma and gamma_partner are the same lattice
-  const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
-  if (!on.cert.certified) return "";
-  return network_key(on.net, on.cfg.shat, on.cfg.gamma);
-}
 
 nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const StatsOptions& opt) {
   namespace fs = std::filesystem;

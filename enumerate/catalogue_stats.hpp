@@ -20,8 +20,4 @@ struct StatsOptions {
 // mirror check) for printing.
 nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const StatsOptions& opt);
 
-// The mirror x -> -x of a stored record, re-expressed at gamma_partner (which must equal
-// -gamma modulo 1): its network key there, or "" if it does not certify.
-std::string mirrored_key(const std::string& record_json, double gamma_partner);
-
 }  // namespace jamfam

@@ -10,8 +10,9 @@ add_executable(jamfam_tests
   test_io.cpp
   test_catalogue.cpp
   test_stats.cpp
+  test_families.cpp
 )
-target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate SQLite::SQLite3 Catch2::Catch2)
+target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate jamfam_families SQLite::SQLite3 Catch2::Catch2)
 target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)
 catch_discover_tests(jamfam_tests)
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:jamfam>)

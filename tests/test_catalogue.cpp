@@ -164,7 +164,7 @@ TEST_CASE("catalogue refuses other schema versions, non-SQLite files and other N
     REQUIRE(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr) == SQLITE_OK);
     sqlite3_close(db);
   };
-  set_version("2");
+  set_version("3");
   REQUIRE_THROWS_WITH(Catalogue::open(t.file("c.sqlite"), 2, 6, false), Catch::Contains("newer"));
   set_version("abc");
   REQUIRE_THROWS_WITH(Catalogue::open(t.file("c.sqlite"), 2, 6, false), Catch::Contains("unknown schema"));

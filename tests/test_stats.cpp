@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "jamfam/rng.hpp"
 #include "jamfam/stats.hpp"
 
 using namespace jamfam;
@@ -65,4 +66,30 @@ TEST_CASE("sparse columns are pooled until each column total reaches the minimum
   const auto m = merge_sparse_columns({{1, 1, 5, 0, 1}, {0, 2, 5, 1, 0}}, 4.0);
   // columns: totals 1, 3, 10, 1, 1 -> [1+3=4], [10], [1+1=2 < 4, joins the last group]
   REQUIRE(m == std::vector<std::vector<double>>{{2, 6}, {2, 6}});
+}
+
+TEST_CASE("parabola fit recovers A, gamma0, phi0 and their errors", "[stats]") {
+  std::vector<double> g, phi;
+  for (int k = 0; k <= 20; ++k) {
+    const double x = 0.2 + 0.01 * k;
+    g.push_back(x);
+    phi.push_back(0.776 * (x - 0.35) * (x - 0.35) + 0.665);
+  }
+  auto f = fit_parabola(g, phi);
+  REQUIRE(f.ok);
+  REQUIRE(f.A == Approx(0.776).epsilon(1e-9));
+  REQUIRE(f.gamma0 == Approx(0.35).epsilon(1e-9));
+  REQUIRE(f.phi0 == Approx(0.665).epsilon(1e-12));
+  REQUIRE(f.max_residual < 1e-12);
+  // With noise of 1e-4 the errors are of that order, and the truth is within 4 sigma.
+  Rng rng(1);
+  for (auto& y : phi) y += 1e-4 * (rng.uniform() - 0.5) * std::sqrt(12.0);
+  f = fit_parabola(g, phi);
+  REQUIRE(f.ok);
+  REQUIRE(f.sigma_phi0 > 1e-6);
+  REQUIRE(f.sigma_phi0 < 1e-3);
+  REQUIRE(std::abs(f.phi0 - 0.665) < 4 * f.sigma_phi0);
+  REQUIRE(std::abs(f.gamma0 - 0.35) < 4 * f.sigma_gamma0);
+  REQUIRE(f.rms == Approx(1e-4).epsilon(0.5));
+  REQUIRE_FALSE(fit_parabola({0.1, 0.2, 0.3}, {1, 2, 3}).ok);  // too few points
 }

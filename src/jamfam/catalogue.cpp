@@ -107,6 +107,40 @@ CREATE TABLE failures(
   PRIMARY KEY(gamma, seed));
 )SQL";
 
+const char* kFamilySchema = R"SQL(
+CREATE TABLE families(
+  family_id INTEGER PRIMARY KEY,
+  network_key TEXT NOT NULL,
+  start_packing_id INTEGER NOT NULL,
+  gamma_min REAL NOT NULL, gamma_max REAL NOT NULL, phi_min REAL NOT NULL, phi_max REAL NOT NULL,
+  end_low TEXT NOT NULL, end_high TEXT NOT NULL, detail_low TEXT, detail_high TEXT,
+  fit_ok INTEGER NOT NULL, A REAL, gamma0 REAL, phi0 REAL, fit_rms REAL, fit_max_residual REAL,
+  sigma_A REAL, sigma_gamma0 REAL, sigma_phi0 REAL,
+  params TEXT NOT NULL, end_low_record TEXT, end_high_record TEXT);
+CREATE INDEX families_by_key ON families(network_key);
+CREATE TABLE family_points(
+  family_id INTEGER NOT NULL, k INTEGER NOT NULL, gamma REAL NOT NULL, phi REAL NOT NULL,
+  dphi_dgamma REAL, sxy_over_p REAL, tau_over_p REAL, min_force REAL, min_gap REAL,
+  PRIMARY KEY(family_id, k));
+CREATE TABLE family_links(
+  family_id INTEGER NOT NULL, side TEXT NOT NULL, gamma REAL NOT NULL, network_key TEXT NOT NULL,
+  direction INTEGER NOT NULL, is_self INTEGER NOT NULL);
+CREATE TABLE family_members(packing_id INTEGER PRIMARY KEY, family_id INTEGER NOT NULL);
+)SQL";
+
+// v1 -> v2: the family tables. Runs in one transaction.
+void migrate_v1_to_v2(sqlite3* db) {
+  exec(db, "BEGIN IMMEDIATE");
+  try {
+    exec(db, kFamilySchema);
+    exec(db, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+    exec(db, "COMMIT");
+  } catch (...) {
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
 }  // namespace
 
 struct Catalogue::Impl {
@@ -144,11 +178,12 @@ Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) 
     }
     if (meta["format"] != "jamfam.catalogue")
       throw FormatError("'" + path + "' is not a jamfam catalogue (meta.format missing)");
-    const int version = std::atoi(meta["schema_version"].c_str());
+    int version = std::atoi(meta["schema_version"].c_str());
+    if (meta["schema_version"] != std::to_string(version)) version = -1;
     if (version > kCatalogueSchema)
       throw FormatError("catalogue '" + path + "' has schema version " + std::to_string(version) +
                         ", newer than this jamfam (" + std::to_string(kCatalogueSchema) + "): upgrade jamfam");
-    if (version != kCatalogueSchema)
+    if (version != kCatalogueSchema && version != 1)
       throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] + "'");
     const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
     if (dim != 0 && fdim != dim)
@@ -158,6 +193,7 @@ Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) 
       throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) + ", not N = " +
                         std::to_string(N));
     exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
+    if (version == 1) migrate_v1_to_v2(db);
     return Catalogue(std::move(impl), path, fdim, fN);
   }
   if (dim != 2 && dim != 3) throw InvalidArgument("catalogue: dim must be 2 or 3 to create one");
@@ -165,6 +201,7 @@ Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) 
   exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
   exec(db, "BEGIN");
   exec(db, kSchema);
+  exec(db, kFamilySchema);
   Stmt m(db, "INSERT INTO meta(key, value) VALUES (?, ?)");
   for (const auto& [k, v] : std::vector<std::pair<std::string, std::string>>{
            {"format", "jamfam.catalogue"},
@@ -360,6 +397,96 @@ void Catalogue::merge_from(const Catalogue& other) {
     else s.bind(4, run["summary"].dump());
     s.step();
   }
+}
+
+long Catalogue::add_family(const FamilyRecord& f) {
+  sqlite3* db = impl_->db;
+  exec(db, "BEGIN IMMEDIATE");
+  try {
+    Stmt s(db, "INSERT INTO families(network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
+               "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
+               "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record) "
+               "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    s.bind(1, f.network_key).bind(2, static_cast<long long>(f.start_packing_id)).bind(3, f.gamma_min).bind(4, f.gamma_max);
+    s.bind(5, f.phi_min).bind(6, f.phi_max).bind(7, f.end_low).bind(8, f.end_high).bind(9, f.detail_low).bind(10, f.detail_high);
+    s.bind(11, static_cast<long long>(f.fit_ok ? 1 : 0));
+    const double vals[8] = {f.A, f.gamma0, f.phi0, f.fit_rms, f.fit_max_residual, f.sigma_A, f.sigma_gamma0, f.sigma_phi0};
+    for (int k = 0; k < 8; ++k) {
+      if (std::isfinite(vals[k])) s.bind(12 + k, vals[k]);
+      else s.bind_null(12 + k);
+    }
+    s.bind(20, f.params).bind(21, f.end_low_record).bind(22, f.end_high_record);
+    s.step();
+    const long id = static_cast<long>(sqlite3_last_insert_rowid(db));
+    Stmt pt(db, "INSERT INTO family_points VALUES (?,?,?,?,?,?,?,?,?)");
+    for (std::size_t k = 0; k < f.points.size(); ++k) {
+      const auto& q = f.points[k];
+      pt.bind(1, static_cast<long long>(id)).bind(2, static_cast<long long>(k)).bind(3, q.gamma).bind(4, q.phi);
+      pt.bind(5, q.dphi_dgamma).bind(6, q.sxy_over_p).bind(7, q.tau_over_p).bind(8, q.min_force).bind(9, q.min_gap);
+      pt.step();
+      pt.reset();
+    }
+    Stmt ln(db, "INSERT INTO family_links VALUES (?,?,?,?,?,?)");
+    for (const auto& l : f.links) {
+      ln.bind(1, static_cast<long long>(id)).bind(2, l.side).bind(3, l.gamma).bind(4, l.network_key);
+      ln.bind(5, static_cast<long long>(l.direction)).bind(6, static_cast<long long>(l.is_self ? 1 : 0));
+      ln.step();
+      ln.reset();
+    }
+    Stmt mb(db, "INSERT OR IGNORE INTO family_members VALUES (?, ?)");
+    for (long m : f.members) {
+      mb.bind(1, static_cast<long long>(m)).bind(2, static_cast<long long>(id));
+      mb.step();
+      mb.reset();
+    }
+    exec(db, "COMMIT");
+    return id;
+  } catch (...) {
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+std::vector<FamilyRecord> Catalogue::families(bool with_points) const {
+  std::vector<FamilyRecord> out;
+  Stmt s(impl_->db, "SELECT family_id, network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
+                    "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
+                    "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record FROM families ORDER BY family_id");
+  auto opt = [&](int c) { return s.null(c) ? NAN : s.d(c); };
+  while (s.step()) {
+    FamilyRecord f;
+    f.id = static_cast<long>(s.i(0));
+    f.network_key = s.s(1);
+    f.start_packing_id = static_cast<long>(s.i(2));
+    f.gamma_min = s.d(3), f.gamma_max = s.d(4), f.phi_min = s.d(5), f.phi_max = s.d(6);
+    f.end_low = s.s(7), f.end_high = s.s(8), f.detail_low = s.s(9), f.detail_high = s.s(10);
+    f.fit_ok = s.i(11) != 0;
+    f.A = opt(12), f.gamma0 = opt(13), f.phi0 = opt(14), f.fit_rms = opt(15), f.fit_max_residual = opt(16);
+    f.sigma_A = opt(17), f.sigma_gamma0 = opt(18), f.sigma_phi0 = opt(19);
+    f.params = s.s(20), f.end_low_record = s.s(21), f.end_high_record = s.s(22);
+    out.push_back(std::move(f));
+  }
+  if (with_points) {
+    std::map<long, FamilyRecord*> by;
+    for (auto& f : out) by[f.id] = &f;
+    Stmt p(impl_->db, "SELECT family_id, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM "
+                      "family_points ORDER BY family_id, k");
+    while (p.step())
+      by[static_cast<long>(p.i(0))]->points.push_back({p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
+    Stmt l(impl_->db, "SELECT family_id, side, gamma, network_key, direction, is_self FROM family_links ORDER BY rowid");
+    while (l.step())
+      by[static_cast<long>(l.i(0))]->links.push_back({l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0});
+    Stmt m(impl_->db, "SELECT packing_id, family_id FROM family_members ORDER BY packing_id");
+    while (m.step()) by[static_cast<long>(m.i(1))]->members.push_back(static_cast<long>(m.i(0)));
+  }
+  return out;
+}
+
+std::vector<long> Catalogue::family_members() const {
+  std::vector<long> out;
+  Stmt s(impl_->db, "SELECT packing_id FROM family_members ORDER BY packing_id");
+  while (s.step()) out.push_back(static_cast<long>(s.i(0)));
+  return out;
 }
 
 std::string Catalogue::canonical_dump() const {

@@ -16,7 +16,7 @@
 
 namespace jamfam {
 
-inline constexpr int kCatalogueSchema = 1;
+inline constexpr int kCatalogueSchema = 2;  // 2: + families (v1 files are migrated on open)
 inline constexpr double kSamePhi = 1e-9;  // phi_J is exact to ~1e-15; 1e-9 is the flag threshold
 
 // One protocol outcome to store.
@@ -51,6 +51,33 @@ struct FailureRow {
   std::string reason;
 };
 
+// A traced family (families/): plain rows for storage.
+struct FamilyPointRow {
+  double gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap;
+};
+struct FamilyLinkRow {
+  std::string side;  // "low" or "high"
+  double gamma;
+  std::string network_key;
+  int direction;
+  bool is_self;
+};
+struct FamilyRecord {
+  long id = 0;
+  std::string network_key;
+  long start_packing_id = 0;
+  double gamma_min = 0, gamma_max = 0, phi_min = 0, phi_max = 0;
+  std::string end_low, end_high, detail_low, detail_high;
+  bool fit_ok = false;
+  double A = NAN, gamma0 = NAN, phi0 = NAN, fit_rms = NAN, fit_max_residual = NAN;
+  double sigma_A = NAN, sigma_gamma0 = NAN, sigma_phi0 = NAN;
+  std::string params;                       // ContinuationParams as JSON
+  std::string end_low_record, end_high_record;  // jamfam.packing/1 records at the ends
+  std::vector<FamilyPointRow> points;       // sorted by gamma
+  std::vector<FamilyLinkRow> links;
+  std::vector<long> members;                // catalogued packings on this family
+};
+
 class Catalogue {
  public:
   // Open or create. A new file gets the schema and (dim, N). An existing one must be an
@@ -83,6 +110,12 @@ class Catalogue {
   // Copy every result of `other` into this catalogue (shards -> one): the same dedup as
   // insert(), so merging shards equals one run over the union of their seeds.
   void merge_from(const Catalogue& other);
+
+  // Families (schema 2). add_family stores one family with its points, links and member
+  // packings in one transaction.
+  long add_family(const FamilyRecord& f);
+  std::vector<FamilyRecord> families(bool with_points = true) const;
+  std::vector<long> family_members() const;  // packing ids already on a family
 
   // A canonical text dump of packings, hits and failures (not runs), for comparisons.
   std::string canonical_dump() const;

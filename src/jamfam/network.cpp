@@ -148,6 +148,17 @@ Eigen::SparseMatrix<double> ContactSystem<D>::jacobian(const Cell<D>& cell,
 }
 
 template <int D>
+Eigen::VectorXd ContactSystem<D>::dg_dgamma(const Cell<D>& cell, const std::vector<Vec<D>>& x) const {
+  Eigen::VectorXd d(net_.contacts.size());
+  for (std::size_t c = 0; c < net_.contacts.size(); ++c) {
+    const auto& ct = net_.contacts[c];
+    const Vec<D> r = x[ct.j] - x[ct.i] + cell.lattice(ct.n);
+    d[c] = r[0] / r.norm() * ct.n[1] * cell.L();
+  }
+  return d;
+}
+
+template <int D>
 Eigen::SparseMatrix<double> ContactSystem<D>::rigidity_matrix(const Cell<D>& cell,
                                                               const std::vector<Vec<D>>& x) const {
   std::vector<Eigen::Triplet<double>> t;

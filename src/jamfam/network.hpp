@@ -80,6 +80,9 @@ class ContactSystem {
   // dg/du: rows dg_c/dx_j = n_c, dg_c/dx_i = -n_c, dg_c/da = -shat_ij (pinned columns dropped).
   Eigen::SparseMatrix<double> jacobian(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                                        double a) const;
+  // dg/dgamma at fixed Cartesian x: r_c depends on gamma only through h(gamma) n, so
+  // dg_c/dgamma = n_c . (dh/dgamma n) = n_c,x n_2 L.
+  Eigen::VectorXd dg_dgamma(const Cell<D>& cell, const std::vector<Vec<D>>& x) const;
   // dg/dx over ALL backbone coordinates (Nc x D N'): its rank must be D N' - D.
   Eigen::SparseMatrix<double> rigidity_matrix(const Cell<D>& cell,
                                               const std::vector<Vec<D>>& x) const;

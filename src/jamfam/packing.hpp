@@ -54,6 +54,13 @@ Packing<D> packing_from_json(const nlohmann::json& j);
 template <int D>
 Configuration<D> configuration_from_json(const nlohmann::json& j);
 
+// gamma and gamma' are mirror partners (x -> -x maps one cell to the other) when
+// gamma + gamma' is an integer (to 1e-9).
+bool gammas_mirror(double gamma, double gamma_partner);
+// The mirror x -> -x of a stored 2D record, re-expressed at gamma_partner (which must be a
+// mirror partner of its gamma): its network key there, or "" if it does not certify.
+std::string mirrored_key(const std::string& record_json, double gamma_partner);
+
 // Read a JSON Lines stream: one parsed object per non-empty line. Throws FormatError with
 // the line number for non-JSON or truncated lines, and for an empty stream.
 std::vector<nlohmann::json> read_json_lines(std::istream& in, const std::string& name);

@@ -246,6 +246,21 @@ Packing<D> packing_from_json_impl(const json& j) {
   return p;
 }
 
+bool gammas_mirror(double a, double b) {
+  const double s = a + b;
+  return std::abs(s - std::round(s)) < 1e-9;
+}
+
+std::string mirrored_key(const std::string& record_json, double gamma_partner) {
+  Configuration<2> c = configuration_from_json<2>(json::parse(record_json));
+  if (!gammas_mirror(c.gamma, gamma_partner)) throw InvalidArgument("mirrored_key: gamma' must equal -gamma modulo 1");
+  for (auto& x : c.x) x[0] = -x[0];
+  c.gamma = gamma_partner;  // -gamma and gamma_partner are the same lattice
+  const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+  if (!on.cert.certified) return "";
+  return network_key(on.net, on.cfg.shat, on.cfg.gamma);
+}
+
 std::vector<json> read_json_lines(std::istream& in, const std::string& name) {
   std::vector<json> out;
   std::string line;

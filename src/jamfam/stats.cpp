@@ -4,6 +4,8 @@
 #include <cmath>
 #include <set>
 
+#include <Eigen/Dense>
+
 #include "jamfam/errors.hpp"
 
 namespace jamfam {
@@ -146,6 +148,47 @@ KS ks_two_sample(std::vector<double> a, std::vector<double> b) {
   }
   r.p = std::clamp(2.0 * sum, 0.0, 1.0);
   return r;
+}
+
+ParabolaFit fit_parabola(const std::vector<double>& g, const std::vector<double>& phi) {
+  ParabolaFit f;
+  const int n = static_cast<int>(g.size());
+  f.n = n;
+  if (n < 4 || static_cast<int>(phi.size()) != n) return f;
+  double gm = 0.0;
+  for (double x : g) gm += x / n;
+  double sc = 0.0;
+  for (double x : g) sc = std::max(sc, std::abs(x - gm));
+  if (!(sc > 0)) return f;
+  // Fit in z = (gamma - gm) / sc: phi = b2 z^2 + b1 z + b0.
+  Eigen::MatrixXd X(n, 3);
+  Eigen::VectorXd y(n);
+  for (int k = 0; k < n; ++k) {
+    const double z = (g[k] - gm) / sc;
+    X(k, 0) = z * z, X(k, 1) = z, X(k, 2) = 1.0, y[k] = phi[k];
+  }
+  const Eigen::Matrix3d XtX = X.transpose() * X;
+  const Eigen::Vector3d b = XtX.ldlt().solve(X.transpose() * y);
+  const Eigen::VectorXd res = y - X * b;
+  f.rms = std::sqrt(res.squaredNorm() / n);
+  f.max_residual = res.cwiseAbs().maxCoeff();
+  const double s2 = n > 3 ? res.squaredNorm() / (n - 3) : 0.0;
+  const Eigen::Matrix3d cov = s2 * XtX.inverse();
+  // Back to gamma: A = b2 / sc^2, gamma0 = gm - b1 sc / (2 b2), phi0 = b0 - b1^2 / (4 b2).
+  const double b2 = b[0], b1 = b[1], b0 = b[2];
+  if (!(std::abs(b2) > 1e-12 * (std::abs(b0) + 1.0))) return f;
+  f.A = b2 / (sc * sc);
+  f.gamma0 = gm - b1 * sc / (2.0 * b2);
+  f.phi0 = b0 - b1 * b1 / (4.0 * b2);
+  // Gradients of (A, gamma0, phi0) with respect to (b2, b1, b0).
+  const Eigen::Vector3d dA(1.0 / (sc * sc), 0.0, 0.0);
+  const Eigen::Vector3d dg0(b1 * sc / (2.0 * b2 * b2), -sc / (2.0 * b2), 0.0);
+  const Eigen::Vector3d dp0(b1 * b1 / (4.0 * b2 * b2), -b1 / (2.0 * b2), 1.0);
+  f.sigma_A = std::sqrt(std::max(0.0, dA.dot(cov * dA)));
+  f.sigma_gamma0 = std::sqrt(std::max(0.0, dg0.dot(cov * dg0)));
+  f.sigma_phi0 = std::sqrt(std::max(0.0, dp0.dot(cov * dp0)));
+  f.ok = std::isfinite(f.A) && std::isfinite(f.gamma0) && std::isfinite(f.phi0);
+  return f;
 }
 
 std::vector<long> histogram(const std::vector<double>& v, double lo, double hi, int nbins) {

@@ -1,5 +1,6 @@
 // Statistics of enumerations: pure functions over plain numbers (no catalogue, no I/O).
 #pragma once
+#include <cmath>
 #include <vector>
 
 namespace jamfam {
@@ -45,6 +46,20 @@ struct KS {
   double p = 1.0;
 };
 KS ks_two_sample(std::vector<double> a, std::vector<double> b);
+
+// Least-squares parabola phi = A (gamma - gamma0)^2 + phi0 through (gamma_k, phi_k): a linear
+// fit phi = c2 gamma^2 + c1 gamma + c0 (centred and scaled for conditioning), then
+// A = c2, gamma0 = -c1 / (2 c2), phi0 = c0 - c1^2 / (4 c2), with standard errors from the
+// residual variance and the covariance of c propagated to first order. ok = false for
+// fewer than 4 points or a degenerate fit (|A| tiny: gamma0 undefined).
+struct ParabolaFit {
+  bool ok = false;
+  double A = NAN, gamma0 = NAN, phi0 = NAN;
+  double sigma_A = NAN, sigma_gamma0 = NAN, sigma_phi0 = NAN;
+  double rms = NAN, max_residual = NAN;
+  int n = 0;
+};
+ParabolaFit fit_parabola(const std::vector<double>& gamma, const std::vector<double>& phi);
 
 // Counts of values in nbins equal bins over [lo, hi); values outside are ignored.
 std::vector<long> histogram(const std::vector<double>& v, double lo, double hi, int nbins);

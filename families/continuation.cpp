@@ -1,0 +1,373 @@
+#include "continuation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "jamfam/errors.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/protocol.hpp"
+#include "jamfam/sparse_lu.hpp"
+
+namespace jamfam {
+
+void ContinuationParams::validate() const {
+  auto need = [](bool ok, const char* what) {
+    if (!ok) throw InvalidArgument(std::string("ContinuationParams: ") + what);
+  };
+  need(min_step > 0 && initial_step >= min_step && max_step >= initial_step, "need 0 < min_step <= initial_step <= max_step");
+  need(max_step <= 0.25, "max_step must be <= 0.25");
+  need(newton_tol > 0 && newton_max >= 2, "need newton_tol > 0 and newton_max >= 2");
+  need(event_tol > 0 && event_tol < min_step * 1e3, "event_tol must be > 0 (and not coarser than the steps)");
+  need(gamma_span > 0 && gamma_span <= 10, "gamma_span must be in (0, 10]");
+  need(store_stride >= 1, "store_stride must be >= 1");
+}
+
+std::string to_string(EndType e) {
+  switch (e) {
+    case EndType::ForceZero: return "force-zero";
+    case EndType::NewContact: return "new-contact";
+    case EndType::RattlerCage: return "rattler-cage";
+    case EndType::Period: return "period";
+    case EndType::NewtonFailure: return "newton-failure";
+    case EndType::RankLoss: return "rank-loss";
+  }
+  return "?";
+}
+
+namespace {
+
+template <int D>
+struct Tracer {
+  const ContinuationParams& p;
+  ContactNetwork<D> net;
+  ContactSystem<D> sys;
+  Configuration<D> cfg;  // current accepted point (x, a, gamma)
+  SparseLU lu;
+  bool analysed = false;
+  Eigen::VectorXd f;  // self-stress at the factorised point (P = 1)
+  long newton_its = 0;
+
+  Tracer(const Configuration<D>& c, const ContactNetwork<D>& n, const ContinuationParams& pp)
+      : p(pp), net(n), sys(n, c.shat), cfg(c) {}
+
+  // Factorise J at (x, a, gamma). Returns false if singular.
+  bool factor(const Configuration<D>& c) {
+    const auto J = sys.jacobian(c.cell(), c.x, c.a);
+    if (!analysed) {
+      if (lu.analyse(J) != LuStatus::Ok) return false;
+      analysed = true;
+    }
+    return lu.factorise(J) == LuStatus::Ok && lu.rcond() > 1e-15;
+  }
+  // Tangent du/dgamma from J t = -dg/dgamma at the factorised point.
+  bool tangent(const Configuration<D>& c, Eigen::VectorXd& t) {
+    const Eigen::VectorXd rhs = -sys.dg_dgamma(c.cell(), c.x);
+    return lu.solve(rhs, t) == LuStatus::Ok && t.allFinite();
+  }
+  bool self_stress(const Configuration<D>& c) {
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(sys.n_unknowns());
+    b[sys.n_unknowns() - 1] = -D * c.cell().volume() / c.a;
+    return lu.solve(b, f, true) == LuStatus::Ok && f.allFinite();
+  }
+  // Newton at gamma from the predictor u; on success c holds the solution and J is
+  // factorised there (for the tangent and the self-stress).
+  bool correct(double gamma, Eigen::VectorXd u, Configuration<D>& c) {
+    c = cfg;
+    c.gamma = gamma;
+    sys.unpack(u, c.x, c.a);
+    const Cell<D> cell = c.cell();
+    double prev = INFINITY;
+    for (int it = 0; it <= p.newton_max; ++it) {
+      const Eigen::VectorXd g = sys.residual(cell, c.x, c.a);
+      const double rn = g.cwiseAbs().maxCoeff();
+      if (!std::isfinite(rn)) return false;
+      if (!factor(c)) return false;
+      if (rn <= p.newton_tol && (rn <= 1e-15 || rn >= 0.5 * prev)) return true;  // polished to round-off
+      if (it == p.newton_max) return rn <= p.newton_tol;
+      Eigen::VectorXd du;
+      if (lu.solve(g, du) != LuStatus::Ok || !du.allFinite() || du.cwiseAbs().maxCoeff() > 0.05) return false;
+      u -= du;
+      sys.unpack(u, c.x, c.a);
+      prev = rn;
+      ++newton_its;
+    }
+    return false;
+  }
+  // Gaps r/sigma - 1 of every non-contact image pair within 0.5 sigma; `rattler_only`
+  // selects pairs with a rattler, else backbone-backbone pairs.
+  struct Gap {
+    double gap;
+    int i, j;
+    IVec<D> n;
+  };
+  Gap min_gap(const Configuration<D>& c, bool rattler_pairs) const {
+    Gap best{0.5, -1, -1, {}};
+    const auto pairs = all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * 1.5; });
+    for (const auto& q : pairs) {
+      if (q.i == q.j) continue;
+      const bool rat = net.rattler[q.i] || net.rattler[q.j];
+      if (rat != rattler_pairs) continue;
+      bool contact = false;
+      for (const auto& ct : net.contacts) {
+        if (ct.i == q.i && ct.j == q.j && ct.n == q.n) contact = true;
+        if (ct.i == q.j && ct.j == q.i) {
+          bool opp = true;
+          for (int k = 0; k < D; ++k) opp = opp && ct.n[k] == -q.n[k];
+          contact = contact || opp;
+        }
+        if (contact) break;
+      }
+      if (contact) continue;
+      const double g = q.r.norm() / (c.a * 0.5 * (c.shat[q.i] + c.shat[q.j])) - 1.0;
+      if (g < best.gap) best = {g, q.i, q.j, q.n};
+    }
+    return best;
+  }
+  double pair_gap(const Configuration<D>& c, int i, int j, const IVec<D>& n) const {
+    const Vec<D> r = c.x[j] - c.x[i] + c.cell().lattice(n);
+    return r.norm() / (c.a * 0.5 * (c.shat[i] + c.shat[j])) - 1.0;
+  }
+  FamilyPoint point(const Configuration<D>& c, const Eigen::VectorXd& t) {
+    FamilyPoint fp{};
+    fp.gamma = c.gamma;
+    fp.phi = packing_fraction(D, c.shat, c.a, c.L);
+    fp.dphi_dgamma = D * fp.phi * t[t.size() - 1] / c.a;
+    ContactNetwork<D> withf = net;
+    for (std::size_t k = 0; k < withf.contacts.size(); ++k) withf.contacts[k].force = f[k];
+    const Mat<D> S = network_stress(c, withf);
+    const auto inv = stress_invariants<D>(S);
+    fp.sxy_over_p = S(0, 1) / inv.pressure;
+    fp.tau_over_p = inv.tau / inv.pressure;
+    fp.min_force = f.minCoeff();
+    fp.min_gap = min_gap(c, false).gap;
+    return fp;
+  }
+};
+
+}  // namespace
+
+template <int D>
+Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& net, int direction,
+                       const ContinuationParams& p) {
+  p.validate();
+  if (direction != 1 && direction != -1) throw InvalidArgument("trace_branch: direction must be +1 or -1");
+  Tracer<D> tr(start, net, p);
+  Branch<D> br;
+  br.direction = direction;
+  if (tr.sys.n_unknowns() == 0 || tr.sys.n_unknowns() != tr.sys.n_equations())
+    throw InvalidArgument("trace_branch: the network is not isostatic");
+  auto finish = [&](EndType e, const Configuration<D>& c, std::string detail) {
+    br.end = e;
+    br.end_gamma = c.gamma;
+    br.end_phi = packing_fraction(D, c.shat, c.a, c.L);
+    br.end_cfg = c;
+    br.end_detail = std::move(detail);
+    br.newton_iterations = tr.newton_its;
+    br.stored.push_back(c.x);
+    return br;
+  };
+  // The start point.
+  Configuration<D> cur = start;
+  {
+    Eigen::VectorXd u = tr.sys.pack(cur.x, cur.a);
+    if (!tr.correct(cur.gamma, u, cur)) return finish(EndType::NewtonFailure, cur, "start is not a solution");
+  }
+  Eigen::VectorXd t;
+  if (!tr.tangent(cur, t) || !tr.self_stress(cur)) return finish(EndType::RankLoss, cur, "singular at the start");
+  tr.cfg = cur;
+  br.points.push_back(tr.point(cur, t));
+  br.stored.push_back(cur.x);
+  const double g_start = start.gamma;
+  double h = p.initial_step;
+
+  // Evaluate the family at gamma from the accepted point (cur, t): Newton from the predictor.
+  auto solve_at = [&](double gamma, Configuration<D>& out) {
+    const Eigen::VectorXd u0 = tr.sys.pack(cur.x, cur.a);
+    return tr.correct(gamma, u0 + (gamma - cur.gamma) * t, out);
+  };
+  // Root of fn(solution at gamma) on [lo, hi] with fn(lo) > 0 >= fn(hi) (Illinois).
+  auto locate = [&](double lo, double flo, double hi, double fhi,
+                    const std::function<double(const Configuration<D>&)>& fn, Configuration<D>& at) -> bool {
+    int side = 0;
+    Configuration<D> c;
+    // Until the bracket is below event_tol and the event function is zero to round-off
+    // (a slope of d gap / d gamma ~ 10 would otherwise leave gaps of 1e-11).
+    for (int it = 0; it < 200 && (std::abs(hi - lo) > p.event_tol || std::abs(flo) > 1e-13); ++it) {
+      if (std::abs(hi - lo) < 1e-15) break;
+      double m = hi - fhi * (hi - lo) / (fhi - flo);
+      if (!(m > std::min(lo, hi) && m < std::max(lo, hi))) m = 0.5 * (lo + hi);
+      if (!solve_at(m, c)) return false;
+      tr.self_stress(c);
+      const double fm = fn(c);
+      if (fm > 0) {
+        lo = m, flo = fm;
+        if (side == -1) fhi *= 0.5;
+        side = -1;
+      } else {
+        hi = m, fhi = fm;
+        if (side == +1) flo *= 0.5;
+        side = +1;
+      }
+    }
+    // The end is the last point on the valid side (fn >= 0 to round-off).
+    if (!solve_at(lo, at)) return false;
+    tr.self_stress(at);
+    return true;
+  };
+
+  for (long step = 0;; ++step) {
+    if (std::abs(cur.gamma - g_start) >= p.gamma_span - 1e-15) return finish(EndType::Period, cur, "traced one full gamma_span");
+    double g_next = cur.gamma + direction * h;
+    if (std::abs(g_next - g_start) > p.gamma_span) g_next = g_start + direction * p.gamma_span;
+    Configuration<D> nxt;
+    const long its0 = tr.newton_its;
+    if (!solve_at(g_next, nxt)) {
+      ++br.rejected;
+      h *= 0.5;
+      // Re-factorise at cur (correct() left the LU at the failed iterate).
+      tr.factor(cur);
+      if (h < p.min_step) return finish(EndType::NewtonFailure, cur, "corrector failed with step < min_step");
+      continue;
+    }
+    const long its = tr.newton_its - its0;
+    if (!tr.self_stress(nxt)) return finish(EndType::RankLoss, nxt, "self-stress solve failed");
+    // Events between cur and nxt.
+    const int cmin = static_cast<int>(std::min_element(tr.f.data(), tr.f.data() + tr.f.size()) - tr.f.data());
+    const double fmin = tr.f[cmin];
+    const auto gb = tr.min_gap(nxt, false);
+    auto rgap = tr.min_gap(nxt, true);
+    if (rgap.gap < 0) {  // a rattler is overlapped: let it find room in its (changed) cage
+      Configuration<D> moved = nxt;
+      if (settle_rattlers(moved, net, FireParams{}, 0.15)) {
+        nxt.x = moved.x;
+        rgap = tr.min_gap(nxt, true);
+      }
+    }
+    const bool ev_force = fmin <= p.force_floor, ev_gap = gb.gap <= 0.0, ev_rat = rgap.gap < 0.0;
+    if (ev_force || ev_gap || ev_rat) {
+      // Re-factorise at cur for the predictor tangent (solve_at uses t at cur).
+      tr.factor(cur);
+      Configuration<D> at;
+      double best_g = g_next;
+      EndType type = EndType::ForceZero;
+      std::string detail;
+      Configuration<D> end_cfg;
+      const double f_cur = br.points.back().min_force;
+      if (ev_force) {
+        const auto& ct = net.contacts[cmin];
+        const double f0 = [&] {  // force of contact cmin at cur
+          tr.factor(cur);
+          tr.self_stress(cur);
+          return tr.f[cmin];
+        }();
+        (void)f_cur;
+        // The event function is the smallest force (continuous; another contact may cross
+        // before the one that is smallest at the far end of the step).
+        (void)f0;
+        const double fmin0 = br.points.back().min_force;
+        if (locate(cur.gamma, fmin0 - p.force_floor, g_next, fmin - p.force_floor,
+                   [&](const Configuration<D>&) { return tr.f.minCoeff() - p.force_floor; }, at)) {
+          const int cz = static_cast<int>(std::min_element(tr.f.data(), tr.f.data() + tr.f.size()) - tr.f.data());
+          const auto& cc = net.contacts[cz];
+          best_g = at.gamma, type = EndType::ForceZero, end_cfg = at;
+          detail = "contact (" + std::to_string(cc.i) + "," + std::to_string(cc.j) + ") force -> 0";
+          (void)ct;
+        }
+        tr.factor(cur);
+      }
+      if (ev_gap) {
+        const double g0 = br.points.back().min_gap;
+        typename Tracer<D>::Gap hit = gb;
+        if (locate(cur.gamma, g0, g_next, gb.gap,
+                   [&](const Configuration<D>& c) {
+                     hit = tr.min_gap(c, false);
+                     return hit.gap;
+                   }, at) &&
+            // A force that vanishes where the new contact forms (to 1e-11) is the same event:
+            // the contact swap at a hyperstatic point; it is classified NewContact.
+            (end_cfg.x.empty() || std::abs(at.gamma - cur.gamma) < std::abs(best_g - cur.gamma) + 1e-11)) {
+          best_g = at.gamma, type = EndType::NewContact, end_cfg = at;
+          const auto nc = tr.min_gap(at, false);  // the pair that closes
+          detail = "new contact (" + std::to_string(nc.i) + "," + std::to_string(nc.j) + ")";
+          // Links: which networks go on from the hyperstatic point.
+          ContactNetwork<D> plus = net;
+          plus.contacts.push_back({nc.i, nc.j, nc.n, 0.0});
+          br.links.clear();
+          for (std::size_t k = 0; k < plus.contacts.size(); ++k) {
+            ContactNetwork<D> nk = plus;
+            nk.contacts.erase(nk.contacts.begin() + static_cast<long>(k));
+            ContactSystem<D> sk(nk, at.shat);
+            SparseLU luk;
+            const auto Jk = sk.jacobian(at.cell(), at.x, at.a);
+            if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok || luk.rcond() < 1e-14) continue;
+            Eigen::VectorXd b = Eigen::VectorXd::Zero(sk.n_unknowns()), fk, tk;
+            b[sk.n_unknowns() - 1] = -D * at.cell().volume() / at.a;
+            // Forces non-negative to round-off: at a contact swap (a force vanishing where
+            // the new contact forms) the continuing network starts with one zero force.
+            if (luk.solve(b, fk, true) != LuStatus::Ok || !(fk.minCoeff() > -1e-10)) continue;
+            if (luk.solve(-sk.dg_dgamma(at.cell(), at.x), tk) != LuStatus::Ok) continue;
+            // d gap_k / d gamma of the dropped pair along N_k's tangent.
+            const auto& dk = plus.contacts[k];
+            std::vector<Vec<D>> dx(at.N(), Vec<D>::Zero());
+            double da = 0.0;
+            sk.unpack(tk, dx, da);
+            const Vec<D> r = at.x[dk.j] - at.x[dk.i] + at.cell().lattice(dk.n);
+            Vec<D> dh_n = Vec<D>::Zero();
+            dh_n[0] = dk.n[1] * at.L;
+            const double drdg = r.normalized().dot(dx[dk.j] - dx[dk.i] + dh_n);
+            const double dgap = drdg - 0.5 * (at.shat[dk.i] + at.shat[dk.j]) * da;
+            const int dir = dgap > 0 ? +1 : -1;
+            br.links.push_back({network_key(nk, at.shat, at.gamma), dir, k + 1 == plus.contacts.size()});
+          }
+        }
+        tr.factor(cur);
+      }
+      if (ev_rat) {
+        // Bisection on "the rattlers can be placed" (a yes/no event).
+        double lo = cur.gamma, hi = g_next;
+        Configuration<D> ok = cur;
+        while (std::abs(hi - lo) > p.event_tol) {
+          const double m = 0.5 * (lo + hi);
+          Configuration<D> c;
+          if (!solve_at(m, c)) break;
+          Configuration<D> moved = c;
+          const bool fits = settle_rattlers(moved, net, FireParams{}, 0.15);
+          if (fits) lo = m, ok = moved;
+          else hi = m;
+        }
+        if (end_cfg.x.empty() || std::abs(lo - cur.gamma) < std::abs(best_g - cur.gamma)) {
+          type = EndType::RattlerCage, end_cfg = ok, best_g = lo;
+          detail = "a rattler's cage closed";
+          br.links.clear();
+        }
+      }
+      if (end_cfg.x.empty()) return finish(EndType::NewtonFailure, cur, "event could not be located");
+      if (type != EndType::NewContact) br.links.clear();
+      tr.factor(end_cfg);
+      Eigen::VectorXd te;
+      tr.tangent(end_cfg, te);
+      tr.self_stress(end_cfg);
+      tr.cfg = end_cfg;
+      br.points.push_back(tr.point(end_cfg, te));
+      ++br.steps;
+      return finish(type, end_cfg, detail);
+    }
+    // Accept.
+    cur = nxt;
+    tr.cfg = cur;
+    if (!tr.tangent(cur, t)) return finish(EndType::RankLoss, cur, "tangent solve failed");
+    br.points.push_back(tr.point(cur, t));
+    ++br.steps;
+    if (br.steps % p.store_stride == 0) br.stored.push_back(cur.x);
+    // Step control: quick convergence -> longer steps.
+    if (its <= 2) h = std::min(h * 1.5, p.max_step);
+    else if (its >= 5) h = std::max(h * 0.5, p.min_step);
+  }
+}
+
+template Branch<2> trace_branch(const Configuration<2>&, const ContactNetwork<2>&, int, const ContinuationParams&);
+template Branch<3> trace_branch(const Configuration<3>&, const ContactNetwork<3>&, int, const ContinuationParams&);
+
+}  // namespace jamfam

@@ -1,0 +1,75 @@
+// Continuation of a geometrical family phi_J(gamma): the solution of the contact system
+// g(x, a; gamma) = 0 of one isostatic network, followed in gamma (after BifurcationKit.jl:
+// predictor -> corrector -> step control, events located by root finding).
+//
+// Unknowns: the Cartesian backbone coordinates (first backbone particle pinned) and the
+// diameter scale a, as in network.hpp. r_c = x_j - x_i + h(gamma) n, so at fixed x the
+// strain enters only through the images: dg_c/dgamma = n_c,x n_2 L. The family curve
+// phi(gamma) does not depend on this choice of coordinates (affine ones give the same a).
+//
+// Events that end a family (physics.md sec. 4):
+//   ForceZero   a contact force reaches 0 (the packing unjams on the far side);
+//   NewContact  a gap between two backbone particles not in contact reaches 0 (a
+//               hyperstatic point where families meet: links record which networks go on);
+//   RattlerCage a rattler can no longer be placed without overlap (its cage closed);
+//   Period      the family came back to itself after |gamma - gamma_start| = gamma_span;
+// and failures, reported as such, never as ends: NewtonFailure (step below min_step),
+// RankLoss (singular contact Jacobian).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "jamfam/network.hpp"
+
+namespace jamfam {
+
+struct ContinuationParams {
+  double initial_step = 2e-3;  // first |d gamma|
+  double min_step = 1e-10;     // below this a failing corrector is a NewtonFailure
+  double max_step = 2e-2;      // N = 6 families span ~0.05-0.5 in gamma: >= 3 points on the shortest
+  double newton_tol = 1e-13;   // max |g_c| at every accepted point (as NewtonParams)
+  int newton_max = 8;          // corrector iterations before the step is halved
+  double event_tol = 1e-12;    // |delta gamma| of a located end
+  double gamma_span = 1.0;     // trace at most this far from the start (one period)
+  int store_stride = 10;       // keep positions every k accepted points (and at the ends)
+  double force_floor = 0.0;    // ForceZero when a contact force (P = 1) crosses this
+  void validate() const;
+};
+
+enum class EndType { ForceZero, NewContact, RattlerCage, Period, NewtonFailure, RankLoss };
+std::string to_string(EndType e);
+inline bool is_failure(EndType e) { return e == EndType::NewtonFailure || e == EndType::RankLoss; }
+
+struct FamilyPoint {
+  double gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap;
+};
+
+// A network that continues from a NewContact end: the hyperstatic network there minus one
+// contact, with all forces non-negative (to 1e-10; zero at a contact swap), and the direction (+1/-1 in gamma) in which its
+// dropped pair opens.
+struct FamilyLink {
+  std::string network_key;
+  int direction;
+  bool is_self;  // the family itself (dropping the new contact), going back
+};
+
+template <int D>
+struct Branch {
+  int direction = +1;
+  std::vector<FamilyPoint> points;      // in tracing order, starting at the start point
+  std::vector<std::vector<Vec<D>>> stored;  // positions at points[k * store_stride] (backbone + rattlers)
+  EndType end = EndType::Period;
+  double end_gamma = 0.0, end_phi = 0.0;
+  std::string end_detail;               // which contact / pair / rattler
+  Configuration<D> end_cfg;             // the packing at the end
+  std::vector<FamilyLink> links;        // NewContact ends only
+  long steps = 0, rejected = 0, newton_iterations = 0;
+};
+
+// Follow the family of `net` from the exact onset `start` (certified, rattlers placed) in
+// direction +1 or -1 until an end. The start must satisfy g = 0 to newton_tol.
+template <int D>
+Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& net, int direction,
+                       const ContinuationParams& p);
+
+}  // namespace jamfam

@@ -1,0 +1,178 @@
+#include "family_tables.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "jamfam/errors.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
+#include "trace.hpp"
+
+namespace jamfam {
+
+namespace {
+std::ofstream csv(const std::filesystem::path& p, const std::string& header) {
+  std::ofstream f(p);
+  if (!f) throw IoError("cannot write '" + p.string() + "'");
+  f.precision(17);
+  f << header << '\n';
+  return f;
+}
+double frac(double g) { return g - std::floor(g); }
+}  // namespace
+
+nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  const fs::path d(dir);
+  auto fams = cat.families(true);
+  std::erase_if(fams, [](const FamilyRecord& f) { return f.end_low == "trace-error" || f.points.size() < 2; });
+  nlohmann::json sum;
+  sum["families"] = fams.size();
+  std::map<std::string, long> ends;
+  auto ft = csv(d / "families.csv",
+                "family_id,network_key,gamma_min,gamma_max,phi_min,phi_max,end_low,end_high,A,gamma0,phi0,fit_rms,"
+                "fit_max_residual,sigma_A,sigma_gamma0,sigma_phi0,n_points,members,key_digest");
+  auto pt = csv(d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
+  auto lk = csv(d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id");
+  std::map<std::string, std::vector<const FamilyRecord*>> by_key;
+  for (const auto& f : fams) by_key[f.network_key].push_back(&f);
+  double worst_fit = 0.0;
+  long fitted = 0;
+  for (const auto& f : fams) {
+    ++ends[f.end_low], ++ends[f.end_high];
+    auto opt = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string(); };
+    ft << f.id << ",\"" << f.network_key << "\"," << f.gamma_min << ',' << f.gamma_max << ',' << f.phi_min << ','
+       << f.phi_max << ',' << f.end_low << ',' << f.end_high << ',' << opt(f.A) << ',' << opt(f.gamma0) << ','
+       << opt(f.phi0) << ',' << opt(f.fit_rms) << ',' << opt(f.fit_max_residual) << ',' << opt(f.sigma_A) << ','
+       << opt(f.sigma_gamma0) << ',' << opt(f.sigma_phi0) << ',' << f.points.size() << ',' << f.members.size() << ','
+       << key_digest(f.network_key) << '\n';
+    if (f.fit_ok) ++fitted, worst_fit = std::max(worst_fit, f.fit_max_residual);
+    for (const auto& q : f.points)
+      pt << f.id << ',' << q.gamma << ',' << q.phi << ',' << q.dphi_dgamma << ',' << q.sxy_over_p << ','
+         << q.tau_over_p << ',' << q.min_force << ',' << q.min_gap << '\n';
+    for (const auto& l : f.links) {
+      long other = -1;
+      auto it = by_key.find(l.network_key);
+      if (it != by_key.end())
+        for (const auto* g : it->second)
+          if (std::isfinite(family_phi_at(*g, l.gamma))) other = g->id;
+      lk << f.id << ',' << l.side << ',' << l.gamma << ',' << l.direction << ',' << (l.is_self ? 1 : 0) << ','
+         << key_digest(l.network_key) << ',' << other << '\n';
+    }
+  }
+  sum["end_types"] = ends;
+  sum["fitted"] = fitted;
+  sum["worst_fit_residual"] = worst_fit;
+
+  // The paper's N = 6 family: phi = 0.776 (gamma - 0.35)^2 + 0.665. Closest traced family by
+  // the rms distance between the curves over the family's own points.
+  if (cat.N() == 6) {
+    double best = INFINITY;
+    const FamilyRecord* bf = nullptr;
+    for (const auto& f : fams) {
+      double s2 = 0.0;
+      for (const auto& q : f.points) {
+        const double g = q.gamma;
+        s2 += std::pow(q.phi - (0.776 * (g - 0.35) * (g - 0.35) + 0.665), 2);
+      }
+      const double rms = std::sqrt(s2 / f.points.size());
+      if (f.gamma_max - f.gamma_min > 0.05 && rms < best) best = rms, bf = &f;
+    }
+    if (bf)
+      sum["paper_family"] = {{"family_id", bf->id}, {"rms_distance_to_paper_curve", best}, {"A", bf->A},
+                             {"gamma0", bf->gamma0}, {"phi0", bf->phi0}, {"sigma_A", bf->sigma_A},
+                             {"sigma_gamma0", bf->sigma_gamma0}, {"sigma_phi0", bf->sigma_phi0},
+                             {"fit_max_residual", bf->fit_max_residual}, {"gamma_min", bf->gamma_min},
+                             {"gamma_max", bf->gamma_max}, {"paper", {{"A", 0.776}, {"gamma0", 0.35}, {"phi0", 0.665}}}};
+  }
+
+  // Protocol-2 panel: at fixed phi, straining from gamma = 0 upward, the first family met
+  // with a negative slope (phi_J(gamma) decreasing through phi).
+  double plo = INFINITY, phi_hi = -INFINITY;
+  for (const auto& f : fams) plo = std::min(plo, f.phi_min), phi_hi = std::max(phi_hi, f.phi_max);
+  auto p2 = csv(d / "protocol2.csv", "phi,gamma_first,family_id");
+  const int nphi = 60;
+  for (int k = 0; k <= nphi && plo < phi_hi; ++k) {
+    const double phi = plo + (phi_hi - plo) * k / nphi;
+    double gbest = INFINITY;
+    long fbest = -1;
+    for (const auto& f : fams)
+      for (std::size_t i = 0; i + 1 < f.points.size(); ++i) {
+        const auto &a = f.points[i], &b = f.points[i + 1];
+        if (!((a.phi - phi) * (b.phi - phi) <= 0) || !(b.phi < a.phi)) continue;
+        const double g = a.gamma + (phi - a.phi) * (b.gamma - a.gamma) / (b.phi - a.phi);
+        const double gm = frac(g);
+        if (gm < gbest) gbest = gm, fbest = f.id;
+      }
+    if (fbest >= 0) p2 << phi << ',' << gbest << ',' << fbest << '\n';
+  }
+
+  // Coverage: the fraction of gamma in [0, 1) where some family passes through each phi bin.
+  auto cv = csv(d / "coverage.csv", "phi_lo,phi_hi,gamma_fraction_covered,families");
+  const int nb = 20, ng = 2000;
+  for (int b = 0; b < nb && plo < phi_hi; ++b) {
+    const double lo = plo + (phi_hi - plo) * b / nb, hi = plo + (phi_hi - plo) * (b + 1) / nb;
+    std::vector<char> hit(ng, 0);
+    long nf = 0;
+    for (const auto& f : fams) {
+      bool any = false;
+      for (std::size_t i = 0; i + 1 < f.points.size(); ++i) {
+        const auto &a = f.points[i], &c = f.points[i + 1];
+        if (std::max(a.phi, c.phi) < lo || std::min(a.phi, c.phi) >= hi) continue;
+        any = true;
+        for (double g = a.gamma; g <= c.gamma; g += 0.5 / ng) hit[static_cast<int>(frac(g) * ng) % ng] = 1;
+      }
+      nf += any;
+    }
+    cv << lo << ',' << hi << ',' << static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / ng << ',' << nf << '\n';
+  }
+
+  // Mirror symmetry about gamma = 1/2: the mirror of each family (gamma -> -gamma mod 1, same
+  // phi, mirrored network) must be a traced family.
+  const auto rows = cat.packings();
+  std::map<long, const PackingRow*> pk;
+  for (const auto& r : rows) pk[r.id] = &r;
+  auto mf = csv(d / "mirror.csv", "family_id,gamma_mid,mirror_family_id,abs_dphi");
+  long matched = 0, tested = 0;
+  double worst = 0.0;
+  for (const auto& f : fams) {
+    auto it = pk.find(f.start_packing_id);
+    if (it == pk.end()) continue;
+    const double g = it->second->gamma, gp = frac(-g);
+    const std::string mk = mirrored_key(it->second->record, gp);
+    ++tested;
+    long mid = -1;
+    double dphi = NAN;
+    auto kt = by_key.find(mk);
+    if (kt != by_key.end())
+      for (const auto* h : kt->second) {
+        const double ph = family_phi_at(*h, gp);
+        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < 1e-7) mid = h->id, dphi = std::abs(ph - it->second->phi);
+      }
+    if (mid >= 0) ++matched, worst = std::max(worst, dphi);
+    mf << f.id << ',' << g << ',' << mid << ',' << (std::isfinite(dphi) ? std::to_string(dphi) : "") << '\n';
+  }
+  sum["mirror"] = {{"tested", tested}, {"matched", matched}, {"max_abs_dphi", worst}};
+
+  // Pictures: the start packings of the four longest families.
+  std::vector<const FamilyRecord*> longest;
+  for (const auto& f : fams) longest.push_back(&f);
+  std::sort(longest.begin(), longest.end(), [](auto* a, auto* b) {
+    return a->gamma_max - a->gamma_min > b->gamma_max - b->gamma_min;
+  });
+  std::ofstream pics(d / "pictures.jsonl");
+  for (std::size_t k = 0; k < std::min<std::size_t>(4, longest.size()); ++k) {
+    auto it = pk.find(longest[k]->start_packing_id);
+    if (it == pk.end()) continue;
+    auto j = nlohmann::json::parse(it->second->record);
+    j["family_id"] = longest[k]->id;
+    pics << j.dump() << '\n';
+  }
+  return sum;
+}
+
+}  // namespace jamfam

@@ -1,0 +1,163 @@
+#include "trace.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "jamfam/errors.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
+#include "jamfam/stats.hpp"
+
+namespace jamfam {
+
+void TraceParams::validate() const {
+  continuation.validate();
+  if (!(member_tol > 0 && member_tol < 1e-3)) throw InvalidArgument("TraceParams: member_tol must be in (0, 1e-3)");
+}
+
+namespace {
+nlohmann::json continuation_json(const ContinuationParams& p) {
+  return {{"initial_step", p.initial_step}, {"min_step", p.min_step}, {"max_step", p.max_step},
+          {"newton_tol", p.newton_tol},     {"newton_max", p.newton_max}, {"event_tol", p.event_tol},
+          {"gamma_span", p.gamma_span},     {"store_stride", p.store_stride}, {"force_floor", p.force_floor}};
+}
+// A plain record of an end configuration (not an isostatic onset: no certificate).
+template <int D>
+std::string end_record(const Configuration<D>& c0, EndType e, const std::string& detail) {
+  Configuration<D> c = c0;
+  const Cell<D> cell = c.cell();
+  for (auto& x : c.x) cell.wrap(x);
+  nlohmann::json j;
+  j["format"] = kPackingFormat;
+  j["dim"] = D;
+  j["N"] = c.N();
+  j["L"] = c.L;
+  j["gamma"] = c.gamma;
+  j["phi"] = packing_fraction(D, c.shat, c.a, c.L);
+  nlohmann::json d = nlohmann::json::array(), x = nlohmann::json::array();
+  for (double s : c.shat) d.push_back(c.a * s);
+  for (const auto& v : c.x) {
+    nlohmann::json p = nlohmann::json::array();
+    for (int k = 0; k < D; ++k) p.push_back(v[k]);
+    x.push_back(p);
+  }
+  j["diameters"] = d;
+  j["positions"] = x;
+  j["family_end"] = {{"type", to_string(e)}, {"detail", detail}};
+  return j.dump();
+}
+}  // namespace
+
+template <int D>
+FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p) {
+  const auto on = exact_onset(start, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+  if (!on.cert.certified) throw InvalidArgument("trace_family: the start is not certified: " + on.cert.reason);
+  const Branch<D> lo = trace_branch(on.cfg, on.net, -1, p);
+  const Branch<D> hi = trace_branch(on.cfg, on.net, +1, p);
+  FamilyRecord f;
+  f.network_key = network_key(on.net, on.cfg.shat, on.cfg.gamma);
+  for (auto it = lo.points.rbegin(); it != lo.points.rend(); ++it)
+    f.points.push_back({it->gamma, it->phi, it->dphi_dgamma, it->sxy_over_p, it->tau_over_p, it->min_force, it->min_gap});
+  for (std::size_t k = 1; k < hi.points.size(); ++k) {
+    const auto& q = hi.points[k];
+    f.points.push_back({q.gamma, q.phi, q.dphi_dgamma, q.sxy_over_p, q.tau_over_p, q.min_force, q.min_gap});
+  }
+  f.gamma_min = f.points.front().gamma;
+  f.gamma_max = f.points.back().gamma;
+  f.phi_min = INFINITY, f.phi_max = -INFINITY;
+  std::vector<double> gs, ps;
+  for (const auto& q : f.points) {
+    f.phi_min = std::min(f.phi_min, q.phi), f.phi_max = std::max(f.phi_max, q.phi);
+    gs.push_back(q.gamma), ps.push_back(q.phi);
+  }
+  f.end_low = to_string(lo.end), f.end_high = to_string(hi.end);
+  f.detail_low = lo.end_detail, f.detail_high = hi.end_detail;
+  f.end_low_record = end_record(lo.end_cfg, lo.end, lo.end_detail);
+  f.end_high_record = end_record(hi.end_cfg, hi.end, hi.end_detail);
+  for (const auto& l : lo.links) f.links.push_back({"low", lo.end_gamma, l.network_key, l.direction, l.is_self});
+  for (const auto& l : hi.links) f.links.push_back({"high", hi.end_gamma, l.network_key, l.direction, l.is_self});
+  const ParabolaFit fit = fit_parabola(gs, ps);
+  f.fit_ok = fit.ok;
+  f.A = fit.A, f.gamma0 = fit.gamma0, f.phi0 = fit.phi0, f.fit_rms = fit.rms, f.fit_max_residual = fit.max_residual;
+  f.sigma_A = fit.sigma_A, f.sigma_gamma0 = fit.sigma_gamma0, f.sigma_phi0 = fit.sigma_phi0;
+  f.params = continuation_json(p).dump();
+  return f;
+}
+
+double family_phi_at(const FamilyRecord& f, double gamma) {
+  const auto& P = f.points;
+  if (P.empty()) return NAN;
+  for (long k = static_cast<long>(std::floor(f.gamma_min - gamma)) - 1; k <= static_cast<long>(std::ceil(f.gamma_max - gamma)) + 1; ++k) {
+    const double g = gamma + static_cast<double>(k);
+    if (g < f.gamma_min - 1e-12 || g > f.gamma_max + 1e-12) continue;
+    auto it = std::lower_bound(P.begin(), P.end(), g, [](const FamilyPointRow& q, double v) { return q.gamma < v; });
+    if (it == P.end()) --it;
+    if (it == P.begin()) return it->phi;
+    const auto& b = *it;
+    const auto& a = *(it - 1);
+    const double h = b.gamma - a.gamma;
+    if (!(h > 0)) return a.phi;
+    const double t = std::clamp((g - a.gamma) / h, 0.0, 1.0);
+    const double h00 = 2 * t * t * t - 3 * t * t + 1, h10 = t * t * t - 2 * t * t + t, h01 = -2 * t * t * t + 3 * t * t,
+                 h11 = t * t * t - t * t;
+    return h00 * a.phi + h10 * h * a.dphi_dgamma + h01 * b.phi + h11 * h * b.dphi_dgamma;
+  }
+  return NAN;
+}
+
+TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
+                              const std::function<void(const TraceProgress&)>& report) {
+  p.validate();
+  if (cat.dim() != 2) throw InvalidArgument("trace: only 2D catalogues so far");
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto rows = cat.packings();
+  std::map<std::string, std::vector<const PackingRow*>> by_key;
+  for (const auto& r : rows) by_key[r.network_key].push_back(&r);
+  const auto mv = cat.family_members();
+  std::set<long> members(mv.begin(), mv.end());
+  TraceProgress pr;
+  pr.seeds_total = static_cast<long>(rows.size());
+  pr.seeds_done = static_cast<long>(members.size());
+  for (const auto& r : rows) {
+    if (members.count(r.id)) continue;
+    FamilyRecord f;
+    try {
+      const Configuration<2> c = configuration_from_json<2>(nlohmann::json::parse(r.record));
+      f = trace_family<2>(c, p.continuation);
+    } catch (const std::exception& e) {
+      ++pr.failures;
+      // Record the packing as its own (failed) family so a resumed run does not retry it forever.
+      f = FamilyRecord{};
+      f.network_key = r.network_key;
+      f.gamma_min = f.gamma_max = r.gamma;
+      f.phi_min = f.phi_max = r.phi;
+      f.end_low = f.end_high = "trace-error";
+      f.detail_low = f.detail_high = e.what();
+      f.params = "{}";
+    }
+    f.start_packing_id = r.id;
+    f.members.push_back(r.id);
+    for (const auto* q : by_key[r.network_key]) {
+      if (q->id == r.id || members.count(q->id)) continue;
+      const double phi = family_phi_at(f, q->gamma);
+      if (std::isfinite(phi) && std::abs(phi - q->phi) <= p.member_tol) f.members.push_back(q->id);
+    }
+    cat.add_family(f);
+    for (long m : f.members) members.insert(m);
+    ++pr.families;
+    pr.members += static_cast<long>(f.members.size());
+    pr.seeds_done = static_cast<long>(members.size());
+    pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report(pr);
+  }
+  pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return pr;
+}
+
+template FamilyRecord trace_family<2>(const Configuration<2>&, const ContinuationParams&);
+
+}  // namespace jamfam

@@ -1,0 +1,41 @@
+// Tracing the families of a catalogue (`jamfam trace`): every catalogued packing not yet on
+// a known family seeds one; both branches are continued to their ends; every catalogued
+// packing with the same key lying on the curve becomes a member (so two seeds on one
+// family give one family). Each family is one transaction: a killed run resumes.
+#pragma once
+#include <functional>
+
+#include "continuation.hpp"
+#include "jamfam/catalogue.hpp"
+
+namespace jamfam {
+
+struct TraceParams {
+  ContinuationParams continuation;
+  // A catalogued packing with the family's key is on the family when its phi_J agrees with
+  // the curve, interpolated (cubic Hermite with d phi/d gamma) at its gamma modulo 1, to
+  // member_tol. The curve is exact to ~1e-15 at its points and the interpolation error
+  // between points is < 1e-10 for steps <= 0.02; another branch with the same network
+  // at the same gamma would differ by far more than 1e-7.
+  double member_tol = 1e-7;
+  void validate() const;
+};
+
+struct TraceProgress {
+  long families = 0, members = 0, seeds_done = 0, seeds_total = 0, failures = 0;
+  double elapsed_s = 0.0;
+};
+
+// The family through the exact onset `start` (certified) as a storable record (members and
+// start_packing_id left for the caller).
+template <int D>
+FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p);
+
+// phi of the family at gamma (modulo 1), by cubic Hermite interpolation of its points; NAN
+// if gamma + k is outside [gamma_min, gamma_max] for every integer k.
+double family_phi_at(const FamilyRecord& f, double gamma);
+
+TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
+                              const std::function<void(const TraceProgress&)>& report);
+
+}  // namespace jamfam

@@ -1,0 +1,215 @@
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sqlite3.h>
+
+#include "continuation.hpp"
+#include "enumerate.hpp"
+#include "helpers.hpp"
+#include "jamfam/catalogue.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
+#include "trace.hpp"
+
+using namespace jamfam;
+namespace fs = std::filesystem;
+
+namespace {
+// Exact onsets at gamma for seeds [0, n) (N = 6: many seeds share packings).
+std::vector<Onset<2>> onsets(int N, double gamma, int n) {
+  std::vector<Onset<2>> out;
+  for (int s = 0; s < n; ++s) {
+    auto r = protocol1<2>(N, gamma, s, Protocol1Params{});
+    if (r.certified) out.push_back(r.onset);
+  }
+  return out;
+}
+// The solution of `net` at gamma near `c` (Newton from c's positions).
+Configuration<2> solve_at(Configuration<2> c, const ContactNetwork<2>& net, double gamma) {
+  c.gamma = gamma;
+  auto nr = newton_onset(c, net, NewtonParams{});
+  REQUIRE(nr.status == NewtonStatus::Converged);
+  c.x = nr.x;
+  c.a = nr.a;
+  return c;
+}
+}  // namespace
+
+TEST_CASE("slope identity d ln phi / d gamma = Sigma_xy / P at every point, and |slope| <= tau/P", "[families]") {
+  int checked = 0;
+  for (const auto& on : onsets(6, 0.2, 12))
+    for (int dir : {-1, 1}) {
+      const auto br = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
+      REQUIRE_FALSE(is_failure(br.end));
+      for (const auto& q : br.points) {
+        REQUIRE(std::abs(q.dphi_dgamma / q.phi - q.sxy_over_p) <= 1e-8);
+        REQUIRE(std::abs(q.dphi_dgamma / q.phi) <= q.tau_over_p + 1e-12);
+        ++checked;
+      }
+    }
+  REQUIRE(checked > 100);
+}
+
+TEST_CASE("tangent d phi / d gamma against finite differences of solutions", "[families][fd]") {
+  for (const auto& on : onsets(16, 0.1, 3)) {
+    const auto br = trace_branch(on.cfg, on.net, +1, ContinuationParams{});
+    const double h = 1e-6;
+    const auto cp = solve_at(on.cfg, on.net, on.cfg.gamma + h), cm = solve_at(on.cfg, on.net, on.cfg.gamma - h);
+    const double fd = (packing_fraction(2, cp.shat, cp.a, 1.0) - packing_fraction(2, cm.shat, cm.a, 1.0)) / (2 * h);
+    REQUIRE(std::abs(br.points.front().dphi_dgamma) > 1e-6);
+    REQUIRE(br.points.front().dphi_dgamma == Approx(fd).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("continuation lands on protocol-1 packings found at another gamma (same key): phi to 1e-12", "[families]") {
+  const double g1 = 0.10, g2 = 0.13;
+  const auto A = onsets(6, g1, 60), B = onsets(6, g2, 60);
+  std::map<std::string, const Onset<2>*> at2;
+  for (const auto& o : B) at2[network_key(o.net, o.cfg.shat, g2)] = &o;
+  int pairs = 0;
+  std::set<std::string> done;
+  for (const auto& o : A) {
+    const std::string k = network_key(o.net, o.cfg.shat, g1);
+    if (!at2.count(k) || done.count(k)) continue;
+    done.insert(k);
+    ContinuationParams p;
+    p.gamma_span = g2 - g1;  // stop exactly at g2
+    const auto br = trace_branch(o.cfg, o.net, +1, p);
+    if (br.end != EndType::Period) continue;  // the family ends before g2
+    REQUIRE(br.end_gamma == Approx(g2).margin(1e-15));
+    REQUIRE(std::abs(br.end_phi - at2[k]->phi) <= 1e-12);
+    ++pairs;
+  }
+  REQUIRE(pairs >= 5);
+}
+
+TEST_CASE("ends: force zero within 1e-10 or gap zero within 1e-12, and past the end not certified", "[families]") {
+  int force_ends = 0, gap_ends = 0;
+  for (const auto& on : onsets(6, 0.3, 15))
+    for (int dir : {-1, 1}) {
+      const auto br = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
+      const auto& e = br.points.back();
+      const double beyond = br.end_gamma + dir * 1e-6;
+      if (br.end == EndType::ForceZero) {
+        REQUIRE(std::abs(e.min_force) <= 1e-10);
+        auto c = solve_at(br.end_cfg, on.net, beyond);
+        ContactNetwork<2> n = on.net;
+        REQUIRE(solve_self_stress(c, n));
+        double fmin = 1;
+        for (const auto& ct : n.contacts) fmin = std::min(fmin, ct.force);
+        REQUIRE(fmin < 0);  // a contact would pull: not a jammed packing
+        ++force_ends;
+      } else if (br.end == EndType::NewContact) {
+        REQUIRE(std::abs(e.min_gap) <= 1e-12);
+        auto c = solve_at(br.end_cfg, on.net, beyond);
+        REQUIRE(min_noncontact_gap(c, on.net) < -1e-12);  // the pair overlaps: not certified
+        REQUIRE(br.links.size() >= 1);
+        bool self = false;
+        for (const auto& l : br.links) self |= l.is_self && l.direction == -dir;
+        REQUIRE(self);  // the family itself continues back from its own end
+        ++gap_ends;
+      }
+    }
+  REQUIRE(force_ends >= 3);
+  REQUIRE(gap_ends >= 3);
+}
+
+TEST_CASE("mirror and period: the family of the mirrored / shifted packing is the mirrored / shifted curve", "[families][invariance]") {
+  for (const auto& on : onsets(6, 0.15, 4)) {
+    const ContinuationParams p;
+    const auto up = trace_branch(on.cfg, on.net, +1, p);
+    // Mirror: x -> -x, gamma -> -gamma; the +gamma branch becomes the -gamma branch.
+    auto m = on.cfg;
+    m.gamma = -on.cfg.gamma;
+    for (auto& x : m.x) x[0] = -x[0];
+    const auto mo = exact_onset(m, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+    REQUIRE(mo.cert.certified);
+    const auto down = trace_branch(mo.cfg, mo.net, -1, p);
+    REQUIRE(to_string(down.end) == to_string(up.end));
+    REQUIRE(down.end_gamma == Approx(-up.end_gamma).margin(1e-11));
+    REQUIRE(down.end_phi == Approx(up.end_phi).margin(1e-12));
+    // Period: the same positions at gamma + 1.
+    auto s = on.cfg;
+    s.gamma += 1.0;
+    const auto so = exact_onset(s, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+    const auto up1 = trace_branch(so.cfg, so.net, +1, p);
+    REQUIRE(up1.end_gamma == Approx(up.end_gamma + 1.0).margin(1e-11));
+    REQUIRE(up1.end_phi == Approx(up.end_phi).margin(1e-12));
+  }
+}
+
+TEST_CASE("step control: a 10x smaller max step gives the same ends to 1e-11", "[families]") {
+  for (const auto& on : onsets(6, 0.25, 6))
+    for (int dir : {-1, 1}) {
+      ContinuationParams coarse, fine;
+      fine.max_step = coarse.max_step / 10;
+      fine.initial_step = coarse.initial_step / 10;
+      const auto a = trace_branch(on.cfg, on.net, dir, coarse), b = trace_branch(on.cfg, on.net, dir, fine);
+      REQUIRE(to_string(a.end) == to_string(b.end));
+      REQUIRE(std::abs(a.end_gamma - b.end_gamma) <= 1e-11);
+      REQUIRE(std::abs(a.end_phi - b.end_phi) <= 1e-11);
+      REQUIRE(b.points.size() > a.points.size());
+    }
+}
+
+TEST_CASE("trace a catalogue: one family for seeds on the same family, resumable, parabola fitted", "[families][catalogue]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_fam_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "c.sqlite").string();
+  {
+    auto cat = Catalogue::open(path, 2, 6, true);
+    EnumerateParams ep;
+    ep.N = 6;
+    ep.gammas = {0.3, 0.32};
+    ep.seed_lo = 0;
+    ep.seed_hi = 80;
+    enumerate(cat, ep, [](const EnumerateProgress&) {});
+    const auto first = trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
+    REQUIRE(first.failures == 0);
+    REQUIRE(first.families > 0);
+    // Packings at 0.3 and 0.32 with the same key on one curve are one family.
+    REQUIRE(first.families < static_cast<long>(cat.packings().size()));
+    REQUIRE(static_cast<long>(cat.family_members().size()) == static_cast<long>(cat.packings().size()));
+    const auto again = trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
+    REQUIRE(again.families == 0);
+    int fitted = 0;
+    for (const auto& f : cat.families()) {
+      REQUIRE(f.points.size() >= 2);
+      REQUIRE(f.gamma_min <= f.gamma_max);
+      fitted += f.fit_ok;
+      if (f.fit_ok) REQUIRE(f.fit_max_residual < 1e-2);
+    }
+    REQUIRE(fitted > 0);
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "[catalogue][families]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_mig_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "v1.sqlite").string();
+  {
+    auto cat = Catalogue::open(path, 2, 6, true);
+    const Protocol1Params pp;
+    cat.insert({run_seed(6, 0.1, 0, pp, to_json(pp))});
+  }
+  sqlite3* db = nullptr;  // make it a version-1 file: no family tables
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(db, "DROP TABLE families; DROP TABLE family_points; DROP TABLE family_links; DROP TABLE family_members;"
+                           "UPDATE meta SET value='1' WHERE key='schema_version'", nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(db);
+  {
+    auto cat = Catalogue::open(path, 2, 6, false);
+    REQUIRE(cat.packings().size() == 1);
+    REQUIRE(cat.families().empty());
+  }
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(db, "SELECT value FROM meta WHERE key='schema_version'", -1, &st, nullptr);
+  REQUIRE(sqlite3_step(st) == SQLITE_ROW);
+  REQUIRE(std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) == "2");
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  fs::remove_all(dir);
+}
