@@ -58,7 +58,7 @@ TEST_CASE("two-sample KS: identical and disjoint samples", "[stats]") {
   REQUIRE(apart.p < 1e-10);
 }
 
-TEST_CASE("histogram bins values on [lo, hi)", "[stats]") {
+TEST_CASE("histogram bins values on the half-open range from lo to hi", "[stats]") {
   REQUIRE(histogram({0.0, 0.1, 0.5, 0.99, 1.0, -0.1}, 0.0, 1.0, 2) == std::vector<long>{2, 2});
 }
 
