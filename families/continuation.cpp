@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <functional>
+#include <set>
+#include <tuple>
 
 #include "jamfam/errors.hpp"
 #include "jamfam/model.hpp"
@@ -49,8 +52,38 @@ struct Tracer {
   Eigen::VectorXd f;  // self-stress at the factorised point (P = 1)
   long newton_its = 0;
 
+  std::set<std::tuple<int, int, IVec<D>>> contact_set;  // both orientations
+  struct Cand {
+    int i, j;
+    IVec<D> n;
+  };
+  std::vector<Cand> cands;  // non-contact pairs within 1.5 sigma when built
+  double cand_gamma = NAN;
+  long cand_age = 0;
+
   Tracer(const Configuration<D>& c, const ContactNetwork<D>& n, const ContinuationParams& pp)
-      : p(pp), net(n), sys(n, c.shat), cfg(c) {}
+      : p(pp), net(n), sys(n, c.shat), cfg(c), lu(pp.lu) {
+    for (const auto& ct : n.contacts) {
+      contact_set.insert({ct.i, ct.j, ct.n});
+      IVec<D> m;
+      for (int k = 0; k < D; ++k) m[k] = -ct.n[k];
+      contact_set.insert({ct.j, ct.i, m});
+    }
+  }
+  // Candidates for the gap events: every non-contact image pair within 1.5 sigma. A pair
+  // outside had a gap > 0.5 sigma; it cannot close before gamma moves by 0.05 (images shift
+  // by <= 0.05 L ~ 0.3 sigma at N = 32) or 200 steps pass, when the list is rebuilt.
+  void refresh_candidates(const Configuration<D>& c, bool force) {
+    if (!force && std::abs(c.gamma - cand_gamma) < 0.05 && cand_age < 200) {
+      ++cand_age;
+      return;
+    }
+    cands.clear();
+    for (const auto& q : all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * 1.5; }))
+      if (q.i != q.j && !contact_set.count({q.i, q.j, q.n})) cands.push_back({q.i, q.j, q.n});
+    cand_gamma = c.gamma;
+    cand_age = 0;
+  }
 
   // Factorise J at (x, a, gamma). Returns false if singular.
   bool factor(const Configuration<D>& c) {
@@ -71,21 +104,27 @@ struct Tracer {
     b[sys.n_unknowns() - 1] = -D * c.cell().volume() / c.a;
     return lu.solve(b, f, true) == LuStatus::Ok && f.allFinite();
   }
-  // Newton at gamma from the predictor u; on success c holds the solution and J is
-  // factorised there (for the tangent and the self-stress).
+  // Corrector at gamma from the predictor u: chord iterations with the factorisation left
+  // by the last call (at the previous accepted point: steps are small, so it converges
+  // linearly and fast), refactorising only if the residual stops halving; on success c holds
+  // the solution and J is factorised there (for the tangent and the self-stress). One
+  // factorisation per step instead of one per iteration.
   bool correct(double gamma, Eigen::VectorXd u, Configuration<D>& c) {
     c = cfg;
     c.gamma = gamma;
     sys.unpack(u, c.x, c.a);
     const Cell<D> cell = c.cell();
     double prev = INFINITY;
+    bool newton = !analysed;
+    if (newton && !factor(c)) return false;
     for (int it = 0; it <= p.newton_max; ++it) {
       const Eigen::VectorXd g = sys.residual(cell, c.x, c.a);
       const double rn = g.cwiseAbs().maxCoeff();
       if (!std::isfinite(rn)) return false;
-      if (!factor(c)) return false;
-      if (rn <= p.newton_tol && (rn <= 1e-15 || rn >= 0.5 * prev)) return true;  // polished to round-off
-      if (it == p.newton_max) return rn <= p.newton_tol;
+      if (rn <= p.newton_tol && (rn <= 1e-15 || rn >= 0.5 * prev)) return factor(c);  // polished to round-off
+      if (it == p.newton_max) return false;
+      if (it > 0 && rn > 0.5 * prev && !newton) newton = true;  // chord too slow: Newton from here
+      if (newton && !factor(c)) return false;
       Eigen::VectorXd du;
       if (lu.solve(g, du) != LuStatus::Ok || !du.allFinite() || du.cwiseAbs().maxCoeff() > 0.05) return false;
       u -= du;
@@ -102,25 +141,15 @@ struct Tracer {
     int i, j;
     IVec<D> n;
   };
-  Gap min_gap(const Configuration<D>& c, bool rattler_pairs) const {
+  Gap min_gap(const Configuration<D>& c, bool rattler_pairs) {
+    refresh_candidates(c, false);
     Gap best{0.5, -1, -1, {}};
-    const auto pairs = all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * 1.5; });
-    for (const auto& q : pairs) {
-      if (q.i == q.j) continue;
+    const Cell<D> cell = c.cell();
+    for (const auto& q : cands) {
       const bool rat = net.rattler[q.i] || net.rattler[q.j];
       if (rat != rattler_pairs) continue;
-      bool contact = false;
-      for (const auto& ct : net.contacts) {
-        if (ct.i == q.i && ct.j == q.j && ct.n == q.n) contact = true;
-        if (ct.i == q.j && ct.j == q.i) {
-          bool opp = true;
-          for (int k = 0; k < D; ++k) opp = opp && ct.n[k] == -q.n[k];
-          contact = contact || opp;
-        }
-        if (contact) break;
-      }
-      if (contact) continue;
-      const double g = q.r.norm() / (c.a * 0.5 * (c.shat[q.i] + c.shat[q.j])) - 1.0;
+      const Vec<D> r = c.x[q.j] - c.x[q.i] + cell.lattice(q.n);
+      const double g = r.norm() / (c.a * 0.5 * (c.shat[q.i] + c.shat[q.j])) - 1.0;
       if (g < best.gap) best = {g, q.i, q.j, q.n};
     }
     return best;
@@ -129,7 +158,7 @@ struct Tracer {
     const Vec<D> r = c.x[j] - c.x[i] + c.cell().lattice(n);
     return r.norm() / (c.a * 0.5 * (c.shat[i] + c.shat[j])) - 1.0;
   }
-  FamilyPoint point(const Configuration<D>& c, const Eigen::VectorXd& t) {
+  FamilyPoint point(const Configuration<D>& c, const Eigen::VectorXd& t, double min_gap_backbone) {
     FamilyPoint fp{};
     fp.gamma = c.gamma;
     fp.phi = packing_fraction(D, c.shat, c.a, c.L);
@@ -141,7 +170,7 @@ struct Tracer {
     fp.sxy_over_p = S(0, 1) / inv.pressure;
     fp.tau_over_p = inv.tau / inv.pressure;
     fp.min_force = f.minCoeff();
-    fp.min_gap = min_gap(c, false).gap;
+    fp.min_gap = min_gap_backbone;
     return fp;
   }
 };
@@ -177,7 +206,8 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
   Eigen::VectorXd t;
   if (!tr.tangent(cur, t) || !tr.self_stress(cur)) return finish(EndType::RankLoss, cur, "singular at the start");
   tr.cfg = cur;
-  br.points.push_back(tr.point(cur, t));
+  tr.refresh_candidates(cur, true);
+  br.points.push_back(tr.point(cur, t, tr.min_gap(cur, false).gap));
   br.stored.push_back(cur.x);
   const double g_start = start.gamma;
   double h = p.initial_step;
@@ -219,6 +249,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
 
   for (long step = 0;; ++step) {
     if (std::abs(cur.gamma - g_start) >= p.gamma_span - 1e-15) return finish(EndType::Period, cur, "traced one full gamma_span");
+    const auto step_t0 = std::chrono::steady_clock::now();
     double g_next = cur.gamma + direction * h;
     if (std::abs(g_next - g_start) > p.gamma_span) g_next = g_start + direction * p.gamma_span;
     Configuration<D> nxt;
@@ -239,9 +270,14 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     const auto gb = tr.min_gap(nxt, false);
     auto rgap = tr.min_gap(nxt, true);
     if (rgap.gap < 0) {  // a rattler is overlapped: let it find room in its (changed) cage
+      // A roomy margin first (1e-6: the rattler then stays clear for many steps), the exact
+      // criterion (1e-9) only if the cage is that tight.
       Configuration<D> moved = nxt;
-      if (settle_rattlers(moved, net, FireParams{}, 0.15)) {
+      bool placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-6);
+      if (!placed) moved = nxt, placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-9);
+      if (placed) {
         nxt.x = moved.x;
+        tr.refresh_candidates(nxt, true);
         rgap = tr.min_gap(nxt, true);
       }
     }
@@ -350,7 +386,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       tr.tangent(end_cfg, te);
       tr.self_stress(end_cfg);
       tr.cfg = end_cfg;
-      br.points.push_back(tr.point(end_cfg, te));
+      br.points.push_back(tr.point(end_cfg, te, tr.min_gap(end_cfg, false).gap));
       ++br.steps;
       return finish(type, end_cfg, detail);
     }
@@ -358,8 +394,9 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     cur = nxt;
     tr.cfg = cur;
     if (!tr.tangent(cur, t)) return finish(EndType::RankLoss, cur, "tangent solve failed");
-    br.points.push_back(tr.point(cur, t));
+    br.points.push_back(tr.point(cur, t, gb.gap));
     ++br.steps;
+    br.step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_t0).count();
     if (br.steps % p.store_stride == 0) br.stored.push_back(cur.x);
     // Step control: quick convergence -> longer steps.
     if (its <= 2) h = std::min(h * 1.5, p.max_step);

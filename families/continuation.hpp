@@ -20,19 +20,21 @@
 #include <vector>
 
 #include "jamfam/network.hpp"
+#include "jamfam/sparse_lu.hpp"
 
 namespace jamfam {
 
 struct ContinuationParams {
   double initial_step = 2e-3;  // first |d gamma|
   double min_step = 1e-10;     // below this a failing corrector is a NewtonFailure
-  double max_step = 2e-2;      // N = 6 families span ~0.05-0.5 in gamma: >= 3 points on the shortest
+  double max_step = 1e-2;      // N = 6 families span ~0.05-0.5 in gamma; cubic Hermite between points is then good to ~3e-9
   double newton_tol = 1e-13;   // max |g_c| at every accepted point (as NewtonParams)
   int newton_max = 8;          // corrector iterations before the step is halved
   double event_tol = 1e-12;    // |delta gamma| of a located end
   double gamma_span = 1.0;     // trace at most this far from the start (one period)
   int store_stride = 10;       // keep positions every k accepted points (and at the ends)
   double force_floor = 0.0;    // ForceZero when a contact force (P = 1) crosses this
+  LuBackend lu = LuBackend::Klu;  // measured faster than UMFPACK per step (bench_families)
   void validate() const;
 };
 
@@ -64,6 +66,7 @@ struct Branch {
   Configuration<D> end_cfg;             // the packing at the end
   std::vector<FamilyLink> links;        // NewContact ends only
   long steps = 0, rejected = 0, newton_iterations = 0;
+  double step_seconds = 0.0;  // wall time in accepted steps (predictor, corrector, self-stress, checks)
 };
 
 // Follow the family of `net` from the exact onset `start` (certified, rattlers placed) in

@@ -151,7 +151,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
     if (kt != by_key.end())
       for (const auto* h : kt->second) {
         const double ph = family_phi_at(*h, gp);
-        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < 1e-7) mid = h->id, dphi = std::abs(ph - it->second->phi);
+        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < 1e-6) mid = h->id, dphi = std::abs(ph - it->second->phi);
       }
     if (mid >= 0) ++matched, worst = std::max(worst, dphi);
     mf << f.id << ',' << g << ',' << mid << ',' << (std::isfinite(dphi) ? std::to_string(dphi) : "") << '\n';

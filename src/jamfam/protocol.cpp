@@ -74,10 +74,10 @@ double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& 
 
 template <int D>
 bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp,
-                     double skin) {
+                     double skin, double margin) {
   if (net.n_backbone() == net.N) return true;
-  // Inflate the diameters by 1e-9 so that settled rattlers keep a gap above kTouchTol.
-  const double a_settle = cfg.a * (1.0 + 1e-9);
+  // Inflate the diameters by margin (default 1e-9) so settled rattlers keep a gap above kTouchTol.
+  const double a_settle = cfg.a * (1.0 + margin);
   const Cell<D> cell = cfg.cell();
   PairList<D> pl;
   auto rebuild = [&](const std::vector<Vec<D>>& x) {
@@ -212,7 +212,7 @@ Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Prot
   template Protocol1Result<D> protocol1_from(Configuration<D>, const Protocol1Params&, double);         \
   template FireResult<D> relax(Configuration<D>&, const FireParams&, double);              \
   template bool settle_rattlers(Configuration<D>&, const ContactNetwork<D>&, const FireParams&, \
-                                double);
+                                double, double);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)
 #undef JAMFAM_INSTANTIATE

@@ -87,10 +87,10 @@ Protocol1Result<D> protocol1_from(Configuration<D> start, const Protocol1Params&
                                   double report_gamma = NAN);
 
 // Move the rattlers of cfg (FIRE, backbone frozen) until no pair involving a rattler
-// overlaps at diameters a (1 + 1e-9). Returns false if that minimum has V > 0.
+// overlaps at diameters a (1 + margin). Returns false if that minimum has V > 0.
 template <int D>
 bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp,
-                     double skin);
+                     double skin, double margin = 1e-9);
 
 // FIRE-minimise cfg in place at its own a and gamma (the pair list is rebuilt as needed).
 template <int D>

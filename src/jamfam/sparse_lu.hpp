@@ -9,9 +9,14 @@ namespace jamfam {
 
 enum class LuStatus { Ok, Singular, NotAnalysed, Failed };
 
+// Backends, both SuiteSparse: UMFPACK (multifrontal; the general default) and KLU (made for
+// many refactorisations of small sparse matrices with one pattern: the continuation's case;
+// refactorise() keeps KLU's pivot order). bench/bench_families measures both.
+enum class LuBackend { Umfpack, Klu };
+
 class SparseLU {
  public:
-  SparseLU();
+  explicit SparseLU(LuBackend backend = LuBackend::Umfpack);
   ~SparseLU();
   SparseLU(const SparseLU&) = delete;
   SparseLU& operator=(const SparseLU&) = delete;
@@ -29,6 +34,7 @@ class SparseLU {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   double rcond_ = 0.0;
+  LuBackend backend_;
 };
 
 }  // namespace jamfam
