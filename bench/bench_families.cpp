@@ -31,7 +31,7 @@ static double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   std::FILE* out = argc > 1 ? std::fopen(argv[1], "w") : nullptr;
-  if (out) std::fprintf(out, "N,packings,median_us_per_plain_step,median_us_per_family,median_steps_per_branch\n");
+  if (out) std::fprintf(out, "N,packings,median_us_per_plain_step,median_ms_per_family,median_steps_per_branch\n");
   std::printf("%5s %9s %22s %18s %14s\n", "N", "packings", "median us/plain step", "median ms/family", "steps/branch");
   for (int N : {6, 16, 32, 64, 128}) {
     std::vector<double> us, steps, fam_ms;

@@ -194,7 +194,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     br.end_cfg = c;
     br.end_detail = std::move(detail);
     br.newton_iterations = tr.newton_its;
-    br.stored.push_back(c.x);
+    br.stored.push_back({c.gamma, c.a, c.x});
     return br;
   };
   // The start point.
@@ -208,7 +208,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
   tr.cfg = cur;
   tr.refresh_candidates(cur, true);
   br.points.push_back(tr.point(cur, t, tr.min_gap(cur, false).gap));
-  br.stored.push_back(cur.x);
+  br.stored.push_back({cur.gamma, cur.a, cur.x});
   const double g_start = start.gamma;
   double h = p.initial_step;
 
@@ -397,7 +397,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     br.points.push_back(tr.point(cur, t, gb.gap));
     ++br.steps;
     br.step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_t0).count();
-    if (br.steps % p.store_stride == 0) br.stored.push_back(cur.x);
+    if (br.steps % p.store_stride == 0) br.stored.push_back({cur.gamma, cur.a, cur.x});
     // Step control: quick convergence -> longer steps.
     if (its <= 2) h = std::min(h * 1.5, p.max_step);
     else if (its >= 5) h = std::max(h * 0.5, p.min_step);

@@ -59,7 +59,13 @@ template <int D>
 struct Branch {
   int direction = +1;
   std::vector<FamilyPoint> points;      // in tracing order, starting at the start point
-  std::vector<std::vector<Vec<D>>> stored;  // positions at points[k * store_stride] (backbone + rattlers)
+  // Snapshots (gamma, a, positions of backbone and rattlers) at points[k * store_stride]
+  // and at the end.
+  struct Snapshot {
+    double gamma, a;
+    std::vector<Vec<D>> x;
+  };
+  std::vector<Snapshot> stored;
   EndType end = EndType::Period;
   double end_gamma = 0.0, end_phi = 0.0;
   std::string end_detail;               // which contact / pair / rattler

@@ -80,6 +80,18 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
   f.end_high_record = end_record(hi.end_cfg, hi.end, hi.end_detail);
   for (const auto& l : lo.links) f.links.push_back({"low", lo.end_gamma, l.network_key, l.direction, l.is_self});
   for (const auto& l : hi.links) f.links.push_back({"high", hi.end_gamma, l.network_key, l.direction, l.is_self});
+  for (const auto* b : {&lo, &hi})
+    for (const auto& snap : b->stored) {
+      nlohmann::json js = {{"gamma", snap.gamma}, {"a", snap.a}};
+      nlohmann::json xs = nlohmann::json::array();
+      for (const auto& v : snap.x) xs.push_back({v[0], v[1]});
+      js["positions"] = xs;
+      f.snapshots.emplace_back(snap.gamma, js.dump());
+    }
+  std::sort(f.snapshots.begin(), f.snapshots.end());
+  f.snapshots.erase(std::unique(f.snapshots.begin(), f.snapshots.end(),
+                                [](const auto& a, const auto& b) { return a.first == b.first; }),
+                    f.snapshots.end());
   const ParabolaFit fit = fit_parabola(gs, ps);
   f.fit_ok = fit.ok;
   f.A = fit.A, f.gamma0 = fit.gamma0, f.phi0 = fit.phi0, f.fit_rms = fit.rms, f.fit_max_residual = fit.max_residual;

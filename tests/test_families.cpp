@@ -178,6 +178,7 @@ TEST_CASE("trace a catalogue: one family for seeds on the same family, resumable
       REQUIRE(f.points.size() >= 2);
       REQUIRE(f.gamma_min <= f.gamma_max);
       fitted += f.fit_ok;
+      REQUIRE(f.snapshots.size() >= 2);  // positions at the ends (and at the stride)
       if (f.fit_ok) REQUIRE(f.fit_max_residual < 1e-2);
     }
     REQUIRE(fitted > 0);
@@ -196,7 +197,7 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
   }
   sqlite3* db = nullptr;  // make it a version-1 file: no family tables
   REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
-  REQUIRE(sqlite3_exec(db, "DROP TABLE families; DROP TABLE family_points; DROP TABLE family_links; DROP TABLE family_members;"
+  REQUIRE(sqlite3_exec(db, "DROP TABLE families; DROP TABLE family_points; DROP TABLE family_links; DROP TABLE family_members; DROP TABLE family_snapshots;"
                            "UPDATE meta SET value='1' WHERE key='schema_version'", nullptr, nullptr, nullptr) == SQLITE_OK);
   sqlite3_close(db);
   {
@@ -212,4 +213,14 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
   sqlite3_finalize(st);
   sqlite3_close(db);
   fs::remove_all(dir);
+}
+
+TEST_CASE("a corrector that cannot converge is reported as a failure, not as an end", "[families]") {
+  const auto on = onsets(6, 0.2, 1).front();
+  ContinuationParams p;
+  p.newton_tol = 1e-18;  // below round-off: never met
+  p.min_step = p.initial_step;  // the first failure is final
+  const auto br = trace_branch(on.cfg, on.net, +1, p);
+  REQUIRE(is_failure(br.end));
+  REQUIRE(br.end == EndType::NewtonFailure);
 }

@@ -108,7 +108,7 @@ CREATE TABLE failures(
 )SQL";
 
 const char* kFamilySchema = R"SQL(
-CREATE TABLE families(
+CREATE TABLE IF NOT EXISTS families(
   family_id INTEGER PRIMARY KEY,
   network_key TEXT NOT NULL,
   start_packing_id INTEGER NOT NULL,
@@ -117,15 +117,16 @@ CREATE TABLE families(
   fit_ok INTEGER NOT NULL, A REAL, gamma0 REAL, phi0 REAL, fit_rms REAL, fit_max_residual REAL,
   sigma_A REAL, sigma_gamma0 REAL, sigma_phi0 REAL,
   params TEXT NOT NULL, end_low_record TEXT, end_high_record TEXT);
-CREATE INDEX families_by_key ON families(network_key);
-CREATE TABLE family_points(
+CREATE INDEX IF NOT EXISTS families_by_key ON families(network_key);
+CREATE TABLE IF NOT EXISTS family_points(
   family_id INTEGER NOT NULL, k INTEGER NOT NULL, gamma REAL NOT NULL, phi REAL NOT NULL,
   dphi_dgamma REAL, sxy_over_p REAL, tau_over_p REAL, min_force REAL, min_gap REAL,
   PRIMARY KEY(family_id, k));
-CREATE TABLE family_links(
+CREATE TABLE IF NOT EXISTS family_links(
   family_id INTEGER NOT NULL, side TEXT NOT NULL, gamma REAL NOT NULL, network_key TEXT NOT NULL,
   direction INTEGER NOT NULL, is_self INTEGER NOT NULL);
-CREATE TABLE family_members(packing_id INTEGER PRIMARY KEY, family_id INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS family_members(packing_id INTEGER PRIMARY KEY, family_id INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS family_snapshots(family_id INTEGER NOT NULL, gamma REAL NOT NULL, snapshot TEXT NOT NULL);
 )SQL";
 
 // v1 -> v2: the family tables. Runs in one transaction.
@@ -433,6 +434,12 @@ long Catalogue::add_family(const FamilyRecord& f) {
       ln.step();
       ln.reset();
     }
+    Stmt sn(db, "INSERT INTO family_snapshots VALUES (?, ?, ?)");
+    for (const auto& [g, js] : f.snapshots) {
+      sn.bind(1, static_cast<long long>(id)).bind(2, g).bind(3, js);
+      sn.step();
+      sn.reset();
+    }
     Stmt mb(db, "INSERT OR IGNORE INTO family_members VALUES (?, ?)");
     for (long m : f.members) {
       mb.bind(1, static_cast<long long>(m)).bind(2, static_cast<long long>(id));
@@ -476,6 +483,8 @@ std::vector<FamilyRecord> Catalogue::families(bool with_points) const {
     Stmt l(impl_->db, "SELECT family_id, side, gamma, network_key, direction, is_self FROM family_links ORDER BY rowid");
     while (l.step())
       by[static_cast<long>(l.i(0))]->links.push_back({l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0});
+    Stmt sn(impl_->db, "SELECT family_id, gamma, snapshot FROM family_snapshots ORDER BY family_id, gamma");
+    while (sn.step()) by[static_cast<long>(sn.i(0))]->snapshots.emplace_back(sn.d(1), sn.s(2));
     Stmt m(impl_->db, "SELECT packing_id, family_id FROM family_members ORDER BY packing_id");
     while (m.step()) by[static_cast<long>(m.i(1))]->members.push_back(static_cast<long>(m.i(0)));
   }

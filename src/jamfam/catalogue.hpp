@@ -76,6 +76,8 @@ struct FamilyRecord {
   std::vector<FamilyPointRow> points;       // sorted by gamma
   std::vector<FamilyLinkRow> links;
   std::vector<long> members;                // catalogued packings on this family
+  // Positions at a coarse stride along the curve: JSON {gamma, a, positions}, by gamma.
+  std::vector<std::pair<double, std::string>> snapshots;
 };
 
 class Catalogue {
