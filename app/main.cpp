@@ -3,6 +3,8 @@
 //   0 success; 1 `check` found a packing that is not certified or disagrees with its record;
 //   2 bad input (arguments, file contents); 3 `jam`: some seeds did not give a certified
 //   packing (each is reported on stderr); 4 I/O error; 5 internal numeric failure.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
@@ -23,21 +25,19 @@
 #include <thread>
 #include <vector>
 
-#include <unistd.h>
-
 #include "catalogue_stats.hpp"
 #include "enumerate.hpp"
 #include "family_tables.hpp"
-#include "trace.hpp"
 #include "jamfam/catalogue.hpp"
 #include "jamfam/check.hpp"
-#include "jamfam/export.hpp"
 #include "jamfam/errors.hpp"
+#include "jamfam/export.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
 #include "jamfam/packing.hpp"
 #include "jamfam/protocol.hpp"
 #include "jamfam/stats.hpp"
+#include "trace.hpp"
 
 namespace fs = std::filesystem;
 using namespace jamfam;
@@ -177,19 +177,28 @@ struct JamArgs {
 };
 
 int cmd_jam(const JamArgs& a) {
-  if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
-  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large: the all-images pair search supports N <= 1024"};
+  if (a.n < 2 || a.n % 2 != 0)
+    throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
+  if (a.n > 1024)
+    throw ExitError{
+        2, "--n " + std::to_string(a.n) + " is too large: the all-images pair search supports N <= 1024"};
   if (!std::isfinite(a.gamma) || std::abs(a.gamma) > kMaxAbsGamma)
-    throw ExitError{2, "--gamma must be a finite number with |gamma| <= 1e3 (the lattice has period 1 in gamma: reduce it)"};
+    throw ExitError{
+        2,
+        "--gamma must be a finite number with |gamma| <= 1e3 (the lattice has period 1 in gamma: reduce it)"};
   if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
-  if (a.count < 1 || a.count > 100'000'000) throw ExitError{2, "--count must be in [1, 1e8], got " + std::to_string(a.count)};
+  if (a.count < 1 || a.count > 100'000'000)
+    throw ExitError{2, "--count must be in [1, 1e8], got " + std::to_string(a.count)};
   if (a.seed > std::numeric_limits<long long>::max() - a.count)
     throw ExitError{2, "--seed + --count overflows the seed range [0, 2^63)"};
   if (a.threads < 0 || a.threads > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256]"};
   Protocol1Params p;
-  if (a.finish == "fast") p.finish = Finish::Fast;
-  else if (a.finish == "bisection") p.finish = Finish::Bisection;
-  else throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
+  if (a.finish == "fast")
+    p.finish = Finish::Fast;
+  else if (a.finish == "bisection")
+    p.finish = Finish::Bisection;
+  else
+    throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
   p.phi0 = a.phi0;
   p.dphi0 = a.dphi;
   p.validate();
@@ -205,32 +214,39 @@ int cmd_jam(const JamArgs& a) {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
         const auto t0 = std::chrono::steady_clock::now();
         auto r = protocol1<2>(a.n, a.gamma, seed, p);
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         {
           std::lock_guard<std::mutex> lock(cpu_mu);
           cpu_total += ms;
         }
         if (!r.certified) return "F" + std::to_string(seed) + "\t" + r.failure;
-        Provenance prov{seed, "protocol1", p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton", params, JAMFAM_VERSION};
+        Provenance prov{seed, "protocol1",
+                        p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton", params,
+                        JAMFAM_VERSION};
         Packing<2> pk;
         try {
           pk = make_packing(r.onset, prov);
         } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
           return "F" + std::to_string(seed) + "\t" + e.what();
         }
-        pk.extra["protocol_stats"] = {{"minimisations", r.minimisations}, {"fire_iterations", r.fire_iterations},
+        pk.extra["protocol_stats"] = {{"minimisations", r.minimisations},
+                                      {"fire_iterations", r.fire_iterations},
                                       {"newton_iterations", r.newton_first.iterations},
-                                      {"phi_fire", r.phi_fire}, {"v_per_n_fire", r.v_fire}};
+                                      {"phi_fire", r.phi_fire},
+                                      {"v_per_n_fire", r.v_fire}};
         if (a.trace) {
           nlohmann::json steps = nlohmann::json::array();
           for (const auto& s : r.steps) steps.push_back({s.phi, s.dphi, s.v_per_n, s.l, s.fire_iterations});
-          pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}}, {"steps", steps}};
+          pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}},
+                                    {"steps", steps}};
         }
         char summary[512];
-        std::snprintf(summary, sizeof summary,
-                      "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
-                      static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
-                      static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
+        std::snprintf(
+            summary, sizeof summary,
+            "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
+            static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
+            static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
         return "C" + std::string(summary) + "\n" + to_json(pk).dump();
       },
       [&](long, const std::string& r) {
@@ -246,7 +262,9 @@ int cmd_jam(const JamArgs& a) {
         out.line(r.substr(nl + 1));
       });
   out.commit();
-  std::fprintf(stderr, "jam: N = %d, gamma = %g: %ld/%lld certified, %ld failed; %.2f ms per packing (wall, summed over threads)\n",
+  std::fprintf(stderr,
+               "jam: N = %d, gamma = %g: %ld/%lld certified, %ld failed; %.2f ms per packing (wall, summed "
+               "over threads)\n",
                a.n, a.gamma, certified, a.count, failed, cpu_total / static_cast<double>(a.count));
   return failed > 0 ? 3 : 0;
 }
@@ -268,8 +286,8 @@ int cmd_check(const std::string& path, int threads) {
           return "FAIL " + where + ": " + e.what();
         }
         char buf[256];
-        std::snprintf(buf, sizeof buf, "%s %s: phi_J = %.15f key %s", rep.ok ? "OK  " : "FAIL", where.c_str(), rep.phi,
-                      rep.network_key.empty() ? "-" : key_digest(rep.network_key).c_str());
+        std::snprintf(buf, sizeof buf, "%s %s: phi_J = %.15f key %s", rep.ok ? "OK  " : "FAIL", where.c_str(),
+                      rep.phi, rep.network_key.empty() ? "-" : key_digest(rep.network_key).c_str());
         std::string line = buf;
         for (const auto& pr : rep.problems) line += "\n      " + pr;
         return line;
@@ -312,8 +330,10 @@ std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
   if (rec.contains("provenance") && rec["provenance"].is_object() && rec["provenance"].contains("seed") &&
       rec["provenance"]["seed"].is_number_unsigned())
     pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
-  pk.extra["relax"] = {{"status", to_string(r.status)}, {"iterations", r.iterations},
-                       {"energy_per_particle", r.energy / cfg.N()}, {"max_force", r.max_force}};
+  pk.extra["relax"] = {{"status", to_string(r.status)},
+                       {"iterations", r.iterations},
+                       {"energy_per_particle", r.energy / cfg.N()},
+                       {"max_force", r.max_force}};
   return to_json(pk).dump();
 }
 
@@ -327,7 +347,8 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads) 
       [&](long k) -> std::string {
         const std::string where = path + ":" + std::to_string(k + 1);
         try {
-          return "R" + (record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp) : relax_record<3>(recs[k], fp));
+          return "R" + (record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp)
+                                                        : relax_record<3>(recs[k], fp));
         } catch (const FormatError& e) {
           return "F" + where + ": unreadable record: " + e.what();
         }
@@ -340,11 +361,12 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads) 
           out.line(r.substr(1));
         }
       });
-  if (bad > 0) throw ExitError{2, std::to_string(bad) + " record(s) of '" + path + "' could not be read; no output written"};
+  if (bad > 0)
+    throw ExitError{
+        2, std::to_string(bad) + " record(s) of '" + path + "' could not be read; no output written"};
   out.commit();
   return 0;
 }
-
 
 // ---------------- enumerate / merge / stats / export ----------------
 
@@ -377,8 +399,10 @@ std::vector<double> parse_gammas(const std::string& spec) {
     }
     const auto c2 = item.find(':', c1 + 1);
     if (c2 == std::string::npos) throw ExitError{2, "--gamma: a grid is start:stop:step, got '" + item + "'"};
-    const double a = num(item.substr(0, c1)), b = num(item.substr(c1 + 1, c2 - c1 - 1)), st = num(item.substr(c2 + 1));
-    if (!(st > 0) || b < a) throw ExitError{2, "--gamma: grid '" + item + "' needs step > 0 and stop >= start"};
+    const double a = num(item.substr(0, c1)), b = num(item.substr(c1 + 1, c2 - c1 - 1)),
+                 st = num(item.substr(c2 + 1));
+    if (!(st > 0) || b < a)
+      throw ExitError{2, "--gamma: grid '" + item + "' needs step > 0 and stop >= start"};
     const double n = std::floor((b - a) / st + 1e-9);
     if (n > 1e5) throw ExitError{2, "--gamma: grid '" + item + "' has more than 1e5 values"};
     for (long k = 0; k <= static_cast<long>(n); ++k) out.push_back(canon(a + k * st));
@@ -420,13 +444,13 @@ class Progress {
     if (tty_) {
       const int w = 30, fill = static_cast<int>(frac * w);
       std::fprintf(stderr, "\r[%s%s] %5.1f%% %ld/%ld  %.0f seeds/s  ETA %.0fs  certified %ld failed %ld ",
-                   std::string(fill, '#').c_str(), std::string(w - fill, '.').c_str(), 100 * frac, p.done, p.total,
-                   rate, eta, p.certified, p.failed);
+                   std::string(fill, '#').c_str(), std::string(w - fill, '.').c_str(), 100 * frac, p.done,
+                   p.total, rate, eta, p.certified, p.failed);
       if (p.done == p.total) std::fprintf(stderr, "\n");
     } else if (p.elapsed_s - last_ >= 10.0 || p.done == p.total) {
       last_ = p.elapsed_s;
-      std::fprintf(stderr, "progress: %ld/%ld (%.1f%%) %.0f seeds/s ETA %.0fs certified %ld failed %ld\n", p.done,
-                   p.total, 100 * frac, rate, eta, p.certified, p.failed);
+      std::fprintf(stderr, "progress: %ld/%ld (%.1f%%) %.0f seeds/s ETA %.0fs certified %ld failed %ld\n",
+                   p.done, p.total, 100 * frac, rate, eta, p.certified, p.failed);
     }
   }
 
@@ -443,15 +467,16 @@ struct EnumArgs {
 };
 
 void print_catalogue_summary(const Catalogue& cat) {
-  std::fprintf(stderr, "%10s %8s %8s %9s %9s %9s\n", "gamma", "seeds", "failed", "distinct", "Chao1", "coverage");
+  std::fprintf(stderr, "%10s %8s %8s %9s %9s %9s\n", "gamma", "seeds", "failed", "distinct", "Chao1",
+               "coverage");
   std::map<double, long> fails;
   for (const auto& f : cat.failures()) ++fails[f.gamma];
   for (double g : cat.gammas()) {
     std::vector<long> h;
     for (const auto& p : cat.packings(g)) h.push_back(p.hits);
     const Coverage c = coverage(h);
-    std::fprintf(stderr, "%10.6g %8ld %8ld %9ld %9.1f %9.4f\n", g, c.seeds + fails[g], fails[g], c.distinct, c.chao1,
-                 c.good_turing);
+    std::fprintf(stderr, "%10.6g %8ld %8ld %9ld %9.1f %9.4f\n", g, c.seeds + fails[g], fails[g], c.distinct,
+                 c.chao1, c.good_turing);
   }
 }
 
@@ -475,9 +500,12 @@ int cmd_enumerate(const EnumArgs& a) {
   if (p.shards < 1 || p.shard < 1 || p.shard > p.shards)
     throw ExitError{2, "--shard k/K needs 1 <= k <= K, got '" + a.shard + "'"};
   p.threads = resolve_threads(a.threads) > 0 ? a.threads : default_threads();
-  if (a.finish == "fast") p.protocol.finish = Finish::Fast;
-  else if (a.finish == "bisection") p.protocol.finish = Finish::Bisection;
-  else throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
+  if (a.finish == "fast")
+    p.protocol.finish = Finish::Fast;
+  else if (a.finish == "bisection")
+    p.protocol.finish = Finish::Bisection;
+  else
+    throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
   p.validate();
   const fs::path cp(a.catalogue);
   if (cp.has_parent_path() && !fs::is_directory(cp.parent_path()))
@@ -485,20 +513,32 @@ int cmd_enumerate(const EnumArgs& a) {
   Catalogue cat = Catalogue::open(a.catalogue, 2, p.N, true);
   nlohmann::json gl = p.gammas;
   const auto [lo, hi] = p.shard_range();
-  const long run = cat.begin_run({{"command", "enumerate"}, {"N", p.N}, {"gammas", gl}, {"seeds", {p.seed_lo, p.seed_hi}},
-                                  {"shard", a.shard}, {"shard_seeds", {lo, hi}}, {"threads", p.threads},
-                                  {"protocol", to_json(p.protocol)}, {"version", JAMFAM_VERSION}});
+  const long run = cat.begin_run({{"command", "enumerate"},
+                                  {"N", p.N},
+                                  {"gammas", gl},
+                                  {"seeds", {p.seed_lo, p.seed_hi}},
+                                  {"shard", a.shard},
+                                  {"shard_seeds", {lo, hi}},
+                                  {"threads", p.threads},
+                                  {"protocol", to_json(p.protocol)},
+                                  {"version", JAMFAM_VERSION}});
   Progress prog(a.quiet);
   const auto sum = enumerate(cat, p, [&](const EnumerateProgress& e) { prog(e); });
-  cat.end_run(run, {{"done", sum.progress.done}, {"skipped", sum.progress.skipped}, {"certified", sum.progress.certified},
-                    {"failed", sum.progress.failed}, {"elapsed_s", sum.progress.elapsed_s},
-                    {"insert_s", sum.insert_seconds}, {"batches", sum.batches}});
+  cat.end_run(run, {{"done", sum.progress.done},
+                    {"skipped", sum.progress.skipped},
+                    {"certified", sum.progress.certified},
+                    {"failed", sum.progress.failed},
+                    {"elapsed_s", sum.progress.elapsed_s},
+                    {"insert_s", sum.insert_seconds},
+                    {"batches", sum.batches}});
   std::fprintf(stderr,
-               "enumerate: N = %d, %zu gamma values, shard %s seeds [%llu, %llu): %ld run (%ld already in the catalogue), "
+               "enumerate: N = %d, %zu gamma values, shard %s seeds [%llu, %llu): %ld run (%ld already in "
+               "the catalogue), "
                "%ld certified, %ld failed in %.1f s wall (%.2f s in %ld insert transactions)\n",
                p.N, p.gammas.size(), a.shard.c_str(), static_cast<unsigned long long>(lo),
-               static_cast<unsigned long long>(hi), sum.progress.done, sum.progress.skipped, sum.progress.certified,
-               sum.progress.failed, sum.progress.elapsed_s, sum.insert_seconds, sum.batches);
+               static_cast<unsigned long long>(hi), sum.progress.done, sum.progress.skipped,
+               sum.progress.certified, sum.progress.failed, sum.progress.elapsed_s, sum.insert_seconds,
+               sum.batches);
   if (!a.quiet) print_catalogue_summary(cat);
   return 0;
 }
@@ -515,11 +555,12 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
       throw ExitError{2, "merge: '" + c.path() + "' is for N = " + std::to_string(c.N()) + " but '" +
                              in.front().path() + "' is for N = " + std::to_string(in.front().N())};
   for (const auto& f : inputs)
-    if (fs::exists(out) && fs::equivalent(f, out)) throw ExitError{2, "merge: output '" + out + "' is also an input"};
+    if (fs::exists(out) && fs::equivalent(f, out))
+      throw ExitError{2, "merge: output '" + out + "' is also an input"};
   Catalogue dst = Catalogue::open(out, in.front().dim(), in.front().N(), true);
   for (const auto& c : in) dst.merge_from(c);
-  std::fprintf(stderr, "merge: %zu catalogues into '%s': %zu packings, %zu hits, %zu failures\n", in.size(), out.c_str(),
-               dst.packings().size(), dst.hits().size(), dst.failures().size());
+  std::fprintf(stderr, "merge: %zu catalogues into '%s': %zu packings, %zu hits, %zu failures\n", in.size(),
+               out.c_str(), dst.packings().size(), dst.hits().size(), dst.failures().size());
   return 0;
 }
 
@@ -527,16 +568,21 @@ int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bo
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
   if (outdir.empty()) outdir = (fs::path("results") / "stats" / fs::path(catalogue).stem()).string();
-  if (outdir.find('\'') != std::string::npos) throw ExitError{2, "--out: a directory name with a quote is not supported"};
+  if (outdir.find('\'') != std::string::npos)
+    throw ExitError{2, "--out: a directory name with a quote is not supported"};
   StatsOptions opt;
   opt.phi_bins = phi_bins;
   const auto s = write_stats(cat, outdir, opt);
   print_catalogue_summary(cat);
   const auto& gi = s["gamma_independence"];
-  std::fprintf(stderr, "gamma independence of the density of distinct packings: chi2 = %.3f, dof = %d, p = %.3g (%d phi bins)\n",
-               gi["chi2"].get<double>(), gi["dof"].get<int>(), gi["p"].get<double>(), gi["phi_bins"].get<int>());
+  std::fprintf(stderr,
+               "gamma independence of the density of distinct packings: chi2 = %.3f, dof = %d, p = %.3g (%d "
+               "phi bins)\n",
+               gi["chi2"].get<double>(), gi["dof"].get<int>(), gi["p"].get<double>(),
+               gi["phi_bins"].get<int>());
   const auto& m = s["mirror"];
-  std::fprintf(stderr, "mirror check: %zu gamma pairs, %ld packings without a mirror partner, max |dphi_J| = %.2e\n",
+  std::fprintf(stderr,
+               "mirror check: %zu gamma pairs, %ld packings without a mirror partner, max |dphi_J| = %.2e\n",
                m["pairs"].size(), m["unmatched"].get<long>(), m["max_abs_dphi"].get<double>());
   std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
   std::fprintf(stderr, "stats: CSV tables and summary.json in %s\n", outdir.c_str());
@@ -551,10 +597,12 @@ int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bo
       break;
     }
   if (script.empty() || !fs::exists("/usr/bin/python3"))
-    throw ExitError{4, "stats: tables written, but no figures: scripts/plot_stats.py or /usr/bin/python3 not found "
-                       "(run scripts/install-deps.sh, or use --no-plot)"};
-  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir + "' --title 'N = " +
-                          std::to_string(cat.N()) + "'";
+    throw ExitError{
+        4,
+        "stats: tables written, but no figures: scripts/plot_stats.py or /usr/bin/python3 not found "
+        "(run scripts/install-deps.sh, or use --no-plot)"};
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir +
+                          "' --title 'N = " + std::to_string(cat.N()) + "'";
   if (std::system(cmd.c_str()) != 0) throw ExitError{4, "stats: the plotting script failed: " + cmd};
   return 0;
 }
@@ -581,8 +629,9 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
     } else if (format == "csv") {
       char buf[256];
       std::snprintf(buf, sizeof buf, "%.17g,%ld,%s,%.17g,%ld,%llu,%.17g,%.17g,%d,", p.gamma, p.id,
-                    key_digest(p.network_key).c_str(), p.phi, p.hits, static_cast<unsigned long long>(p.first_seed),
-                    p.tau_over_p, p.sxy_over_p, p.flagged ? 1 : 0);
+                    key_digest(p.network_key).c_str(), p.phi, p.hits,
+                    static_cast<unsigned long long>(p.first_seed), p.tau_over_p, p.sxy_over_p,
+                    p.flagged ? 1 : 0);
       out.line(buf + ("\"" + p.network_key + "\""));  // keys contain commas: quoted
     } else {
       std::string frame = extxyz_frame(nlohmann::json::parse(p.record));
@@ -610,15 +659,17 @@ int cmd_trace(const std::string& catalogue, double max_step, bool quiet) {
     if (quiet) return;
     const double rate = t.elapsed_s > 0 ? t.families / t.elapsed_s : 0.0;
     if (tty) {
-      std::fprintf(stderr, "\rtrace: %ld families, %ld/%ld packings on a family, %.0f families/s   ", t.families,
-                   t.seeds_done, t.seeds_total, rate);
+      std::fprintf(stderr, "\rtrace: %ld families, %ld/%ld packings on a family, %.0f families/s   ",
+                   t.families, t.seeds_done, t.seeds_total, rate);
     } else if (t.elapsed_s - last >= 10.0) {
       last = t.elapsed_s;
-      std::fprintf(stderr, "trace: %ld families, %ld/%ld packings on a family\n", t.families, t.seeds_done, t.seeds_total);
+      std::fprintf(stderr, "trace: %ld families, %ld/%ld packings on a family\n", t.families, t.seeds_done,
+                   t.seeds_total);
     }
   });
   if (tty && !quiet) std::fprintf(stderr, "\n");
-  std::fprintf(stderr, "trace: %ld new families (%ld catalogued packings on them, %ld trace errors) in %.2f s\n",
+  std::fprintf(stderr,
+               "trace: %ld new families (%ld catalogued packings on them, %ld trace errors) in %.2f s\n",
                r.families, r.members, r.failures, r.elapsed_s);
   return 0;
 }
@@ -627,7 +678,8 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
   if (outdir.empty()) outdir = (fs::path("results") / "families" / fs::path(catalogue).stem()).string();
-  if (outdir.find('\'') != std::string::npos) throw ExitError{2, "--out: a directory name with a quote is not supported"};
+  if (outdir.find('\'') != std::string::npos)
+    throw ExitError{2, "--out: a directory name with a quote is not supported"};
   const auto s = write_family_tables(cat, outdir);
   if (!csvdir.empty()) {
     fs::create_directories(csvdir);
@@ -635,9 +687,10 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
       fs::copy_file(fs::path(outdir) / f, fs::path(csvdir) / f, fs::copy_options::overwrite_existing);
   }
   std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
-  std::fprintf(stderr, "families: %zu families; end types %s; mirror check %s\n", s["families"].get<std::size_t>(),
-               s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
-  if (s.contains("paper_family")) std::fprintf(stderr, "paper family (N = 6): %s\n", s["paper_family"].dump().c_str());
+  std::fprintf(stderr, "families: %zu families; end types %s; mirror check %s\n",
+               s["families"].get<std::size_t>(), s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
+  if (s.contains("paper_family"))
+    std::fprintf(stderr, "paper family (N = 6): %s\n", s["paper_family"].dump().c_str());
   if (!plot) return 0;
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -648,9 +701,11 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
       break;
     }
   if (script.empty() || !fs::exists("/usr/bin/python3"))
-    throw ExitError{4, "families: tables written, but scripts/plot_families.py or /usr/bin/python3 not found (--no-plot)"};
-  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir + "' --title 'N = " +
-                          std::to_string(cat.N()) + "'";
+    throw ExitError{
+        4,
+        "families: tables written, but scripts/plot_families.py or /usr/bin/python3 not found (--no-plot)"};
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir +
+                          "' --title 'N = " + std::to_string(cat.N()) + "'";
   if (std::system(cmd.c_str()) != 0) throw ExitError{4, "families: the plotting script failed: " + cmd};
   return 0;
 }
@@ -662,60 +717,80 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", JAMFAM_VERSION);
 
   JamArgs ja;
-  auto* jam = app.add_subcommand("jam", "certified jammed packings by protocol 1 (compression at fixed gamma), JSON Lines");
+  auto* jam = app.add_subcommand(
+      "jam", "certified jammed packings by protocol 1 (compression at fixed gamma), JSON Lines");
   jam->add_option("--n", ja.n, "number of disks N (even; half small, half large)")->required();
-  jam->add_option("--gamma", ja.gamma, "shear strain gamma of the Lees-Edwards cell (any finite real)")->required();
+  jam->add_option("--gamma", ja.gamma, "shear strain gamma of the Lees-Edwards cell (any finite real)")
+      ->required();
   jam->add_option("--seed", ja.seed, "first seed S (packings from seeds S ... S+K-1)")->required();
   jam->add_option("--count", ja.count, "number of seeds K")->capture_default_str();
-  jam->add_option("-o,--output", ja.out, "output file (JSON Lines; written as FILE.part, renamed when done); default stdout");
-  jam->add_option("--threads", ja.threads, "worker threads (default: all cores); results do not depend on it");
-  jam->add_option("--finish", ja.finish, "onset finish: 'fast' (early Newton) or 'bisection' (to the 1e-16 window)")->capture_default_str();
+  jam->add_option("-o,--output", ja.out,
+                  "output file (JSON Lines; written as FILE.part, renamed when done); default stdout");
+  jam->add_option("--threads", ja.threads,
+                  "worker threads (default: all cores); results do not depend on it");
+  jam->add_option("--finish", ja.finish,
+                  "onset finish: 'fast' (early Newton) or 'bisection' (to the 1e-16 window)")
+      ->capture_default_str();
   jam->add_option("--phi0", ja.phi0, "packing fraction of the random start (< 0.5)")->capture_default_str();
   jam->add_option("--dphi", ja.dphi, "initial compression step d phi")->capture_default_str();
-  jam->add_flag("--trace", ja.trace, "add each protocol step (phi, dphi, V/N, l, FIRE iterations) to the record");
+  jam->add_flag("--trace", ja.trace,
+                "add each protocol step (phi, dphi, V/N, l, FIRE iterations) to the record");
   jam->add_flag("-q,--quiet", ja.quiet, "no per-packing summary on stderr");
 
   std::string check_file;
   int check_threads = 0;
-  auto* check = app.add_subcommand("check", "re-derive each packing from gamma, diameters and positions; exit 1 unless all are certified and consistent");
+  auto* check = app.add_subcommand("check",
+                                   "re-derive each packing from gamma, diameters and positions; exit 1 "
+                                   "unless all are certified and consistent");
   check->add_option("FILE", check_file, "JSON Lines packing file")->required();
   check->add_option("--threads", check_threads, "worker threads (default: all cores)");
 
   std::string relax_file, relax_out;
   int relax_threads = 0;
-  auto* rel = app.add_subcommand("relax", "FIRE-minimise each configuration at its own phi and gamma (plain energy minimisation)");
+  auto* rel = app.add_subcommand(
+      "relax", "FIRE-minimise each configuration at its own phi and gamma (plain energy minimisation)");
   rel->add_option("FILE", relax_file, "JSON Lines packing file")->required();
   rel->add_option("-o,--output", relax_out, "output file (default stdout)");
   rel->add_option("--threads", relax_threads, "worker threads (default: all cores)");
 
   EnumArgs ea;
-  auto* en = app.add_subcommand("enumerate", "protocol 1 from every seed at every gamma into an SQLite catalogue (resumable)");
+  auto* en = app.add_subcommand(
+      "enumerate", "protocol 1 from every seed at every gamma into an SQLite catalogue (resumable)");
   en->add_option("--n", ea.n, "number of disks N (even)")->required();
-  en->add_option("--gamma", ea.gamma, "gamma values: a list 0.1,0.2 and/or grids start:stop:step (stop inclusive)")->required();
+  en->add_option("--gamma", ea.gamma,
+                 "gamma values: a list 0.1,0.2 and/or grids start:stop:step (stop inclusive)")
+      ->required();
   en->add_option("--seeds", ea.seeds, "seed range A:B (seeds A ... B-1)")->required();
-  en->add_option("-c,--catalogue", ea.catalogue, "catalogue file (created if missing; re-running resumes)")->required();
-  en->add_option("--shard", ea.shard, "run block k of K of the seed range (cluster arrays), e.g. 3/10")->capture_default_str();
+  en->add_option("-c,--catalogue", ea.catalogue, "catalogue file (created if missing; re-running resumes)")
+      ->required();
+  en->add_option("--shard", ea.shard, "run block k of K of the seed range (cluster arrays), e.g. 3/10")
+      ->capture_default_str();
   en->add_option("--threads", ea.threads, "worker threads (default: all cores); results do not depend on it");
   en->add_option("--finish", ea.finish, "onset finish: fast or bisection")->capture_default_str();
   en->add_flag("-q,--quiet", ea.quiet, "no progress bar and no summary table");
 
   std::vector<std::string> merge_in;
   std::string merge_out;
-  auto* mg = app.add_subcommand("merge", "combine catalogues (shards) exactly: the same as one run over all their seeds");
+  auto* mg = app.add_subcommand(
+      "merge", "combine catalogues (shards) exactly: the same as one run over all their seeds");
   mg->add_option("INPUTS", merge_in, "catalogue files")->required();
   mg->add_option("-o,--output", merge_out, "output catalogue (created if missing)")->required();
 
   std::string stats_cat, stats_out;
   int stats_bins = 0;
   bool stats_no_plot = false;
-  auto* st = app.add_subcommand("stats", "enumeration statistics: CSV tables and PNG/SVG figures (saturation, completeness, basins, P(phi), density, gamma independence, mirror check)");
+  auto* st = app.add_subcommand("stats",
+                                "enumeration statistics: CSV tables and PNG/SVG figures (saturation, "
+                                "completeness, basins, P(phi), density, gamma independence, mirror check)");
   st->add_option("CATALOGUE", stats_cat, "catalogue file")->required();
   st->add_option("--out", stats_out, "output directory (default results/stats/<catalogue name>)");
   st->add_flag("--no-plot", stats_no_plot, "tables only (figures need /usr/bin/python3 with matplotlib)");
-  st->add_option("--phi-bins", stats_bins, "number of phi_J bins (default: about 5 packings per bin and gamma)");
+  st->add_option("--phi-bins", stats_bins,
+                 "number of phi_J bins (default: about 5 packings per bin and gamma)");
 
   std::string ex_cat, ex_fmt = "jsonl", ex_gamma, ex_key, ex_out;
-  auto* ex = app.add_subcommand("export", "write catalogued packings as JSON Lines, CSV or extended XYZ (OVITO)");
+  auto* ex =
+      app.add_subcommand("export", "write catalogued packings as JSON Lines, CSV or extended XYZ (OVITO)");
   ex->add_option("CATALOGUE", ex_cat, "catalogue file")->required();
   ex->add_option("--format", ex_fmt, "jsonl | csv | xyz")->capture_default_str();
   ex->add_option("--gamma", ex_gamma, "only this gamma");
@@ -725,14 +800,17 @@ int main(int argc, char** argv) {
   std::string tr_cat;
   double tr_step = 0.0;
   bool tr_quiet = false;
-  auto* trc = app.add_subcommand("trace", "trace every catalogued packing's geometrical family phi(gamma) by continuation (resumable)");
+  auto* trc = app.add_subcommand(
+      "trace", "trace every catalogued packing's geometrical family phi(gamma) by continuation (resumable)");
   trc->add_option("CATALOGUE", tr_cat, "catalogue file")->required();
   trc->add_option("--max-step", tr_step, "largest continuation step in gamma (default 0.02)");
   trc->add_flag("-q,--quiet", tr_quiet, "no progress");
 
   std::string fa_cat, fa_out, fa_csv;
   bool fa_no_plot = false;
-  auto* fam = app.add_subcommand("families", "tables and figures of the traced families: the phi-gamma map, tau/P, protocol-2 panel, fits, pictures");
+  auto* fam = app.add_subcommand("families",
+                                 "tables and figures of the traced families: the phi-gamma map, tau/P, "
+                                 "protocol-2 panel, fits, pictures");
   fam->add_option("CATALOGUE", fa_cat, "catalogue file")->required();
   fam->add_option("--out", fa_out, "output directory (default results/families/<catalogue name>)");
   fam->add_option("--csv", fa_csv, "also copy families.csv and points.csv into this directory");

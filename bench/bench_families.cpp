@@ -31,8 +31,10 @@ static double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   std::FILE* out = argc > 1 ? std::fopen(argv[1], "w") : nullptr;
-  if (out) std::fprintf(out, "N,packings,median_us_per_plain_step,median_ms_per_family,median_steps_per_branch\n");
-  std::printf("%5s %9s %22s %18s %14s\n", "N", "packings", "median us/plain step", "median ms/family", "steps/branch");
+  if (out)
+    std::fprintf(out, "N,packings,median_us_per_plain_step,median_ms_per_family,median_steps_per_branch\n");
+  std::printf("%5s %9s %22s %18s %14s\n", "N", "packings", "median us/plain step", "median ms/family",
+              "steps/branch");
   for (int N : {6, 16, 32, 64, 128}) {
     std::vector<double> us, steps, fam_ms;
     const int want = N <= 32 ? 20 : 5;
@@ -59,7 +61,8 @@ int main(int argc, char** argv) {
       fam_ms.push_back(std::chrono::duration<double, std::milli>(clk::now() - t1).count());
     }
     std::printf("%5d %9zu %22.1f %18.2f %14.1f\n", N, us.size(), median(us), median(fam_ms), median(steps));
-    if (out) std::fprintf(out, "%d,%zu,%.2f,%.3f,%.1f\n", N, us.size(), median(us), median(fam_ms), median(steps));
+    if (out)
+      std::fprintf(out, "%d,%zu,%.2f,%.3f,%.1f\n", N, us.size(), median(us), median(fam_ms), median(steps));
   }
   if (out) std::fclose(out);
 
@@ -78,7 +81,8 @@ int main(int argc, char** argv) {
     for (int s = 0; s < seeds; ++s) {
       const double g = g0 + 1e-3 * k;
       auto r = protocol1<2>(6, g, s, pb);
-      if (r.certified) hits.push_back({g, r.onset.phi, r.phi_fire, network_key(r.onset.net, r.onset.cfg.shat, g)});
+      if (r.certified)
+        hits.push_back({g, r.onset.phi, r.phi_fire, network_key(r.onset.net, r.onset.cfg.shat, g)});
     }
   const double t_grid = std::chrono::duration<double>(clk::now() - t0).count();
   // Continuation: the families through the distinct packings at g0 (as `jamfam trace`).
@@ -111,13 +115,17 @@ int main(int argc, char** argv) {
     err_fire = std::max(err_fire, std::abs(h.phi_fire - phi));
     err_newton = std::max(err_newton, std::abs(h.phi_newton - phi));
   }
-  std::printf("\nprotocol 1 on a grid: %d gamma values (step 1e-3) x %d seeds = %zu certified packings in %.2f s\n", ng, seeds,
-              hits.size(), t_grid);
-  std::printf("continuation: %ld families seeded at gamma = %.2f (%d seeds, %.2f s) traced in %.3f s\n", traced, g0, seeds,
-              t_seed, t_trace);
-  std::printf("grid packings on a traced family: %ld, not (their family does not reach gamma = %.2f): %ld\n", on, g0, off);
-  std::printf("max |phi_J - phi_family| over them: FIRE window (paper's estimate) %.2e, after Newton %.2e (Hermite interpolation included)\n",
-              err_fire, err_newton);
+  std::printf(
+      "\nprotocol 1 on a grid: %d gamma values (step 1e-3) x %d seeds = %zu certified packings in %.2f s\n",
+      ng, seeds, hits.size(), t_grid);
+  std::printf("continuation: %ld families seeded at gamma = %.2f (%d seeds, %.2f s) traced in %.3f s\n",
+              traced, g0, seeds, t_seed, t_trace);
+  std::printf("grid packings on a traced family: %ld, not (their family does not reach gamma = %.2f): %ld\n",
+              on, g0, off);
+  std::printf(
+      "max |phi_J - phi_family| over them: FIRE window (paper's estimate) %.2e, after Newton %.2e (Hermite "
+      "interpolation included)\n",
+      err_fire, err_newton);
   std::printf("time ratio grid / (seeding + tracing) = %.0f\n", t_grid / (t_seed + t_trace));
   return 0;
 }

@@ -41,10 +41,12 @@ int main(int argc, char** argv) {
   const int seeds = argc > 1 ? std::atoi(argv[1]) : 200;
   const std::string csv = argc > 2 ? argv[2] : "";
   std::FILE* out = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
-  if (out) std::fprintf(out, "N,finish,seeds,certified,median_cpu_ms,median_fire_iterations,median_minimisations,"
-                             "max_abs_dphi_fast_vs_bisection,median_abs_dphi,key_mismatches\n");
-  std::printf("%4s %-9s %6s %9s %14s %12s %10s %14s %14s\n", "N", "finish", "seeds", "certified", "median CPU ms",
-              "median FIRE", "median min", "max|dphi_J|", "median|dphi_J|");
+  if (out)
+    std::fprintf(out,
+                 "N,finish,seeds,certified,median_cpu_ms,median_fire_iterations,median_minimisations,"
+                 "max_abs_dphi_fast_vs_bisection,median_abs_dphi,key_mismatches\n");
+  std::printf("%4s %-9s %6s %9s %14s %12s %10s %14s %14s\n", "N", "finish", "seeds", "certified",
+              "median CPU ms", "median FIRE", "median min", "max|dphi_J|", "median|dphi_J|");
   for (int N : {6, 16, 32}) {
     std::vector<Run> runs[2];
     for (int f = 0; f < 2; ++f) {
@@ -55,7 +57,8 @@ int main(int argc, char** argv) {
         auto r = protocol1<2>(N, 0.1, s, p);
         const double ms = thread_cpu_ms() - t0;
         runs[f].push_back({r.certified, ms, r.onset.phi, r.fire_iterations, r.minimisations,
-                           r.certified ? network_key(r.onset.net, r.onset.cfg.shat, r.onset.cfg.gamma) : "", r.failure});
+                           r.certified ? network_key(r.onset.net, r.onset.cfg.shat, r.onset.cfg.gamma) : "",
+                           r.failure});
       }
     }
     std::vector<double> dphi;
@@ -77,13 +80,14 @@ int main(int argc, char** argv) {
         mins.push_back(static_cast<double>(r.mins));
       }
       const char* name = f == 0 ? "fast" : "bisection";
-      std::printf("%4d %-9s %6d %8.1f%% %14.2f %12.0f %10.0f %14.2e %14.2e\n", N, name, seeds, 100.0 * ok / seeds,
-                  median(ms), median(fire), median(mins), dmax, median(dphi));
+      std::printf("%4d %-9s %6d %8.1f%% %14.2f %12.0f %10.0f %14.2e %14.2e\n", N, name, seeds,
+                  100.0 * ok / seeds, median(ms), median(fire), median(mins), dmax, median(dphi));
       if (out)
-        std::fprintf(out, "%d,%s,%d,%d,%.4f,%.0f,%.0f,%.3e,%.3e,%d\n", N, name, seeds, ok, median(ms), median(fire),
-                     median(mins), dmax, median(dphi), mismatches);
+        std::fprintf(out, "%d,%s,%d,%d,%.4f,%.0f,%.0f,%.3e,%.3e,%d\n", N, name, seeds, ok, median(ms),
+                     median(fire), median(mins), dmax, median(dphi), mismatches);
       for (std::size_t s = 0; s < runs[f].size(); ++s)
-        if (!runs[f][s].ok) std::printf("     N=%d %s seed %zu failed: %s\n", N, name, s, runs[f][s].failure.c_str());
+        if (!runs[f][s].ok)
+          std::printf("     N=%d %s seed %zu failed: %s\n", N, name, s, runs[f][s].failure.c_str());
     }
     if (mismatches) std::printf("     N=%d: %d seeds with different keys fast vs bisection\n", N, mismatches);
   }

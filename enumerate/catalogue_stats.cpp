@@ -45,7 +45,8 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   auto sat = open_csv(d / "saturation.csv", "gamma,seeds_tried,distinct");
   auto comp = open_csv(d / "completeness.csv",
                        "gamma,seeds,certified,failed,distinct,f1,f2,chao1,good_turing_coverage");
-  auto hitf = open_csv(d / "hits.csv", "gamma,packing_id,key_digest,phi,hits,first_seed,sxy_over_p,tau_over_p,flagged");
+  auto hitf = open_csv(d / "hits.csv",
+                       "gamma,packing_id,key_digest,phi,hits,first_seed,sxy_over_p,tau_over_p,flagged");
   auto pts = open_csv(d / "points.csv", "gamma,phi,hits,sxy_over_p,tau_over_p");
   nlohmann::json per_gamma = nlohmann::json::array();
   double phi_lo = 1.0, phi_hi = 0.0;
@@ -68,22 +69,26 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
     for (const auto* p : by_gamma[g]) {
       counts.push_back(p->hits);
       hitf << g << ',' << p->id << ',' << key_digest(p->network_key) << ',' << p->phi << ',' << p->hits << ','
-           << p->first_seed << ',' << p->sxy_over_p << ',' << p->tau_over_p << ',' << (p->flagged ? 1 : 0) << '\n';
+           << p->first_seed << ',' << p->sxy_over_p << ',' << p->tau_over_p << ',' << (p->flagged ? 1 : 0)
+           << '\n';
       pts << g << ',' << p->phi << ',' << p->hits << ',' << p->sxy_over_p << ',' << p->tau_over_p << '\n';
     }
     const Coverage cv = coverage(counts);
     comp << g << ',' << seed_to_packing.size() << ',' << cv.seeds << ',' << nfail << ',' << cv.distinct << ','
          << cv.f1 << ',' << cv.f2 << ',' << cv.chao1 << ',' << cv.good_turing << '\n';
-    per_gamma.push_back({{"gamma", g}, {"seeds", seed_to_packing.size()}, {"failed", nfail},
-                         {"distinct", cv.distinct}, {"chao1", cv.chao1}, {"coverage", cv.good_turing}});
+    per_gamma.push_back({{"gamma", g},
+                         {"seeds", seed_to_packing.size()},
+                         {"failed", nfail},
+                         {"distinct", cv.distinct},
+                         {"chao1", cv.chao1},
+                         {"coverage", cv.good_turing}});
   }
   summary["per_gamma"] = per_gamma;
 
   // P(phi_J) (hit-weighted) and the density of distinct packings per (phi, gamma) bin.
   long total_distinct = static_cast<long>(packings.size());
   const int G = std::max<int>(1, static_cast<int>(gammas.size()));
-  int nb = opt.phi_bins > 0 ? opt.phi_bins
-                            : std::clamp(static_cast<int>(total_distinct / (5L * G)), 2, 40);
+  int nb = opt.phi_bins > 0 ? opt.phi_bins : std::clamp(static_cast<int>(total_distinct / (5L * G)), 2, 40);
   if (!(phi_hi > phi_lo)) phi_lo -= 1e-3, phi_hi += 1e-3;
   const double lo = phi_lo, hi = phi_hi + 1e-12 * (phi_hi - phi_lo + 1.0);
   auto ph = open_csv(d / "phi_hist.csv", "gamma,phi_lo,phi_hi,seeds,distinct");
@@ -114,20 +119,23 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
     std::vector<double> a, rest;
     for (const auto& p : packings) (p.gamma == g ? a : rest).push_back(p.phi);
     const KS ks = ks_two_sample(a, rest);
-    gi << "ks_vs_rest," << g << ',' << ks.d << ",," << ks.p << ",phi_J of distinct packings at gamma vs all other gammas\n";
+    gi << "ks_vs_rest," << g << ',' << ks.d << ",," << ks.p
+       << ",phi_J of distinct packings at gamma vs all other gammas\n";
     ks_rows.push_back({{"gamma", g}, {"D", ks.d}, {"p", ks.p}});
   }
-  summary["gamma_independence"] = {{"chi2", chi.stat}, {"dof", chi.dof}, {"p", chi.p}, {"phi_bins", nb_used},
-                                    {"ks_vs_rest", ks_rows}};
+  summary["gamma_independence"] = {
+      {"chi2", chi.stat}, {"dof", chi.dof}, {"p", chi.p}, {"phi_bins", nb_used}, {"ks_vs_rest", ks_rows}};
 
   // Mirror check: packings at gamma and at its partner -gamma (mod 1) must correspond.
-  auto mir = open_csv(d / "mirror.csv", "gamma,gamma_partner,distinct,distinct_partner,matched,only_here,max_abs_dphi");
+  auto mir = open_csv(d / "mirror.csv",
+                      "gamma,gamma_partner,distinct,distinct_partner,matched,only_here,max_abs_dphi");
   auto mun = open_csv(d / "mirror_unmatched.csv", "gamma,gamma_partner,packing_id,phi,hits");
   nlohmann::json mrows = nlohmann::json::array();
   double worst = 0.0;
   long unmatched = 0;
   for (double g : gammas) {
-    const auto partner = std::find_if(gammas.begin(), gammas.end(), [&](double h) { return mirror_partners(g, h); });
+    const auto partner =
+        std::find_if(gammas.begin(), gammas.end(), [&](double h) { return mirror_partners(g, h); });
     if (partner == gammas.end()) continue;
     std::map<std::string, std::vector<double>> there;  // key -> phis at the partner
     for (const auto* p : by_gamma[*partner]) there[p->network_key].push_back(p->phi);
@@ -139,7 +147,8 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
       auto it = there.find(mk);
       if (it != there.end())
         for (double phi2 : it->second)
-          if (std::abs(phi2 - p->phi) <= opt.mirror_tol) ok = true, maxd = std::max(maxd, std::abs(phi2 - p->phi));
+          if (std::abs(phi2 - p->phi) <= opt.mirror_tol)
+            ok = true, maxd = std::max(maxd, std::abs(phi2 - p->phi));
       if (ok) {
         ++matched;
       } else {
@@ -147,11 +156,14 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
         mun << g << ',' << *partner << ',' << p->id << ',' << p->phi << ',' << p->hits << '\n';
       }
     }
-    mir << g << ',' << *partner << ',' << by_gamma[g].size() << ',' << by_gamma[*partner].size() << ',' << matched
-        << ',' << only << ',' << maxd << '\n';
+    mir << g << ',' << *partner << ',' << by_gamma[g].size() << ',' << by_gamma[*partner].size() << ','
+        << matched << ',' << only << ',' << maxd << '\n';
     worst = std::max(worst, maxd);
     unmatched += only;
-    mrows.push_back({{"gamma", g}, {"partner", *partner}, {"matched", matched}, {"only_here", only},
+    mrows.push_back({{"gamma", g},
+                     {"partner", *partner},
+                     {"matched", matched},
+                     {"only_here", only},
                      {"max_abs_dphi", maxd}});
   }
   summary["mirror"] = {{"pairs", mrows}, {"max_abs_dphi", worst}, {"unmatched", unmatched}};

@@ -23,8 +23,8 @@ void EnumerateParams::validate() const {
       throw InvalidArgument("enumerate: gamma must be finite with |gamma| <= 1e3");
   if (seed_hi <= seed_lo) throw InvalidArgument("enumerate: empty seed range");
   if (shards < 1 || shard < 1 || shard > shards)
-    throw InvalidArgument("enumerate: shard must be k/K with 1 <= k <= K, got " + std::to_string(shard) + "/" +
-                          std::to_string(shards));
+    throw InvalidArgument("enumerate: shard must be k/K with 1 <= k <= K, got " + std::to_string(shard) +
+                          "/" + std::to_string(shards));
   if (threads < 1) throw InvalidArgument("enumerate: threads must be >= 1");
   if (batch < 1) throw InvalidArgument("enumerate: batch must be >= 1");
   protocol.validate();
@@ -69,8 +69,8 @@ EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
                            const std::function<void(const EnumerateProgress&)>& report) {
   p.validate();
   if (cat.N() != p.N || cat.dim() != 2)
-    throw FormatError("catalogue '" + cat.path() + "' is for N = " + std::to_string(cat.N()) + ", not N = " +
-                      std::to_string(p.N));
+    throw FormatError("catalogue '" + cat.path() + "' is for N = " + std::to_string(cat.N()) +
+                      ", not N = " + std::to_string(p.N));
   const auto [lo, hi] = p.shard_range();
   struct Item {
     double gamma;
@@ -82,8 +82,10 @@ EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
     const auto done_v = cat.done_seeds(g);
     const std::set<std::uint64_t> done(done_v.begin(), done_v.end());
     for (std::uint64_t s = lo; s < hi; ++s) {
-      if (done.count(s)) ++sum.progress.skipped;
-      else work.push_back({g, s});
+      if (done.count(s))
+        ++sum.progress.skipped;
+      else
+        work.push_back({g, s});
     }
   }
   sum.progress.total = static_cast<long>(work.size());
@@ -129,9 +131,8 @@ EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
     bool finished = false;
     {
       std::unique_lock<std::mutex> lock(mu);
-      cv.wait_for(lock, std::chrono::milliseconds(200), [&] {
-        return static_cast<int>(ready.size()) >= p.batch || running == 0;
-      });
+      cv.wait_for(lock, std::chrono::milliseconds(200),
+                  [&] { return static_cast<int>(ready.size()) >= p.batch || running == 0; });
       const bool due = std::chrono::steady_clock::now() - last_flush > std::chrono::seconds(1);
       if (static_cast<int>(ready.size()) >= p.batch || running == 0 || (due && !ready.empty())) {
         batch.assign(std::make_move_iterator(ready.begin()), std::make_move_iterator(ready.end()));

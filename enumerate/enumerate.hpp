@@ -19,7 +19,7 @@ struct EnumerateParams {
   std::uint64_t seed_lo = 0, seed_hi = 0;  // seeds [seed_lo, seed_hi)
   int shard = 1, shards = 1;               // this run does block `shard` of `shards` of the seed range
   int threads = 1;
-  int batch = 512;                         // results per insert transaction (also flushed every second)
+  int batch = 512;  // results per insert transaction (also flushed every second)
   Protocol1Params protocol;
   void validate() const;
   // The seeds [lo, hi) of this shard: the k-th of K contiguous blocks.

@@ -1,8 +1,8 @@
 #include "continuation.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <set>
 #include <tuple>
@@ -19,7 +19,8 @@ void ContinuationParams::validate() const {
   auto need = [](bool ok, const char* what) {
     if (!ok) throw InvalidArgument(std::string("ContinuationParams: ") + what);
   };
-  need(min_step > 0 && initial_step >= min_step && max_step >= initial_step, "need 0 < min_step <= initial_step <= max_step");
+  need(min_step > 0 && initial_step >= min_step && max_step >= initial_step,
+       "need 0 < min_step <= initial_step <= max_step");
   need(max_step <= 0.25, "max_step must be <= 0.25");
   need(newton_tol > 0 && newton_max >= 2, "need newton_tol > 0 and newton_max >= 2");
   need(event_tol > 0 && event_tol < min_step * 1e3, "event_tol must be > 0 (and not coarser than the steps)");
@@ -29,12 +30,18 @@ void ContinuationParams::validate() const {
 
 std::string to_string(EndType e) {
   switch (e) {
-    case EndType::ForceZero: return "force-zero";
-    case EndType::NewContact: return "new-contact";
-    case EndType::RattlerCage: return "rattler-cage";
-    case EndType::Period: return "period";
-    case EndType::NewtonFailure: return "newton-failure";
-    case EndType::RankLoss: return "rank-loss";
+    case EndType::ForceZero:
+      return "force-zero";
+    case EndType::NewContact:
+      return "new-contact";
+    case EndType::RattlerCage:
+      return "rattler-cage";
+    case EndType::Period:
+      return "period";
+    case EndType::NewtonFailure:
+      return "newton-failure";
+    case EndType::RankLoss:
+      return "rank-loss";
   }
   return "?";
 }
@@ -79,7 +86,8 @@ struct Tracer {
       return;
     }
     cands.clear();
-    for (const auto& q : all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * 1.5; }))
+    for (const auto& q : all_image_pairs<D>(
+             c.cell(), c.x, [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * 1.5; }))
       if (q.i != q.j && !contact_set.count({q.i, q.j, q.n})) cands.push_back({q.i, q.j, q.n});
     cand_gamma = c.gamma;
     cand_age = 0;
@@ -204,7 +212,8 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     if (!tr.correct(cur.gamma, u, cur)) return finish(EndType::NewtonFailure, cur, "start is not a solution");
   }
   Eigen::VectorXd t;
-  if (!tr.tangent(cur, t) || !tr.self_stress(cur)) return finish(EndType::RankLoss, cur, "singular at the start");
+  if (!tr.tangent(cur, t) || !tr.self_stress(cur))
+    return finish(EndType::RankLoss, cur, "singular at the start");
   tr.cfg = cur;
   tr.refresh_candidates(cur, true);
   br.points.push_back(tr.point(cur, t, tr.min_gap(cur, false).gap));
@@ -248,7 +257,8 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
   };
 
   for (long step = 0;; ++step) {
-    if (std::abs(cur.gamma - g_start) >= p.gamma_span - 1e-15) return finish(EndType::Period, cur, "traced one full gamma_span");
+    if (std::abs(cur.gamma - g_start) >= p.gamma_span - 1e-15)
+      return finish(EndType::Period, cur, "traced one full gamma_span");
     const auto step_t0 = std::chrono::steady_clock::now();
     double g_next = cur.gamma + direction * h;
     if (std::abs(g_next - g_start) > p.gamma_span) g_next = g_start + direction * p.gamma_span;
@@ -303,9 +313,11 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         // before the one that is smallest at the far end of the step).
         (void)f0;
         const double fmin0 = br.points.back().min_force;
-        if (locate(cur.gamma, fmin0 - p.force_floor, g_next, fmin - p.force_floor,
-                   [&](const Configuration<D>&) { return tr.f.minCoeff() - p.force_floor; }, at)) {
-          const int cz = static_cast<int>(std::min_element(tr.f.data(), tr.f.data() + tr.f.size()) - tr.f.data());
+        if (locate(
+                cur.gamma, fmin0 - p.force_floor, g_next, fmin - p.force_floor,
+                [&](const Configuration<D>&) { return tr.f.minCoeff() - p.force_floor; }, at)) {
+          const int cz =
+              static_cast<int>(std::min_element(tr.f.data(), tr.f.data() + tr.f.size()) - tr.f.data());
           const auto& cc = net.contacts[cz];
           best_g = at.gamma, type = EndType::ForceZero, end_cfg = at;
           detail = "contact (" + std::to_string(cc.i) + "," + std::to_string(cc.j) + ") force -> 0";
@@ -316,11 +328,13 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       if (ev_gap) {
         const double g0 = br.points.back().min_gap;
         typename Tracer<D>::Gap hit = gb;
-        if (locate(cur.gamma, g0, g_next, gb.gap,
-                   [&](const Configuration<D>& c) {
-                     hit = tr.min_gap(c, false);
-                     return hit.gap;
-                   }, at) &&
+        if (locate(
+                cur.gamma, g0, g_next, gb.gap,
+                [&](const Configuration<D>& c) {
+                  hit = tr.min_gap(c, false);
+                  return hit.gap;
+                },
+                at) &&
             // A force that vanishes where the new contact forms (to 1e-11) is the same event:
             // the contact swap at a hyperstatic point; it is classified NewContact.
             (end_cfg.x.empty() || std::abs(at.gamma - cur.gamma) < std::abs(best_g - cur.gamma) + 1e-11)) {
@@ -337,7 +351,8 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
             ContactSystem<D> sk(nk, at.shat);
             SparseLU luk;
             const auto Jk = sk.jacobian(at.cell(), at.x, at.a);
-            if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok || luk.rcond() < 1e-14) continue;
+            if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok || luk.rcond() < 1e-14)
+              continue;
             Eigen::VectorXd b = Eigen::VectorXd::Zero(sk.n_unknowns()), fk, tk;
             b[sk.n_unknowns() - 1] = -D * at.cell().volume() / at.a;
             // Forces non-negative to round-off: at a contact swap (a force vanishing where
@@ -370,8 +385,10 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
           if (!solve_at(m, c)) break;
           Configuration<D> moved = c;
           const bool fits = settle_rattlers(moved, net, FireParams{}, 0.15);
-          if (fits) lo = m, ok = moved;
-          else hi = m;
+          if (fits)
+            lo = m, ok = moved;
+          else
+            hi = m;
         }
         if (end_cfg.x.empty() || std::abs(lo - cur.gamma) < std::abs(best_g - cur.gamma)) {
           type = EndType::RattlerCage, end_cfg = ok, best_g = lo;
@@ -399,12 +416,16 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     br.step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_t0).count();
     if (br.steps % p.store_stride == 0) br.stored.push_back({cur.gamma, cur.a, cur.x});
     // Step control: quick convergence -> longer steps.
-    if (its <= 2) h = std::min(h * 1.5, p.max_step);
-    else if (its >= 5) h = std::max(h * 0.5, p.min_step);
+    if (its <= 2)
+      h = std::min(h * 1.5, p.max_step);
+    else if (its >= 5)
+      h = std::max(h * 0.5, p.min_step);
   }
 }
 
-template Branch<2> trace_branch(const Configuration<2>&, const ContactNetwork<2>&, int, const ContinuationParams&);
-template Branch<3> trace_branch(const Configuration<3>&, const ContactNetwork<3>&, int, const ContinuationParams&);
+template Branch<2> trace_branch(const Configuration<2>&, const ContactNetwork<2>&, int,
+                                const ContinuationParams&);
+template Branch<3> trace_branch(const Configuration<3>&, const ContactNetwork<3>&, int,
+                                const ContinuationParams&);
 
 }  // namespace jamfam

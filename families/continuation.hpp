@@ -27,13 +27,14 @@ namespace jamfam {
 struct ContinuationParams {
   double initial_step = 2e-3;  // first |d gamma|
   double min_step = 1e-10;     // below this a failing corrector is a NewtonFailure
-  double max_step = 1e-2;      // N = 6 families span ~0.05-0.5 in gamma; cubic Hermite between points is then good to ~3e-9
-  double newton_tol = 1e-13;   // max |g_c| at every accepted point (as NewtonParams)
-  int newton_max = 8;          // corrector iterations before the step is halved
-  double event_tol = 1e-12;    // |delta gamma| of a located end
-  double gamma_span = 1.0;     // trace at most this far from the start (one period)
-  int store_stride = 10;       // keep positions every k accepted points (and at the ends)
-  double force_floor = 0.0;    // ForceZero when a contact force (P = 1) crosses this
+  double max_step =
+      1e-2;  // N = 6 families span ~0.05-0.5 in gamma; cubic Hermite between points is then good to ~3e-9
+  double newton_tol = 1e-13;      // max |g_c| at every accepted point (as NewtonParams)
+  int newton_max = 8;             // corrector iterations before the step is halved
+  double event_tol = 1e-12;       // |delta gamma| of a located end
+  double gamma_span = 1.0;        // trace at most this far from the start (one period)
+  int store_stride = 10;          // keep positions every k accepted points (and at the ends)
+  double force_floor = 0.0;       // ForceZero when a contact force (P = 1) crosses this
   LuBackend lu = LuBackend::Klu;  // measured faster than UMFPACK per step (bench_families)
   void validate() const;
 };
@@ -47,8 +48,8 @@ struct FamilyPoint {
 };
 
 // A network that continues from a NewContact end: the hyperstatic network there minus one
-// contact, with all forces non-negative (to 1e-10; zero at a contact swap), and the direction (+1/-1 in gamma) in which its
-// dropped pair opens.
+// contact, with all forces non-negative (to 1e-10; zero at a contact swap), and the direction (+1/-1 in
+// gamma) in which its dropped pair opens.
 struct FamilyLink {
   std::string network_key;
   int direction;
@@ -58,7 +59,7 @@ struct FamilyLink {
 template <int D>
 struct Branch {
   int direction = +1;
-  std::vector<FamilyPoint> points;      // in tracing order, starting at the start point
+  std::vector<FamilyPoint> points;  // in tracing order, starting at the start point
   // Snapshots (gamma, a, positions of backbone and rattlers) at points[k * store_stride]
   // and at the end.
   struct Snapshot {
@@ -68,9 +69,9 @@ struct Branch {
   std::vector<Snapshot> stored;
   EndType end = EndType::Period;
   double end_gamma = 0.0, end_phi = 0.0;
-  std::string end_detail;               // which contact / pair / rattler
-  Configuration<D> end_cfg;             // the packing at the end
-  std::vector<FamilyLink> links;        // NewContact ends only
+  std::string end_detail;         // which contact / pair / rattler
+  Configuration<D> end_cfg;       // the packing at the end
+  std::vector<FamilyLink> links;  // NewContact ends only
   long steps = 0, rejected = 0, newton_iterations = 0;
   double step_seconds = 0.0;  // wall time in accepted steps (predictor, corrector, self-stress, checks)
 };

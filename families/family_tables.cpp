@@ -29,13 +29,15 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   fs::create_directories(dir);
   const fs::path d(dir);
   auto fams = cat.families(true);
-  std::erase_if(fams, [](const FamilyRecord& f) { return f.end_low == "trace-error" || f.points.size() < 2; });
+  std::erase_if(fams,
+                [](const FamilyRecord& f) { return f.end_low == "trace-error" || f.points.size() < 2; });
   nlohmann::json sum;
   sum["families"] = fams.size();
   std::map<std::string, long> ends;
-  auto ft = csv(d / "families.csv",
-                "family_id,network_key,gamma_min,gamma_max,phi_min,phi_max,end_low,end_high,A,gamma0,phi0,fit_rms,"
-                "fit_max_residual,sigma_A,sigma_gamma0,sigma_phi0,n_points,members,key_digest");
+  auto ft =
+      csv(d / "families.csv",
+          "family_id,network_key,gamma_min,gamma_max,phi_min,phi_max,end_low,end_high,A,gamma0,phi0,fit_rms,"
+          "fit_max_residual,sigma_A,sigma_gamma0,sigma_phi0,n_points,members,key_digest");
   auto pt = csv(d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
   auto lk = csv(d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id");
   std::map<std::string, std::vector<const FamilyRecord*>> by_key;
@@ -45,11 +47,11 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   for (const auto& f : fams) {
     ++ends[f.end_low], ++ends[f.end_high];
     auto opt = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string(); };
-    ft << f.id << ",\"" << f.network_key << "\"," << f.gamma_min << ',' << f.gamma_max << ',' << f.phi_min << ','
-       << f.phi_max << ',' << f.end_low << ',' << f.end_high << ',' << opt(f.A) << ',' << opt(f.gamma0) << ','
-       << opt(f.phi0) << ',' << opt(f.fit_rms) << ',' << opt(f.fit_max_residual) << ',' << opt(f.sigma_A) << ','
-       << opt(f.sigma_gamma0) << ',' << opt(f.sigma_phi0) << ',' << f.points.size() << ',' << f.members.size() << ','
-       << key_digest(f.network_key) << '\n';
+    ft << f.id << ",\"" << f.network_key << "\"," << f.gamma_min << ',' << f.gamma_max << ',' << f.phi_min
+       << ',' << f.phi_max << ',' << f.end_low << ',' << f.end_high << ',' << opt(f.A) << ',' << opt(f.gamma0)
+       << ',' << opt(f.phi0) << ',' << opt(f.fit_rms) << ',' << opt(f.fit_max_residual) << ','
+       << opt(f.sigma_A) << ',' << opt(f.sigma_gamma0) << ',' << opt(f.sigma_phi0) << ',' << f.points.size()
+       << ',' << f.members.size() << ',' << key_digest(f.network_key) << '\n';
     if (f.fit_ok) ++fitted, worst_fit = std::max(worst_fit, f.fit_max_residual);
     for (const auto& q : f.points)
       pt << f.id << ',' << q.gamma << ',' << q.phi << ',' << q.dphi_dgamma << ',' << q.sxy_over_p << ','
@@ -83,11 +85,18 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
       if (f.gamma_max - f.gamma_min > 0.05 && rms < best) best = rms, bf = &f;
     }
     if (bf)
-      sum["paper_family"] = {{"family_id", bf->id}, {"rms_distance_to_paper_curve", best}, {"A", bf->A},
-                             {"gamma0", bf->gamma0}, {"phi0", bf->phi0}, {"sigma_A", bf->sigma_A},
-                             {"sigma_gamma0", bf->sigma_gamma0}, {"sigma_phi0", bf->sigma_phi0},
-                             {"fit_max_residual", bf->fit_max_residual}, {"gamma_min", bf->gamma_min},
-                             {"gamma_max", bf->gamma_max}, {"paper", {{"A", 0.776}, {"gamma0", 0.35}, {"phi0", 0.665}}}};
+      sum["paper_family"] = {{"family_id", bf->id},
+                             {"rms_distance_to_paper_curve", best},
+                             {"A", bf->A},
+                             {"gamma0", bf->gamma0},
+                             {"phi0", bf->phi0},
+                             {"sigma_A", bf->sigma_A},
+                             {"sigma_gamma0", bf->sigma_gamma0},
+                             {"sigma_phi0", bf->sigma_phi0},
+                             {"fit_max_residual", bf->fit_max_residual},
+                             {"gamma_min", bf->gamma_min},
+                             {"gamma_max", bf->gamma_max},
+                             {"paper", {{"A", 0.776}, {"gamma0", 0.35}, {"phi0", 0.665}}}};
   }
 
   // Protocol-2 panel: at fixed phi, straining from gamma = 0 upward, the first family met
@@ -128,7 +137,8 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
       }
       nf += any;
     }
-    cv << lo << ',' << hi << ',' << static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / ng << ',' << nf << '\n';
+    cv << lo << ',' << hi << ',' << static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / ng << ','
+       << nf << '\n';
   }
 
   // Mirror symmetry about gamma = 1/2: the mirror of each family (gamma -> -gamma mod 1, same
@@ -151,7 +161,8 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
     if (kt != by_key.end())
       for (const auto* h : kt->second) {
         const double ph = family_phi_at(*h, gp);
-        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < 1e-6) mid = h->id, dphi = std::abs(ph - it->second->phi);
+        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < 1e-6)
+          mid = h->id, dphi = std::abs(ph - it->second->phi);
       }
     if (mid >= 0) ++matched, worst = std::max(worst, dphi);
     mf << f.id << ',' << g << ',' << mid << ',' << (std::isfinite(dphi) ? std::to_string(dphi) : "") << '\n';
@@ -161,9 +172,8 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   // Pictures: the start packings of the four longest families.
   std::vector<const FamilyRecord*> longest;
   for (const auto& f : fams) longest.push_back(&f);
-  std::sort(longest.begin(), longest.end(), [](auto* a, auto* b) {
-    return a->gamma_max - a->gamma_min > b->gamma_max - b->gamma_min;
-  });
+  std::sort(longest.begin(), longest.end(),
+            [](auto* a, auto* b) { return a->gamma_max - a->gamma_min > b->gamma_max - b->gamma_min; });
   std::ofstream pics(d / "pictures.jsonl");
   for (std::size_t k = 0; k < std::min<std::size_t>(4, longest.size()); ++k) {
     auto it = pk.find(longest[k]->start_packing_id);

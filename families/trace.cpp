@@ -16,13 +16,14 @@ namespace jamfam {
 
 void TraceParams::validate() const {
   continuation.validate();
-  if (!(member_tol > 0 && member_tol < 1e-3)) throw InvalidArgument("TraceParams: member_tol must be in (0, 1e-3)");
+  if (!(member_tol > 0 && member_tol < 1e-3))
+    throw InvalidArgument("TraceParams: member_tol must be in (0, 1e-3)");
 }
 
 namespace {
 nlohmann::json continuation_json(const ContinuationParams& p) {
-  return {{"initial_step", p.initial_step}, {"min_step", p.min_step}, {"max_step", p.max_step},
-          {"newton_tol", p.newton_tol},     {"newton_max", p.newton_max}, {"event_tol", p.event_tol},
+  return {{"initial_step", p.initial_step}, {"min_step", p.min_step},         {"max_step", p.max_step},
+          {"newton_tol", p.newton_tol},     {"newton_max", p.newton_max},     {"event_tol", p.event_tol},
           {"gamma_span", p.gamma_span},     {"store_stride", p.store_stride}, {"force_floor", p.force_floor}};
 }
 // A plain record of an end configuration (not an isostatic onset: no certificate).
@@ -55,13 +56,15 @@ std::string end_record(const Configuration<D>& c0, EndType e, const std::string&
 template <int D>
 FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p) {
   const auto on = exact_onset(start, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
-  if (!on.cert.certified) throw InvalidArgument("trace_family: the start is not certified: " + on.cert.reason);
+  if (!on.cert.certified)
+    throw InvalidArgument("trace_family: the start is not certified: " + on.cert.reason);
   const Branch<D> lo = trace_branch(on.cfg, on.net, -1, p);
   const Branch<D> hi = trace_branch(on.cfg, on.net, +1, p);
   FamilyRecord f;
   f.network_key = network_key(on.net, on.cfg.shat, on.cfg.gamma);
   for (auto it = lo.points.rbegin(); it != lo.points.rend(); ++it)
-    f.points.push_back({it->gamma, it->phi, it->dphi_dgamma, it->sxy_over_p, it->tau_over_p, it->min_force, it->min_gap});
+    f.points.push_back(
+        {it->gamma, it->phi, it->dphi_dgamma, it->sxy_over_p, it->tau_over_p, it->min_force, it->min_gap});
   for (std::size_t k = 1; k < hi.points.size(); ++k) {
     const auto& q = hi.points[k];
     f.points.push_back({q.gamma, q.phi, q.dphi_dgamma, q.sxy_over_p, q.tau_over_p, q.min_force, q.min_gap});
@@ -78,8 +81,10 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
   f.detail_low = lo.end_detail, f.detail_high = hi.end_detail;
   f.end_low_record = end_record(lo.end_cfg, lo.end, lo.end_detail);
   f.end_high_record = end_record(hi.end_cfg, hi.end, hi.end_detail);
-  for (const auto& l : lo.links) f.links.push_back({"low", lo.end_gamma, l.network_key, l.direction, l.is_self});
-  for (const auto& l : hi.links) f.links.push_back({"high", hi.end_gamma, l.network_key, l.direction, l.is_self});
+  for (const auto& l : lo.links)
+    f.links.push_back({"low", lo.end_gamma, l.network_key, l.direction, l.is_self});
+  for (const auto& l : hi.links)
+    f.links.push_back({"high", hi.end_gamma, l.network_key, l.direction, l.is_self});
   for (const auto* b : {&lo, &hi})
     for (const auto& snap : b->stored) {
       nlohmann::json js = {{"gamma", snap.gamma}, {"a", snap.a}};
@@ -94,7 +99,8 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
                     f.snapshots.end());
   const ParabolaFit fit = fit_parabola(gs, ps);
   f.fit_ok = fit.ok;
-  f.A = fit.A, f.gamma0 = fit.gamma0, f.phi0 = fit.phi0, f.fit_rms = fit.rms, f.fit_max_residual = fit.max_residual;
+  f.A = fit.A, f.gamma0 = fit.gamma0, f.phi0 = fit.phi0, f.fit_rms = fit.rms,
+  f.fit_max_residual = fit.max_residual;
   f.sigma_A = fit.sigma_A, f.sigma_gamma0 = fit.sigma_gamma0, f.sigma_phi0 = fit.sigma_phi0;
   f.params = continuation_json(p).dump();
   return f;
@@ -103,10 +109,12 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
 double family_phi_at(const FamilyRecord& f, double gamma) {
   const auto& P = f.points;
   if (P.empty()) return NAN;
-  for (long k = static_cast<long>(std::floor(f.gamma_min - gamma)) - 1; k <= static_cast<long>(std::ceil(f.gamma_max - gamma)) + 1; ++k) {
+  for (long k = static_cast<long>(std::floor(f.gamma_min - gamma)) - 1;
+       k <= static_cast<long>(std::ceil(f.gamma_max - gamma)) + 1; ++k) {
     const double g = gamma + static_cast<double>(k);
     if (g < f.gamma_min - 1e-12 || g > f.gamma_max + 1e-12) continue;
-    auto it = std::lower_bound(P.begin(), P.end(), g, [](const FamilyPointRow& q, double v) { return q.gamma < v; });
+    auto it = std::lower_bound(P.begin(), P.end(), g,
+                               [](const FamilyPointRow& q, double v) { return q.gamma < v; });
     if (it == P.end()) --it;
     if (it == P.begin()) return it->phi;
     const auto& b = *it;
@@ -114,8 +122,8 @@ double family_phi_at(const FamilyRecord& f, double gamma) {
     const double h = b.gamma - a.gamma;
     if (!(h > 0)) return a.phi;
     const double t = std::clamp((g - a.gamma) / h, 0.0, 1.0);
-    const double h00 = 2 * t * t * t - 3 * t * t + 1, h10 = t * t * t - 2 * t * t + t, h01 = -2 * t * t * t + 3 * t * t,
-                 h11 = t * t * t - t * t;
+    const double h00 = 2 * t * t * t - 3 * t * t + 1, h10 = t * t * t - 2 * t * t + t,
+                 h01 = -2 * t * t * t + 3 * t * t, h11 = t * t * t - t * t;
     return h00 * a.phi + h10 * h * a.dphi_dgamma + h01 * b.phi + h11 * h * b.dphi_dgamma;
   }
   return NAN;

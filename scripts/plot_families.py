@@ -65,18 +65,23 @@ def main():
     for r in read(os.path.join(d, "points.csv")):
         pts[int(r["family_id"])].append({k: float(v) for k, v in r.items()})
 
-    # Family map: solid where d phi/d gamma > 0, dashed red where < 0.
+    # Family map: solid where d phi/d gamma > 0, dashed red where < 0 (one LineCollection
+    # each; rasterized in the SVG when there are many families, to keep files small).
     fig, ax = plt.subplots(figsize=(7, 5))
+    many = len(pts) > 300
+    seg_pos, seg_neg = [], []
     for fid, P in pts.items():
         for run in segments(P, "phi"):
-            g = [x[0] for x in run]
-            y = [x[1] for x in run]
-            s = [x[2]["dphi_dgamma"] for x in run]
             for i in range(len(run) - 1):
-                pos = s[i] + s[i + 1] >= 0
-                ax.plot(g[i:i + 2], y[i:i + 2], color="k" if pos else "C3", lw=0.8, ls="-" if pos else "--")
+                seg = [(run[i][0], run[i][1]), (run[i + 1][0], run[i + 1][1])]
+                (seg_pos if run[i][2]["dphi_dgamma"] + run[i + 1][2]["dphi_dgamma"] >= 0 else seg_neg).append(seg)
+    lw = 0.3 if many else 0.8
+    ax.add_collection(LineCollection(seg_pos, colors="k", linewidths=lw, rasterized=many))
+    ax.add_collection(LineCollection(seg_neg, colors="C3", linewidths=lw, linestyles="--" if not many else "-",
+                                     rasterized=many))
+    ax.autoscale_view()
     ax.plot([], [], color="k", lw=0.8, label="$d\\phi/d\\gamma > 0$")
-    ax.plot([], [], color="C3", lw=0.8, ls="--", label="$d\\phi/d\\gamma < 0$")
+    ax.plot([], [], color="C3", lw=0.8, ls="-" if many else "--", label="$d\\phi/d\\gamma < 0$")
     ax.axvline(0.5, color="0.7", lw=0.5)
     ax.set_xlim(0, 1)
     ax.set_xlabel("shear strain $\\gamma$")
@@ -87,9 +92,12 @@ def main():
 
     # tau/P versus gamma.
     fig, ax = plt.subplots(figsize=(7, 4))
+    segs = []
     for fid, P in pts.items():
         for run in segments(P, "tau_over_p"):
-            ax.plot([x[0] for x in run], [x[1] for x in run], lw=0.6, color="C0")
+            segs.extend([[(run[i][0], run[i][1]), (run[i + 1][0], run[i + 1][1])] for i in range(len(run) - 1)])
+    ax.add_collection(LineCollection(segs, colors="C0", linewidths=0.3 if many else 0.6, rasterized=many))
+    ax.autoscale_view()
     ax.set_xlim(0, 1)
     ax.set_xlabel("shear strain $\\gamma$")
     ax.set_ylabel("stress anisotropy $\\tau / P$")

@@ -33,8 +33,7 @@ inline constexpr double kFdTol = 1e-7;  // relative to the largest entry compare
 namespace jamfam::test {
 // A certified protocol-1 packing (exact onset) for tests that need one.
 template <int D = 2>
-Onset<D> certified_onset(int N, double gamma, std::uint64_t seed,
-                         Finish finish = Finish::Fast) {
+Onset<D> certified_onset(int N, double gamma, std::uint64_t seed, Finish finish = Finish::Fast) {
   Protocol1Params p;
   p.finish = finish;
   auto r = protocol1<D>(N, gamma, seed, p);

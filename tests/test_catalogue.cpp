@@ -1,8 +1,9 @@
+#include <sqlite3.h>
+
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sqlite3.h>
 
 #include "enumerate.hpp"
 #include "helpers.hpp"
@@ -18,7 +19,8 @@ namespace {
 struct TempDir {
   fs::path p;
   TempDir() {
-    p = fs::temp_directory_path() / ("jamfam_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++));
+    p = fs::temp_directory_path() /
+        ("jamfam_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++));
     fs::create_directories(p);
   }
   ~TempDir() { fs::remove_all(p); }
@@ -151,11 +153,10 @@ TEST_CASE("enumerate: thread count independence, shards merged equal one run", "
   REQUIRE(again.progress.skipped == 120);
 }
 
-TEST_CASE("catalogue refuses other schema versions, non-SQLite files and other N, untouched", "[catalogue][bad-input]") {
+TEST_CASE("catalogue refuses other schema versions, non-SQLite files and other N, untouched",
+          "[catalogue][bad-input]") {
   TempDir t;
-  {
-    auto c = Catalogue::open(t.file("c.sqlite"), 2, 6, true);
-  }
+  { auto c = Catalogue::open(t.file("c.sqlite"), 2, 6, true); }
   REQUIRE_THROWS_WITH(Catalogue::open(t.file("c.sqlite"), 2, 32, false), Catch::Contains("N = 6"));
   auto set_version = [&](const char* v) {
     sqlite3* db = nullptr;

@@ -11,8 +11,7 @@ namespace {
 // Brute force: every lattice vector with |n_k| <= 6 (far more than any cutoff < 2L needs).
 template <int D>
 std::set<std::tuple<int, int, std::array<int, D>>> brute_pairs(const Cell<D>& cell,
-                                                              const std::vector<Vec<D>>& x,
-                                                              double rc) {
+                                                               const std::vector<Vec<D>>& x, double rc) {
   std::set<std::tuple<int, int, std::array<int, D>>> out;
   const int R = 6;
   const int n = static_cast<int>(x.size());
@@ -45,8 +44,8 @@ std::set<std::tuple<int, int, std::array<int, D>>> brute_pairs(const Cell<D>& ce
 }
 }  // namespace
 
-TEMPLATE_TEST_CASE_SIG("all_image_pairs finds exactly the brute-force image pairs", "[cell]",
-                       ((int D), D), 2, 3) {
+TEMPLATE_TEST_CASE_SIG("all_image_pairs finds exactly the brute-force image pairs", "[cell]", ((int D), D), 2,
+                       3) {
   for (double gamma : {0.0, 0.3, 0.5, 0.9, -0.4}) {
     for (int N : {2, 6}) {
       // N = 6 at phi 0.8: large disks ~0.47 L wide; cutoff = the largest diameter + skin.

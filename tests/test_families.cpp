@@ -1,8 +1,9 @@
+#include <sqlite3.h>
+
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <map>
 #include <set>
-#include <sqlite3.h>
 
 #include "continuation.hpp"
 #include "enumerate.hpp"
@@ -36,7 +37,8 @@ Configuration<2> solve_at(Configuration<2> c, const ContactNetwork<2>& net, doub
 }
 }  // namespace
 
-TEST_CASE("slope identity d ln phi / d gamma = Sigma_xy / P at every point, and |slope| <= tau/P", "[families]") {
+TEST_CASE("slope identity d ln phi / d gamma = Sigma_xy / P at every point, and |slope| <= tau/P",
+          "[families]") {
   int checked = 0;
   for (const auto& on : onsets(6, 0.2, 12))
     for (int dir : {-1, 1}) {
@@ -55,14 +57,17 @@ TEST_CASE("tangent d phi / d gamma against finite differences of solutions", "[f
   for (const auto& on : onsets(16, 0.1, 3)) {
     const auto br = trace_branch(on.cfg, on.net, +1, ContinuationParams{});
     const double h = 1e-6;
-    const auto cp = solve_at(on.cfg, on.net, on.cfg.gamma + h), cm = solve_at(on.cfg, on.net, on.cfg.gamma - h);
-    const double fd = (packing_fraction(2, cp.shat, cp.a, 1.0) - packing_fraction(2, cm.shat, cm.a, 1.0)) / (2 * h);
+    const auto cp = solve_at(on.cfg, on.net, on.cfg.gamma + h),
+               cm = solve_at(on.cfg, on.net, on.cfg.gamma - h);
+    const double fd =
+        (packing_fraction(2, cp.shat, cp.a, 1.0) - packing_fraction(2, cm.shat, cm.a, 1.0)) / (2 * h);
     REQUIRE(std::abs(br.points.front().dphi_dgamma) > 1e-6);
     REQUIRE(br.points.front().dphi_dgamma == Approx(fd).epsilon(1e-6));
   }
 }
 
-TEST_CASE("continuation lands on protocol-1 packings found at another gamma (same key): phi to 1e-12", "[families]") {
+TEST_CASE("continuation lands on protocol-1 packings found at another gamma (same key): phi to 1e-12",
+          "[families]") {
   const double g1 = 0.10, g2 = 0.13;
   const auto A = onsets(6, g1, 60), B = onsets(6, g2, 60);
   std::map<std::string, const Onset<2>*> at2;
@@ -84,7 +89,8 @@ TEST_CASE("continuation lands on protocol-1 packings found at another gamma (sam
   REQUIRE(pairs >= 5);
 }
 
-TEST_CASE("ends: force zero within 1e-10 or gap zero within 1e-12, and past the end not certified", "[families]") {
+TEST_CASE("ends: force zero within 1e-10 or gap zero within 1e-12, and past the end not certified",
+          "[families]") {
   int force_ends = 0, gap_ends = 0;
   for (const auto& on : onsets(6, 0.3, 15))
     for (int dir : {-1, 1}) {
@@ -115,7 +121,8 @@ TEST_CASE("ends: force zero within 1e-10 or gap zero within 1e-12, and past the 
   REQUIRE(gap_ends >= 3);
 }
 
-TEST_CASE("mirror and period: the family of the mirrored / shifted packing is the mirrored / shifted curve", "[families][invariance]") {
+TEST_CASE("mirror and period: the family of the mirrored / shifted packing is the mirrored / shifted curve",
+          "[families][invariance]") {
   for (const auto& on : onsets(6, 0.15, 4)) {
     const ContinuationParams p;
     const auto up = trace_branch(on.cfg, on.net, +1, p);
@@ -153,7 +160,8 @@ TEST_CASE("step control: a 10x smaller max step gives the same ends to 1e-11", "
     }
 }
 
-TEST_CASE("trace a catalogue: one family for seeds on the same family, resumable, parabola fitted", "[families][catalogue]") {
+TEST_CASE("trace a catalogue: one family for seeds on the same family, resumable, parabola fitted",
+          "[families][catalogue]") {
   const fs::path dir = fs::temp_directory_path() / ("jamfam_fam_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "c.sqlite").string();
@@ -197,8 +205,11 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
   }
   sqlite3* db = nullptr;  // make it a version-1 file: no family tables
   REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
-  REQUIRE(sqlite3_exec(db, "DROP TABLE families; DROP TABLE family_points; DROP TABLE family_links; DROP TABLE family_members; DROP TABLE family_snapshots;"
-                           "UPDATE meta SET value='1' WHERE key='schema_version'", nullptr, nullptr, nullptr) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(db,
+                       "DROP TABLE families; DROP TABLE family_points; DROP TABLE family_links; DROP TABLE "
+                       "family_members; DROP TABLE family_snapshots;"
+                       "UPDATE meta SET value='1' WHERE key='schema_version'",
+                       nullptr, nullptr, nullptr) == SQLITE_OK);
   sqlite3_close(db);
   {
     auto cat = Catalogue::open(path, 2, 6, false);
@@ -218,7 +229,7 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
 TEST_CASE("a corrector that cannot converge is reported as a failure, not as an end", "[families]") {
   const auto on = onsets(6, 0.2, 1).front();
   ContinuationParams p;
-  p.newton_tol = 1e-18;  // below round-off: never met
+  p.newton_tol = 1e-18;         // below round-off: never met
   p.min_step = p.initial_step;  // the first failure is final
   const auto br = trace_branch(on.cfg, on.net, +1, p);
   REQUIRE(is_failure(br.end));

@@ -24,8 +24,8 @@ TEST_CASE("packing record round trip: JSON -> Packing -> JSON is the identity", 
   const json back = json::parse(j.dump());  // text round trip keeps every double exactly
   REQUIRE(back == j);
   REQUIRE(j["format"] == kPackingFormat);
-  for (const char* f : {"dim", "N", "L", "gamma", "phi", "diameters", "positions", "contacts", "rattlers", "stress",
-                        "pressure", "tau_over_p", "certificate", "network_key", "provenance"})
+  for (const char* f : {"dim", "N", "L", "gamma", "phi", "diameters", "positions", "contacts", "rattlers",
+                        "stress", "pressure", "tau_over_p", "certificate", "network_key", "provenance"})
     REQUIRE(j.contains(f));
 }
 
@@ -39,7 +39,9 @@ TEST_CASE("check certifies a fresh record and catches every tampered field", "[i
   };
   REQUIRE_FALSE(tampered([](json& t) { t["phi"] = t["phi"].get<double>() + 1e-9; }).ok);
   REQUIRE_FALSE(tampered([](json& t) { t["network_key"] = "k1;d2;n16;bogus"; }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["contacts"][0]["force"] = t["contacts"][0]["force"].get<double>() * 1.01; }).ok);
+  REQUIRE_FALSE(tampered([](json& t) {
+                  t["contacts"][0]["force"] = t["contacts"][0]["force"].get<double>() * 1.01;
+                }).ok);
   REQUIRE_FALSE(tampered([](json& t) { t["contacts"].erase(0); }).ok);
   REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["certified"] = false; }).ok);
   REQUIRE_FALSE(tampered([](json& t) { t["tau_over_p"] = 0.0; }).ok);
@@ -72,7 +74,8 @@ TEST_CASE("bad records: clear FormatError naming the field", "[io][bad-input]") 
     }
     return std::string("no error");
   };
-  REQUIRE_THAT(err([](json& t) { t["positions"][2][0] = nullptr; }), Catch::Contains("positions[2]"));  // NaN is written as null
+  REQUIRE_THAT(err([](json& t) { t["positions"][2][0] = nullptr; }),
+               Catch::Contains("positions[2]"));  // NaN is written as null
   REQUIRE_THAT(err([](json& t) { t["positions"][1][1] = 1.5; }), Catch::Contains("outside the cell"));
   REQUIRE_THAT(err([](json& t) { t["format"] = "other/1"; }), Catch::Contains("format"));
   REQUIRE_THAT(err([](json& t) { t.erase("gamma"); }), Catch::Contains("gamma"));

@@ -68,8 +68,8 @@ TEST_CASE("different networks get different keys; equal keys have equal phi_J", 
     phi_of_key[k] = on.phi;
     key_of_phi[std::llround(on.phi * 1e10)] = k;
   }
-  REQUIRE(phi_of_key.size() >= 3);                   // several distinct packings found
-  REQUIRE(key_of_phi.size() == phi_of_key.size());   // distinct phi <=> distinct key here
+  REQUIRE(phi_of_key.size() >= 3);                  // several distinct packings found
+  REQUIRE(key_of_phi.size() == phi_of_key.size());  // distinct phi <=> distinct key here
 }
 
 TEST_CASE("same graph, different winding: a different key", "[key]") {

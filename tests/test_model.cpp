@@ -88,7 +88,8 @@ TEST_CASE("Hessian near contact (r -> sigma): finite differences of the gradient
       energy_gradient(pl, xm, c.a, &gm);
       for (int j = 0; j < 2; ++j)
         for (int l = 0; l < 2; ++l)
-          REQUIRE((gp[j][l] - gm[j][l]) / (2 * h) == Approx(H(2 * j + l, 2 * i + k)).margin(1e-5 * H.cwiseAbs().maxCoeff()));
+          REQUIRE((gp[j][l] - gm[j][l]) / (2 * h) ==
+                  Approx(H(2 * j + l, 2 * i + k)).margin(1e-5 * H.cwiseAbs().maxCoeff()));
     }
 }
 

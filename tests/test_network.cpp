@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <set>
 
 #include "helpers.hpp"
@@ -8,7 +7,8 @@
 
 using namespace jamfam;
 
-TEST_CASE("Newton from the FIRE packing lands on the exact onset with residual <= 1e-13", "[network][newton]") {
+TEST_CASE("Newton from the FIRE packing lands on the exact onset with residual <= 1e-13",
+          "[network][newton]") {
   for (int N : {6, 16, 32}) {
     Protocol1Params p;
     p.finish = Finish::Bisection;
@@ -21,7 +21,8 @@ TEST_CASE("Newton from the FIRE packing lands on the exact onset with residual <
     REQUIRE(nr.residual_history.front() > 1e-10);  // the start is not exact ...
     REQUIRE(nr.iterations >= 1);
     ContactSystem<2> sys(net, r.fire_packing.shat);
-    REQUIRE(sys.residual(r.fire_packing.cell(), nr.x, nr.a).cwiseAbs().maxCoeff() <= 1e-13);  // ... the end is
+    REQUIRE(sys.residual(r.fire_packing.cell(), nr.x, nr.a).cwiseAbs().maxCoeff() <=
+            1e-13);  // ... the end is
     REQUIRE(packing_fraction(2, r.fire_packing.shat, nr.a, 1.0) == Approx(r.onset.phi).margin(1e-14));
   }
 }
@@ -95,7 +96,8 @@ TEST_CASE("certificate: an unjammed configuration is rejected with a reason", "[
   REQUIRE_THAT(on.cert.reason, Catch::Contains("unjammed"));
 }
 
-TEST_CASE("certificate: a separated contact or an overlapping rattler is rejected", "[network][certificate]") {
+TEST_CASE("certificate: a separated contact or an overlapping rattler is rejected",
+          "[network][certificate]") {
   // A packing with a rattler (seed found by scanning; the fixture fails loudly if not).
   Onset<2> on;
   bool found = false;
@@ -137,7 +139,8 @@ TEST_CASE("certificate: a separated contact or an overlapping rattler is rejecte
   }
 }
 
-TEST_CASE("certificate: a square crystal (hyperstatic) is reported as hyperstatic", "[network][certificate]") {
+TEST_CASE("certificate: a square crystal (hyperstatic) is reported as hyperstatic",
+          "[network][certificate]") {
   // Four equal disks of diameter 1/2 on a square lattice of spacing 1/2: z = 4, Nc = 8
   // while an isostatic network of N' = 4 has 2 N' - 1 = 7.
   Configuration<2> c;
@@ -151,7 +154,8 @@ TEST_CASE("certificate: a square crystal (hyperstatic) is reported as hyperstati
   REQUIRE_THAT(on.cert.reason, Catch::Contains("hyperstatic"));
 }
 
-TEST_CASE("mirror and period: a certified packing at gamma is certified at -gamma and gamma+1", "[network][invariance]") {
+TEST_CASE("mirror and period: a certified packing at gamma is certified at -gamma and gamma+1",
+          "[network][invariance]") {
   for (double gamma : {0.1, 0.45, -0.3}) {
     auto on = test::certified_onset(16, gamma, 8);
     auto m = on.cfg;

@@ -56,7 +56,8 @@ TEST_CASE("fast finish and full bisection agree on network key and phi_J (>= 100
       if (!a.certified || !b.certified) continue;
       ++both;
       CAPTURE(cs.N, s);
-      REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, a.onset.cfg.gamma) == network_key(b.onset.net, b.onset.cfg.shat, b.onset.cfg.gamma));
+      REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, a.onset.cfg.gamma) ==
+              network_key(b.onset.net, b.onset.cfg.shat, b.onset.cfg.gamma));
       REQUIRE(std::abs(a.onset.phi - b.onset.phi) <= 1e-10);
     }
     REQUIRE(both >= cs.seeds * 95 / 100);
@@ -88,7 +89,8 @@ TEST_CASE("phi_J is reproducible to 1e-13 across re-solves from other starts", "
   }
 }
 
-TEST_CASE("protocol 1 at gamma + k is the same packing (period), reported at the user's gamma", "[protocol]") {
+TEST_CASE("protocol 1 at gamma + k is the same packing (period), reported at the user's gamma",
+          "[protocol]") {
   // The work is done at gamma - floor(gamma); for dyadic gamma that reduction is exact, so
   // the runs are bit-identical up to the basis of the report. (For other gamma it differs by
   // round-off, and the chaotic FIRE trajectory may then reach another packing.)
@@ -103,8 +105,10 @@ TEST_CASE("protocol 1 at gamma + k is the same packing (period), reported at the
     REQUIRE(b.onset.cfg.gamma == g + 1.0);
     REQUIRE(std::abs(a.onset.phi - b.onset.phi) <= 1e-13);
     REQUIRE(std::abs(a.onset.phi - c.onset.phi) <= 1e-13);
-    REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, g) == network_key(b.onset.net, b.onset.cfg.shat, g + 1.0));
-    REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, g) == network_key(c.onset.net, c.onset.cfg.shat, g - 3.0));
+    REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, g) ==
+            network_key(b.onset.net, b.onset.cfg.shat, g + 1.0));
+    REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, g) ==
+            network_key(c.onset.net, c.onset.cfg.shat, g - 3.0));
   }
   auto far = protocol1<2>(16, 100.1, 4, p);  // large strains work (computed at 0.1)
   REQUIRE(far.certified);

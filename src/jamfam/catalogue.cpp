@@ -175,7 +175,8 @@ Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) 
       Stmt q(db, "SELECT key, value FROM meta");
       while (q.step()) meta[q.s(0)] = q.s(1);
     } catch (const std::exception&) {
-      throw FormatError("'" + path + "' is not a jamfam catalogue (not an SQLite database, or no meta table)");
+      throw FormatError("'" + path +
+                        "' is not a jamfam catalogue (not an SQLite database, or no meta table)");
     }
     if (meta["format"] != "jamfam.catalogue")
       throw FormatError("'" + path + "' is not a jamfam catalogue (meta.format missing)");
@@ -183,16 +184,18 @@ Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) 
     if (meta["schema_version"] != std::to_string(version)) version = -1;
     if (version > kCatalogueSchema)
       throw FormatError("catalogue '" + path + "' has schema version " + std::to_string(version) +
-                        ", newer than this jamfam (" + std::to_string(kCatalogueSchema) + "): upgrade jamfam");
+                        ", newer than this jamfam (" + std::to_string(kCatalogueSchema) +
+                        "): upgrade jamfam");
     if (version != kCatalogueSchema && version != 1)
-      throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] + "'");
+      throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] +
+                        "'");
     const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
     if (dim != 0 && fdim != dim)
-      throw FormatError("catalogue '" + path + "' holds dim = " + std::to_string(fdim) + " packings, not dim = " +
-                        std::to_string(dim));
+      throw FormatError("catalogue '" + path + "' holds dim = " + std::to_string(fdim) +
+                        " packings, not dim = " + std::to_string(dim));
     if (N != 0 && fN != N)
-      throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) + ", not N = " +
-                        std::to_string(N));
+      throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) +
+                        ", not N = " + std::to_string(N));
     exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
     if (version == 1) migrate_v1_to_v2(db);
     return Catalogue(std::move(impl), path, fdim, fN);
@@ -234,7 +237,8 @@ void Catalogue::end_run(long run_id, const nlohmann::json& summary) {
 
 std::vector<std::uint64_t> Catalogue::done_seeds(double gamma) const {
   std::vector<std::uint64_t> out;
-  Stmt s(impl_->db, "SELECT seed FROM hits WHERE gamma = ?1 UNION SELECT seed FROM failures WHERE gamma = ?1");
+  Stmt s(impl_->db,
+         "SELECT seed FROM hits WHERE gamma = ?1 UNION SELECT seed FROM failures WHERE gamma = ?1");
   s.bind(1, gamma);
   while (s.step()) out.push_back(static_cast<std::uint64_t>(s.i(0)));
   return out;
@@ -244,14 +248,18 @@ void Catalogue::insert(const std::vector<SeedResult>& batch) {
   sqlite3* db = impl_->db;
   exec(db, "BEGIN IMMEDIATE");
   try {
-    Stmt seen(db, "SELECT 1 FROM hits WHERE gamma = ?1 AND seed = ?2 UNION ALL "
-                  "SELECT 1 FROM failures WHERE gamma = ?1 AND seed = ?2");
+    Stmt seen(db,
+              "SELECT 1 FROM hits WHERE gamma = ?1 AND seed = ?2 UNION ALL "
+              "SELECT 1 FROM failures WHERE gamma = ?1 AND seed = ?2");
     Stmt same_key(db, "SELECT packing_id, phi, first_seed FROM packings WHERE gamma = ? AND network_key = ?");
-    Stmt add_packing(db, "INSERT INTO packings(gamma, network_key, phi, tau_over_p, sxy_over_p, first_seed, flagged, record) "
-                         "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+    Stmt add_packing(
+        db,
+        "INSERT INTO packings(gamma, network_key, phi, tau_over_p, sxy_over_p, first_seed, flagged, record) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
     Stmt flag(db, "UPDATE packings SET flagged = 1 WHERE gamma = ? AND network_key = ?");
-    Stmt lower_seed(db, "UPDATE packings SET first_seed = ?, phi = ?, tau_over_p = ?, sxy_over_p = ?, record = ? "
-                        "WHERE packing_id = ?");
+    Stmt lower_seed(db,
+                    "UPDATE packings SET first_seed = ?, phi = ?, tau_over_p = ?, sxy_over_p = ?, record = ? "
+                    "WHERE packing_id = ?");
     Stmt add_hit(db, "INSERT INTO hits(gamma, seed, packing_id) VALUES (?, ?, ?)");
     Stmt add_fail(db, "INSERT INTO failures(gamma, seed, reason) VALUES (?, ?, ?)");
     for (const auto& r : batch) {
@@ -272,12 +280,19 @@ void Catalogue::insert(const std::vector<SeedResult>& batch) {
       bool any_same_key = false;
       while (same_key.step()) {
         any_same_key = true;
-        if (std::abs(same_key.d(1) - r.phi) <= kSamePhi) match = static_cast<long>(same_key.i(0)), match_seed = same_key.i(2);
+        if (std::abs(same_key.d(1) - r.phi) <= kSamePhi)
+          match = static_cast<long>(same_key.i(0)), match_seed = same_key.i(2);
       }
       same_key.reset();
       if (match < 0) {
-        add_packing.bind(1, r.gamma).bind(2, r.network_key).bind(3, r.phi).bind(4, r.tau_over_p).bind(5, r.sxy_over_p);
-        add_packing.bind(6, seed).bind(7, static_cast<long long>(any_same_key ? 1 : 0)).bind(8, r.record.dump());
+        add_packing.bind(1, r.gamma)
+            .bind(2, r.network_key)
+            .bind(3, r.phi)
+            .bind(4, r.tau_over_p)
+            .bind(5, r.sxy_over_p);
+        add_packing.bind(6, seed)
+            .bind(7, static_cast<long long>(any_same_key ? 1 : 0))
+            .bind(8, r.record.dump());
         add_packing.step();
         add_packing.reset();
         match = static_cast<long>(sqlite3_last_insert_rowid(db));
@@ -288,7 +303,11 @@ void Catalogue::insert(const std::vector<SeedResult>& batch) {
         }
       } else if (seed < match_seed) {
         // Keep the record of the smallest seed: the row does not depend on insertion order.
-        lower_seed.bind(1, seed).bind(2, r.phi).bind(3, r.tau_over_p).bind(4, r.sxy_over_p).bind(5, r.record.dump());
+        lower_seed.bind(1, seed)
+            .bind(2, r.phi)
+            .bind(3, r.tau_over_p)
+            .bind(4, r.sxy_over_p)
+            .bind(5, r.record.dump());
         lower_seed.bind(6, static_cast<long long>(match));
         lower_seed.step();
         lower_seed.reset();
@@ -314,7 +333,8 @@ std::vector<double> Catalogue::gammas() const {
 std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const std::string& key) const {
   std::string sql =
       "SELECT p.packing_id, p.gamma, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.first_seed, "
-      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record FROM packings p WHERE 1";
+      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record FROM packings p "
+      "WHERE 1";
   if (gamma) sql += " AND p.gamma = ?1";
   if (!key.empty()) sql += " AND p.network_key = ?2";
   sql += " ORDER BY p.gamma, p.phi, p.network_key";
@@ -350,7 +370,9 @@ nlohmann::json Catalogue::runs() const {
   Stmt s(impl_->db, "SELECT run_id, info, started, ended, summary FROM runs ORDER BY run_id");
   nlohmann::json out = nlohmann::json::array();
   while (s.step())
-    out.push_back({{"run_id", s.i(0)}, {"info", nlohmann::json::parse(s.s(1))}, {"started", s.s(2)},
+    out.push_back({{"run_id", s.i(0)},
+                   {"info", nlohmann::json::parse(s.s(1))},
+                   {"started", s.s(2)},
                    {"ended", s.null(3) ? nlohmann::json(nullptr) : nlohmann::json(s.s(3))},
                    {"summary", s.null(4) ? nlohmann::json(nullptr) : nlohmann::json::parse(s.s(4))}});
   return out;
@@ -358,9 +380,9 @@ nlohmann::json Catalogue::runs() const {
 
 void Catalogue::merge_from(const Catalogue& other) {
   if (other.dim_ != dim_ || other.N_ != N_)
-    throw FormatError("merge: '" + other.path_ + "' holds dim = " + std::to_string(other.dim_) + ", N = " +
-                      std::to_string(other.N_) + "; '" + path_ + "' holds dim = " + std::to_string(dim_) +
-                      ", N = " + std::to_string(N_));
+    throw FormatError("merge: '" + other.path_ + "' holds dim = " + std::to_string(other.dim_) +
+                      ", N = " + std::to_string(other.N_) + "; '" + path_ +
+                      "' holds dim = " + std::to_string(dim_) + ", N = " + std::to_string(N_));
   // Each packing's first-seed hit carries its record; insert those first, then the rest.
   const auto rows = other.packings();
   std::map<long, const PackingRow*> by_id;
@@ -392,10 +414,14 @@ void Catalogue::merge_from(const Catalogue& other) {
     nlohmann::json info = run["info"];
     info["merged_from"] = other.path_;
     s.bind(1, info.dump()).bind(2, run["started"].get<std::string>());
-    if (run["ended"].is_null()) s.bind_null(3);
-    else s.bind(3, run["ended"].get<std::string>());
-    if (run["summary"].is_null()) s.bind_null(4);
-    else s.bind(4, run["summary"].dump());
+    if (run["ended"].is_null())
+      s.bind_null(3);
+    else
+      s.bind(3, run["ended"].get<std::string>());
+    if (run["summary"].is_null())
+      s.bind_null(4);
+    else
+      s.bind(4, run["summary"].dump());
     s.step();
   }
 }
@@ -404,17 +430,30 @@ long Catalogue::add_family(const FamilyRecord& f) {
   sqlite3* db = impl_->db;
   exec(db, "BEGIN IMMEDIATE");
   try {
-    Stmt s(db, "INSERT INTO families(network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
-               "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
-               "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record) "
-               "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
-    s.bind(1, f.network_key).bind(2, static_cast<long long>(f.start_packing_id)).bind(3, f.gamma_min).bind(4, f.gamma_max);
-    s.bind(5, f.phi_min).bind(6, f.phi_max).bind(7, f.end_low).bind(8, f.end_high).bind(9, f.detail_low).bind(10, f.detail_high);
+    Stmt s(db,
+           "INSERT INTO families(network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, "
+           "end_low, "
+           "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
+           "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record) "
+           "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    s.bind(1, f.network_key)
+        .bind(2, static_cast<long long>(f.start_packing_id))
+        .bind(3, f.gamma_min)
+        .bind(4, f.gamma_max);
+    s.bind(5, f.phi_min)
+        .bind(6, f.phi_max)
+        .bind(7, f.end_low)
+        .bind(8, f.end_high)
+        .bind(9, f.detail_low)
+        .bind(10, f.detail_high);
     s.bind(11, static_cast<long long>(f.fit_ok ? 1 : 0));
-    const double vals[8] = {f.A, f.gamma0, f.phi0, f.fit_rms, f.fit_max_residual, f.sigma_A, f.sigma_gamma0, f.sigma_phi0};
+    const double vals[8] = {f.A,       f.gamma0,       f.phi0,      f.fit_rms, f.fit_max_residual,
+                            f.sigma_A, f.sigma_gamma0, f.sigma_phi0};
     for (int k = 0; k < 8; ++k) {
-      if (std::isfinite(vals[k])) s.bind(12 + k, vals[k]);
-      else s.bind_null(12 + k);
+      if (std::isfinite(vals[k]))
+        s.bind(12 + k, vals[k]);
+      else
+        s.bind_null(12 + k);
     }
     s.bind(20, f.params).bind(21, f.end_low_record).bind(22, f.end_high_record);
     s.step();
@@ -422,8 +461,15 @@ long Catalogue::add_family(const FamilyRecord& f) {
     Stmt pt(db, "INSERT INTO family_points VALUES (?,?,?,?,?,?,?,?,?)");
     for (std::size_t k = 0; k < f.points.size(); ++k) {
       const auto& q = f.points[k];
-      pt.bind(1, static_cast<long long>(id)).bind(2, static_cast<long long>(k)).bind(3, q.gamma).bind(4, q.phi);
-      pt.bind(5, q.dphi_dgamma).bind(6, q.sxy_over_p).bind(7, q.tau_over_p).bind(8, q.min_force).bind(9, q.min_gap);
+      pt.bind(1, static_cast<long long>(id))
+          .bind(2, static_cast<long long>(k))
+          .bind(3, q.gamma)
+          .bind(4, q.phi);
+      pt.bind(5, q.dphi_dgamma)
+          .bind(6, q.sxy_over_p)
+          .bind(7, q.tau_over_p)
+          .bind(8, q.min_force)
+          .bind(9, q.min_gap);
       pt.step();
       pt.reset();
     }
@@ -456,9 +502,11 @@ long Catalogue::add_family(const FamilyRecord& f) {
 
 std::vector<FamilyRecord> Catalogue::families(bool with_points) const {
   std::vector<FamilyRecord> out;
-  Stmt s(impl_->db, "SELECT family_id, network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
-                    "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
-                    "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record FROM families ORDER BY family_id");
+  Stmt s(
+      impl_->db,
+      "SELECT family_id, network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
+      "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
+      "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record FROM families ORDER BY family_id");
   auto opt = [&](int c) { return s.null(c) ? NAN : s.d(c); };
   while (s.step()) {
     FamilyRecord f;
@@ -476,13 +524,17 @@ std::vector<FamilyRecord> Catalogue::families(bool with_points) const {
   if (with_points) {
     std::map<long, FamilyRecord*> by;
     for (auto& f : out) by[f.id] = &f;
-    Stmt p(impl_->db, "SELECT family_id, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM "
-                      "family_points ORDER BY family_id, k");
+    Stmt p(impl_->db,
+           "SELECT family_id, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM "
+           "family_points ORDER BY family_id, k");
     while (p.step())
-      by[static_cast<long>(p.i(0))]->points.push_back({p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
-    Stmt l(impl_->db, "SELECT family_id, side, gamma, network_key, direction, is_self FROM family_links ORDER BY rowid");
+      by[static_cast<long>(p.i(0))]->points.push_back(
+          {p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
+    Stmt l(impl_->db,
+           "SELECT family_id, side, gamma, network_key, direction, is_self FROM family_links ORDER BY rowid");
     while (l.step())
-      by[static_cast<long>(l.i(0))]->links.push_back({l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0});
+      by[static_cast<long>(l.i(0))]->links.push_back(
+          {l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0});
     Stmt sn(impl_->db, "SELECT family_id, gamma, snapshot FROM family_snapshots ORDER BY family_id, gamma");
     while (sn.step()) by[static_cast<long>(sn.i(0))]->snapshots.emplace_back(sn.d(1), sn.s(2));
     Stmt m(impl_->db, "SELECT packing_id, family_id FROM family_members ORDER BY packing_id");
@@ -503,8 +555,8 @@ std::string Catalogue::canonical_dump() const {
   os.precision(17);
   std::map<long, std::string> key_of;
   for (const auto& p : packings()) {
-    os << "P " << p.gamma << ' ' << p.network_key << ' ' << p.phi << ' ' << p.first_seed << ' ' << p.hits << ' '
-       << p.flagged << ' ' << p.record << '\n';
+    os << "P " << p.gamma << ' ' << p.network_key << ' ' << p.phi << ' ' << p.first_seed << ' ' << p.hits
+       << ' ' << p.flagged << ' ' << p.record << '\n';
     std::ostringstream k;
     k.precision(17);
     k << p.network_key << " " << p.phi;

@@ -17,17 +17,17 @@
 namespace jamfam {
 
 inline constexpr int kCatalogueSchema = 2;  // 2: + families (v1 files are migrated on open)
-inline constexpr double kSamePhi = 1e-9;  // phi_J is exact to ~1e-15; 1e-9 is the flag threshold
+inline constexpr double kSamePhi = 1e-9;    // phi_J is exact to ~1e-15; 1e-9 is the flag threshold
 
 // One protocol outcome to store.
 struct SeedResult {
   double gamma = 0.0;
   std::uint64_t seed = 0;
   bool certified = false;
-  std::string failure;        // when not certified
-  std::string network_key;    // when certified
+  std::string failure;      // when not certified
+  std::string network_key;  // when certified
   double phi = 0.0, tau_over_p = 0.0, sxy_over_p = 0.0;
-  nlohmann::json record;      // the full packing record (packing-format.md)
+  nlohmann::json record;  // the full packing record (packing-format.md)
 };
 
 struct PackingRow {
@@ -71,11 +71,11 @@ struct FamilyRecord {
   bool fit_ok = false;
   double A = NAN, gamma0 = NAN, phi0 = NAN, fit_rms = NAN, fit_max_residual = NAN;
   double sigma_A = NAN, sigma_gamma0 = NAN, sigma_phi0 = NAN;
-  std::string params;                       // ContinuationParams as JSON
+  std::string params;                           // ContinuationParams as JSON
   std::string end_low_record, end_high_record;  // jamfam.packing/1 records at the ends
-  std::vector<FamilyPointRow> points;       // sorted by gamma
+  std::vector<FamilyPointRow> points;           // sorted by gamma
   std::vector<FamilyLinkRow> links;
-  std::vector<long> members;                // catalogued packings on this family
+  std::vector<long> members;  // catalogued packings on this family
   // Positions at a coarse stride along the curve: JSON {gamma, a, positions}, by gamma.
   std::vector<std::pair<double, std::string>> snapshots;
 };

@@ -15,8 +15,10 @@ Cell<D>::Cell(double L, double gamma) : L_(L), gamma_(gamma) {
   // Integer image offsets must fit in an int; the lattice is periodic in gamma with period 1,
   // so a user with a larger strain can reduce it (not done silently here: positions change).
   if (std::abs(gamma) > kMaxAbsGamma)
-    throw InvalidArgument("cell: |gamma| must be <= 1e3 (round-off grows with |gamma|; the lattice has period 1 in gamma, so reduce it), got " +
-                          std::to_string(gamma));
+    throw InvalidArgument(
+        "cell: |gamma| must be <= 1e3 (round-off grows with |gamma|; the lattice has period 1 in gamma, so "
+        "reduce it), got " +
+        std::to_string(gamma));
   h_ = Mat<D>::Identity() * L;
   h_(0, 1) = gamma * L;
   h_inv_ = h_.inverse();

@@ -81,8 +81,7 @@ std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector
 template <int D>
 template <class Visit>
 void Cell<D>::for_each_image(const Vec<D>& dx, double cutoff, Visit&& visit) const {
-  if (!dx.allFinite() || !(cutoff >= 0.0 && std::isfinite(cutoff)))
-    throw_nonfinite_separation();
+  if (!dx.allFinite() || !(cutoff >= 0.0 && std::isfinite(cutoff))) throw_nonfinite_separation();
   // Shift dx to the principal cell first so the integer ranges below are small.
   Vec<D> s = h_inv_ * dx;
   IVec<D> base{};

@@ -41,8 +41,9 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
   rep.certified = on.cert.certified;
   if (!on.cert.certified) problem("not certified: " + on.cert.reason);
   if (!on.newton.residual_history.empty() && on.newton.residual_history.front() > tol.start_residual)
-    problem("positions are not an exact onset: max |g_c| = " + fmt_double(on.newton.residual_history.front()) +
-            " > " + fmt_double(tol.start_residual) + " (overlapping or separated contacts)");
+    problem(
+        "positions are not an exact onset: max |g_c| = " + fmt_double(on.newton.residual_history.front()) +
+        " > " + fmt_double(tol.start_residual) + " (overlapping or separated contacts)");
   {  // the 50/50 mixture with diameter ratio 1.4, small ones first (packing-format.md)
     const int N = cfg.N();
     bool mixture = N % 2 == 0;
@@ -76,7 +77,8 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
       for (const auto& c : stored.contacts) {
         auto it = fd.find(canonical(c));
         if (it == fd.end()) {
-          problem("stored contact (" + std::to_string(c.i) + "," + std::to_string(c.j) + ") is not a contact");
+          problem("stored contact (" + std::to_string(c.i) + "," + std::to_string(c.j) +
+                  ") is not a contact");
           break;
         }
         if (!(std::abs(it->second - c.force) <= tol.force)) {
@@ -90,7 +92,9 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
     const Certificate &cs = stored.cert, &cd = derived.cert;
     if (cs.n_contacts != cd.n_contacts || cs.n_backbone != cd.n_backbone || cs.isostatic != cd.isostatic ||
         cs.rank_deficit != cd.rank_deficit)
-      problem("certificate counts (n_contacts, n_backbone, isostatic, rank_deficit) differ from the re-derived ones");
+      problem(
+          "certificate counts (n_contacts, n_backbone, isostatic, rank_deficit) differ from the re-derived "
+          "ones");
     if (!(std::abs(cs.min_force - cd.min_force) <= tol.force)) problem("certificate.min_force differs");
     if (!(std::abs(cs.min_gap - cd.min_gap) <= tol.gap)) problem("certificate.min_gap differs");
     if (!(cs.max_residual <= CertParams{}.residual_tol)) problem("certificate.max_residual is above 1e-13");

@@ -20,9 +20,9 @@ struct CheckTolerances {
 };
 
 struct CheckReport {
-  bool ok = false;                   // certified AND consistent with every stored field
-  bool certified = false;            // the re-derived packing is a certified jammed packing
-  std::vector<std::string> problems; // each disagreement or certificate failure, in words
+  bool ok = false;                    // certified AND consistent with every stored field
+  bool certified = false;             // the re-derived packing is a certified jammed packing
+  std::vector<std::string> problems;  // each disagreement or certificate failure, in words
   double phi = NAN;
   std::string network_key;
 };

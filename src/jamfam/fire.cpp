@@ -27,10 +27,14 @@ void FireParams::validate() const {
 
 std::string to_string(FireStatus s) {
   switch (s) {
-    case FireStatus::Converged: return "converged";
-    case FireStatus::EnergyFloor: return "energy-floor";
-    case FireStatus::MaxIterations: return "max-iterations";
-    case FireStatus::NonFinite: return "non-finite";
+    case FireStatus::Converged:
+      return "converged";
+    case FireStatus::EnergyFloor:
+      return "energy-floor";
+    case FireStatus::MaxIterations:
+      return "max-iterations";
+    case FireStatus::NonFinite:
+      return "non-finite";
   }
   return "?";
 }
@@ -99,8 +103,7 @@ void fire_step(FireState<D>& s, const EnergyFn<D>& fn, const FireParams& p, doub
 }
 
 template <int D>
-FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p,
-                            double t0) {
+FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0) {
   // t0 is also the small diameter sigma_S (m = eps = 1), the length of the force scale.
   for (const auto& xi : x)
     if (!xi.allFinite()) return {FireStatus::NonFinite, x, NAN, NAN, 0};
@@ -122,18 +125,15 @@ FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const 
     if (fm <= std::max(p.f_tol, p.f_tol_rel * std::sqrt(vpn) / t0) &&
         kinetic() / n <= std::max(p.k_tol, p.k_tol_rel * vpn))
       return {FireStatus::Converged, s.x, s.energy, fm, s.iterations};
-    if (s.iterations >= p.max_iterations)
-      return {FireStatus::MaxIterations, s.x, s.energy, fm, s.iterations};
+    if (s.iterations >= p.max_iterations) return {FireStatus::MaxIterations, s.x, s.energy, fm, s.iterations};
     fire_step(s, fn, p, t0);
   }
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                   \
-  template FireState<D> fire_init(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&,   \
-                                  double);                                                      \
-  template void fire_step(FireState<D>&, const EnergyFn<D>&, const FireParams&, double);        \
-  template FireResult<D> fire_minimise(std::vector<Vec<D>>, const EnergyFn<D>&,                 \
-                                       const FireParams&, double);
+#define JAMFAM_INSTANTIATE(D)                                                                          \
+  template FireState<D> fire_init(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&, double); \
+  template void fire_step(FireState<D>&, const EnergyFn<D>&, const FireParams&, double);               \
+  template FireResult<D> fire_minimise(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&, double);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)
 #undef JAMFAM_INSTANTIATE

@@ -20,14 +20,14 @@ namespace jamfam {
 // (bench/, N = 32 protocol 1): dt_max = 1.0 t0 (Bitzek's 10 x 0.1) makes FIRE thrash and
 // costs 7x more than dt_max = 0.5 t0; starting at dt_max is fastest, so dt_start = dt_max.
 struct FireParams {
-  double dt_start = 0.5;    // initial step, in t0
-  double dt_max = 0.5;      // cap on the adaptive step, in t0
-  double dt_min = 0.01;     // 0.02 dt_start (FIRE 2.0)
-  int n_delay = 5;          // N_min: uphill-free steps before dt may grow (Bitzek: 5)
-  double f_inc = 1.1;       // dt growth factor
-  double f_dec = 0.5;       // dt shrink factor on an uphill step
-  double alpha_start = 0.1; // initial mixing
-  double f_alpha = 0.99;    // mixing decay
+  double dt_start = 0.5;     // initial step, in t0
+  double dt_max = 0.5;       // cap on the adaptive step, in t0
+  double dt_min = 0.01;      // 0.02 dt_start (FIRE 2.0)
+  int n_delay = 5;           // N_min: uphill-free steps before dt may grow (Bitzek: 5)
+  double f_inc = 1.1;        // dt growth factor
+  double f_dec = 0.5;        // dt shrink factor on an uphill step
+  double alpha_start = 0.1;  // initial mixing
+  double f_alpha = 0.99;     // mixing decay
   long max_iterations = 2'000'000;
   // Converged when the forces are negligible on the scale of the contact forces present,
   //   max_i |F_i| <= max(f_tol, f_tol_rel * sqrt(V/N) / sigma_S),
@@ -78,7 +78,6 @@ struct FireResult {
 
 // Minimise from x until a convergence rule of FireParams holds.
 template <int D>
-FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p,
-                            double t0);
+FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0);
 
 }  // namespace jamfam

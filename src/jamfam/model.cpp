@@ -32,17 +32,17 @@ double scale_for_phi(int D, const std::vector<double>& shat, double phi, double 
 }
 
 template <int D>
-void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x,
-                        const std::vector<double>& shat, double a_now, double skin_now) {
+void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const std::vector<double>& shat,
+                        double a_now, double skin_now) {
   pairs.clear();
   skin = skin_now;
   a_built = a_now;
   x_built = x;
   shat_max = *std::max_element(shat.begin(), shat.end());
-  auto found = all_image_pairs<D>(cell, x, [&](int p, int q) {
-    return a_now * 0.5 * (shat[p] + shat[q]) + skin_now;
-  });
-  for (const auto& p : found) pairs.push_back({p.i, p.j, 0.5 * (shat[p.i] + shat[p.j]), cell.lattice(p.n), p.n});
+  auto found =
+      all_image_pairs<D>(cell, x, [&](int p, int q) { return a_now * 0.5 * (shat[p] + shat[q]) + skin_now; });
+  for (const auto& p : found)
+    pairs.push_back({p.i, p.j, 0.5 * (shat[p.i] + shat[p.j]), cell.lattice(p.n), p.n});
 }
 
 template <int D>
@@ -69,7 +69,7 @@ double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, doub
     const double rn = std::sqrt(r2);
     const auto d = HarmonicPair::eval(rn, sigma);
     v += d.v;
-    if (grad && i != j) {  // a self-image pair has r independent of x
+    if (grad && i != j) {                // a self-image pair has r independent of x
       const Vec<D> g = (d.dv / rn) * r;  // dV/dx_j
       (*grad)[j] += g;
       (*grad)[i] -= g;
@@ -79,8 +79,7 @@ double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, doub
 }
 
 template <int D>
-Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec<D>>& x,
-                                    double a) {
+Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a) {
   const int n = static_cast<int>(x.size()) * D;
   std::vector<Eigen::Triplet<double>> t;
   for (const auto& pp : pl.pairs) {
@@ -107,8 +106,7 @@ Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec
 }
 
 template <int D>
-Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x,
-                     double a) {
+Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x, double a) {
   Mat<D> s = Mat<D>::Zero();
   for (const auto& pp : pl.pairs) {
     const Vec<D> r = x[pp.j] - x[pp.i] + pp.shift;
@@ -129,14 +127,12 @@ StressInvariants<D> stress_invariants(const Mat<D>& sigma) {
   return {sym.trace() / D, 0.5 * (ev[D - 1] - ev[0])};
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                   \
-  template struct PairList<D>;                                                                  \
-  template double energy_gradient(const PairList<D>&, const std::vector<Vec<D>>&, double,       \
-                                  std::vector<Vec<D>>*);                                        \
-  template Eigen::SparseMatrix<double> hessian(const PairList<D>&, const std::vector<Vec<D>>&,  \
-                                               double);                                         \
-  template Mat<D> virial_stress(const Cell<D>&, const PairList<D>&, const std::vector<Vec<D>>&, \
-                                double);                                                        \
+#define JAMFAM_INSTANTIATE(D)                                                                            \
+  template struct PairList<D>;                                                                           \
+  template double energy_gradient(const PairList<D>&, const std::vector<Vec<D>>&, double,                \
+                                  std::vector<Vec<D>>*);                                                 \
+  template Eigen::SparseMatrix<double> hessian(const PairList<D>&, const std::vector<Vec<D>>&, double);  \
+  template Mat<D> virial_stress(const Cell<D>&, const PairList<D>&, const std::vector<Vec<D>>&, double); \
   template StressInvariants<D> stress_invariants(const Mat<D>&);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)

@@ -56,8 +56,8 @@ struct PairList {
   std::vector<Vec<D>> x_built;
   double a_built = 0.0, skin = 0.0, shat_max = 0.0;
 
-  void build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const std::vector<double>& shat,
-             double a, double skin);
+  void build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const std::vector<double>& shat, double a,
+             double skin);
   bool stale(const std::vector<Vec<D>>& x, double a) const;
   std::size_t size() const { return pairs.size(); }
 };
@@ -70,14 +70,12 @@ double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, doub
 // Sparse Hessian d^2V/dx dx (D N x D N, coordinate-major index D*i + k), analytic:
 // block K = V'' n n^T + (V'/r)(I - n n^T) for each overlapping pair.
 template <int D>
-Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec<D>>& x,
-                                    double a);
+Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a);
 
 // Virial stress of the pair forces, Sigma_ab = (1/L^D) sum_pairs f n_a r_b with
 // f = -dV/dr >= 0 (compression positive).
 template <int D>
-Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x,
-                     double a);
+Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x, double a);
 
 // Pressure P = tr(Sigma)/D and anisotropy tau = (Sigma_max - Sigma_min)/2 from the
 // eigenvalues of the symmetric part (2D: tau = |Sigma_1 - Sigma_2| / 2, as in the paper).

@@ -26,12 +26,18 @@ void CertParams::validate() const {
 
 std::string to_string(NewtonStatus s) {
   switch (s) {
-    case NewtonStatus::Converged: return "converged";
-    case NewtonStatus::MaxIterations: return "max-iterations";
-    case NewtonStatus::Singular: return "singular-jacobian";
-    case NewtonStatus::NonFinite: return "non-finite";
-    case NewtonStatus::Diverged: return "diverged";
-    case NewtonStatus::NotSquare: return "not-square";
+    case NewtonStatus::Converged:
+      return "converged";
+    case NewtonStatus::MaxIterations:
+      return "max-iterations";
+    case NewtonStatus::Singular:
+      return "singular-jacobian";
+    case NewtonStatus::NonFinite:
+      return "non-finite";
+    case NewtonStatus::Diverged:
+      return "diverged";
+    case NewtonStatus::NotSquare:
+      return "not-square";
   }
   return "?";
 }
@@ -124,8 +130,7 @@ Eigen::VectorXd ContactSystem<D>::residual(const Cell<D>& cell, const std::vecto
 }
 
 template <int D>
-Eigen::SparseMatrix<double> ContactSystem<D>::jacobian(const Cell<D>& cell,
-                                                       const std::vector<Vec<D>>& x,
+Eigen::SparseMatrix<double> ContactSystem<D>::jacobian(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                                                        double a) const {
   (void)a;
   std::vector<Eigen::Triplet<double>> t;
@@ -274,8 +279,7 @@ Mat<D> network_stress(const Configuration<D>& cfg, const ContactNetwork<D>& net)
 }
 
 template <int D>
-double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& net,
-                          double gap_search) {
+double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& net, double gap_search) {
   const Cell<D> cell = cfg.cell();
   auto pairs = all_image_pairs<D>(cell, cfg.x, [&](int i, int j) {
     return cfg.a * 0.5 * (cfg.shat[i] + cfg.shat[j]) * (1.0 + gap_search);
@@ -301,8 +305,8 @@ double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& 
 }
 
 template <int D>
-Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp,
-                     const NewtonParams& np, const CertParams& certp) {
+Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp, const NewtonParams& np,
+                     const CertParams& certp) {
   certp.validate();
   Onset<D> out;
   out.cfg = cfg0;
@@ -329,19 +333,19 @@ Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp,
     // Say what kind: a rigid network with Nc - rank self-stresses, or a floppy one.
     const int rank = rigidity_rank(cfg0);
     cert.rank_deficit = full_rank - rank;
-    return fail("hyperstatic: Nc = " + std::to_string(cert.n_contacts) + " > D N' - D + 1 = " +
-                std::to_string(out.net.isostatic_count()) + " (rigidity rank " + std::to_string(rank) + " of " +
-                std::to_string(full_rank) + ", " + std::to_string(cert.n_contacts - rank) + " self-stresses)");
+    return fail("hyperstatic: Nc = " + std::to_string(cert.n_contacts) +
+                " > D N' - D + 1 = " + std::to_string(out.net.isostatic_count()) + " (rigidity rank " +
+                std::to_string(rank) + " of " + std::to_string(full_rank) + ", " +
+                std::to_string(cert.n_contacts - rank) + " self-stresses)");
   }
   if (cert.n_contacts < out.net.isostatic_count())
-    return fail("hypostatic: Nc = " + std::to_string(cert.n_contacts) + " < D N' - D + 1 = " +
-                std::to_string(out.net.isostatic_count()));
+    return fail("hypostatic: Nc = " + std::to_string(cert.n_contacts) +
+                " < D N' - D + 1 = " + std::to_string(out.net.isostatic_count()));
   out.newton = newton_onset(cfg0, out.net, np);
   out.cfg.x = out.newton.x;
   out.cfg.a = out.newton.a;
   cert.max_residual = out.newton.residual_history.empty() ? NAN : out.newton.residual_history.back();
-  if (out.newton.status != NewtonStatus::Converged)
-    return fail("newton: " + to_string(out.newton.status));
+  if (out.newton.status != NewtonStatus::Converged) return fail("newton: " + to_string(out.newton.status));
   if (!(out.cfg.a > 0)) return fail("newton: non-positive diameter scale");
   out.phi = packing_fraction(D, out.cfg.shat, out.cfg.a, out.cfg.L);
   cert.rank_deficit = full_rank - rigidity_rank(out.cfg);
@@ -352,8 +356,7 @@ Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp,
   const auto inv = stress_invariants<D>(out.stress);
   out.tau_over_p = inv.tau / inv.pressure;
   cert.min_gap = min_noncontact_gap(out.cfg, out.net);
-  if (cert.rank_deficit != 0)
-    return fail("rigidity rank deficit " + std::to_string(cert.rank_deficit));
+  if (cert.rank_deficit != 0) return fail("rigidity rank deficit " + std::to_string(cert.rank_deficit));
   if (!(cert.max_residual <= certp.residual_tol)) return fail("residual above tolerance");
   if (!(cert.min_force > certp.force_tol))
     return fail("non-positive contact force (min f = " + std::to_string(cert.min_force) + ")");
@@ -363,15 +366,15 @@ Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp,
   return out;
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                  \
-  template struct ContactNetwork<D>;                                                           \
-  template class ContactSystem<D>;                                                             \
-  template ContactNetwork<D> read_network(const Configuration<D>&, const ContactParams&);      \
-  template NewtonResult<D> newton_onset(const Configuration<D>&, const ContactNetwork<D>&,     \
-                                        const NewtonParams&);                                  \
-  template bool solve_self_stress(const Configuration<D>&, ContactNetwork<D>&);               \
-  template Mat<D> network_stress(const Configuration<D>&, const ContactNetwork<D>&);           \
-  template double min_noncontact_gap(const Configuration<D>&, const ContactNetwork<D>&, double); \
+#define JAMFAM_INSTANTIATE(D)                                                                       \
+  template struct ContactNetwork<D>;                                                                \
+  template class ContactSystem<D>;                                                                  \
+  template ContactNetwork<D> read_network(const Configuration<D>&, const ContactParams&);           \
+  template NewtonResult<D> newton_onset(const Configuration<D>&, const ContactNetwork<D>&,          \
+                                        const NewtonParams&);                                       \
+  template bool solve_self_stress(const Configuration<D>&, ContactNetwork<D>&);                     \
+  template Mat<D> network_stress(const Configuration<D>&, const ContactNetwork<D>&);                \
+  template double min_noncontact_gap(const Configuration<D>&, const ContactNetwork<D>&, double);    \
   template Onset<D> exact_onset(const Configuration<D>&, const ContactParams&, const NewtonParams&, \
                                 const CertParams&);
 JAMFAM_INSTANTIATE(2)

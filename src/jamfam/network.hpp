@@ -78,20 +78,18 @@ class ContactSystem {
   // g_c = |r_c| - a shat_ij (units of L).
   Eigen::VectorXd residual(const Cell<D>& cell, const std::vector<Vec<D>>& x, double a) const;
   // dg/du: rows dg_c/dx_j = n_c, dg_c/dx_i = -n_c, dg_c/da = -shat_ij (pinned columns dropped).
-  Eigen::SparseMatrix<double> jacobian(const Cell<D>& cell, const std::vector<Vec<D>>& x,
-                                       double a) const;
+  Eigen::SparseMatrix<double> jacobian(const Cell<D>& cell, const std::vector<Vec<D>>& x, double a) const;
   // dg/dgamma at fixed Cartesian x: r_c depends on gamma only through h(gamma) n, so
   // dg_c/dgamma = n_c . (dh/dgamma n) = n_c,x n_2 L.
   Eigen::VectorXd dg_dgamma(const Cell<D>& cell, const std::vector<Vec<D>>& x) const;
   // dg/dx over ALL backbone coordinates (Nc x D N'): its rank must be D N' - D.
-  Eigen::SparseMatrix<double> rigidity_matrix(const Cell<D>& cell,
-                                              const std::vector<Vec<D>>& x) const;
+  Eigen::SparseMatrix<double> rigidity_matrix(const Cell<D>& cell, const std::vector<Vec<D>>& x) const;
   const ContactNetwork<D>& network() const { return net_; }
 
  private:
   ContactNetwork<D> net_;
   std::vector<double> shat_;
-  std::vector<int> col_;  // particle -> first column of its coordinates, -1 if not unknown
+  std::vector<int> col_;     // particle -> first column of its coordinates, -1 if not unknown
   std::vector<int> bb_col_;  // particle -> first column in the rigidity matrix
   int n_unknowns_ = 0;
 };
@@ -153,8 +151,7 @@ struct Certificate {
 // Min gap over every non-contact image pair within gap_search * sigma_ij (rattler pairs
 // included); returns +gap_search if none is that close.
 template <int D>
-double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& net,
-                          double gap_search = 0.5);
+double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& net, double gap_search = 0.5);
 
 // Everything from a configuration near onset (FIRE packing, or a stored exact packing) to a
 // certified exact onset: read network, rattlers, count, Newton, self-stress, certificate.

@@ -14,8 +14,8 @@ namespace jamfam {
 
 namespace {
 thread_local std::vector<std::vector<int>>* g_generators = nullptr;
-void collect_automorphism(int /*count*/, int* perm, int* /*orbits*/, int /*numorbits*/,
-                          int /*stabvertex*/, int n) {
+void collect_automorphism(int /*count*/, int* perm, int* /*orbits*/, int /*numorbits*/, int /*stabvertex*/,
+                          int n) {
   if (g_generators) g_generators->emplace_back(perm, perm + n);
 }
 constexpr std::size_t kMaxGroup = 20000;
@@ -38,7 +38,7 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   const int k_shift = static_cast<int>(kf);
   // Rattlers carry no contacts: they enter only as counts per size (as isolated vertices they
   // would multiply the automorphism group by the factorial of their number).
-  std::vector<int> bb;       // backbone particles
+  std::vector<int> bb;  // backbone particles
   std::vector<int> vid(net.N, -1);
   for (int v = 0; v < net.N; ++v)
     if (!net.rattler[v]) vid[v] = static_cast<int>(bb.size()), bb.push_back(v);
@@ -103,7 +103,9 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
         for (int v = 0; v < n; ++v) p[v] = gen[e[v]];
         if (group.insert(p).second) {
           if (group.size() > kMaxGroup)
-            throw NumericError("network_key: automorphism group of the contact network larger than 20000 elements (a crystal?)");
+            throw NumericError(
+                "network_key: automorphism group of the contact network larger than 20000 elements (a "
+                "crystal?)");
           next.push_back(std::move(p));
         }
       }
@@ -114,59 +116,58 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   std::vector<int> best;
   std::vector<std::pair<int, int>> ends;  // (lo, hi) particle labels per edge label
   for (int sign : {+1, -1})
-  for (const auto& aut : group) {
-    std::vector<int> lam(n);
-    for (int v = 0; v < n; ++v) lam[v] = pos[aut[v]];
-    // Edges by label: oriented lo -> hi.
-    struct E {
-      int lo, hi;
-      IVec<D> volt;
-    };
-    std::vector<E> edges(nc);
-    for (int c = 0; c < nc; ++c) {
-      const auto& ct = cts[c];
-      E e{lam[ct.i], lam[ct.j], ct.n};
-      for (auto& q : e.volt) q *= sign;  // sign -1: the inverted packing r -> -r
-      if (e.lo > e.hi) {
-        std::swap(e.lo, e.hi);
-        for (auto& q : e.volt) q = -q;
+    for (const auto& aut : group) {
+      std::vector<int> lam(n);
+      for (int v = 0; v < n; ++v) lam[v] = pos[aut[v]];
+      // Edges by label: oriented lo -> hi.
+      struct E {
+        int lo, hi;
+        IVec<D> volt;
+      };
+      std::vector<E> edges(nc);
+      for (int c = 0; c < nc; ++c) {
+        const auto& ct = cts[c];
+        E e{lam[ct.i], lam[ct.j], ct.n};
+        for (auto& q : e.volt) q *= sign;  // sign -1: the inverted packing r -> -r
+        if (e.lo > e.hi) {
+          std::swap(e.lo, e.hi);
+          for (auto& q : e.volt) q = -q;
+        }
+        edges[lam[np + c] - np] = e;
       }
-      edges[lam[np + c] - np] = e;
-    }
-    // BFS forest over particle labels, incident edges visited in edge-label order.
-    std::vector<std::vector<int>> inc(np);
-    for (int k = 0; k < nc; ++k) inc[edges[k].lo].push_back(k), inc[edges[k].hi].push_back(k);
-    std::vector<IVec<D>> pot(np);
-    std::vector<char> seen(np, 0);
-    for (int root = 0; root < np; ++root) {
-      if (seen[root]) continue;
-      seen[root] = 1;
-      pot[root] = IVec<D>{};
-      std::vector<int> queue{root};
-      for (std::size_t q = 0; q < queue.size(); ++q) {
-        const int u = queue[q];
-        for (int k : inc[u]) {
-          const E& e = edges[k];
-          const int w = e.lo == u ? e.hi : e.lo;
-          if (seen[w]) continue;
-          seen[w] = 1;
-          // Voltage u -> w must vanish after the shift: n' = n + m_u - m_w = 0.
-          for (int d = 0; d < D; ++d)
-            pot[w][d] = pot[u][d] + (e.lo == u ? e.volt[d] : -e.volt[d]);
-          queue.push_back(w);
+      // BFS forest over particle labels, incident edges visited in edge-label order.
+      std::vector<std::vector<int>> inc(np);
+      for (int k = 0; k < nc; ++k) inc[edges[k].lo].push_back(k), inc[edges[k].hi].push_back(k);
+      std::vector<IVec<D>> pot(np);
+      std::vector<char> seen(np, 0);
+      for (int root = 0; root < np; ++root) {
+        if (seen[root]) continue;
+        seen[root] = 1;
+        pot[root] = IVec<D>{};
+        std::vector<int> queue{root};
+        for (std::size_t q = 0; q < queue.size(); ++q) {
+          const int u = queue[q];
+          for (int k : inc[u]) {
+            const E& e = edges[k];
+            const int w = e.lo == u ? e.hi : e.lo;
+            if (seen[w]) continue;
+            seen[w] = 1;
+            // Voltage u -> w must vanish after the shift: n' = n + m_u - m_w = 0.
+            for (int d = 0; d < D; ++d) pot[w][d] = pot[u][d] + (e.lo == u ? e.volt[d] : -e.volt[d]);
+            queue.push_back(w);
+          }
         }
       }
+      std::vector<int> code;
+      code.reserve(static_cast<std::size_t>(nc) * D);
+      for (const auto& e : edges)
+        for (int d = 0; d < D; ++d) code.push_back(e.volt[d] + pot[e.lo][d] - pot[e.hi][d]);
+      if (best.empty() || code < best) {
+        best = std::move(code);
+        ends.clear();
+        for (const auto& e : edges) ends.emplace_back(e.lo, e.hi);
+      }
     }
-    std::vector<int> code;
-    code.reserve(static_cast<std::size_t>(nc) * D);
-    for (const auto& e : edges)
-      for (int d = 0; d < D; ++d) code.push_back(e.volt[d] + pot[e.lo][d] - pot[e.hi][d]);
-    if (best.empty() || code < best) {
-      best = std::move(code);
-      ends.clear();
-      for (const auto& e : edges) ends.emplace_back(e.lo, e.hi);
-    }
-  }
   // Species of each canonical particle label.
   std::ostringstream os;
   std::vector<int> rattlers_by_size(sizes.size(), 0);

@@ -1,11 +1,10 @@
-#include "jamfam/packing.hpp"
-
 #include <algorithm>
 #include <cmath>
 
 #include "jamfam/errors.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
+#include "jamfam/packing.hpp"
 
 namespace jamfam {
 
@@ -31,7 +30,8 @@ Packing<D> make_packing(const Onset<D>& onset, Provenance prov) {
   p.cert = onset.cert;
   ContactNetwork<D> net = onset.net;
   net.contacts = p.contacts;
-  p.network_key = onset.cert.certified || onset.cert.n_backbone > 0 ? network_key(net, p.cfg.shat, p.cfg.gamma) : "";
+  p.network_key =
+      onset.cert.certified || onset.cert.n_backbone > 0 ? network_key(net, p.cfg.shat, p.cfg.gamma) : "";
   p.prov = std::move(prov);
   return p;
 }
@@ -106,9 +106,10 @@ json to_json(const Packing<D>& p) {
 // An integer field within [lo, hi] (no silent truncation of 0.5 or wrap-around of 2^32 + 32).
 static long long int_in(const json& v, long long lo, long long hi, const std::string& what) {
   if (!v.is_number_integer()) throw FormatError(what + " must be an integer");
-  const long long x = v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(hi)
-                          ? hi + 1
-                          : v.get<long long>();
+  const long long x =
+      v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(hi)
+          ? hi + 1
+          : v.get<long long>();
   if (x < lo || x > hi)
     throw FormatError(what + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
                       v.dump());
@@ -153,7 +154,8 @@ Configuration<D> configuration_from_json_impl(const json& j) {
   const int N = static_cast<int>(int_in(j["N"], 1, 1'000'000, ctx + ": field 'N'"));
   for (const char* key : {"diameters", "positions"})
     if (!j.contains(key) || !j[key].is_array() || static_cast<int>(j[key].size()) != N)
-      throw FormatError(ctx + ": field '" + key + "' must be an array of N = " + std::to_string(N) + " entries");
+      throw FormatError(ctx + ": field '" + key + "' must be an array of N = " + std::to_string(N) +
+                        " entries");
   std::vector<double> diam(N);
   for (int k = 0; k < N; ++k) {
     const auto& v = j["diameters"][k];
@@ -169,7 +171,8 @@ Configuration<D> configuration_from_json_impl(const json& j) {
   for (int k = 0; k < N; ++k) {
     const auto& v = j["positions"][k];
     if (!v.is_array() || static_cast<int>(v.size()) != D)
-      throw FormatError(ctx + ": positions[" + std::to_string(k) + "] must have " + std::to_string(D) + " components");
+      throw FormatError(ctx + ": positions[" + std::to_string(k) + "] must have " + std::to_string(D) +
+                        " components");
     for (int d = 0; d < D; ++d) {
       if (!v[d].is_number() || !std::isfinite(v[d].get<double>()))
         throw FormatError(ctx + ": positions[" + std::to_string(k) + "] is not finite");
@@ -178,8 +181,8 @@ Configuration<D> configuration_from_json_impl(const json& j) {
     const Vec<D> s = cell.to_affine(cfg.x[k]);
     for (int d = 0; d < D; ++d)
       if (s[d] < -1e-12 || s[d] >= 1.0 + 1e-12)
-        throw FormatError(ctx + ": positions[" + std::to_string(k) + "] is outside the cell (affine coordinate " +
-                          std::to_string(s[d]) + ")");
+        throw FormatError(ctx + ": positions[" + std::to_string(k) +
+                          "] is outside the cell (affine coordinate " + std::to_string(s[d]) + ")");
   }
   return cfg;
 }
@@ -191,13 +194,15 @@ Packing<D> packing_from_json_impl(const json& j) {
   const std::string ctx = "packing";
   p.phi = num(j, "phi", ctx);
   const int N = p.cfg.N();
-  if (!j.contains("contacts") || !j["contacts"].is_array()) throw FormatError(ctx + ": field 'contacts' must be an array");
+  if (!j.contains("contacts") || !j["contacts"].is_array())
+    throw FormatError(ctx + ": field 'contacts' must be an array");
   for (const auto& c : j["contacts"]) {
     Contact<D> ct{};
     if (!c.is_object() || !c.contains("i") || !c.contains("j") || !c.contains("image") ||
         !c["i"].is_number_integer() || !c["j"].is_number_integer() || !c["image"].is_array() ||
         static_cast<int>(c["image"].size()) != D)
-      throw FormatError(ctx + ": a contact must be {i, j, image: [" + std::to_string(D) + " integers], force}");
+      throw FormatError(ctx + ": a contact must be {i, j, image: [" + std::to_string(D) +
+                        " integers], force}");
     if (!c["i"].is_number_integer() || !c["j"].is_number_integer() || c["i"].get<long long>() < 0 ||
         c["i"].get<long long>() >= N || c["j"].get<long long>() < 0 || c["j"].get<long long>() >= N)
       throw FormatError(ctx + ": contact index out of range [0, N)");
@@ -209,7 +214,8 @@ Packing<D> packing_from_json_impl(const json& j) {
     p.contacts.push_back(ct);
   }
   if (j.contains("rattlers") && j["rattlers"].is_array())
-    for (const auto& r : j["rattlers"]) p.rattlers.push_back(static_cast<int>(int_in(r, 0, N - 1, ctx + ": rattler index")));
+    for (const auto& r : j["rattlers"])
+      p.rattlers.push_back(static_cast<int>(int_in(r, 0, N - 1, ctx + ": rattler index")));
   if (j.contains("stress") && j["stress"].is_object()) {
     for (int a = 0; a < D; ++a)
       for (int b = a; b < D; ++b) {
@@ -218,18 +224,25 @@ Packing<D> packing_from_json_impl(const json& j) {
       }
   }
   p.pressure = j.contains("pressure") && j["pressure"].is_number() ? j["pressure"].get<double>() : NAN;
-  p.tau_over_p = j.contains("tau_over_p") && j["tau_over_p"].is_number() ? j["tau_over_p"].get<double>() : NAN;
+  p.tau_over_p =
+      j.contains("tau_over_p") && j["tau_over_p"].is_number() ? j["tau_over_p"].get<double>() : NAN;
   if (j.contains("certificate") && j["certificate"].is_object()) {
     const auto& c = j["certificate"];
     auto get = [&](const char* k) { return c.contains(k) && c[k].is_number() ? c[k].get<double>() : NAN; };
     p.cert.max_residual = get("max_residual");
     p.cert.min_gap = get("min_gap");
     p.cert.min_force = get("min_force");
-    p.cert.rank_deficit = c.contains("rank_deficit") ? static_cast<int>(int_in(c["rank_deficit"], -1, 1'000'000, ctx + ": rank_deficit")) : -1;
+    p.cert.rank_deficit =
+        c.contains("rank_deficit")
+            ? static_cast<int>(int_in(c["rank_deficit"], -1, 1'000'000, ctx + ": rank_deficit"))
+            : -1;
     p.cert.isostatic = c.value("isostatic", false);
     p.cert.certified = c.value("certified", false);
-    p.cert.n_contacts = c.contains("n_contacts") ? static_cast<int>(int_in(c["n_contacts"], 0, 100'000'000, ctx + ": n_contacts")) : 0;
-    p.cert.n_backbone = c.contains("n_backbone") ? static_cast<int>(int_in(c["n_backbone"], 0, N, ctx + ": n_backbone")) : 0;
+    p.cert.n_contacts = c.contains("n_contacts")
+                            ? static_cast<int>(int_in(c["n_contacts"], 0, 100'000'000, ctx + ": n_contacts"))
+                            : 0;
+    p.cert.n_backbone =
+        c.contains("n_backbone") ? static_cast<int>(int_in(c["n_backbone"], 0, N, ctx + ": n_backbone")) : 0;
     p.cert.reason = c.value("reason", std::string());
   }
   p.network_key = j.value("network_key", std::string());
@@ -253,7 +266,8 @@ bool gammas_mirror(double a, double b) {
 
 std::string mirrored_key(const std::string& record_json, double gamma_partner) {
   Configuration<2> c = configuration_from_json<2>(json::parse(record_json));
-  if (!gammas_mirror(c.gamma, gamma_partner)) throw InvalidArgument("mirrored_key: gamma' must equal -gamma modulo 1");
+  if (!gammas_mirror(c.gamma, gamma_partner))
+    throw InvalidArgument("mirrored_key: gamma' must equal -gamma modulo 1");
   for (auto& x : c.x) x[0] = -x[0];
   c.gamma = gamma_partner;  // -gamma and gamma_partner are the same lattice
   const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
@@ -271,7 +285,8 @@ std::vector<json> read_json_lines(std::istream& in, const std::string& name) {
     try {
       out.push_back(json::parse(line));
     } catch (const json::parse_error& e) {
-      throw FormatError(name + ":" + std::to_string(lineno) + ": not valid JSON (truncated or corrupt): " + e.what());
+      throw FormatError(name + ":" + std::to_string(lineno) +
+                        ": not valid JSON (truncated or corrupt): " + e.what());
     }
   }
   if (in.bad()) throw IoError(name + ": read error");
@@ -279,10 +294,10 @@ std::vector<json> read_json_lines(std::istream& in, const std::string& name) {
   return out;
 }
 
-#define JAMFAM_INSTANTIATE(D)                                       \
-  template Packing<D> make_packing(const Onset<D>&, Provenance);    \
-  template json to_json(const Packing<D>&);                         \
-  template Packing<D> packing_from_json(const json&);               \
+#define JAMFAM_INSTANTIATE(D)                                    \
+  template Packing<D> make_packing(const Onset<D>&, Provenance); \
+  template json to_json(const Packing<D>&);                      \
+  template Packing<D> packing_from_json(const json&);            \
   template Configuration<D> configuration_from_json(const json&);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)

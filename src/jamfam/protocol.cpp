@@ -30,8 +30,7 @@ void Protocol1Params::validate() const {
 }
 
 template <int D>
-Configuration<D> random_configuration(int N, double gamma, double phi0, std::uint64_t seed,
-                                      double L) {
+Configuration<D> random_configuration(int N, double gamma, double phi0, std::uint64_t seed, double L) {
   Configuration<D> cfg;
   cfg.L = L;
   cfg.gamma = gamma;
@@ -73,8 +72,8 @@ double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& 
 }  // namespace
 
 template <int D>
-bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp,
-                     double skin, double margin) {
+bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp, double skin,
+                     double margin) {
   if (net.n_backbone() == net.N) return true;
   // Inflate the diameters by margin (default 1e-9) so settled rattlers keep a gap above kTouchTol.
   const double a_settle = cfg.a * (1.0 + margin);
@@ -121,9 +120,7 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
   cfg.a = scale_for_phi(D, cfg.shat, phi, cfg.L);
   // The pair-list skin is fixed in absolute units at the start (diameters only grow ~25%).
   Energy<D> energy{cfg, cfg.cell(), p.skin * small_diameter(cfg), {}};
-  EnergyFn<D> fn = [&energy](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) {
-    return energy(x, g);
-  };
+  EnergyFn<D> fn = [&energy](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) { return energy(x, g); };
   auto minimise = [&]() -> bool {
     auto r = fire_minimise<D>(cfg.x, fn, p.fire, small_diameter(cfg));
     ++res.minimisations;
@@ -178,16 +175,18 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
     const long it0 = res.fire_iterations;
     if (!minimise()) return res;
     const double v = res.v_fire;
-    res.steps.push_back({phi_before, dir * dphi, v, config_distance(before, cfg.x),
-                         res.fire_iterations - it0});
+    res.steps.push_back(
+        {phi_before, dir * dphi, v, config_distance(before, cfg.x), res.fire_iterations - it0});
     if (v >= p.v_low && v <= p.v_high) {
       try_onset();
       return res;
     }
     const bool jammed = v > p.v_high;
     if (p.finish == Finish::Fast && jammed && v <= p.fast_v_max && try_onset()) return res;
-    if (jammed && dir > 0) dir = -1, dphi *= 0.5;
-    else if (!jammed && dir < 0) dir = +1, dphi *= 0.5;
+    if (jammed && dir > 0)
+      dir = -1, dphi *= 0.5;
+    else if (!jammed && dir < 0)
+      dir = +1, dphi *= 0.5;
     if (dphi < p.dphi_min) {
       res.failure = "bisection step below dphi_min at phi = " + std::to_string(phi) +
                     " (V/N = " + std::to_string(v) + ")";
@@ -201,18 +200,19 @@ template <int D>
 Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Protocol1Params& p) {
   p.validate();
   if (!std::isfinite(gamma) || std::abs(gamma) > kMaxAbsGamma)
-    throw InvalidArgument("protocol1: gamma must be finite with |gamma| <= 1e3, got " + std::to_string(gamma));
+    throw InvalidArgument("protocol1: gamma must be finite with |gamma| <= 1e3, got " +
+                          std::to_string(gamma));
   const double gamma_r = gamma - std::floor(gamma);
   return protocol1_from(random_configuration<D>(N, gamma_r, p.phi0, seed), p, gamma);
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                   \
-  template Configuration<D> random_configuration(int, double, double, std::uint64_t, double);   \
-  template Protocol1Result<D> protocol1(int, double, std::uint64_t, const Protocol1Params&);    \
+#define JAMFAM_INSTANTIATE(D)                                                                           \
+  template Configuration<D> random_configuration(int, double, double, std::uint64_t, double);           \
+  template Protocol1Result<D> protocol1(int, double, std::uint64_t, const Protocol1Params&);            \
   template Protocol1Result<D> protocol1_from(Configuration<D>, const Protocol1Params&, double);         \
-  template FireResult<D> relax(Configuration<D>&, const FireParams&, double);              \
-  template bool settle_rattlers(Configuration<D>&, const ContactNetwork<D>&, const FireParams&, \
-                                double, double);
+  template FireResult<D> relax(Configuration<D>&, const FireParams&, double);                           \
+  template bool settle_rattlers(Configuration<D>&, const ContactNetwork<D>&, const FireParams&, double, \
+                                double);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)
 #undef JAMFAM_INSTANTIATE
@@ -222,24 +222,42 @@ JAMFAM_INSTANTIATE(3)
 namespace jamfam {
 nlohmann::json to_json(const FireParams& p) {
   return {{"variant", "FIRE 2.0 (Guenole 2020), semi-implicit Euler, half step back"},
-          {"dt_start", p.dt_start}, {"dt_max", p.dt_max}, {"dt_min", p.dt_min},
-          {"time_unit", "sqrt(m sigma_S^2 / eps)"}, {"n_delay", p.n_delay}, {"f_inc", p.f_inc},
-          {"f_dec", p.f_dec}, {"alpha_start", p.alpha_start}, {"f_alpha", p.f_alpha},
-          {"max_iterations", p.max_iterations}, {"f_tol", p.f_tol}, {"f_tol_rel", p.f_tol_rel},
-          {"k_tol", p.k_tol}, {"k_tol_rel", p.k_tol_rel},
+          {"dt_start", p.dt_start},
+          {"dt_max", p.dt_max},
+          {"dt_min", p.dt_min},
+          {"time_unit", "sqrt(m sigma_S^2 / eps)"},
+          {"n_delay", p.n_delay},
+          {"f_inc", p.f_inc},
+          {"f_dec", p.f_dec},
+          {"alpha_start", p.alpha_start},
+          {"f_alpha", p.f_alpha},
+          {"max_iterations", p.max_iterations},
+          {"f_tol", p.f_tol},
+          {"f_tol_rel", p.f_tol_rel},
+          {"k_tol", p.k_tol},
+          {"k_tol_rel", p.k_tol_rel},
           {"energy_floor", p.energy_floor}};
 }
 nlohmann::json to_json(const Protocol1Params& p) {
-  return {{"phi0", p.phi0}, {"dphi0", p.dphi0}, {"v_low", p.v_low}, {"v_high", p.v_high},
-          {"dphi_min", p.dphi_min}, {"phi_max", p.phi_max},
-          {"max_minimisations", p.max_minimisations}, {"skin", p.skin},
-          {"finish", to_string(p.finish)}, {"fast_v_max", p.fast_v_max},
+  return {{"phi0", p.phi0},
+          {"dphi0", p.dphi0},
+          {"v_low", p.v_low},
+          {"v_high", p.v_high},
+          {"dphi_min", p.dphi_min},
+          {"phi_max", p.phi_max},
+          {"max_minimisations", p.max_minimisations},
+          {"skin", p.skin},
+          {"finish", to_string(p.finish)},
+          {"fast_v_max", p.fast_v_max},
           {"fire", to_json(p.fire)},
           {"contact", {{"gap_threshold", p.contact.gap_threshold}}},
-          {"newton", {{"residual_tol", p.newton.residual_tol},
-                      {"max_iterations", p.newton.max_iterations},
-                      {"max_step", p.newton.max_step}}},
-          {"cert", {{"force_tol", p.cert.force_tol}, {"gap_tol", p.cert.gap_tol},
-                    {"residual_tol", p.cert.residual_tol}}}};
+          {"newton",
+           {{"residual_tol", p.newton.residual_tol},
+            {"max_iterations", p.newton.max_iterations},
+            {"max_step", p.newton.max_step}}},
+          {"cert",
+           {{"force_tol", p.cert.force_tol},
+            {"gap_tol", p.cert.gap_tol},
+            {"residual_tol", p.cert.residual_tol}}}};
 }
 }  // namespace jamfam

@@ -27,14 +27,14 @@ enum class Finish { Bisection, Fast };
 std::string to_string(Finish f);
 
 struct Protocol1Params {
-  double phi0 = 0.4;       // initial packing fraction of the random start (paper: < 0.5)
-  double dphi0 = 1e-3;     // initial compression step (the O'Hern group's usual choice)
-  double v_low = 1e-16;    // V/(N eps) window: the paper's V_max
+  double phi0 = 0.4;     // initial packing fraction of the random start (paper: < 0.5)
+  double dphi0 = 1e-3;   // initial compression step (the O'Hern group's usual choice)
+  double v_low = 1e-16;  // V/(N eps) window: the paper's V_max
   double v_high = 2e-16;
-  double dphi_min = 1e-14; // the bisection fails (reported) below this step
-  double phi_max = 0.95;   // give up if no onset below this phi (2D: no disk packing is denser)
+  double dphi_min = 1e-14;  // the bisection fails (reported) below this step
+  double phi_max = 0.95;    // give up if no onset below this phi (2D: no disk packing is denser)
   long max_minimisations = 5000;
-  double skin = 0.15;      // pair-list skin, in small diameters (measured: 0.1-0.2 is flat)
+  double skin = 0.15;  // pair-list skin, in small diameters (measured: 0.1-0.2 is flat)
   Finish finish = Finish::Fast;
   double fast_v_max = 1e-10;  // Fast: try Newton at jammed minima with V/N below this
   FireParams fire;
@@ -59,8 +59,8 @@ struct Protocol1Result {
   Onset<D> onset;       // the exact onset (valid when the Newton stage ran), re-derived as check would
   Configuration<D> fire_packing;  // the FIRE packing handed to Newton (last attempt)
   NewtonResult<D> newton_first;   // Newton from the FIRE packing (iterations, residual history)
-  double phi_fire = NAN;   // phi of the FIRE packing handed to Newton
-  double v_fire = NAN;     // its V/N
+  double phi_fire = NAN;          // phi of the FIRE packing handed to Newton
+  double v_fire = NAN;            // its V/N
   std::vector<StepRecord> steps;
   long fire_iterations = 0;
   long minimisations = 0;
@@ -69,8 +69,7 @@ struct Protocol1Result {
 
 // Random start: positions uniform in the cell (affine coordinates from Rng(seed)).
 template <int D>
-Configuration<D> random_configuration(int N, double gamma, double phi0, std::uint64_t seed,
-                                      double L = 1.0);
+Configuration<D> random_configuration(int N, double gamma, double phi0, std::uint64_t seed, double L = 1.0);
 
 // Protocol 1 at strain gamma. The work is done at gamma_r = gamma - floor(gamma) in [0, 1)
 // (the same lattice, coordinates of order L) and the onset is reported at gamma, so
@@ -89,8 +88,8 @@ Protocol1Result<D> protocol1_from(Configuration<D> start, const Protocol1Params&
 // Move the rattlers of cfg (FIRE, backbone frozen) until no pair involving a rattler
 // overlaps at diameters a (1 + margin). Returns false if that minimum has V > 0.
 template <int D>
-bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp,
-                     double skin, double margin = 1e-9);
+bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp, double skin,
+                     double margin = 1e-9);
 
 // FIRE-minimise cfg in place at its own a and gamma (the pair list is rebuilt as needed).
 template <int D>

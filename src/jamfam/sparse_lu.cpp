@@ -56,9 +56,9 @@ LuStatus SparseLU::analyse(const Eigen::SparseMatrix<double>& A) {
     impl_->ksym = klu_analyze(static_cast<int>(M.rows()), M.outerIndexPtr(), M.innerIndexPtr(), &impl_->klu);
     return impl_->ksym ? LuStatus::Ok : LuStatus::Failed;
   }
-  const int st = umfpack_di_symbolic(static_cast<int>(M.rows()), static_cast<int>(M.cols()),
-                                     M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(),
-                                     &impl_->symbolic, impl_->control, impl_->info);
+  const int st =
+      umfpack_di_symbolic(static_cast<int>(M.rows()), static_cast<int>(M.cols()), M.outerIndexPtr(),
+                          M.innerIndexPtr(), M.valuePtr(), &impl_->symbolic, impl_->control, impl_->info);
   return st == UMFPACK_OK ? LuStatus::Ok : LuStatus::Failed;
 }
 
@@ -71,7 +71,8 @@ LuStatus SparseLU::factorise(const Eigen::SparseMatrix<double>& A) {
     // Refactorise with the pivot order of the first factorisation while it stays stable.
     bool ok = false;
     if (impl_->knum)
-      ok = klu_refactor(M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), impl_->ksym, impl_->knum, &impl_->klu) &&
+      ok = klu_refactor(M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), impl_->ksym, impl_->knum,
+                        &impl_->klu) &&
            klu_rcond(impl_->ksym, impl_->knum, &impl_->klu) && impl_->klu.rcond > 1e-12;
     if (!ok) {
       if (impl_->knum) klu_free_numeric(&impl_->knum, &impl_->klu);
@@ -87,8 +88,8 @@ LuStatus SparseLU::factorise(const Eigen::SparseMatrix<double>& A) {
   impl_->A = A;
   impl_->A.makeCompressed();
   const auto& M = impl_->A;
-  const int st = umfpack_di_numeric(M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(),
-                                    impl_->symbolic, &impl_->numeric, impl_->control, impl_->info);
+  const int st = umfpack_di_numeric(M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), impl_->symbolic,
+                                    &impl_->numeric, impl_->control, impl_->info);
   rcond_ = impl_->info[UMFPACK_RCOND];
   if (st == UMFPACK_WARNING_singular_matrix) return LuStatus::Singular;
   return st == UMFPACK_OK ? LuStatus::Ok : LuStatus::Failed;
@@ -107,9 +108,8 @@ LuStatus SparseLU::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x, bool tran
   const auto& M = impl_->A;
   x.resize(b.size());
   double info[UMFPACK_INFO];
-  const int st = umfpack_di_solve(transpose ? UMFPACK_At : UMFPACK_A, M.outerIndexPtr(),
-                                  M.innerIndexPtr(), M.valuePtr(), x.data(), b.data(),
-                                  impl_->numeric, impl_->control, info);
+  const int st = umfpack_di_solve(transpose ? UMFPACK_At : UMFPACK_A, M.outerIndexPtr(), M.innerIndexPtr(),
+                                  M.valuePtr(), x.data(), b.data(), impl_->numeric, impl_->control, info);
   if (st == UMFPACK_WARNING_singular_matrix) return LuStatus::Singular;
   return st == UMFPACK_OK ? LuStatus::Ok : LuStatus::Failed;
 }

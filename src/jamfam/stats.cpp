@@ -1,10 +1,9 @@
 #include "jamfam/stats.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <set>
-
-#include <Eigen/Dense>
 
 #include "jamfam/errors.hpp"
 

@@ -7,10 +7,10 @@ namespace jamfam {
 
 // Completeness of an enumeration from the hit counts of the distinct packings found.
 struct Coverage {
-  long seeds = 0;      // n = total hits
-  long distinct = 0;   // S_obs
-  long f1 = 0, f2 = 0; // packings hit exactly once / twice
-  double chao1 = 0.0;  // bias-corrected Chao1 richness: S_obs + f1 (f1 - 1) / (2 (f2 + 1))
+  long seeds = 0;            // n = total hits
+  long distinct = 0;         // S_obs
+  long f1 = 0, f2 = 0;       // packings hit exactly once / twice
+  double chao1 = 0.0;        // bias-corrected Chao1 richness: S_obs + f1 (f1 - 1) / (2 (f2 + 1))
   double good_turing = 0.0;  // sample coverage 1 - f1 / n: the hit probability of the found set
 };
 Coverage coverage(const std::vector<long>& hits_per_packing);
