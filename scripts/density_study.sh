@@ -4,7 +4,7 @@
 # statistics and figures to results/enumerate/n16 and results/enumerate/n32 (the chi-square
 # and KS tests are in gamma_independence.csv); then traces their families and writes the
 # family tables (coverage.csv: how much of the gamma range families cover at each phi) to
-# results/families/n16 and n32. About 5 minutes on 2 cores after the build.
+# results/families/n16 and n32. About 8 minutes on 2 cores after the build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh
