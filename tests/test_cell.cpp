@@ -102,3 +102,27 @@ TEST_CASE("Cell rejects non-finite strain and bad L", "[cell][bad-input]") {
   REQUIRE_THROWS_AS(Cell<2>(0.0, 0.1), InvalidArgument);
   REQUIRE_THROWS_AS(Cell<3>(-1.0, 0.1), InvalidArgument);
 }
+
+TEMPLATE_TEST_CASE_SIG("cell list finds exactly the pairs of the all-images search (N up to 512)", "[cell]",
+                       ((int D), D), 2, 3) {
+  struct Case {
+    int N;
+    double gamma;
+  };
+  for (const Case c : {Case{512, 0.0}, Case{512, 0.3}, Case{512, 0.5}, Case{512, 0.9}, Case{128, -0.4},
+                       Case{128, 2.7}, Case{6, 0.5}}) {
+    if (D == 3 && c.N > 128) continue;  // 3D: the same code path, smaller N keeps the test fast
+    auto cfg = test::random_cfg<D>(c.N, c.gamma, 0.8, 3 + c.N);
+    const Cell<D> cell = cfg.cell();
+    auto rc = [&](int i, int j) { return cfg.a * 0.5 * (cfg.shat[i] + cfg.shat[j]) * 1.1; };
+    const double rmax = cfg.a * 1.4 * 1.1;
+    std::set<std::tuple<int, int, std::array<int, D>>> a, b;
+    for (const auto& p : all_image_pairs<D>(cell, cfg.x, rc)) a.insert({p.i, p.j, p.n});
+    const auto cl = cell_list_pairs<D>(cell, cfg.x, rc, rmax);
+    for (const auto& p : cl) b.insert({p.i, p.j, p.n});
+    CAPTURE(c.N, c.gamma);
+    REQUIRE(cl.size() == b.size());  // no duplicates
+    REQUIRE(a == b);
+    REQUIRE(a.size() > static_cast<std::size_t>(c.N));
+  }
+}

@@ -80,11 +80,97 @@ std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector
   return out;
 }
 
+namespace {
+// Append the images of pair (i, j) within cutoff (the all_image_pairs rule for i == j).
+template <int D>
+void add_images(const Cell<D>& cell, const std::vector<Vec<D>>& x, int i, int j, double rc,
+                std::vector<ImagePair<D>>& out) {
+  const Vec<D> dx = x[j] - x[i];
+  cell.for_each_image(dx, rc, [&](const IVec<D>& img, const Vec<D>& r) {
+    if (i == j) {
+      bool zero = true, positive = false;
+      for (int k = D - 1; k >= 0; --k)
+        if (img[k] != 0) {
+          zero = false;
+          positive = img[k] > 0;
+          break;
+        }
+      if (zero || !positive) return;
+    }
+    out.push_back({i, j, img, r});
+  });
+}
+}  // namespace
+
+template <int D>
+std::vector<ImagePair<D>> cell_list_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
+                                          const std::function<double(int, int)>& cutoff, double max_cutoff) {
+  const int n = static_cast<int>(x.size());
+  const double L = cell.L();
+  const double gr = cell.gamma() - std::round(cell.gamma());
+  const Cell<D> red(L, gr);  // the same lattice, a compact basis for binning
+  IVec<D> nb{};
+  nb[0] = static_cast<int>(std::floor(L / (max_cutoff * (1.0 + std::abs(gr)))));
+  for (int k = 1; k < D; ++k) nb[k] = static_cast<int>(std::floor(L / max_cutoff));
+  bool small = false;
+  for (int k = 0; k < D; ++k) small = small || nb[k] < 3;
+  if (small) return all_image_pairs<D>(cell, x, cutoff);
+  // Bin every particle by its affine coordinates in [0, 1)^D.
+  auto bin_of = [&](const Vec<D>& xi) {
+    Vec<D> s = red.to_affine(xi);
+    IVec<D> b{};
+    for (int k = 0; k < D; ++k) {
+      double f = s[k] - std::floor(s[k]);
+      b[k] = std::min(nb[k] - 1, static_cast<int>(f * nb[k]));
+    }
+    return b;
+  };
+  auto flat = [&](const IVec<D>& b) {
+    int f = 0;
+    for (int k = D - 1; k >= 0; --k) f = f * nb[k] + b[k];
+    return f;
+  };
+  int nbins = 1;
+  for (int k = 0; k < D; ++k) nbins *= nb[k];
+  std::vector<std::vector<int>> bins(nbins);
+  std::vector<IVec<D>> where(n);
+  for (int i = 0; i < n; ++i) {
+    if (!x[i].allFinite()) throw InvalidArgument("cell_list_pairs: non-finite position");
+    where[i] = bin_of(x[i]);
+    bins[flat(where[i])].push_back(i);
+  }
+  std::vector<ImagePair<D>> out;
+  std::vector<int> nbr;
+  for (int i = 0; i < n; ++i) {
+    // The 3^D neighbouring bins (distinct after wrapping, since nb >= 3).
+    nbr.clear();
+    IVec<D> off{};
+    for (int c = 0; c < static_cast<int>(std::pow(3, D)); ++c) {
+      int t = c;
+      IVec<D> b{};
+      for (int k = 0; k < D; ++k) {
+        off[k] = t % 3 - 1;
+        t /= 3;
+        b[k] = ((where[i][k] + off[k]) % nb[k] + nb[k]) % nb[k];
+      }
+      nbr.push_back(flat(b));
+    }
+    for (int f : nbr)
+      for (int j : bins[f])
+        if (j >= i) add_images(cell, x, i, j, cutoff(i, j), out);
+  }
+  return out;
+}
+
 template class Cell<2>;
 template class Cell<3>;
 template std::vector<ImagePair<2>> all_image_pairs(const Cell<2>&, const std::vector<Vec<2>>&,
                                                    const std::function<double(int, int)>&);
 template std::vector<ImagePair<3>> all_image_pairs(const Cell<3>&, const std::vector<Vec<3>>&,
                                                    const std::function<double(int, int)>&);
+template std::vector<ImagePair<2>> cell_list_pairs(const Cell<2>&, const std::vector<Vec<2>>&,
+                                                   const std::function<double(int, int)>&, double);
+template std::vector<ImagePair<3>> cell_list_pairs(const Cell<3>&, const std::vector<Vec<3>>&,
+                                                   const std::function<double(int, int)>&, double);
 
 }  // namespace jamfam

@@ -77,6 +77,17 @@ template <int D>
 std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                                           const std::function<double(int, int)>& cutoff);
 
+// The same set as all_image_pairs (same order of i, j within a pair; pairs in another order),
+// from a cell list in affine coordinates: O(N) for a fixed density. Bins are sized from the
+// largest cutoff (max_cutoff must bound cutoff(i, j)); a pair within it, through any image,
+// is in neighbouring bins of the sheared grid (|ds_y| < rc/L, |ds_x| < rc (1 + |gamma_r|)/L
+// with gamma_r = gamma - round(gamma), the same lattice); each candidate pair's images are
+// then enumerated exactly as in all_image_pairs. Falls back to all pairs when the grid
+// would have fewer than 3 bins along a direction.
+template <int D>
+std::vector<ImagePair<D>> cell_list_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
+                                          const std::function<double(int, int)>& cutoff, double max_cutoff);
+
 // ---- implementation of the template member ----
 template <int D>
 template <class Visit>

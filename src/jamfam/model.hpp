@@ -40,9 +40,10 @@ struct HarmonicPair {
   }
 };
 
-// Candidate pairs (i, j, image shift) within a * shat_ij + skin when built. Valid while
+// Candidate pairs (i, j, image shift) within a * shat_ij + skin when built (all-images search
+// for N <= 64, the sheared cell list above). Valid while
 // 2 * (max displacement since build) + (a - a_built) * max(shat_ij) < skin; callers ask
-// `stale()` and rebuild. Built by the exact all-images search (fine for N <= 64).
+// `stale()` and rebuild.
 template <int D>
 struct ListedPair {
   int i, j;
