@@ -564,6 +564,25 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
   return 0;
 }
 
+// Draw the figures of a tables directory with scripts/<name> (matplotlib), found by walking
+// up from the executable (build/jamfam -> scripts/).
+void run_plot_script(const std::string& name, const std::string& outdir, int N) {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  fs::path script;
+  for (fs::path d = exe.parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
+    if (fs::exists(d / "scripts" / name)) {
+      script = d / "scripts" / name;
+      break;
+    }
+  if (script.empty() || !fs::exists("/usr/bin/python3"))
+    throw ExitError{4, "tables written, but no figures: scripts/" + name +
+                           " or /usr/bin/python3 not found (run scripts/install-deps.sh, or use --no-plot)"};
+  const std::string cmd =
+      "/usr/bin/python3 '" + script.string() + "' '" + outdir + "' --title 'N = " + std::to_string(N) + "'";
+  if (std::system(cmd.c_str()) != 0) throw ExitError{4, "the plotting script failed: " + cmd};
+}
+
 int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bool plot) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
@@ -586,24 +605,7 @@ int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bo
                m["pairs"].size(), m["unmatched"].get<long>(), m["max_abs_dphi"].get<double>());
   std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
   std::fprintf(stderr, "stats: CSV tables and summary.json in %s\n", outdir.c_str());
-  if (!plot) return 0;
-  // Figures: scripts/plot_stats.py (matplotlib), found next to the build tree.
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  fs::path script;
-  for (fs::path d = exe.parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
-    if (fs::exists(d / "scripts" / "plot_stats.py")) {
-      script = d / "scripts" / "plot_stats.py";
-      break;
-    }
-  if (script.empty() || !fs::exists("/usr/bin/python3"))
-    throw ExitError{
-        4,
-        "stats: tables written, but no figures: scripts/plot_stats.py or /usr/bin/python3 not found "
-        "(run scripts/install-deps.sh, or use --no-plot)"};
-  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir +
-                          "' --title 'N = " + std::to_string(cat.N()) + "'";
-  if (std::system(cmd.c_str()) != 0) throw ExitError{4, "stats: the plotting script failed: " + cmd};
+  if (plot) run_plot_script("plot_stats.py", outdir, cat.N());
   return 0;
 }
 
@@ -691,22 +693,7 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
                s["families"].get<std::size_t>(), s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
   if (s.contains("paper_family"))
     std::fprintf(stderr, "paper family (N = 6): %s\n", s["paper_family"].dump().c_str());
-  if (!plot) return 0;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  fs::path script;
-  for (fs::path d = exe.parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
-    if (fs::exists(d / "scripts" / "plot_families.py")) {
-      script = d / "scripts" / "plot_families.py";
-      break;
-    }
-  if (script.empty() || !fs::exists("/usr/bin/python3"))
-    throw ExitError{
-        4,
-        "families: tables written, but scripts/plot_families.py or /usr/bin/python3 not found (--no-plot)"};
-  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir +
-                          "' --title 'N = " + std::to_string(cat.N()) + "'";
-  if (std::system(cmd.c_str()) != 0) throw ExitError{4, "families: the plotting script failed: " + cmd};
+  if (plot) run_plot_script("plot_families.py", outdir, cat.N());
   return 0;
 }
 }  // namespace

@@ -52,34 +52,6 @@ IVec<D> Cell<D>::wrap(Vec<D>& x) const {
   return m;
 }
 
-template <int D>
-std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
-                                          const std::function<double(int, int)>& cutoff) {
-  std::vector<ImagePair<D>> out;
-  const int n = static_cast<int>(x.size());
-  for (int i = 0; i < n; ++i) {
-    for (int j = i; j < n; ++j) {
-      const Vec<D> dx = x[j] - x[i];
-      cell.for_each_image(dx, cutoff(i, j), [&](const IVec<D>& img, const Vec<D>& r) {
-        if (i == j) {
-          // Self-images: skip n = 0 and keep one of each +-n pair.
-          bool zero = true, positive = false;
-          for (int k = D - 1; k >= 0; --k) {
-            if (img[k] != 0) {
-              zero = false;
-              positive = img[k] > 0;
-              break;
-            }
-          }
-          if (zero || !positive) return;
-        }
-        out.push_back({i, j, img, r});
-      });
-    }
-  }
-  return out;
-}
-
 namespace {
 // Append the images of pair (i, j) within cutoff (the all_image_pairs rule for i == j).
 template <int D>
@@ -101,6 +73,19 @@ void add_images(const Cell<D>& cell, const std::vector<Vec<D>>& x, int i, int j,
   });
 }
 }  // namespace
+
+template <int D>
+std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
+                                          const std::function<double(int, int)>& cutoff) {
+  std::vector<ImagePair<D>> out;
+  const int n = static_cast<int>(x.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = i; j < n; ++j) {
+      add_images(cell, x, i, j, cutoff(i, j), out);
+    }
+  }
+  return out;
+}
 
 template <int D>
 std::vector<ImagePair<D>> cell_list_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
