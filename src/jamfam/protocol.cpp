@@ -261,3 +261,147 @@ nlohmann::json to_json(const Protocol1Params& p) {
             {"residual_tol", p.cert.residual_tol}}}};
 }
 }  // namespace jamfam
+
+namespace jamfam {
+
+void Protocol2Params::validate() const {
+  compression.validate();
+  if (!(dgamma > 0 && dgamma <= 0.01)) throw InvalidArgument("Protocol2Params: dgamma must be in (0, 0.01]");
+  if (!(gamma_max > 0 && gamma_max <= kMaxAbsGamma))
+    throw InvalidArgument("Protocol2Params: gamma_max must be in (0, 1e3]");
+  if (!(dgamma_min > 0 && dgamma_min < dgamma))
+    throw InvalidArgument("Protocol2Params: need 0 < dgamma_min < dgamma");
+}
+
+std::string to_string(Protocol2Status s) {
+  switch (s) {
+    case Protocol2Status::Jammed:
+      return "jammed";
+    case Protocol2Status::JammedByCompression:
+      return "jammed-by-compression";
+    case Protocol2Status::Censored:
+      return "not-jammed-by-gamma-max";
+    case Protocol2Status::Failed:
+      return "failed";
+  }
+  return "?";
+}
+
+template <int D>
+void affine_shear(std::vector<Vec<D>>& x, double dgamma) {
+  for (auto& xi : x) xi[0] += dgamma * xi[1];
+}
+
+template <int D>
+Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& p) {
+  p.validate();
+  const auto& q = p.compression;
+  Protocol2Result<D> res;
+  const int N = cfg.N();
+  const double gamma0 = cfg.gamma;
+  // Relax at (gamma, a): returns V/N, or NAN on a FIRE failure.
+  auto relax_at = [&](Configuration<D>& c) -> double {
+    Energy<D> e{c, c.cell(), q.skin * small_diameter(c), {}};
+    EnergyFn<D> fn = [&e](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) { return e(x, g); };
+    auto r = fire_minimise<D>(c.x, fn, q.fire, small_diameter(c));
+    if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) return NAN;
+    c.x = std::move(r.x);
+    return r.energy / N;
+  };
+  double v = relax_at(cfg);
+  if (!std::isfinite(v)) return res.failure = "FIRE failed before shearing", res;
+  if (v > q.v_low) {
+    res.status = Protocol2Status::JammedByCompression;
+    return res;
+  }
+  for (;;) {
+    if (cfg.gamma - gamma0 >= p.gamma_max - 1e-15) {
+      res.status = Protocol2Status::Censored;
+      return res;
+    }
+    const Configuration<D> before = cfg;
+    const double dg = std::min(p.dgamma, gamma0 + p.gamma_max - cfg.gamma);
+    cfg.gamma += dg;
+    affine_shear<D>(cfg.x, dg);
+    v = relax_at(cfg);
+    if (!std::isfinite(v)) return res.failure = "FIRE failed at gamma = " + std::to_string(cfg.gamma), res;
+    res.shear_steps.push_back({before.gamma, dg, v, config_distance(before.x, cfg.x), 0});
+    if (v < q.v_low) continue;
+    // Jammed at or past the window: bisect the strain of the last step.
+    Configuration<D> lo = before;
+    double hi = cfg.gamma;
+    while (v > q.v_high || v < q.v_low) {  // until the V/N window
+      if (hi - lo.gamma < p.dgamma_min) return res.failure = "strain bisection below dgamma_min", res;
+      const double mid = 0.5 * (lo.gamma + hi);
+      Configuration<D> c = lo;
+      affine_shear<D>(c.x, mid - lo.gamma);
+      c.gamma = mid;
+      v = relax_at(c);
+      if (!std::isfinite(v)) return res.failure = "FIRE failed in the strain bisection", res;
+      if (v > q.v_high)
+        hi = mid;
+      else if (v < q.v_low)
+        lo = c;
+      else
+        cfg = c;
+    }
+    break;
+  }
+  // Exact onset at gamma_j (network read off the FIRE packing, Newton, rattlers placed,
+  // certificate re-derived from the exact configuration as `jamfam check` would).
+  auto on = exact_onset(cfg, q.contact, q.newton, q.cert);
+  if (on.newton.status == NewtonStatus::Converged) {
+    Configuration<D> exact = on.cfg;
+    if (!settle_rattlers(exact, on.net, q.fire, q.skin))
+      return res.failure = "a rattler does not fit in its cage at the onset", res;
+    on = exact_onset(exact, ContactParams{kTouchTol}, q.newton, q.cert);
+  }
+  res.onset = on;
+  res.gamma_j = cfg.gamma;
+  if (!on.cert.certified) return res.failure = "not certified: " + on.cert.reason, res;
+  res.status = Protocol2Status::Jammed;
+  return res;
+}
+
+template <int D>
+Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protocol2Params& p) {
+  p.validate();
+  const auto& q = p.compression;
+  if (!(phi > q.phi0 && phi < 1.0))
+    throw InvalidArgument("protocol2: phi must be in (phi0, 1), got " + std::to_string(phi));
+  Configuration<D> cfg = random_configuration<D>(N, 0.0, q.phi0, seed);
+  // Compress by protocol 1's steps to exactly phi, minimising after each.
+  Energy<D> e{cfg, cfg.cell(), q.skin * small_diameter(cfg), {}};
+  EnergyFn<D> fn = [&e](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) { return e(x, g); };
+  Protocol2Result<D> res;
+  double cur = q.phi0;
+  cfg.x = fire_minimise<D>(cfg.x, fn, q.fire, small_diameter(cfg)).x;
+  while (cur < phi) {
+    const double next = std::min(phi, cur + q.dphi0);
+    const std::vector<Vec<D>> before = cfg.x;
+    cfg.a = scale_for_phi(D, cfg.shat, next, cfg.L);
+    auto r = fire_minimise<D>(cfg.x, fn, q.fire, small_diameter(cfg));
+    if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite)
+      return res.failure = "FIRE failed in the compression", res;
+    cfg.x = std::move(r.x);
+    res.compression_steps.push_back(
+        {cur, next - cur, r.energy / N, config_distance(before, cfg.x), r.iterations});
+    if (r.energy / N > q.v_low) {
+      res.status = Protocol2Status::JammedByCompression;
+      return res;
+    }
+    cur = next;
+  }
+  auto sh = protocol2_shear<D>(cfg, p);
+  sh.compression_steps = std::move(res.compression_steps);
+  return sh;
+}
+
+template void affine_shear<2>(std::vector<Vec<2>>&, double);
+template void affine_shear<3>(std::vector<Vec<3>>&, double);
+template Protocol2Result<2> protocol2_shear(Configuration<2>, const Protocol2Params&);
+template Protocol2Result<3> protocol2_shear(Configuration<3>, const Protocol2Params&);
+template Protocol2Result<2> protocol2(int, double, std::uint64_t, const Protocol2Params&);
+template Protocol2Result<3> protocol2(int, double, std::uint64_t, const Protocol2Params&);
+
+}  // namespace jamfam

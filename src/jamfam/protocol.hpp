@@ -103,3 +103,47 @@ namespace jamfam {
 nlohmann::json to_json(const FireParams& p);
 nlohmann::json to_json(const Protocol1Params& p);
 }  // namespace jamfam
+
+namespace jamfam {
+
+// Simple shear of positions by d gamma: x' = x + d gamma y (every particle, affine), which
+// keeps affine coordinates fixed when the cell goes from gamma to gamma + d gamma.
+template <int D>
+void affine_shear(std::vector<Vec<D>>& x, double dgamma);
+
+// Protocol 2 of the paper: compress at gamma = 0 to phi by protocol 1's steps; if that is
+// unjammed (V/N < v_low), apply simple shear in steps d gamma, minimising after each, until
+// the packing jams (v_low <= V/N <= v_high; the last step is bisected), then make the onset
+// exact and certify it at the jamming strain gamma_j.
+struct Protocol2Params {
+  Protocol1Params compression;  // phi0, d phi, the V/N window, FIRE, Newton, certificate
+  double dgamma = 1e-3;         // strain step (the paper: < 1e-3)
+  double gamma_max = 2.0;       // no onset by then: censored (not a failure)
+  double dgamma_min = 1e-14;    // the bisection of the last step fails below this
+  void validate() const;
+};
+
+enum class Protocol2Status { Jammed, JammedByCompression, Censored, Failed };
+std::string to_string(Protocol2Status s);
+
+template <int D>
+struct Protocol2Result {
+  Protocol2Status status = Protocol2Status::Failed;
+  std::string failure;
+  double gamma_j = NAN;  // strain at the certified onset (Jammed)
+  Onset<D> onset;
+  std::vector<StepRecord> compression_steps;  // l1 records (phi, d phi, V/N, l, FIRE its)
+  // One record per strain step: phi holds gamma before the step, dphi the signed d gamma,
+  // l the configuration-space distance l2 between the packing before the step and the
+  // relaxed packing after it.
+  std::vector<StepRecord> shear_steps;
+};
+
+// From a given unjammed configuration at its own gamma and a (the compression stage skipped).
+template <int D>
+Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& p);
+
+template <int D>
+Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protocol2Params& p);
+
+}  // namespace jamfam
