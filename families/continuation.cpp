@@ -250,6 +250,8 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         side = +1;
       }
     }
+    // Located only if the bracket and the event function are both resolved.
+    if (std::abs(hi - lo) > p.event_tol && std::abs(flo) > 1e-13) return false;
     // The end is the last point on the valid side (fn >= 0 to round-off).
     if (!solve_at(lo, at)) return false;
     tr.self_stress(at);
@@ -301,6 +303,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       std::string detail;
       Configuration<D> end_cfg;
       const double f_cur = br.points.back().min_force;
+      bool located_all = true;
       if (ev_force) {
         const auto& ct = net.contacts[cmin];
         const double f0 = [&] {  // force of contact cmin at cur
@@ -322,19 +325,23 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
           best_g = at.gamma, type = EndType::ForceZero, end_cfg = at;
           detail = "contact (" + std::to_string(cc.i) + "," + std::to_string(cc.j) + ") force -> 0";
           (void)ct;
+        } else {
+          located_all = false;
         }
         tr.factor(cur);
       }
       if (ev_gap) {
         const double g0 = br.points.back().min_gap;
         typename Tracer<D>::Gap hit = gb;
-        if (locate(
-                cur.gamma, g0, g_next, gb.gap,
-                [&](const Configuration<D>& c) {
-                  hit = tr.min_gap(c, false);
-                  return hit.gap;
-                },
-                at) &&
+        const bool gap_located = locate(
+            cur.gamma, g0, g_next, gb.gap,
+            [&](const Configuration<D>& c) {
+              hit = tr.min_gap(c, false);
+              return hit.gap;
+            },
+            at);
+        if (!gap_located) located_all = false;
+        if (gap_located &&
             // A force that vanishes where the new contact forms (to 1e-11) is the same event:
             // the contact swap at a hyperstatic point; it is classified NewContact.
             (end_cfg.x.empty() || std::abs(at.gamma - cur.gamma) < std::abs(best_g - cur.gamma) + 1e-11)) {
@@ -382,7 +389,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         while (std::abs(hi - lo) > p.event_tol) {
           const double m = 0.5 * (lo + hi);
           Configuration<D> c;
-          if (!solve_at(m, c)) break;
+          if (!solve_at(m, c)) return finish(EndType::NewtonFailure, cur, "corrector failed locating a rattler-cage end");
           Configuration<D> moved = c;
           const bool fits = settle_rattlers(moved, net, FireParams{}, 0.15);
           if (fits)
@@ -396,7 +403,9 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
           br.links.clear();
         }
       }
-      if (end_cfg.x.empty()) return finish(EndType::NewtonFailure, cur, "event could not be located");
+      // An event whose search failed may have come first: the branch then ends as a failure.
+      if (end_cfg.x.empty() || !located_all)
+        return finish(EndType::NewtonFailure, cur, "an event could not be located to event_tol");
       if (type != EndType::NewContact) br.links.clear();
       tr.factor(end_cfg);
       Eigen::VectorXd te;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 #include "jamfam/errors.hpp"
 #include "jamfam/network_key.hpp"
@@ -46,7 +47,13 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   long fitted = 0;
   for (const auto& f : fams) {
     ++ends[f.end_low], ++ends[f.end_high];
-    auto opt = [](double v) { return std::isfinite(v) ? std::to_string(v) : std::string(); };
+    auto opt = [](double v) {  // full precision; empty when undefined
+      if (!std::isfinite(v)) return std::string();
+      std::ostringstream os;
+      os.precision(17);
+      os << v;
+      return os.str();
+    };
     ft << f.id << ",\"" << f.network_key << "\"," << f.gamma_min << ',' << f.gamma_max << ',' << f.phi_min
        << ',' << f.phi_max << ',' << f.end_low << ',' << f.end_high << ',' << opt(f.A) << ',' << opt(f.gamma0)
        << ',' << opt(f.phi0) << ',' << opt(f.fit_rms) << ',' << opt(f.fit_max_residual) << ','
@@ -67,6 +74,10 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
     }
   }
   sum["end_types"] = ends;
+  long failed = 0;
+  for (const auto& f : fams) failed += f.end_low == "newton-failure" || f.end_low == "rank-loss" ||
+                                       f.end_high == "newton-failure" || f.end_high == "rank-loss";
+  sum["families_with_a_failure_end"] = failed;
   sum["fitted"] = fitted;
   sum["worst_fit_residual"] = worst_fit;
 
@@ -165,7 +176,9 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
           mid = h->id, dphi = std::abs(ph - it->second->phi);
       }
     if (mid >= 0) ++matched, worst = std::max(worst, dphi);
-    mf << f.id << ',' << g << ',' << mid << ',' << (std::isfinite(dphi) ? std::to_string(dphi) : "") << '\n';
+    mf << f.id << ',' << g << ',' << mid << ',';
+    if (std::isfinite(dphi)) mf << dphi;
+    mf << '\n';
   }
   sum["mirror"] = {{"tested", tested}, {"matched", matched}, {"max_abs_dphi", worst}};
 

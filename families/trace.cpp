@@ -159,6 +159,9 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
       f.detail_low = f.detail_high = e.what();
       f.params = "{}";
     }
+    if (f.end_low == "newton-failure" || f.end_low == "rank-loss" || f.end_high == "newton-failure" ||
+        f.end_high == "rank-loss")
+      ++pr.failures;  // traced, stored with its failure end, and counted as a failure
     f.start_packing_id = r.id;
     f.members.push_back(r.id);
     for (const auto* q : by_key[r.network_key]) {

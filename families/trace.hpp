@@ -15,9 +15,9 @@ struct TraceParams {
   // A catalogued packing with the family's key is on the family when its phi_J agrees with
   // the curve, interpolated (cubic Hermite with d phi/d gamma) at its gamma modulo 1, to
   // member_tol. The curve is exact to ~1e-15 at its points; the interpolation error between
-  // points was measured at up to 5e-8 for steps of 0.02 (bench_families) and falls as h^4;
-  // another branch with the same network at the same gamma would differ by far more.
-  double member_tol = 1e-6;
+  // points was measured at up to 3e-10 with the default max_step 0.01 (bench_families); the
+  // catalogue keeps same-key packings more than 1e-9 apart as separate (flagged) rows.
+  double member_tol = 1e-8;
   void validate() const;
 };
 

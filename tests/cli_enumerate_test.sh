@@ -13,7 +13,7 @@ dump() {  # the catalogue's content, independent of row ids and run history
                 SELECT 'H', printf('%.17g', h.gamma), h.seed, p.network_key, printf('%.17g', p.phi) FROM hits h JOIN packings p USING(packing_id) ORDER BY 2, 3;
                 SELECT 'F', printf('%.17g', gamma), seed, reason FROM failures ORDER BY 2, 3;"
 }
-ARGS=(--n 16 --gamma 0.1,0.3 --seeds 0:400 --threads 2 -q)
+ARGS=(--n 16 --gamma 0.1,0.3 --seeds 0:800 --threads 2 -q)
 
 "$J" enumerate "${ARGS[@]}" -c "$T/full.sqlite" || say "uninterrupted enumerate"
 # Kill -9 at several moments, then resume with the same command.
@@ -24,7 +24,7 @@ n_partial=$(sqlite3 "$T/killed.sqlite" "SELECT (SELECT COUNT(*) FROM hits) + (SE
 sleep 0.7; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
 "$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" || say "resumed enumerate"
 [ "$(dump "$T/full.sqlite")" == "$(dump "$T/killed.sqlite")" ] || say "killed + resumed catalogue differs from an uninterrupted run"
-[ "$n_partial" -gt 0 ] && [ "$n_partial" -lt 800 ] || echo "note: the first kill left $n_partial results (wanted a mid-run kill)"
+[ "$n_partial" -gt 0 ] && [ "$n_partial" -lt 1600 ] || say "the first kill left $n_partial of 1600 results: not a mid-run kill, resume untested"
 interrupted=$(sqlite3 "$T/killed.sqlite" "SELECT COUNT(*) FROM runs WHERE ended IS NULL")
 [ "$interrupted" -ge 1 ] || say "interrupted runs should stay recorded with ended = NULL"
 

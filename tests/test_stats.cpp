@@ -93,3 +93,14 @@ TEST_CASE("parabola fit recovers A, gamma0, phi0 and their errors", "[stats]") {
   REQUIRE(f.rms == Approx(1e-4).epsilon(0.5));
   REQUIRE_FALSE(fit_parabola({0.1, 0.2, 0.3}, {1, 2, 3}).ok);  // too few points
 }
+
+TEST_CASE("Kolmogorov survival function on both series and their junction", "[stats]") {
+  // Reference values of Q_KS (e.g. Marsaglia, Tsang & Wang 2003): Q(0.5) = 0.96394,
+  // Q(1.0) = 0.26999967, Q(1.36) = 0.04946, Q(2) = 0.00067093; Q -> 1 for small lambda.
+  REQUIRE(ks_q(0.5) == Approx(0.9639452).epsilon(1e-5));
+  REQUIRE(ks_q(1.0) == Approx(0.2699996716).epsilon(1e-7));
+  REQUIRE(ks_q(1.36) == Approx(0.0494858).epsilon(1e-4));
+  REQUIRE(ks_q(2.0) == Approx(0.0006709).epsilon(1e-3));
+  for (double l : {0.0011, 0.002, 0.003, 0.05, 0.2}) REQUIRE(ks_q(l) == Approx(1.0).margin(1e-9));
+  REQUIRE(ks_q(1.18 - 1e-9) == Approx(ks_q(1.18 + 1e-9)).epsilon(1e-7));  // the two series agree
+}

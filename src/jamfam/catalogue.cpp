@@ -278,10 +278,11 @@ void Catalogue::insert(const std::vector<SeedResult>& batch) {
       long match = -1;
       long long match_seed = 0;
       bool any_same_key = false;
-      while (same_key.step()) {
+      double best = kSamePhi;
+      while (same_key.step()) {  // the nearest row within kSamePhi
         any_same_key = true;
-        if (std::abs(same_key.d(1) - r.phi) <= kSamePhi)
-          match = static_cast<long>(same_key.i(0)), match_seed = same_key.i(2);
+        const double d = std::abs(same_key.d(1) - r.phi);
+        if (d <= best) best = d, match = static_cast<long>(same_key.i(0)), match_seed = same_key.i(2);
       }
       same_key.reset();
       if (match < 0) {

@@ -121,6 +121,28 @@ std::vector<std::vector<double>> merge_sparse_columns(const std::vector<std::vec
   return out;
 }
 
+double ks_q(double lam) {
+  if (!(lam >= 0)) throw InvalidArgument("ks_q: lambda must be >= 0");
+  if (lam < 1.18) {
+    // Small lambda: Q = 1 - (sqrt(2 pi) / lambda) sum_k exp(-(2k-1)^2 pi^2 / (8 lambda^2)),
+    // the form that converges there (the alternating series below does not).
+    if (lam < 1e-3) return 1.0;
+    const double pi = 3.14159265358979323846, y = std::exp(-pi * pi / (8.0 * lam * lam));
+    double sum = 0.0;
+    for (int k = 1; k <= 20; ++k) sum += std::pow(y, (2 * k - 1) * (2 * k - 1));
+    return std::clamp(1.0 - std::sqrt(2.0 * pi) / lam * sum, 0.0, 1.0);
+  }
+  // Q_KS(lambda) = 2 sum_{k>=1} (-1)^{k-1} exp(-2 k^2 lambda^2), fast for lambda >= 1.18.
+  double sum = 0.0, sign = 1.0;
+  for (int k = 1; k <= 100; ++k) {
+    const double t = sign * std::exp(-2.0 * k * k * lam * lam);
+    sum += t;
+    if (std::abs(t) < 1e-17) break;
+    sign = -sign;
+  }
+  return std::clamp(2.0 * sum, 0.0, 1.0);
+}
+
 KS ks_two_sample(std::vector<double> a, std::vector<double> b) {
   KS r;
   if (a.empty() || b.empty()) return r;
@@ -136,16 +158,7 @@ KS ks_two_sample(std::vector<double> a, std::vector<double> b) {
   }
   const double ne = na * nb / (na + nb), se = std::sqrt(ne);
   const double lam = (se + 0.12 + 0.11 / se) * r.d;
-  // Q_KS(lambda) = 2 sum_{k>=1} (-1)^{k-1} exp(-2 k^2 lambda^2)
-  if (lam < 1e-3) return r.p = 1.0, r;
-  double sum = 0.0, sign = 1.0;
-  for (int k = 1; k <= 200; ++k) {
-    const double t = sign * std::exp(-2.0 * k * k * lam * lam);
-    sum += t;
-    if (std::abs(t) < 1e-16) break;
-    sign = -sign;
-  }
-  r.p = std::clamp(2.0 * sum, 0.0, 1.0);
+  r.p = ks_q(lam);
   return r;
 }
 

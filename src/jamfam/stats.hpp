@@ -46,6 +46,9 @@ struct KS {
   double p = 1.0;
 };
 KS ks_two_sample(std::vector<double> a, std::vector<double> b);
+// The Kolmogorov distribution's survival function Q_KS(lambda), accurate for every lambda
+// (two series: the theta-function form below 1.18, the alternating one above).
+double ks_q(double lambda);
 
 // Least-squares parabola phi = A (gamma - gamma0)^2 + phi0 through (gamma_k, phi_k): a linear
 // fit phi = c2 gamma^2 + c1 gamma + c0 (centred and scaled for conditioning), then
