@@ -671,7 +671,7 @@ int cmd_trace(const std::string& catalogue, double max_step, bool quiet) {
   });
   if (tty && !quiet) std::fprintf(stderr, "\n");
   std::fprintf(stderr,
-               "trace: %ld new families (%ld catalogued packings on them, %ld trace errors) in %.2f s\n",
+               "trace: %ld new families (%ld catalogued packings on them, %ld with a failure end or a trace error) in %.2f s\n",
                r.families, r.members, r.failures, r.elapsed_s);
   return 0;
 }
