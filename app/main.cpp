@@ -548,7 +548,7 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
   std::vector<Catalogue> in;
   for (const auto& f : inputs) {
     if (!fs::exists(f)) throw ExitError{4, "merge: input catalogue '" + f + "' does not exist"};
-    in.push_back(Catalogue::open(f, 0, 0, false));
+    in.push_back(Catalogue::open_read_only(f));
   }
   for (const auto& c : in)
     if (c.N() != in.front().N() || c.dim() != in.front().dim())
@@ -585,7 +585,7 @@ void run_plot_script(const std::string& name, const std::string& outdir, int N) 
 
 int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bool plot) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
-  const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  const Catalogue cat = Catalogue::open_read_only(catalogue);
   if (outdir.empty()) outdir = (fs::path("results") / "stats" / fs::path(catalogue).stem()).string();
   if (outdir.find('\'') != std::string::npos)
     throw ExitError{2, "--out: a directory name with a quote is not supported"};
@@ -614,7 +614,7 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   if (format != "jsonl" && format != "csv" && format != "xyz")
     throw ExitError{2, "--format must be jsonl, csv or xyz, got '" + format + "'"};
-  const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  const Catalogue cat = Catalogue::open_read_only(catalogue);
   std::optional<double> gamma;
   if (!gamma_s.empty()) {
     const auto g = parse_gammas(gamma_s);
@@ -671,14 +671,15 @@ int cmd_trace(const std::string& catalogue, double max_step, bool quiet) {
   });
   if (tty && !quiet) std::fprintf(stderr, "\n");
   std::fprintf(stderr,
-               "trace: %ld new families (%ld catalogued packings on them, %ld with a failure end or a trace error) in %.2f s\n",
+               "trace: %ld new families (%ld catalogued packings on them, %ld with a failure end or a trace "
+               "error) in %.2f s\n",
                r.families, r.members, r.failures, r.elapsed_s);
   return 0;
 }
 
 int cmd_families(const std::string& catalogue, std::string outdir, const std::string& csvdir, bool plot) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
-  const Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  const Catalogue cat = Catalogue::open_read_only(catalogue);
   if (outdir.empty()) outdir = (fs::path("results") / "families" / fs::path(catalogue).stem()).string();
   if (outdir.find('\'') != std::string::npos)
     throw ExitError{2, "--out: a directory name with a quote is not supported"};

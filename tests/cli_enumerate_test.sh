@@ -53,6 +53,12 @@ out=$("$J" enumerate --n 6 --gamma 0:1:0 --seeds 0:2 -q -c "$T/x.sqlite" 2>&1); 
 out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 0:2 --shard 4/3 -q -c "$T/x.sqlite" 2>&1); rc=$?
 [ $rc -ne 0 ] && grep -q "shard" <<<"$out" || say "bad shard: rc=$rc $out"
 
+# Read-only commands leave the catalogue file untouched.
+h0=$(sha256sum < "$T/full.sqlite")
+"$J" stats "$T/full.sqlite" --out "$T/stats0" --no-plot 2>/dev/null || say "stats (read-only)"
+"$J" export "$T/full.sqlite" --format csv -o "$T/e0.csv" 2>/dev/null || say "export (read-only)"
+[ "$h0" == "$(sha256sum < "$T/full.sqlite")" ] || say "stats/export modified the catalogue"
+
 # Stats and exports.
 "$J" stats "$T/full.sqlite" --out "$T/stats" 2>/dev/null || say "stats"
 for f in saturation completeness hits phi_hist points gamma_independence mirror; do

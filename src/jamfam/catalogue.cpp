@@ -157,13 +157,21 @@ Catalogue::Catalogue(Catalogue&&) noexcept = default;
 Catalogue& Catalogue::operator=(Catalogue&&) noexcept = default;
 Catalogue::~Catalogue() = default;
 
+Catalogue Catalogue::open_read_only(const std::string& path) { return open_impl(path, 0, 0, false, true); }
+
 Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) {
+  return open_impl(path, dim, N, create, false);
+}
+
+Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool create, bool read_only) {
   namespace fs = std::filesystem;
   const bool exists = fs::exists(path);
   if (!exists && !create) throw IoError("catalogue '" + path + "' does not exist");
   if (exists && fs::is_directory(path)) throw FormatError("catalogue '" + path + "' is a directory");
   auto impl = std::make_unique<Impl>();
-  const int flags = SQLITE_OPEN_READWRITE | (exists ? 0 : SQLITE_OPEN_CREATE) | SQLITE_OPEN_NOMUTEX;
+  const int flags =
+      (read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | (exists ? 0 : SQLITE_OPEN_CREATE)) |
+      SQLITE_OPEN_NOMUTEX;
   if (sqlite3_open_v2(path.c_str(), &impl->db, flags, nullptr) != SQLITE_OK)
     throw IoError("cannot open catalogue '" + path + "': " + sqlite3_errmsg(impl->db));
   sqlite3_busy_timeout(impl->db, 10000);
@@ -196,6 +204,7 @@ Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) 
     if (N != 0 && fN != N)
       throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) +
                         ", not N = " + std::to_string(N));
+    if (read_only) return Catalogue(std::move(impl), path, fdim, fN);
     exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
     if (version == 1) migrate_v1_to_v2(db);
     return Catalogue(std::move(impl), path, fdim, fN);

@@ -86,6 +86,10 @@ class Catalogue {
   // SQLite file with a jamfam schema of version kCatalogueSchema built for the same dim and N
   // (N = 0: accept any); otherwise FormatError, and the file is not modified.
   static Catalogue open(const std::string& path, int dim, int N, bool create);
+  // Open an existing catalogue read-only (stats, export, families, merge inputs): the same
+  // checks, no migration, no journal-mode change; writes fail. Version-1 files are read
+  // as they are (they have no family tables).
+  static Catalogue open_read_only(const std::string& path);
   Catalogue(Catalogue&&) noexcept;
   Catalogue& operator=(Catalogue&&) noexcept;
   ~Catalogue();
@@ -125,6 +129,7 @@ class Catalogue {
  private:
   struct Impl;
   explicit Catalogue(std::unique_ptr<Impl> impl, std::string path, int dim, int N);
+  static Catalogue open_impl(const std::string& path, int dim, int N, bool create, bool read_only);
   std::unique_ptr<Impl> impl_;
   std::string path_;
   int dim_ = 0, N_ = 0;
