@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -697,6 +698,84 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
   if (plot) run_plot_script("plot_families.py", outdir, cat.N());
   return 0;
 }
+
+// ---------------- shear (protocol 2) ----------------
+struct ShearArgs {
+  int n = 0;
+  double phi = 0.0, dgamma = 1e-3, gamma_max = 2.0;
+  long long seed = 0, count = 1;
+  int threads = 0;
+  std::string out;
+};
+
+int cmd_shear(const ShearArgs& a) {
+  if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
+  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  if (!std::isfinite(a.phi)) throw ExitError{2, "--phi must be a finite number"};
+  if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
+  if (a.count < 1 || a.count > 100'000'000) throw ExitError{2, "--count must be in [1, 1e8]"};
+  if (a.seed > std::numeric_limits<long long>::max() - a.count)
+    throw ExitError{2, "--seed + --count overflows"};
+  Protocol2Params p;
+  p.dgamma = a.dgamma;
+  p.gamma_max = a.gamma_max;
+  p.validate();
+  if (!(a.phi > p.compression.phi0 && a.phi < 1.0))
+    throw ExitError{2, "--phi must be in (phi0 = " + std::to_string(p.compression.phi0) + ", 1)"};
+  nlohmann::json params = to_json(p.compression);
+  params["dgamma"] = p.dgamma;
+  params["gamma_max"] = p.gamma_max;
+  Output out(a.out);
+  long jammed = 0, censored = 0, by_compression = 0, failed = 0;
+  run_ordered(
+      a.count, resolve_threads(a.threads) > 0 ? a.threads : default_threads(),
+      [&](long k) -> std::string {
+        const auto seed = static_cast<std::uint64_t>(a.seed + k);
+        auto r = protocol2<2>(a.n, a.phi, seed, p);
+        std::string head = std::to_string(seed) + "\t" + to_string(r.status) + "\t";
+        if (r.status != Protocol2Status::Jammed)
+          return "S" + head + (r.status == Protocol2Status::Failed ? r.failure : "");
+        Packing<2> pk;
+        try {
+          pk = make_packing(
+              r.onset, Provenance{seed, "protocol2", "fire+shear-bisection+newton", params, JAMFAM_VERSION});
+        } catch (const NumericError& e) {
+          return "S" + std::to_string(seed) + "\tfailed\t" + e.what();
+        }
+        nlohmann::json l2 = nlohmann::json::array();
+        for (const auto& st : r.shear_steps) l2.push_back({st.phi, st.dphi, st.v_per_n, st.l});
+        pk.extra["protocol2"] = {
+            {"phi_target", a.phi},
+            {"gamma_j", r.gamma_j},
+            {"shear_steps", {{"columns", {"gamma", "dgamma", "v_per_n", "l2"}}, {"steps", l2}}}};
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "gamma_j = %.12f phi_J = %.15f", r.gamma_j, pk.phi);
+        return "J" + head + buf + "\n" + to_json(pk).dump();
+      },
+      [&](long, const std::string& r) {
+        const auto nl = r.find('\n');
+        const std::string line = r.substr(1, nl == std::string::npos ? std::string::npos : nl - 1);
+        std::string shown = line;
+        std::replace(shown.begin(), shown.end(), '\t', ' ');
+        std::cerr << "seed " << shown << '\n';
+        if (r[0] == 'J') {
+          ++jammed;
+          out.line(r.substr(nl + 1));
+        } else if (line.find("\tnot-jammed-by-gamma-max") != std::string::npos) {
+          ++censored;
+        } else if (line.find("\tjammed-by-compression") != std::string::npos) {
+          ++by_compression;
+        } else {
+          ++failed;
+        }
+      });
+  out.commit();
+  std::fprintf(stderr,
+               "shear: N = %d, phi = %g: %ld jammed by shear, %ld jammed by compression, %ld not jammed by "
+               "gamma_max = %g (censored), %ld failed\n",
+               a.n, a.phi, jammed, by_compression, censored, a.gamma_max, failed);
+  return failed > 0 ? 3 : 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -804,6 +883,20 @@ int main(int argc, char** argv) {
   fam->add_option("--csv", fa_csv, "also copy families.csv and points.csv into this directory");
   fam->add_flag("--no-plot", fa_no_plot, "tables only");
 
+  ShearArgs sa;
+  auto* sh = app.add_subcommand("shear",
+                                "protocol 2: compress at gamma = 0 to phi, then simple shear until the "
+                                "packing jams (certified, JSON Lines)");
+  sh->add_option("--n", sa.n, "number of disks N (even)")->required();
+  sh->add_option("--phi", sa.phi, "packing fraction held fixed during the shear")->required();
+  sh->add_option("--seed", sa.seed, "first seed S (seeds S ... S+K-1)")->required();
+  sh->add_option("--count", sa.count, "number of seeds K")->capture_default_str();
+  sh->add_option("--dgamma", sa.dgamma, "strain step (the paper: < 1e-3)")->capture_default_str();
+  sh->add_option("--gamma-max", sa.gamma_max, "strain cap: not jammed by then is reported as censored")
+      ->capture_default_str();
+  sh->add_option("--threads", sa.threads, "worker threads (default: all cores)");
+  sh->add_option("-o,--output", sa.out, "output file for the jammed packings (JSON Lines; default stdout)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -820,6 +913,7 @@ int main(int argc, char** argv) {
     if (*ex) return cmd_export(ex_cat, ex_fmt, ex_gamma, ex_key, ex_out);
     if (*trc) return cmd_trace(tr_cat, tr_step, tr_quiet);
     if (*fam) return cmd_families(fa_cat, fa_out, fa_csv, !fa_no_plot);
+    if (*sh) return cmd_shear(sa);
   } catch (const ExitError& e) {
     std::cerr << "jamfam: error: " << e.message << '\n';
     return e.code;

@@ -48,5 +48,10 @@ sed '2s/"phi":0\./"phi":0.1/' "$T/a.jsonl" > "$T/tampered.jsonl"
 [ "$(wc -l < "$T/r.jsonl")" -eq 6 ] || { echo "FAIL: relax record count"; fail=1; }
 "$J" --help >/dev/null && "$J" jam --help >/dev/null && "$J" check --help >/dev/null && "$J" relax --help >/dev/null \
   || { echo "FAIL: --help"; fail=1; }
+# Protocol 2: jammed packings pass check; bad phi is refused.
+"$J" shear --n 6 --phi 0.76 --seed 0 --count 8 --threads 2 -o "$T/s.jsonl" 2> "$T/s.log" || { echo "FAIL: shear"; cat "$T/s.log"; fail=1; }
+if [ -s "$T/s.jsonl" ]; then "$J" check "$T/s.jsonl" >/dev/null || { echo "FAIL: check rejects shear output"; fail=1; }; fi
+grep -q "[1-9][0-9]* jammed by shear" "$T/s.log" || { echo "FAIL: shear summary (no packing jammed by shear)"; fail=1; }
+expect_fail "phi"          shear --n 6 --phi 1.5 --seed 0
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail
