@@ -301,11 +301,8 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
   const double gamma0 = cfg.gamma;
   // Relax at (gamma, a): returns V/N, or NAN on a FIRE failure.
   auto relax_at = [&](Configuration<D>& c) -> double {
-    Energy<D> e{c, c.cell(), q.skin * small_diameter(c), {}};
-    EnergyFn<D> fn = [&e](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) { return e(x, g); };
-    auto r = fire_minimise<D>(c.x, fn, q.fire, small_diameter(c));
+    const auto r = relax(c, q.fire, q.skin);
     if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) return NAN;
-    c.x = std::move(r.x);
     return r.energy / N;
   };
   double v = relax_at(cfg);
@@ -371,19 +368,17 @@ Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protoc
     throw InvalidArgument("protocol2: phi must be in (phi0, 1), got " + std::to_string(phi));
   Configuration<D> cfg = random_configuration<D>(N, 0.0, q.phi0, seed);
   // Compress by protocol 1's steps to exactly phi, minimising after each.
-  Energy<D> e{cfg, cfg.cell(), q.skin * small_diameter(cfg), {}};
-  EnergyFn<D> fn = [&e](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) { return e(x, g); };
   Protocol2Result<D> res;
-  double cur = q.phi0;
-  cfg.x = fire_minimise<D>(cfg.x, fn, q.fire, small_diameter(cfg)).x;
-  while (cur < phi) {
+  auto failed = [](const FireResult<D>& r) {
+    return r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite;
+  };
+  if (failed(relax(cfg, q.fire, q.skin))) return res.failure = "FIRE failed on the random start", res;
+  for (double cur = q.phi0; cur < phi;) {
     const double next = std::min(phi, cur + q.dphi0);
     const std::vector<Vec<D>> before = cfg.x;
     cfg.a = scale_for_phi(D, cfg.shat, next, cfg.L);
-    auto r = fire_minimise<D>(cfg.x, fn, q.fire, small_diameter(cfg));
-    if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite)
-      return res.failure = "FIRE failed in the compression", res;
-    cfg.x = std::move(r.x);
+    const auto r = relax(cfg, q.fire, q.skin);
+    if (failed(r)) return res.failure = "FIRE failed in the compression", res;
     res.compression_steps.push_back(
         {cur, next - cur, r.energy / N, config_distance(before, cfg.x), r.iterations});
     if (r.energy / N > q.v_low) {
