@@ -62,6 +62,8 @@ add_library(jamfam_core
   src/jamfam/check.cpp
   src/jamfam/catalogue.cpp
   src/jamfam/stats.cpp
+  src/jamfam/survival.cpp
+  src/jamfam/parallel.cpp
   src/jamfam/export.cpp
 )
 target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -72,7 +74,8 @@ target_link_libraries(jamfam_core
   PRIVATE jamfam_suitesparse jamfam_nauty fmt::fmt SQLite::SQLite3)
 
 # Protocol drivers over many seeds and catalogue statistics (issue 3).
-add_library(jamfam_enumerate enumerate/enumerate.cpp enumerate/catalogue_stats.cpp)
+add_library(jamfam_enumerate enumerate/enumerate.cpp enumerate/catalogue_stats.cpp enumerate/ensemble.cpp
+  enumerate/theory_tables.cpp)
 target_include_directories(jamfam_enumerate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/enumerate)
 target_compile_options(jamfam_enumerate PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(jamfam_enumerate PUBLIC jamfam_core PRIVATE Threads::Threads)

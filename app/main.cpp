@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "catalogue_stats.hpp"
+#include "ensemble.hpp"
 #include "enumerate.hpp"
 #include "family_tables.hpp"
 #include "jamfam/catalogue.hpp"
@@ -36,8 +37,10 @@
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
 #include "jamfam/packing.hpp"
+#include "jamfam/parallel.hpp"
 #include "jamfam/protocol.hpp"
 #include "jamfam/stats.hpp"
+#include "theory_tables.hpp"
 #include "trace.hpp"
 
 namespace fs = std::filesystem;
@@ -51,61 +54,6 @@ struct ExitError {
 };
 
 double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
-
-// Run work(k) for k in [0, count) on `threads` threads; emit(k, result) is called in order
-// of k (so output does not depend on the thread count) as soon as results are ready.
-// Work is handed out in chunks so memory stays bounded whatever the count.
-void run_ordered(long count, int threads, const std::function<std::string(long)>& work,
-                 const std::function<void(long, const std::string&)>& emit) {
-  const long chunk = std::max<long>(1024, 64L * threads);
-  for (long base = 0; base < count; base += chunk) {
-    const long n = std::min(chunk, count - base);
-    std::vector<std::optional<std::string>> done(n);
-    std::mutex mu;
-    std::condition_variable cv;
-    std::atomic<long> next{0};
-    std::exception_ptr error;
-    auto worker = [&] {
-      for (;;) {
-        const long k = next++;
-        if (k >= n) return;
-        std::string r;
-        try {
-          r = work(base + k);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(mu);
-          if (!error) error = std::current_exception();
-          next = n;
-          cv.notify_all();
-          return;
-        }
-        std::lock_guard<std::mutex> lock(mu);
-        done[k] = std::move(r);
-        cv.notify_all();
-      }
-    };
-    std::vector<std::thread> pool;
-    const int nt = static_cast<int>(std::min<long>(threads, n));
-    try {
-      for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
-    } catch (...) {  // could not start a thread: stop the started ones cleanly
-      next = n;
-      for (auto& t : pool) t.join();
-      throw ExitError{4, "cannot start " + std::to_string(nt) + " threads"};
-    }
-    for (long k = 0; k < n; ++k) {
-      std::unique_lock<std::mutex> lock(mu);
-      cv.wait(lock, [&] { return done[k].has_value() || error; });
-      if (error) break;
-      std::string r = std::move(*done[k]);
-      done[k].reset();
-      lock.unlock();
-      emit(base + k, r);
-    }
-    for (auto& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
-  }
-}
 
 // Output to FILE goes to FILE.part, flushed line by line, renamed to FILE only when the run
 // completes: an interrupted run never leaves a file that looks complete.
@@ -374,7 +322,14 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads) 
 // "0.1,0.2" or "start:stop:step" (stop inclusive to 1e-9 of a step), or a mix separated by
 // commas. Values are rounded to 12 decimals so that 0:0.5:0.1 gives 0.3, not
 // 0.30000000000000004, every time (the catalogue matches gamma exactly).
-std::vector<double> parse_gammas(const std::string& spec) {
+std::string fmt_g(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+// A list of numbers "a,b,start:stop:step,..." for option `opt`, each in [lo, hi]; sorted, unique.
+std::vector<double> parse_number_list(const std::string& spec, const std::string& opt, double lo, double hi) {
   std::vector<double> out;
   std::stringstream ss(spec);
   std::string item;
@@ -386,32 +341,36 @@ std::vector<double> parse_gammas(const std::string& spec) {
     } catch (...) {
       used = 0;
     }
-    if (used != t.size() || !std::isfinite(v) || std::abs(v) > kMaxAbsGamma)
-      throw ExitError{2, "--gamma: '" + t + "' is not a finite number with |gamma| <= 1e3"};
+    if (used != t.size() || !std::isfinite(v) || v < lo || v > hi)
+      throw ExitError{2, opt + ": '" + t + "' is not a number in [" + fmt_g(lo) + ", " + fmt_g(hi) + "]"};
     return v;
   };
   auto canon = [](double v) { return std::round(v * 1e12) / 1e12; };
   while (std::getline(ss, item, ',')) {
-    if (item.empty()) throw ExitError{2, "--gamma: empty item in '" + spec + "'"};
+    if (item.empty()) throw ExitError{2, opt + ": empty item in '" + spec + "'"};
     const auto c1 = item.find(':');
     if (c1 == std::string::npos) {
       out.push_back(canon(num(item)));
       continue;
     }
     const auto c2 = item.find(':', c1 + 1);
-    if (c2 == std::string::npos) throw ExitError{2, "--gamma: a grid is start:stop:step, got '" + item + "'"};
+    if (c2 == std::string::npos) throw ExitError{2, opt + ": a grid is start:stop:step, got '" + item + "'"};
     const double a = num(item.substr(0, c1)), b = num(item.substr(c1 + 1, c2 - c1 - 1)),
                  st = num(item.substr(c2 + 1));
     if (!(st > 0) || b < a)
-      throw ExitError{2, "--gamma: grid '" + item + "' needs step > 0 and stop >= start"};
+      throw ExitError{2, opt + ": grid '" + item + "' needs step > 0 and stop >= start"};
     const double n = std::floor((b - a) / st + 1e-9);
-    if (n > 1e5) throw ExitError{2, "--gamma: grid '" + item + "' has more than 1e5 values"};
+    if (n > 1e5) throw ExitError{2, opt + ": grid '" + item + "' has more than 1e5 values"};
     for (long k = 0; k <= static_cast<long>(n); ++k) out.push_back(canon(a + k * st));
   }
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
-  if (out.empty()) throw ExitError{2, "--gamma: no values in '" + spec + "'"};
+  if (out.empty()) throw ExitError{2, opt + ": no values in '" + spec + "'"};
   return out;
+}
+
+std::vector<double> parse_gammas(const std::string& spec) {
+  return parse_number_list(spec, "--gamma", -kMaxAbsGamma, kMaxAbsGamma);
 }
 
 std::pair<std::uint64_t, std::uint64_t> parse_seed_range(const std::string& spec) {
@@ -706,6 +665,7 @@ struct ShearArgs {
   long long seed = 0, count = 1;
   int threads = 0;
   std::string out;
+  bool pure = false;
 };
 
 int cmd_shear(const ShearArgs& a) {
@@ -719,12 +679,14 @@ int cmd_shear(const ShearArgs& a) {
   Protocol2Params p;
   p.dgamma = a.dgamma;
   p.gamma_max = a.gamma_max;
+  if (a.pure) p.deformation = Deformation::PureShear;
   p.validate();
   if (!(a.phi > p.compression.phi0 && a.phi < 1.0))
     throw ExitError{2, "--phi must be in (phi0 = " + std::to_string(p.compression.phi0) + ", 1)"};
   nlohmann::json params = to_json(p.compression);
   params["dgamma"] = p.dgamma;
   params["gamma_max"] = p.gamma_max;
+  params["deformation"] = to_string(p.deformation);
   Output out(a.out);
   long jammed = 0, censored = 0, by_compression = 0, failed = 0;
   run_ordered(
@@ -737,8 +699,8 @@ int cmd_shear(const ShearArgs& a) {
           return "S" + head + (r.status == Protocol2Status::Failed ? r.failure : "");
         Packing<2> pk;
         try {
-          pk = make_packing(
-              r.onset, Provenance{seed, "protocol2", "fire+shear-bisection+newton", params, JAMFAM_VERSION});
+          pk = make_packing(r.onset, Provenance{seed, a.pure ? "protocol3" : "protocol2",
+                                                "fire+shear-bisection+newton", params, JAMFAM_VERSION});
         } catch (const NumericError& e) {
           return "S" + std::to_string(seed) + "\tfailed\t" + e.what();
         }
@@ -761,7 +723,8 @@ int cmd_shear(const ShearArgs& a) {
         if (r[0] == 'J') {
           ++jammed;
           out.line(r.substr(nl + 1));
-        } else if (line.find("\tnot-jammed-by-gamma-max") != std::string::npos) {
+        } else if (line.find("\tnot-jammed-by-gamma-max") != std::string::npos ||
+                   line.find("\tnot-jammed-before-self-image") != std::string::npos) {
           ++censored;
         } else if (line.find("\tjammed-by-compression") != std::string::npos) {
           ++by_compression;
@@ -775,6 +738,66 @@ int cmd_shear(const ShearArgs& a) {
                "gamma_max = %g (censored), %ld failed\n",
                a.n, a.phi, jammed, by_compression, censored, a.gamma_max, failed);
   return failed > 0 ? 3 : 0;
+}
+
+// ---------------- ensemble (protocol 1 and protocol 2 statistics) ----------------
+struct EnsembleArgs {
+  int n = 0;
+  std::string seeds, gamma, phi, out;
+  double dgamma = 1e-3, gamma_max = 2.0;
+  int threads = 0;
+  bool quiet = false, pure = false;
+};
+
+int cmd_ensemble(const EnsembleArgs& a) {
+  if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
+  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  EnsembleParams p;
+  p.N = a.n;
+  std::tie(p.seed_lo, p.seed_hi) = parse_seed_range(a.seeds);
+  if (!a.gamma.empty()) p.p1_gammas = parse_gammas(a.gamma);
+  if (!a.phi.empty()) p.p2_phis = parse_number_list(a.phi, "--phi", 0.0, 1.0);
+  if (p.p1_gammas.empty() && p.p2_phis.empty())
+    throw ExitError{2, "give --gamma (protocol 1), --phi (protocol 2) or both"};
+  for (double v : p.p2_phis)
+    if (!(v > p.protocol.compression.phi0 && v < 1.0))
+      throw ExitError{
+          2, "--phi: " + fmt_g(v) + " is not in (phi0 = " + fmt_g(p.protocol.compression.phi0) + ", 1)"};
+  if (!(a.dgamma > 0 && a.dgamma <= 0.01))
+    throw ExitError{2, "--dgamma must be in (0, 0.01], got " + fmt_g(a.dgamma)};
+  if (!(a.gamma_max > 0 && a.gamma_max <= 100))
+    throw ExitError{2, "--gamma-max must be in (0, 100], got " + fmt_g(a.gamma_max)};
+  p.protocol.dgamma = a.dgamma;
+  p.protocol.gamma_max = a.gamma_max;
+  if (a.pure) {
+    if (p.p2_phis.empty()) throw ExitError{2, "--pure needs --phi (the packing fractions to shear)"};
+    p.protocol.deformation = Deformation::PureShear;
+  }
+  p.threads = resolve_threads(a.threads) > 0 ? a.threads : default_threads();
+  const auto t0 = std::chrono::steady_clock::now();
+  auto report = [&](const EnsembleProgress& pr) {
+    if (a.quiet) return;
+    std::string st;
+    for (const auto& [k, v] : pr.status) st += " " + k + " " + std::to_string(v);
+    std::fprintf(stderr, "%s: %ld/%ld seeds (%ld already done) %.0f s:%s\n", pr.part.c_str(), pr.done,
+                 pr.total, pr.skipped, pr.elapsed_s, st.c_str());
+  };
+  run_ensemble(a.out, p, report);
+  std::fprintf(stderr, "ensemble: N = %d written to %s in %.1f s\n", a.n, a.out.c_str(),
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return 0;
+}
+
+// ---------------- theory (tables and figures from ensemble runs) ----------------
+int cmd_theory(const std::vector<std::string>& dirs, std::string outdir, bool plot) {
+  for (const auto& d : dirs)
+    if (!fs::is_directory(d)) throw ExitError{4, "run directory '" + d + "' does not exist"};
+  if (outdir.empty()) outdir = "results/theory";
+  const auto s = write_theory_tables(dirs, outdir, TheoryParams{});
+  std::fprintf(stderr, "theory: %zu run directories -> %s (lambda = %s, beta = %s)\n", dirs.size(),
+               outdir.c_str(), s["p1"]["lambda"].dump().c_str(), s["fig4a"]["beta"].dump().c_str());
+  if (plot) run_plot_script("plot_theory.py", outdir, 0);
+  return 0;
 }
 }  // namespace
 
@@ -896,6 +919,42 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   sh->add_option("--threads", sa.threads, "worker threads (default: all cores)");
   sh->add_option("-o,--output", sa.out, "output file for the jammed packings (JSON Lines; default stdout)");
+  sh->add_flag(
+      "--pure", sa.pure,
+      "protocol 3: pure shear (sides L (1 + e), L/(1 + e)) instead of simple shear; censored before a "
+      "disk meets its own image");
+
+  EnsembleArgs ena;
+  auto* ens = app.add_subcommand(
+      "ensemble",
+      "many protocol-1 and protocol-2 trajectories for the paper's statistics (CSV, resumable): P1, C1, "
+      "C2, M2/M1, l1, l2, strain to jam");
+  ens->add_option("--n", ena.n, "number of disks N (even)")->required();
+  ens->add_option("--seeds", ena.seeds, "seed range A:B (seeds A ... B-1)")->required();
+  ens->add_option("--gamma", ena.gamma, "protocol 1 at these strains: list and grids, e.g. 0,0.1:0.5:0.1");
+  ens->add_option("--phi", ena.phi,
+                  "protocol 2 at these packing fractions (one compression pass per seed, sheared at each)");
+  ens->add_option("--dgamma", ena.dgamma, "protocol-2 strain step")->capture_default_str();
+  ens->add_option("--gamma-max", ena.gamma_max, "protocol-2 strain cap (censored beyond)")
+      ->capture_default_str();
+  ens->add_option("--threads", ena.threads,
+                  "worker threads (default: all cores); results do not depend on it");
+  ens->add_option("--out", ena.out, "run directory (p1.csv, p2.csv; an existing run there is resumed)")
+      ->required();
+  ens->add_flag("--pure", ena.pure,
+                "the --phi runs use pure shear (protocol 3, the paper's appendix C), written to p3.csv");
+  ens->add_flag("-q,--quiet", ena.quiet, "no progress");
+
+  std::vector<std::string> th_dirs;
+  std::string th_out;
+  bool th_no_plot = false;
+  auto* th =
+      app.add_subcommand("theory",
+                         "the paper's statistics from ensemble runs: P1 width and peak, C1, C2, "
+                         "M2/M1 decay rates, l1/l2, strain to jam against its prediction (CSV, JSON, PNG)");
+  th->add_option("RUNS", th_dirs, "ensemble run directories (one per N)")->required();
+  th->add_option("--out", th_out, "output directory (default results/theory)");
+  th->add_flag("--no-plot", th_no_plot, "tables only");
 
   try {
     app.parse(argc, argv);
@@ -905,6 +964,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (*jam) return cmd_jam(ja);
+    if (*ens) return cmd_ensemble(ena);
+    if (*th) return cmd_theory(th_dirs, th_out, !th_no_plot);
     if (*check) return cmd_check(check_file, check_threads);
     if (*rel) return cmd_relax(relax_file, relax_out, relax_threads);
     if (*en) return cmd_enumerate(ea);

@@ -12,6 +12,8 @@ add_executable(jamfam_tests
   test_stats.cpp
   test_families.cpp
   test_protocol2.cpp
+  test_survival.cpp
+  test_ensemble.cpp
 )
 target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate jamfam_families SQLite::SQLite3 Catch2::Catch2)
 target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)

@@ -46,10 +46,11 @@ std::set<std::tuple<int, int, std::array<int, D>>> brute_pairs(const Cell<D>& ce
 
 TEMPLATE_TEST_CASE_SIG("all_image_pairs finds exactly the brute-force image pairs", "[cell]", ((int D), D), 2,
                        3) {
-  for (double gamma : {0.0, 0.3, 0.5, 0.9, -0.4}) {
+  for (double gamma : {0.0, 0.3, 0.5, 0.9, -0.4, 7.0 /* with pure shear below */}) {
     for (int N : {2, 6}) {
       // N = 6 at phi 0.8: large disks ~0.47 L wide; cutoff = the largest diameter + skin.
-      auto cfg = test::random_cfg<D>(N, gamma, 0.8, 7 + N);
+      auto cfg = test::random_cfg<D>(N, gamma == 7.0 ? 0.0 : gamma, 0.8, 7 + N);
+      if (gamma == 7.0) cfg.pure = 1.5;  // protocol 3's cell: sides 2.5 L and 0.4 L
       const double rc = cfg.a * 1.4 * 1.3;
       Cell<D> cell = cfg.cell();
       auto fast = all_image_pairs<D>(cell, cfg.x, [&](int, int) { return rc; });
@@ -101,18 +102,22 @@ TEST_CASE("Cell rejects non-finite strain and bad L", "[cell][bad-input]") {
   REQUIRE_THROWS_AS(Cell<2>(1.0, INFINITY), InvalidArgument);
   REQUIRE_THROWS_AS(Cell<2>(0.0, 0.1), InvalidArgument);
   REQUIRE_THROWS_AS(Cell<3>(-1.0, 0.1), InvalidArgument);
+  REQUIRE_THROWS_AS(Cell<2>(1.0, 0.0, -0.5), InvalidArgument);
+  REQUIRE_THROWS_AS(Cell<2>(1.0, 0.0, NAN), InvalidArgument);
 }
 
 TEMPLATE_TEST_CASE_SIG("cell list finds exactly the pairs of the all-images search (N up to 512)", "[cell]",
                        ((int D), D), 2, 3) {
   struct Case {
     int N;
-    double gamma;
+    double gamma, pure;
   };
-  for (const Case c : {Case{512, 0.0}, Case{512, 0.3}, Case{512, 0.5}, Case{512, 0.9}, Case{128, -0.4},
-                       Case{128, 2.7}, Case{6, 0.5}}) {
+  for (const Case c :
+       {Case{512, 0.0, 0}, Case{512, 0.3, 0}, Case{512, 0.5, 0}, Case{512, 0.9, 0}, Case{128, -0.4, 0},
+        Case{128, 2.7, 0}, Case{6, 0.5, 0}, Case{512, 0.0, 0.7}, Case{512, 0.0, 3.0}, Case{128, 0.0, -0.3}}) {
     if (D == 3 && c.N > 128) continue;  // 3D: the same code path, smaller N keeps the test fast
     auto cfg = test::random_cfg<D>(c.N, c.gamma, 0.8, 3 + c.N);
+    cfg.pure = c.pure;  // protocol 3's rectangular cell (bins differ along x and y)
     const Cell<D> cell = cfg.cell();
     auto rc = [&](int i, int j) { return cfg.a * 0.5 * (cfg.shat[i] + cfg.shat[j]) * 1.1; };
     const double rmax = cfg.a * 1.4 * 1.1;
@@ -120,9 +125,18 @@ TEMPLATE_TEST_CASE_SIG("cell list finds exactly the pairs of the all-images sear
     for (const auto& p : all_image_pairs<D>(cell, cfg.x, rc)) a.insert({p.i, p.j, p.n});
     const auto cl = cell_list_pairs<D>(cell, cfg.x, rc, rmax);
     for (const auto& p : cl) b.insert({p.i, p.j, p.n});
-    CAPTURE(c.N, c.gamma);
+    CAPTURE(c.N, c.gamma, c.pure);
     REQUIRE(cl.size() == b.size());  // no duplicates
     REQUIRE(a == b);
     REQUIRE(a.size() > static_cast<std::size_t>(c.N));
   }
+}
+
+TEMPLATE_TEST_CASE_SIG("pure-shear cell: sides L (1 + e) and L/(1 + e), volume L^D", "[cell]", ((int D), D),
+                       2, 3) {
+  const Cell<D> c(2.0, 0.0, 0.25);
+  REQUIRE(c.h()(0, 0) == Approx(2.5));
+  REQUIRE(c.h()(1, 1) == Approx(1.6));
+  REQUIRE(c.h().determinant() == Approx(c.volume()));
+  REQUIRE(c.volume() == Approx(std::pow(2.0, D)));
 }

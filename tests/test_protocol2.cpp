@@ -2,6 +2,7 @@
 
 #include "continuation.hpp"
 #include "helpers.hpp"
+#include "jamfam/errors.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
 
@@ -19,8 +20,19 @@ TEST_CASE("affine shear step equals the cell's own strain update", "[protocol2]"
     l2 += (x[k] - c.x[k]).squaredNorm();
     y2 += c.x[k][1] * c.x[k][1];
   }
-  // l2 of a pure affine step with no relaxation: d gamma sqrt(sum y_i^2).
+  // l2 of a pure affine step with no relaxation: d gamma sqrt(sum y_i^2) before the mean is
+  // removed, d gamma sqrt(sum (y_i - <y>)^2) after (a uniform translation is no distance);
+  // its non-affine part is zero.
   REQUIRE(std::sqrt(l2) == Approx(dg * std::sqrt(y2)).epsilon(1e-12));
+  double ym = 0, yc2 = 0;
+  for (const auto& xi : c.x) ym += xi[1] / c.N();
+  for (const auto& xi : c.x) yc2 += (xi[1] - ym) * (xi[1] - ym);
+  REQUIRE(config_distance<2>(c.x, x) == Approx(dg * std::sqrt(yc2)).epsilon(1e-12));
+  REQUIRE(config_distance<2>(c.x, x, dg) < 1e-15);
+  // A uniform translation on top changes neither.
+  auto moved = x;
+  for (auto& xi : moved) xi += Vec<2>(0.3, -0.1);
+  REQUIRE(config_distance<2>(c.x, moved) == Approx(dg * std::sqrt(yc2)).epsilon(1e-12));
 }
 
 TEST_CASE("protocol 2 reports jammed-by-compression and censored runs as such", "[protocol2]") {
@@ -65,4 +77,37 @@ TEST_CASE("protocol 2 jams at the strain where a traced negative-slope family re
     ++checked;
   }
   REQUIRE(checked >= 1);
+}
+
+TEST_CASE("pure-shear step equals the cell's own strain update; its non-affine distance is zero",
+          "[protocol2][protocol3]") {
+  auto c = test::random_cfg<2>(16, 0.0, 0.6, 4);
+  c.pure = 0.2;
+  const double de = 1e-3, lam = (1.2 + de) / 1.2;
+  Mat<2> F = Mat<2>::Identity();
+  F(0, 0) = lam, F(1, 1) = 1.0 / lam;
+  const Cell<2> from = c.cell(), to(1.0, 0.0, 0.2 + de);
+  for (const auto& xi : c.x) REQUIRE((F * xi - to.to_cartesian(from.to_affine(xi))).norm() < 1e-15);
+  std::vector<Vec<2>> x;
+  for (const auto& xi : c.x) x.push_back(F * xi);
+  REQUIRE(config_distance<2>(c.x, x, F) < 1e-15);
+  REQUIRE(config_distance<2>(c.x, x) > 1e-5);
+}
+
+TEST_CASE("protocol 3 is censored before a disk meets its own image", "[protocol3]") {
+  Protocol2Params p;
+  p.deformation = Deformation::PureShear;
+  p.gamma_max = 100;
+  p.dgamma = 0.01;
+  // N = 6 at phi = 0.55: far from jamming; the thin side reaches the large diameter first.
+  const auto r = protocol2<2>(6, 0.55, 3, p);
+  REQUIRE(r.status == Protocol2Status::CensoredSelfImage);
+  REQUIRE(!r.shear_steps.empty());
+  const double e = r.shear_steps.back().phi + r.shear_steps.back().dphi;  // strain reached
+  const double a = scale_for_phi(2, std::vector<double>{1, 1, 1, 1.4, 1.4, 1.4}, 0.55, 1.0);
+  REQUIRE(1.0 / (1.0 + e) > 1.4 * a);              // never met
+  REQUIRE(1.0 / (1.0 + e + p.dgamma) <= 1.4 * a);  // the next step would have
+  // Pure shear is refused a tilted start (protocol 3 starts rectangular).
+  auto c = test::random_cfg<2>(6, 0.1, 0.5, 1);
+  REQUIRE_THROWS_AS(protocol2_shear<2>(c, p), InvalidArgument);
 }

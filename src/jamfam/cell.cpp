@@ -7,7 +7,7 @@
 namespace jamfam {
 
 template <int D>
-Cell<D>::Cell(double L, double gamma) : L_(L), gamma_(gamma) {
+Cell<D>::Cell(double L, double gamma, double pure) : L_(L), gamma_(gamma), pure_(pure) {
   if (!(std::isfinite(L) && L > 0.0))
     throw InvalidArgument("cell: L must be finite and > 0, got " + std::to_string(L));
   if (!std::isfinite(gamma))
@@ -19,8 +19,13 @@ Cell<D>::Cell(double L, double gamma) : L_(L), gamma_(gamma) {
         "cell: |gamma| must be <= 1e3 (round-off grows with |gamma|; the lattice has period 1 in gamma, so "
         "reduce it), got " +
         std::to_string(gamma));
+  if (!(std::isfinite(pure) && pure > -0.5 && pure <= 100.0))
+    throw InvalidArgument("cell: pure-shear strain must be finite in (-0.5, 100], got " +
+                          std::to_string(pure));
   h_ = Mat<D>::Identity() * L;
-  h_(0, 1) = gamma * L;
+  h_(0, 0) = L * (1.0 + pure);
+  h_(1, 1) = L / (1.0 + pure);
+  h_(0, 1) = gamma * h_(1, 1);
   h_inv_ = h_.inverse();
 }
 
@@ -91,12 +96,11 @@ template <int D>
 std::vector<ImagePair<D>> cell_list_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                                           const std::function<double(int, int)>& cutoff, double max_cutoff) {
   const int n = static_cast<int>(x.size());
-  const double L = cell.L();
   const double gr = cell.gamma() - std::round(cell.gamma());
-  const Cell<D> red(L, gr);  // the same lattice, a compact basis for binning
+  const Cell<D> red(cell.L(), gr, cell.pure());  // the same lattice, a compact basis for binning
   IVec<D> nb{};
-  nb[0] = static_cast<int>(std::floor(L / (max_cutoff * (1.0 + std::abs(gr)))));
-  for (int k = 1; k < D; ++k) nb[k] = static_cast<int>(std::floor(L / max_cutoff));
+  nb[0] = static_cast<int>(std::floor(red.h()(0, 0) / (max_cutoff * (1.0 + std::abs(gr)))));
+  for (int k = 1; k < D; ++k) nb[k] = static_cast<int>(std::floor(red.h()(k, k) / max_cutoff));
   bool small = false;
   for (int k = 0; k < D; ++k) small = small || nb[k] < 3;
   if (small) return all_image_pairs<D>(cell, x, cutoff);

@@ -5,8 +5,13 @@
 // (fractional) coordinates s is at x = h s. h is upper triangular with the only off-diagonal
 // entry h(0,1) = gamma L; det h = L^D whatever gamma, so phi does not depend on gamma.
 //
+// Pure shear (protocol 3, the paper's appendix C) with strain e stretches x by (1 + e) and
+// shrinks y by 1/(1 + e): a1 = (L (1 + e), 0[, 0]), a2 = (gamma Ly, Ly[, 0]) with
+// Ly = L/(1 + e); det h is still L^D. e = 0 (the default) is the Lees-Edwards cell above.
+//
 // Preconditions: L > 0 and finite; gamma finite with |gamma| <= 1e3 (gamma and gamma + 1
-// give the same lattice). Both are validated by the constructor (throws InvalidArgument).
+// give the same lattice); e finite in (-1/2, 100]. All are validated by the constructor
+// (throws InvalidArgument).
 #pragma once
 #include <Eigen/Dense>
 #include <array>
@@ -32,10 +37,11 @@ class Cell {
   static_assert(D == 2 || D == 3, "jamfam models D = 2 and D = 3 only");
 
  public:
-  Cell(double L, double gamma);
+  Cell(double L, double gamma, double pure = 0.0);
 
   double L() const { return L_; }
   double gamma() const { return gamma_; }
+  double pure() const { return pure_; }
   // Cell volume (area in 2D): L^D, independent of gamma.
   double volume() const { return std::pow(L_, D); }
   const Mat<D>& h() const { return h_; }
@@ -59,7 +65,7 @@ class Cell {
 
  private:
   [[noreturn]] static void throw_nonfinite_separation();
-  double L_, gamma_;
+  double L_, gamma_, pure_;
   Mat<D> h_, h_inv_;
 };
 
@@ -80,7 +86,7 @@ std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector
 // The same set as all_image_pairs (same order of i, j within a pair; pairs in another order),
 // from a cell list in affine coordinates: O(N) for a fixed density. Bins are sized from the
 // largest cutoff (max_cutoff must bound cutoff(i, j)); a pair within it, through any image,
-// is in neighbouring bins of the sheared grid (|ds_y| < rc/L, |ds_x| < rc (1 + |gamma_r|)/L
+// is in neighbouring bins of the sheared grid (|ds_y| < rc/Ly, |ds_x| < rc (1 + |gamma_r|)/Lx
 // with gamma_r = gamma - round(gamma), the same lattice); each candidate pair's images are
 // then enumerated exactly as in all_image_pairs. Falls back to all pairs when the grid
 // would have fewer than 3 bins along a direction.

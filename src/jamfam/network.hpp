@@ -22,10 +22,11 @@ template <int D>
 struct Configuration {
   double L = 1.0;
   double gamma = 0.0;
+  double pure = 0.0;         // pure-shear strain (protocol 3; cell.hpp); 0 everywhere else
   std::vector<double> shat;  // reduced diameters (1 small, 1.4 large)
   double a = 0.0;            // diameter scale: sigma_i = a shat_i
   std::vector<Vec<D>> x;     // Cartesian positions (need not be wrapped)
-  Cell<D> cell() const { return Cell<D>(L, gamma); }
+  Cell<D> cell() const { return Cell<D>(L, gamma, pure); }
   int N() const { return static_cast<int>(x.size()); }
 };
 

@@ -62,6 +62,7 @@ json to_json(const Packing<D>& p) {
   j["N"] = p.cfg.N();
   j["L"] = p.cfg.L;
   j["gamma"] = p.cfg.gamma;
+  if (p.cfg.pure != 0.0) j["pure_shear"] = p.cfg.pure;  // protocol 3's rectangular cell (cell.hpp)
   j["phi"] = p.phi;
   json d = json::array(), x = json::array(), c = json::array();
   for (double s : p.cfg.shat) d.push_back(p.cfg.a * s);
@@ -149,6 +150,7 @@ Configuration<D> configuration_from_json_impl(const json& j) {
   Configuration<D> cfg;
   cfg.L = num(j, "L", ctx);
   cfg.gamma = num(j, "gamma", ctx);
+  if (j.contains("pure_shear")) cfg.pure = num(j, "pure_shear", ctx);
   if (!(cfg.L > 0)) throw FormatError(ctx + ": L must be > 0");
   if (!j.contains("N")) throw FormatError(ctx + ": field 'N' missing");
   const int N = static_cast<int>(int_in(j["N"], 1, 1'000'000, ctx + ": field 'N'"));

@@ -63,13 +63,34 @@ template <int D>
 double small_diameter(const Configuration<D>& cfg) {
   return cfg.a * *std::min_element(cfg.shat.begin(), cfg.shat.end());
 }
+}  // namespace
+
 template <int D>
-double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& b) {
+double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& b, const Mat<D>& F) {
+  // Displacements b - a minus the affine field (F - 1) a, with their mean removed: a
+  // uniform translation is a zero mode, not a distance.
+  const Mat<D> G = F - Mat<D>::Identity();
+  Vec<D> mean = Vec<D>::Zero();
+  std::vector<Vec<D>> d(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    d[k] = b[k] - a[k] - G * a[k];
+    mean += d[k];
+  }
+  mean /= static_cast<double>(a.size());
   double s = 0.0;
-  for (std::size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]).squaredNorm();
+  for (const auto& v : d) s += (v - mean).squaredNorm();
   return std::sqrt(s);
 }
-}  // namespace
+template <int D>
+double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& b, double dgamma) {
+  Mat<D> F = Mat<D>::Identity();
+  F(0, 1) = dgamma;
+  return config_distance<D>(a, b, F);
+}
+template double config_distance<2>(const std::vector<Vec<2>>&, const std::vector<Vec<2>>&, double);
+template double config_distance<3>(const std::vector<Vec<3>>&, const std::vector<Vec<3>>&, double);
+template double config_distance<2>(const std::vector<Vec<2>>&, const std::vector<Vec<2>>&, const Mat<2>&);
+template double config_distance<3>(const std::vector<Vec<3>>&, const std::vector<Vec<3>>&, const Mat<3>&);
 
 template <int D>
 bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp, double skin,
@@ -281,6 +302,8 @@ std::string to_string(Protocol2Status s) {
       return "jammed-by-compression";
     case Protocol2Status::Censored:
       return "not-jammed-by-gamma-max";
+    case Protocol2Status::CensoredSelfImage:
+      return "not-jammed-before-self-image";
     case Protocol2Status::Failed:
       return "failed";
   }
@@ -292,14 +315,49 @@ void affine_shear(std::vector<Vec<D>>& x, double dgamma) {
   for (auto& xi : x) xi[0] += dgamma * xi[1];
 }
 
+std::string to_string(Deformation d) { return d == Deformation::SimpleShear ? "simple-shear" : "pure-shear"; }
+
+namespace {
+template <int D>
+double strain_of(const Configuration<D>& c, Deformation d) {
+  return d == Deformation::SimpleShear ? c.gamma : c.pure;
+}
+// The affine map of positions when the strain grows by ds.
+template <int D>
+Mat<D> strain_map(const Configuration<D>& c, Deformation d, double ds) {
+  Mat<D> F = Mat<D>::Identity();
+  if (d == Deformation::SimpleShear) {
+    F(0, 1) = ds;
+  } else {
+    const double lam = (1.0 + c.pure + ds) / (1.0 + c.pure);
+    F(0, 0) = lam, F(1, 1) = 1.0 / lam;
+  }
+  return F;
+}
+template <int D>
+void apply_strain(Configuration<D>& c, Deformation d, double ds) {
+  const Mat<D> F = strain_map(c, d, ds);
+  for (auto& xi : c.x) xi = F * xi;
+  if (d == Deformation::SimpleShear)
+    c.gamma += ds;
+  else
+    c.pure += ds;
+}
+}  // namespace
+
 template <int D>
 Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& p) {
   p.validate();
   const auto& q = p.compression;
+  const Deformation def = p.deformation;
+  if (def == Deformation::PureShear && cfg.gamma != 0.0)
+    throw InvalidArgument("protocol 3 (pure shear) starts from a rectangular cell (gamma = 0), got gamma = " +
+                          std::to_string(cfg.gamma));
   Protocol2Result<D> res;
   const int N = cfg.N();
-  const double gamma0 = cfg.gamma;
-  // Relax at (gamma, a): returns V/N, or NAN on a FIRE failure.
+  const double s0 = strain_of(cfg, def);
+  const double sigma_max = cfg.a * *std::max_element(cfg.shat.begin(), cfg.shat.end());
+  // Relax at the current cell and a: returns V/N, or NAN on a FIRE failure.
   auto relax_at = [&](Configuration<D>& c) -> double {
     const auto r = relax(c, q.fire, q.skin);
     if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) return NAN;
@@ -312,31 +370,55 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
     return res;
   }
   for (;;) {
-    if (cfg.gamma - gamma0 >= p.gamma_max - 1e-15) {
+    const double s = strain_of(cfg, def);
+    if (s - s0 >= p.gamma_max - 1e-15) {
       res.status = Protocol2Status::Censored;
       return res;
     }
+    const double dg = std::min(p.dgamma, s0 + p.gamma_max - s);
+    // Pure shear: stop before the thin side L/(1 + e) lets the largest disk meet its own image
+    // (the paper's appendix C; such runs are censored, not failed).
+    if (def == Deformation::PureShear && cfg.L / (1.0 + cfg.pure + dg) <= sigma_max) {
+      res.status = Protocol2Status::CensoredSelfImage;
+      return res;
+    }
+    // Positions in the primary cell before the step: the affine move is then measured from
+    // the cell's lower edge, whatever images the minimiser drifted to.
+    {
+      const Cell<D> cell = cfg.cell();
+      for (auto& xi : cfg.x) cell.wrap(xi);
+    }
     const Configuration<D> before = cfg;
-    const double dg = std::min(p.dgamma, gamma0 + p.gamma_max - cfg.gamma);
-    cfg.gamma += dg;
-    affine_shear<D>(cfg.x, dg);
+    const Mat<D> F = strain_map(cfg, def, dg);
+    apply_strain(cfg, def, dg);
     v = relax_at(cfg);
-    if (!std::isfinite(v)) return res.failure = "FIRE failed at gamma = " + std::to_string(cfg.gamma), res;
-    res.shear_steps.push_back({before.gamma, dg, v, config_distance(before.x, cfg.x), 0});
+    if (!std::isfinite(v)) return res.failure = "FIRE failed at strain " + std::to_string(s + dg), res;
+    res.shear_steps.push_back(
+        {s, dg, v, config_distance(before.x, cfg.x), 0, config_distance<D>(before.x, cfg.x, F)});
     if (v < q.v_low) continue;
     // Jammed at or past the window: bisect the strain of the last step.
-    Configuration<D> lo = before;
-    double hi = cfg.gamma;
+    Configuration<D> lo = before, hi = cfg;
+    double v_hi = v;
     while (v > q.v_high || v < q.v_low) {  // until the V/N window
-      if (hi - lo.gamma < p.dgamma_min) return res.failure = "strain bisection below dgamma_min", res;
-      const double mid = 0.5 * (lo.gamma + hi);
+      if (strain_of(hi, def) - strain_of(lo, def) < p.dgamma_min) {
+        // V/N jumps over the window at this strain (the trajectory falls into a basin with
+        // a finite overlap): take the jammed side if it is shallow enough for Newton to find
+        // its onset (as protocol 1's fast finish does), else give up.
+        if (v_hi > q.fast_v_max) {
+          res.gamma_j = strain_of(hi, def);  // it did jam there, but no onset can be certified
+          res.failure = "V/N jumps over the window at the jamming strain (V/N = " + std::to_string(v_hi) +
+                        " past it): jammed, not certified";
+          return res;
+        }
+        cfg = hi;
+        break;
+      }
       Configuration<D> c = lo;
-      affine_shear<D>(c.x, mid - lo.gamma);
-      c.gamma = mid;
+      apply_strain(c, def, 0.5 * (strain_of(hi, def) - strain_of(lo, def)));
       v = relax_at(c);
       if (!std::isfinite(v)) return res.failure = "FIRE failed in the strain bisection", res;
       if (v > q.v_high)
-        hi = mid;
+        hi = c, v_hi = v;
       else if (v < q.v_low)
         lo = c;
       else
@@ -354,42 +436,74 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
     on = exact_onset(exact, ContactParams{kTouchTol}, q.newton, q.cert);
   }
   res.onset = on;
-  res.gamma_j = cfg.gamma;
+  res.gamma_j = strain_of(cfg, def);
   if (!on.cert.certified) return res.failure = "not certified: " + on.cert.reason, res;
   res.status = Protocol2Status::Jammed;
   return res;
 }
 
 template <int D>
-Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protocol2Params& p) {
+Protocol2Pass<D> protocol2_pass(int N, const std::vector<double>& phis, std::uint64_t seed,
+                                const Protocol2Params& p) {
   p.validate();
   const auto& q = p.compression;
-  if (!(phi > q.phi0 && phi < 1.0))
-    throw InvalidArgument("protocol2: phi must be in (phi0, 1), got " + std::to_string(phi));
+  for (std::size_t k = 0; k < phis.size(); ++k) {
+    if (!(phis[k] > q.phi0 && phis[k] < 1.0))
+      throw InvalidArgument("protocol2: phi must be in (phi0, 1), got " + std::to_string(phis[k]));
+    if (k > 0 && !(phis[k] > phis[k - 1]))
+      throw InvalidArgument("protocol2_pass: target packing fractions must be strictly increasing");
+  }
+  Protocol2Pass<D> pass;
+  pass.at.resize(phis.size());
   Configuration<D> cfg = random_configuration<D>(N, 0.0, q.phi0, seed);
-  // Compress by protocol 1's steps to exactly phi, minimising after each.
-  Protocol2Result<D> res;
   auto failed = [](const FireResult<D>& r) {
     return r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite;
   };
-  if (failed(relax(cfg, q.fire, q.skin))) return res.failure = "FIRE failed on the random start", res;
-  for (double cur = q.phi0; cur < phi;) {
-    const double next = std::min(phi, cur + q.dphi0);
-    const std::vector<Vec<D>> before = cfg.x;
-    cfg.a = scale_for_phi(D, cfg.shat, next, cfg.L);
-    const auto r = relax(cfg, q.fire, q.skin);
-    if (failed(r)) return res.failure = "FIRE failed in the compression", res;
-    res.compression_steps.push_back(
-        {cur, next - cur, r.energy / N, config_distance(before, cfg.x), r.iterations});
-    if (r.energy / N > q.v_low) {
-      res.status = Protocol2Status::JammedByCompression;
-      return res;
+  auto fail_from = [&](std::size_t k, const std::string& why) {
+    for (; k < phis.size(); ++k) pass.at[k].failure = why;
+    return pass;
+  };
+  if (failed(relax(cfg, q.fire, q.skin))) return fail_from(0, "FIRE failed on the random start");
+  // Stops phi0 + k dphi0 by multiplication (no accumulated round-off), targets inserted.
+  std::size_t next_target = 0;
+  double cur = q.phi0;
+  for (long k = 1; next_target < phis.size(); ++k) {
+    double grid = q.phi0 + static_cast<double>(k) * q.dphi0;
+    // A target within round-off of a grid stop is that stop (no step of size 1e-16).
+    if (next_target < phis.size() && std::abs(grid - phis[next_target]) < 1e-6 * q.dphi0)
+      grid = phis[next_target];
+    while (next_target < phis.size()) {
+      const double stop = std::min(grid, phis[next_target]);
+      if (stop <= cur) break;
+      const std::vector<Vec<D>> before = cfg.x;
+      cfg.a = scale_for_phi(D, cfg.shat, stop, cfg.L);
+      const auto r = relax(cfg, q.fire, q.skin);
+      if (failed(r)) return fail_from(next_target, "FIRE failed in the compression");
+      pass.compression_steps.push_back(
+          {cur, stop - cur, r.energy / N, config_distance(before, cfg.x), r.iterations});
+      cur = stop;
+      if (r.energy / N > q.v_low) {
+        pass.phi_first_jammed = cur;
+        for (std::size_t t = next_target; t < phis.size(); ++t)
+          pass.at[t].status = Protocol2Status::JammedByCompression;
+        return pass;
+      }
+      if (stop == phis[next_target]) {
+        pass.at[next_target] = protocol2_shear<D>(cfg, p);
+        ++next_target;
+      }
+      if (stop == grid) break;
     }
-    cur = next;
   }
-  auto sh = protocol2_shear<D>(cfg, p);
-  sh.compression_steps = std::move(res.compression_steps);
-  return sh;
+  return pass;
+}
+
+template <int D>
+Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protocol2Params& p) {
+  auto pass = protocol2_pass<D>(N, {phi}, seed, p);
+  Protocol2Result<D> res = std::move(pass.at[0]);
+  res.compression_steps = std::move(pass.compression_steps);
+  return res;
 }
 
 template void affine_shear<2>(std::vector<Vec<2>>&, double);
@@ -398,5 +512,9 @@ template Protocol2Result<2> protocol2_shear(Configuration<2>, const Protocol2Par
 template Protocol2Result<3> protocol2_shear(Configuration<3>, const Protocol2Params&);
 template Protocol2Result<2> protocol2(int, double, std::uint64_t, const Protocol2Params&);
 template Protocol2Result<3> protocol2(int, double, std::uint64_t, const Protocol2Params&);
+template Protocol2Pass<2> protocol2_pass(int, const std::vector<double>&, std::uint64_t,
+                                         const Protocol2Params&);
+template Protocol2Pass<3> protocol2_pass(int, const std::vector<double>&, std::uint64_t,
+                                         const Protocol2Params&);
 
 }  // namespace jamfam

@@ -45,12 +45,24 @@ struct Protocol1Params {
 };
 
 // One protocol step: the packing fraction before it, the signed step, V/N after relaxation,
-// and l = sqrt(sum_i |x_i(after relaxation) - x_i(before the step)|^2) (config-space
-// distance; units of L). Compression steps give the paper's l1.
+// and l = sqrt(sum_i |d_i - <d>|^2) with d_i = x_i(after relaxation) - x_i(before the step)
+// (config-space distance modulo a uniform translation; units of L). Compression steps give
+// the paper's l1, strain steps its l2: for those d includes the affine move d gamma y_i
+// (y_i in the primary cell, from its lower edge), and l_nonaffine subtracts it (the part that
+// does not depend on the choice of images or origin).
 struct StepRecord {
   double phi, dphi, v_per_n, l;
   long fire_iterations;
+  double l_nonaffine = NAN;  // strain steps only
 };
+
+// The distance l of a StepRecord between configurations a (before) and b (after):
+// sqrt(sum_i |d_i - <d>|^2), d_i = b_i - a_i - dgamma a_i,y e_x (dgamma = 0: no affine part).
+template <int D>
+double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& b, double dgamma = 0.0);
+// The same with the affine field (F - 1) a_i of a general affine map F subtracted.
+template <int D>
+double config_distance(const std::vector<Vec<D>>& a, const std::vector<Vec<D>>& b, const Mat<D>& F);
 
 template <int D>
 struct Protocol1Result {
@@ -115,22 +127,32 @@ void affine_shear(std::vector<Vec<D>>& x, double dgamma);
 // unjammed (V/N < v_low), apply simple shear in steps d gamma, minimising after each, until
 // the packing jams (v_low <= V/N <= v_high; the last step is bisected), then make the onset
 // exact and certify it at the jamming strain gamma_j.
+//
+// Protocol 3 (the paper's appendix C) is the same with deformation = PureShear: the cell's
+// sides become L (1 + e) and L/(1 + e) (cell.hpp), strain steps d e, and a run is censored
+// (CensoredSelfImage) before the thin side L/(1 + e) falls to the largest diameter, where a
+// disk would meet its own image. All strains below (d gamma, gamma_max, gamma_j) are then e.
+enum class Deformation { SimpleShear, PureShear };
+std::string to_string(Deformation d);
+
 struct Protocol2Params {
   Protocol1Params compression;  // phi0, d phi, the V/N window, FIRE, Newton, certificate
-  double dgamma = 1e-3;         // strain step (the paper: < 1e-3)
-  double gamma_max = 2.0;       // no onset by then: censored (not a failure)
-  double dgamma_min = 1e-14;    // the bisection of the last step fails below this
+  Deformation deformation = Deformation::SimpleShear;
+  double dgamma = 1e-3;       // strain step (the paper: < 1e-3)
+  double gamma_max = 2.0;     // no onset by then: censored (not a failure)
+  double dgamma_min = 1e-14;  // the bisection of the last step fails below this
   void validate() const;
 };
 
-enum class Protocol2Status { Jammed, JammedByCompression, Censored, Failed };
+enum class Protocol2Status { Jammed, JammedByCompression, Censored, CensoredSelfImage, Failed };
 std::string to_string(Protocol2Status s);
 
 template <int D>
 struct Protocol2Result {
   Protocol2Status status = Protocol2Status::Failed;
   std::string failure;
-  double gamma_j = NAN;  // strain at the certified onset (Jammed)
+  double gamma_j = NAN;  // strain at the certified onset (Jammed); for a Failed run that did jam
+                         // but could not be certified, the strain where it jammed (else NAN)
   Onset<D> onset;
   std::vector<StepRecord> compression_steps;  // l1 records (phi, d phi, V/N, l, FIRE its)
   // One record per strain step: phi holds gamma before the step, dphi the signed d gamma,
@@ -145,5 +167,22 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
 
 template <int D>
 Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protocol2Params& p);
+
+// Protocol 2 at several packing fractions from one seed, sharing the compression: one pass
+// at gamma = 0 through phi0 + k d phi0 (k = 1, 2, ...; the targets inserted as extra stops),
+// and at each target still unjammed a copy of the configuration is sheared by
+// protocol2_shear. at[k] is the outcome at phis[k] (sorted ascending, in (phi0, 1)); it
+// equals protocol2(N, phis[k], seed) up to the shorter step before an off-grid target.
+// Once the pass jams (V/N > v_low) every further target is JammedByCompression.
+template <int D>
+struct Protocol2Pass {
+  std::vector<Protocol2Result<D>> at;  // one per target phi (compression_steps empty)
+  std::vector<StepRecord>
+      compression_steps;          // the pass: l1 per step (unjammed steps, and the first jammed one)
+  double phi_first_jammed = NAN;  // phi of the first minimum with V/N > v_low (NAN: none)
+};
+template <int D>
+Protocol2Pass<D> protocol2_pass(int N, const std::vector<double>& phis, std::uint64_t seed,
+                                const Protocol2Params& p);
 
 }  // namespace jamfam

@@ -1,0 +1,102 @@
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "ensemble.hpp"
+#include "jamfam/errors.hpp"
+#include "theory_tables.hpp"
+
+using namespace jamfam;
+namespace fs = std::filesystem;
+
+namespace {
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+EnsembleParams small(int threads) {
+  EnsembleParams p;
+  p.N = 8;
+  p.seed_lo = 0, p.seed_hi = 8;
+  p.p1_gammas = {0.0, 0.2};
+  p.p2_phis = {0.70, 0.74, 0.78};
+  p.protocol.gamma_max = 0.05;
+  p.threads = threads;
+  return p;
+}
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("jamfam_test_ensemble_" + name);
+  fs::remove_all(d);
+  return d;
+}
+}  // namespace
+
+TEST_CASE("ensemble files do not depend on the thread count; a cut-off run resumes to the same files",
+          "[ensemble]") {
+  const auto d1 = scratch("t1"), d2 = scratch("t2");
+  run_ensemble(d1.string(), small(1), {});
+  run_ensemble(d2.string(), small(2), {});
+  for (const char* f : {"p1.csv", "p2.csv"}) REQUIRE(slurp(d1 / f) == slurp(d2 / f));
+  const std::string full1 = slurp(d1 / "p1.csv"), full2 = slurp(d1 / "p2.csv");
+  REQUIRE(std::count(full2.begin(), full2.end(), '\n') == 2 + 8 * 3);  // head + one row per (seed, phi)
+  // As a kill would leave them: p1 cut mid-row, p2 cut inside a seed's block of rows.
+  fs::resize_file(d1 / "p1.csv", full1.size() * 2 / 3);
+  const auto second_row_of_last_seed = full2.rfind('\n', full2.rfind('\n', full2.size() - 2) - 1) + 5;
+  fs::resize_file(d1 / "p2.csv", second_row_of_last_seed);
+  const auto prog = run_ensemble(d1.string(), small(2), {});
+  REQUIRE(prog.skipped == 7);  // p2: seeds 0..6 complete, seed 7 redone
+  REQUIRE(slurp(d1 / "p1.csv") == full1);
+  REQUIRE(slurp(d1 / "p2.csv") == full2);
+  // Every status is one of the documented ones.
+  std::stringstream ss(full2);
+  std::string line;
+  std::getline(ss, line), std::getline(ss, line);
+  while (std::getline(ss, line)) {
+    const auto a = line.find(','), b = line.find(',', a + 1), c = line.find(',', b + 1);
+    const auto st = line.substr(b + 1, c - b - 1);
+    REQUIRE((st == "jammed" || st == "jammed-by-compression" || st == "not-jammed-by-gamma-max" ||
+             st == "failed"));
+  }
+}
+
+TEST_CASE("an ensemble directory of another run is refused, not mixed", "[ensemble][bad-input]") {
+  const auto d = scratch("other");
+  run_ensemble(d.string(), small(2), {});
+  auto p = small(2);
+  p.protocol.gamma_max = 0.06;
+  REQUIRE_THROWS_AS(run_ensemble(d.string(), p, {}), FormatError);
+  auto q = small(2);
+  q.p2_phis = {0.74, 0.70};
+  REQUIRE_THROWS_AS(run_ensemble(d.string(), q, {}), InvalidArgument);
+}
+
+TEST_CASE("theory tables count every protocol-2 row once and agree with protocol 1", "[ensemble]") {
+  const auto d = scratch("theory"), out = scratch("theory_out");
+  auto p = small(2);
+  p.seed_hi = 24;
+  run_ensemble(d.string(), p, {});
+  const auto s = write_theory_tables({d.string()}, out.string(), TheoryParams{});
+  std::ifstream in(out / "shear.csv");
+  std::string line;
+  std::getline(in, line);
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<double> f;
+    std::stringstream ls(line);
+    std::string x;
+    while (std::getline(ls, x, ',')) f.push_back(x == "nan" ? NAN : std::stod(x));
+    // seeds + failed = 24; sheared = events + censored; M1/M0 = sheared / seeds.
+    REQUIRE(f[2] + f[9] == 24);
+    REQUIRE(f[5] == f[6] + f[8]);
+    REQUIRE(f[3] == Approx(f[5] / f[2]));
+    ++rows;
+  }
+  REQUIRE(rows == 3);
+  const long runs = s["per_N"]["8"]["p1"]["runs"].get<long>();  // gamma = 0 only
+  REQUIRE((runs >= 20 && runs <= 24));                          // failures without a FIRE phi are left out
+  REQUIRE_THROWS_AS(write_theory_tables({d.string(), d.string()}, out.string(), TheoryParams{}),
+                    InvalidArgument);
+}
