@@ -39,7 +39,7 @@ struct P2Row {
 struct Run {
   int N = 0;
   std::vector<P1Row> p1;
-  std::vector<P2Row> p2;
+  std::vector<P2Row> p2, p3;  // p3: protocol 3 (pure shear), the same columns
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -90,17 +90,18 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& path, int& N, std
 
 Run read_run(const std::string& dir) {
   Run r;
-  const fs::path d(dir), f1 = d / "p1.csv", f2 = d / "p2.csv";
-  if (!fs::exists(f1) && !fs::exists(f2))
-    throw InvalidArgument("run directory '" + dir + "' has neither p1.csv nor p2.csv");
+  const fs::path d(dir), f1 = d / "p1.csv", f2 = d / "p2.csv", f3 = d / "p3.csv";
+  if (!fs::exists(f1) && !fs::exists(f2) && !fs::exists(f3))
+    throw InvalidArgument("run directory '" + dir + "' has none of p1.csv, p2.csv, p3.csv");
   if (fs::exists(f1))
     for (const auto& f : read_csv(f1, r.N, 13))
       r.p1.push_back({dnum(f[0], "p1.csv gamma"), dnum(f[3], "p1.csv phi_j"), f[2] == "certified"});
-  if (fs::exists(f2))
-    for (const auto& f : read_csv(f2, r.N, 15))
-      r.p2.push_back({std::stoull(f[0]), dnum(f[1], "p2.csv phi"), dnum(f[3], "p2.csv gamma_end"),
-                      dnum(f[5], "p2.csv l2_sum"), dnum(f[6], "p2.csv l2na_sum"), dnum(f[8], "p2.csv l1_sum"),
-                      dnum(f[11], "p2.csv slope"), std::stol(f[4]), std::stol(f[7]), f[2]});
+  for (const auto& [file, rows] : {std::pair{f2, &r.p2}, std::pair{f3, &r.p3}})
+    if (fs::exists(file))
+      for (const auto& f : read_csv(file, r.N, 15))
+        rows->push_back({std::stoull(f[0]), dnum(f[1], "phi"), dnum(f[3], "gamma_end"), dnum(f[5], "l2_sum"),
+                         dnum(f[6], "l2na_sum"), dnum(f[8], "l1_sum"), dnum(f[11], "slope"), std::stol(f[4]),
+                         std::stol(f[7]), f[2]});
   return r;
 }
 
@@ -135,7 +136,8 @@ struct ShearPoint {
   int N;
   double phi;
   long seeds = 0, unjammed = 0, sheared = 0, events = 0, uncertified_events = 0, censored = 0, failed = 0;
-  long negative_slope = 0, certified_events = 0;
+  long negative_slope = 0, certified_events = 0, self_image = 0;
+  double naive_mean = NAN;  // mean strain of the runs that jammed (censored ones left out)
   double m1 = NAN, sigma_m1 = NAN;
   ExpFit fit;
   double l1 = NAN, sigma_l1 = NAN, l2 = NAN, sigma_l2 = NAN, alpha = NAN, sigma_alpha = NAN, l2na = NAN;
@@ -199,15 +201,15 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
     }
   }
 
-  // ---- protocol 2 per (N, phi) ----
-  std::vector<ShearPoint> pts;
-  for (const auto& [N, r] : runs) {
+  // ---- protocol 2 (and 3) per (N, phi) ----
+  auto analyse = [&](int N, const std::vector<P2Row>& all) {
+    std::vector<ShearPoint> out;
     std::map<double, std::vector<const P2Row*>> by_phi;
-    for (const auto& q : r.p2) by_phi[q.phi].push_back(&q);
+    for (const auto& q : all) by_phi[q.phi].push_back(&q);
     for (const auto& [phi, rows] : by_phi) {
       ShearPoint s{N, phi};
       CensoredSample cs;
-      std::vector<double> l1s, l2s;
+      std::vector<double> l1s, l2s, jammed_strains;
       double l1_sum = 0, l2_sum = 0, l2na_sum = 0;
       long l1_n = 0, l2_n = 0;
       for (const P2Row* q : rows) {
@@ -227,9 +229,11 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
         const bool event = q->status == "jammed" || jam_failed;
         cs.t.push_back(q->gamma_end);
         cs.event.push_back(event);
+        if (event) jammed_strains.push_back(q->gamma_end);
         s.events += event;
         s.uncertified_events += jam_failed;
         s.censored += !event;
+        s.self_image += q->status == "not-jammed-before-self-image";
         if (q->status == "jammed") ++s.certified_events, s.negative_slope += q->slope < 0;
       }
       if (s.seeds > 0) {
@@ -238,6 +242,7 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
       }
       s.fit = fit_exponential_censored(cs);
       s.km = kaplan_meier(cs);
+      s.naive_mean = mean_sd(jammed_strains).mean;
       auto mean_err = [](const std::vector<double>& v) { return mean_sd(v).sigma_mean; };
       if (l1_n > 0) s.l1 = l1_sum / l1_n, s.sigma_l1 = mean_err(l1s);
       if (l2_n > 0) s.l2 = l2_sum / l2_n, s.sigma_l2 = mean_err(l2s), s.l2na = l2na_sum / l2_n;
@@ -246,8 +251,26 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
       if (phij0.count(N)) s.h1 = hazard(phij0[N], phi, p.hazard_width);
       s.usable = s.sheared >= p.min_sheared && s.events >= p.min_events && s.fit.ok && s.h1.ok &&
                  std::isfinite(s.l1) && std::isfinite(s.l2);
-      pts.push_back(std::move(s));
+      out.push_back(std::move(s));
     }
+    return out;
+  };
+  std::vector<ShearPoint> pts, pure;
+  for (const auto& [N, r] : runs) {
+    for (auto& s : analyse(N, r.p2)) pts.push_back(std::move(s));
+    for (auto& s : analyse(N, r.p3)) pure.push_back(std::move(s));
+  }
+  // Appendix C: pure against simple shear at the same (N, phi). The paper left unjammed
+  // (censored) pure-shear runs out of the mean ("naive"); the censored MLE keeps them.
+  Table t_pure(out / "pure_shear.csv",
+               "N,phi,sheared,events,censored,self_image,rate,sigma_rate,gamma_j,sigma_gamma_j,naive_mean,"
+               "simple_gamma_j,simple_sigma_gamma_j,simple_naive_mean");
+  for (const auto& s : pure) {
+    double sg = NAN, ss = NAN, sn = NAN;
+    for (const auto& q : pts)
+      if (q.N == s.N && q.phi == s.phi) sg = q.fit.mean, ss = q.fit.sigma_mean, sn = q.naive_mean;
+    t_pure.row({double(s.N), s.phi, double(s.sheared), double(s.events), double(s.censored), double(s.self_image),
+                s.fit.rate, s.fit.sigma_rate, s.fit.mean, s.fit.sigma_mean, s.naive_mean, sg, ss, sn});
   }
 
   // ---- fits across (N, phi) ----

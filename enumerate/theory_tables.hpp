@@ -37,7 +37,7 @@ struct TheoryParams {
   void validate() const;
 };
 
-// Reads every run directory (each holding p1.csv and/or p2.csv of one N; two directories
+// Reads every run directory (each holding p1.csv, p2.csv and/or p3.csv of one N; two directories
 // with the same N are an InvalidArgument), writes the tables into outdir and returns the
 // summary (also written as outdir/summary.json).
 nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, const std::string& outdir,

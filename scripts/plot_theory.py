@@ -186,6 +186,25 @@ def main():
     ax.legend(fontsize=6)
     save(fig, d, "fig4b_p1")
 
+    # Appendix C: mean strain to jam under pure and simple shear.
+    pure = rows(d, "pure_shear.csv")
+    if pure:
+        fig, ax = plt.subplots(figsize=(5, 4))
+        for n in sorted({int(r["N"]) for r in pure}):
+            q = [r for r in pure if int(r["N"]) == n and r["events"] >= 5]
+            ax.errorbar([r["phi"] for r in q], [r["simple_gamma_j"] for r in q], [r["simple_sigma_gamma_j"] for r in q],
+                        fmt=MARK.get(n, "o"), mfc="none", color="C0", label=f"simple shear, N = {n}")
+            ax.errorbar([r["phi"] for r in q], [r["gamma_j"] for r in q], [r["sigma_gamma_j"] for r in q],
+                        fmt=MARK.get(n, "o"), color="C3", label=f"pure shear, N = {n}")
+            ax.plot([r["phi"] for r in q], [r["naive_mean"] for r in q], ls=STYLE.get(n, "-"), color="C3", lw=1,
+                    label=f"pure, censored left out (paper), N = {n}")
+        ax.set_yscale("log")
+        ax.set_xlabel("$\\phi$")
+        ax.set_ylabel("$\\overline{\\gamma}_j$")
+        ax.set_title("Appendix C: pure against simple shear")
+        ax.legend(fontsize=6)
+        save(fig, d, "figC_pure_vs_simple")
+
     # Width and peak of P1 against N.
     g0 = [r for r in p1s if r["gamma"] == 0 and r["runs"] >= 10]
     if len(g0) >= 2:
