@@ -46,10 +46,7 @@ nlohmann::json to_json(const EnsembleParams& p) {
           {"l1_window", p.l1_window},
           {"protocol1", to_json(p.protocol.compression)},
           {"protocol2",
-           {{"deformation", to_string(p.protocol.deformation)},
-            {"dgamma", p.protocol.dgamma},
-            {"gamma_max", p.protocol.gamma_max},
-            {"dgamma_min", p.protocol.dgamma_min}}}};
+           {{"dgamma", p.protocol.dgamma}, {"gamma_max", p.protocol.gamma_max}, {"dgamma_min", p.protocol.dgamma_min}}}};
 }
 
 namespace {
@@ -288,6 +285,7 @@ EnsembleProgress run_ensemble(const std::string& dir, const EnsembleParams& p,
   if (!p.p2_phis.empty()) {
     auto j = all;
     j.erase("p1_gammas");
+    if (p.protocol.deformation == Deformation::PureShear) j["protocol2"]["deformation"] = "pure-shear";
     run_p2(dir, p, j.dump(), prog, report);
   }
   return prog;

@@ -29,6 +29,14 @@ expect_fail "cannot open" check "$T/missing.jsonl"
 : > "$T/empty.jsonl";          expect_fail "empty"      check "$T/empty.jsonl"
 echo "not json" > "$T/text.jsonl"; expect_fail "not valid JSON" check "$T/text.jsonl"
 expect_fail "directory"   check "$T"
+expect_fail "--gamma (protocol 1), --phi"  ensemble --n 8 --seeds 0:4 --out "$T/e"
+expect_fail "--phi"       ensemble --n 8 --seeds 0:4 --phi 1.5 --out "$T/e"
+expect_fail "phi0"        ensemble --n 8 --seeds 0:4 --phi 0.3 --out "$T/e"
+expect_fail "--pure needs --phi" ensemble --n 8 --seeds 0:4 --gamma 0 --pure --out "$T/e"
+expect_fail "gamma-max"   ensemble --n 8 --seeds 0:4 --phi 0.7 --gamma-max 0 --out "$T/e"
+expect_fail "seeds"       ensemble --n 8 --seeds 4:4 --phi 0.7 --out "$T/e"
+expect_fail "does not exist" theory "$T/no-such-run" --out "$T/th"
+mkdir -p "$T/emptyrun";   expect_fail "none of p1.csv" theory "$T/emptyrun" --out "$T/th" --no-plot
 
 # A good run: certified by check, no .part left, identical for 1 and 2 threads.
 "$J" jam --n 6 --gamma 0.3 --seed 10 --count 6 --threads 1 -q -o "$T/a.jsonl" 2>/dev/null || { echo "FAIL: jam"; fail=1; }
