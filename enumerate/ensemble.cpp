@@ -46,7 +46,9 @@ nlohmann::json to_json(const EnsembleParams& p) {
           {"l1_window", p.l1_window},
           {"protocol1", to_json(p.protocol.compression)},
           {"protocol2",
-           {{"dgamma", p.protocol.dgamma}, {"gamma_max", p.protocol.gamma_max}, {"dgamma_min", p.protocol.dgamma_min}}}};
+           {{"dgamma", p.protocol.dgamma},
+            {"gamma_max", p.protocol.gamma_max},
+            {"dgamma_min", p.protocol.dgamma_min}}}};
 }
 
 namespace {

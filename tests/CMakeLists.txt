@@ -14,6 +14,7 @@ add_executable(jamfam_tests
   test_protocol2.cpp
   test_survival.cpp
   test_ensemble.cpp
+  test_ipopt.cpp
 )
 target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate jamfam_families SQLite::SQLite3 Catch2::Catch2)
 target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)

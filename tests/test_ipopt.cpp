@@ -1,0 +1,55 @@
+#include <catch2/catch.hpp>
+
+#include "helpers.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_ipopt.hpp"
+#include "jamfam/protocol.hpp"
+
+using namespace jamfam;
+
+TEST_CASE("Ipopt onset from random starts: certified, KKT multipliers are the self-stress", "[ipopt]") {
+  for (int N : {6, 16, 32}) {
+    int certified = 0;
+    for (std::uint64_t seed = 0; seed < 6; ++seed) {
+      const auto start = random_configuration<2>(N, 0.2, 0.4, seed);
+      const auto r = ipopt_onset<2>(start, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
+      CAPTURE(N, seed, r.reason, r.ipopt_iterations, r.rounds);
+      if (r.status != IpoptOnsetStatus::Certified) {
+        // Allowed: a failure with its reason (never a wrong packing called certified).
+        REQUIRE(!r.reason.empty());
+        REQUIRE(!r.onset.cert.certified);
+        continue;
+      }
+      ++certified;
+      REQUIRE(r.onset.cert.certified);
+      // Newton moved the Ipopt optimum by little: Ipopt's tol is 1e-10.
+      REQUIRE(std::abs(r.phi_ipopt - r.onset.phi) < 1e-7);
+      // Multipliers -2 lambda |r| are the contact forces up to one scale.
+      REQUIRE(r.multiplier_deviation < 1e-4);
+    }
+    CAPTURE(N);
+    REQUIRE(certified >= 4);
+  }
+}
+
+TEST_CASE("Ipopt from a certified protocol-1 onset returns the same packing", "[ipopt]") {
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    const auto p1 = protocol1<2>(16, 0.3, seed, Protocol1Params{});
+    if (!p1.certified) continue;
+    Configuration<2> start = p1.onset.cfg;
+    start.a *= 1 - 1e-6;  // strictly feasible, inside the basin of this local maximum
+    IpoptOnsetParams ip;
+    // Start at the optimum: a small barrier, and a small box. With box 0.1 diameters the
+    // interior-point steps jump to a denser local maximum nearby in 2 of 3 seeds (measured).
+    ip.mu_init = 1e-10, ip.bound_push = 1e-12, ip.box = 0.01;
+    const auto r = ipopt_onset<2>(start, ip, NewtonParams{}, CertParams{});
+    REQUIRE(r.status == IpoptOnsetStatus::Certified);
+    REQUIRE(std::abs(r.onset.phi - p1.onset.phi) < 1e-12);
+    REQUIRE(network_key(r.onset.net, r.onset.cfg.shat, 0.3) ==
+            network_key(p1.onset.net, p1.onset.cfg.shat, 0.3));
+    ++checked;
+  }
+  REQUIRE(checked >= 3);
+}
