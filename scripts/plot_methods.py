@@ -1,0 +1,66 @@
+#!/usr/bin/python3
+"""Speed-accuracy chart of the onset finders from bench_methods' CSV.
+
+usage: plot_methods.py METHODS.csv OUTDIR
+Writes OUTDIR/speed_accuracy.{png,svg} (x: median CPU time per packing, y: median
+|phi_J - phi_J(exact)|, one curve per method as its tolerance varies, one panel per N) and
+OUTDIR/speed_accuracy.csv (the medians and certified fractions behind it).
+"""
+import csv
+import math
+import os
+import statistics
+import sys
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+FLOOR = 1e-17  # errors of exactly 0 (the same double) drawn here
+
+
+def main():
+    src, out = sys.argv[1], sys.argv[2]
+    os.makedirs(out, exist_ok=True)
+    g = defaultdict(list)
+    for r in csv.DictReader(open(src)):
+        g[(r["method"], int(r["N"]), float(r["tol"]))].append(r)
+    table = []
+    for (m, n, tol), rs in sorted(g.items()):
+        ok = [r for r in rs if r["certified"] == "1" and r["error"] != "nan"]
+        t = statistics.median(float(r["cpu_s"]) for r in rs)
+        e = statistics.median(max(float(r["error"]), FLOOR) for r in ok) if ok else math.nan
+        emax = max(max(float(r["error"]), FLOOR) for r in ok) if ok else math.nan
+        table.append((m, n, tol, t, e, emax, len(ok) / len(rs), len(rs)))
+    with open(os.path.join(out, "speed_accuracy.csv"), "w") as f:
+        f.write("method,N,tol,median_cpu_s,median_error,max_error,certified_fraction,runs\n")
+        for row in table:
+            f.write(",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) + "\n")
+    Ns = sorted({r[1] for r in table})
+    fig, axes = plt.subplots(1, len(Ns), figsize=(3.4 * len(Ns), 3.4), squeeze=False, sharey=True)
+    style = {"fire-bisection": ("o-", "C0", "FIRE + bisection (paper)"), "fire-newton": ("s-", "C2", "FIRE + Newton (default)"),
+             "ipopt": ("^-", "C3", "Ipopt NLP")}
+    for ax, n in zip(axes[0], Ns):
+        for m, (fmt, col, lab) in style.items():
+            pts = [r for r in table if r[0] == m and r[1] == n and r[4] == r[4]]
+            if not pts:
+                continue
+            ax.plot([p[3] * 1e3 for p in pts], [p[4] for p in pts], fmt, color=col, ms=4, label=lab)
+            for p in pts:
+                ax.annotate(f"{p[2]:.0e}", (p[3] * 1e3, p[4]), fontsize=5, color=col)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("CPU ms per packing (median)")
+        ax.set_title(f"N = {n}", fontsize=9)
+    axes[0][0].set_ylabel("median |phi_J - phi_J(exact)|")
+    axes[0][0].legend(fontsize=6)
+    fig.suptitle("Onset finders: cost against accuracy (labels: tolerance)", fontsize=10)
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(out, f"speed_accuracy.{ext}"), dpi=130)
+
+
+if __name__ == "__main__":
+    main()
