@@ -19,6 +19,7 @@ struct SparseLU::Impl {
   Impl() {
     umfpack_di_defaults(control);
     klu_defaults(&klu);
+    klu.tol = 1.0;  // strict partial pivoting (default 1e-3 left residuals ~4e-13 at N = 32; bench_linalg)
   }
   void free_numeric() {
     if (numeric) umfpack_di_free_numeric(&numeric);
