@@ -66,13 +66,14 @@ add_library(jamfam_core
   src/jamfam/parallel.cpp
   src/jamfam/export.cpp
   src/jamfam/onset_ipopt.cpp
+  src/jamfam/power_pairs.cpp
 )
 target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(jamfam_core PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(jamfam_core PUBLIC JAMFAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(jamfam_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE jamfam_suitesparse jamfam_nauty fmt::fmt SQLite::SQLite3 PkgConfig::IPOPT)
+  PRIVATE jamfam_suitesparse jamfam_nauty fmt::fmt SQLite::SQLite3 PkgConfig::IPOPT CGAL::CGAL)
 
 # Protocol drivers over many seeds and catalogue statistics (issue 3).
 add_library(jamfam_enumerate enumerate/enumerate.cpp enumerate/catalogue_stats.cpp enumerate/ensemble.cpp

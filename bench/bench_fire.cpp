@@ -75,8 +75,8 @@ int main(int argc, char** argv) {
   {
     std::ofstream in(out / "in.lmp");
     in.precision(17);
-    in << "units lj\ndimension 2\nboundary p p p\natom_style atomic\nread_data " << (out / "data.lmp").string()
-       << "\npair_style table linear 20000\n"
+    in << "units lj\ndimension 2\nboundary p p p\natom_style atomic\nread_data "
+       << (out / "data.lmp").string() << "\npair_style table linear 20000\n"
        << "pair_coeff 1 1 " << (out / "pair.table").string() << " SS " << sS << "\n"
        << "pair_coeff 1 2 " << (out / "pair.table").string() << " SL " << 0.5 * (sS + sL) << "\n"
        << "pair_coeff 2 2 " << (out / "pair.table").string() << " LL " << sL << "\n"
@@ -87,7 +87,8 @@ int main(int argc, char** argv) {
       in << "minimize 0 0 " << iters << " " << 10 * iters << "\nvelocity all set 0 0 0\n"
          << "read_dump " << (out / "start.dump").string() << " 0 x y replace yes box no\n";
     std::ofstream dump(out / "start.dump");
-    dump << "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n" << N << "\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n-0.5 0.5\n"
+    dump << "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n"
+         << N << "\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n-0.5 0.5\n"
          << "ITEM: ATOMS id x y\n";
     char buf[160];
     for (int i = 0; i < N; ++i) {
@@ -112,7 +113,7 @@ int main(int argc, char** argv) {
     energy = res.energy / N;
   }
   std::sort(per_iter.begin(), per_iter.end());
-  std::printf("jamfam_fire_us_per_iteration %.4f\njamfam_final_v_per_n %.6e\n", 1e6 * per_iter[per_iter.size() / 2],
-              energy);
+  std::printf("jamfam_fire_us_per_iteration %.4f\njamfam_final_v_per_n %.6e\n",
+              1e6 * per_iter[per_iter.size() / 2], energy);
   return 0;
 }

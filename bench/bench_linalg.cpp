@@ -52,7 +52,8 @@ int main(int argc, char** argv) {
   out << "N,unknowns,nnz,method,median_us,rel_residual\n";
   for (int N : Ns) {
     Protocol1Result<2> r;
-    for (std::uint64_t seed = 0; seed < 50 && !r.certified; ++seed) r = protocol1<2>(N, 0.1, seed, Protocol1Params{});
+    for (std::uint64_t seed = 0; seed < 50 && !r.certified; ++seed)
+      r = protocol1<2>(N, 0.1, seed, Protocol1Params{});
     if (!r.certified) continue;
     const ContactSystem<2> sys(r.onset.net, r.onset.cfg.shat);
     const Eigen::SparseMatrix<double> J = sys.jacobian(r.onset.cfg.cell(), r.onset.cfg.x, r.onset.cfg.a);
@@ -71,34 +72,42 @@ int main(int argc, char** argv) {
       emit("dense-lu", median_us(reps, [&] { x = Jd.partialPivLu().solve(b); }), x);
     }
     for (auto [name, be] : {std::pair{"umfpack", LuBackend::Umfpack}, std::pair{"klu", LuBackend::Klu}}) {
-      emit((std::string(name) + "-full").c_str(), median_us(reps, [&] {
-             SparseLU lu(be);
-             lu.analyse(J);
-             lu.factorise(J);
-             lu.solve(b, x);
-           }),
+      emit((std::string(name) + "-full").c_str(),
+           median_us(reps,
+                     [&] {
+                       SparseLU lu(be);
+                       lu.analyse(J);
+                       lu.factorise(J);
+                       lu.solve(b, x);
+                     }),
            x);
       SparseLU lu(be);
       lu.analyse(J);
       lu.factorise(J);
-      emit((std::string(name) + "-refactor").c_str(), median_us(reps, [&] {
-             lu.factorise(J);
-             lu.solve(b, x);
-           }),
+      emit((std::string(name) + "-refactor").c_str(),
+           median_us(reps,
+                     [&] {
+                       lu.factorise(J);
+                       lu.solve(b, x);
+                     }),
            x);
     }
-    emit("spqr", median_us(reps, [&] {
-           Eigen::SPQR<Eigen::SparseMatrix<double>> qr(J);
-           x = qr.solve(b);
-         }),
+    emit("spqr",
+         median_us(reps,
+                   [&] {
+                     Eigen::SPQR<Eigen::SparseMatrix<double>> qr(J);
+                     x = qr.solve(b);
+                   }),
          x);
     {
       const Eigen::SparseMatrix<double> JtJ = J.transpose() * J;
       const Eigen::VectorXd Jtb = J.transpose() * b;
-      emit("cholmod-ne", median_us(reps, [&] {
-             Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>> ch(JtJ);
-             x = ch.solve(Jtb);
-           }),
+      emit("cholmod-ne",
+           median_us(reps,
+                     [&] {
+                       Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>> ch(JtJ);
+                       x = ch.solve(Jtb);
+                     }),
            x);
     }
   }

@@ -65,8 +65,8 @@ int main(int argc, char** argv) {
         const double t0 = cpu();
         const auto r = protocol1<2>(N, gamma, seed, p);
         const double t = cpu() - t0;
-        const bool same = r.certified && ref.certified &&
-                          network_key(r.onset.net, r.onset.cfg.shat, gamma) == ref_key;
+        const bool same =
+            r.certified && ref.certified && network_key(r.onset.net, r.onset.cfg.shat, gamma) == ref_key;
         row("fire-bisection", N, v, seed, t, same ? std::abs(r.phi_fire - ref.onset.phi) : NAN, same);
       }
       for (double v : {1e-4, 1e-6, 1e-8, 1e-10, 1e-12}) {
@@ -75,8 +75,8 @@ int main(int argc, char** argv) {
         const double t0 = cpu();
         const auto r = protocol1<2>(N, gamma, seed, p);
         const double t = cpu() - t0;
-        const bool same = r.certified && ref.certified &&
-                          network_key(r.onset.net, r.onset.cfg.shat, gamma) == ref_key;
+        const bool same =
+            r.certified && ref.certified && network_key(r.onset.net, r.onset.cfg.shat, gamma) == ref_key;
         row("fire-newton", N, v, seed, t, same ? std::abs(r.onset.phi - ref.onset.phi) : NAN, same);
       }
       const auto start = random_configuration<2>(N, gamma, Protocol1Params{}.phi0, seed);

@@ -4,6 +4,8 @@
 #include "helpers.hpp"
 #include "jamfam/cell.hpp"
 #include "jamfam/errors.hpp"
+#include "jamfam/power_pairs.hpp"
+#include "jamfam/protocol.hpp"
 
 using namespace jamfam;
 
@@ -139,4 +141,36 @@ TEMPLATE_TEST_CASE_SIG("pure-shear cell: sides L (1 + e) and L/(1 + e), volume L
   REQUIRE(c.h()(1, 1) == Approx(1.6));
   REQUIRE(c.h().determinant() == Approx(c.volume()));
   REQUIRE(c.volume() == Approx(std::pow(2.0, D)));
+}
+
+TEST_CASE("power triangulation edges hold every contact of exact packings, any gamma", "[cell][cgal]") {
+  int checked = 0;
+  for (double gamma : {0.0, 0.3, 0.5, -0.45}) {
+    for (int N : {16, 64}) {
+      const auto r = protocol1<2>(N, gamma, 5, Protocol1Params{});
+      if (!r.certified) continue;
+      const auto& c = r.onset.cfg;
+      std::vector<double> rad;
+      for (double s : c.shat) rad.push_back(0.5 * c.a * s);
+      std::set<std::tuple<int, int, std::array<int, 2>>> edges;
+      const Cell<2> cell = c.cell();
+      for (const auto& p : power_triangulation_pairs(cell, c.x, rad)) {
+        edges.insert({p.i, p.j, p.n});
+        REQUIRE((p.r - (c.x[p.j] - c.x[p.i] + cell.lattice(p.n))).norm() < 1e-14);
+      }
+      // Every contact (and every pair within 1e-9 of touching) is an edge.
+      auto touch = [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * (1 + 1e-9); };
+      int contacts = 0;
+      for (const auto& p : all_image_pairs<2>(cell, c.x, touch)) {
+        CAPTURE(gamma, N, p.i, p.j);
+        REQUIRE(edges.count({p.i, p.j, p.n}) == 1);
+        ++contacts;
+      }
+      REQUIRE(contacts == static_cast<int>(r.onset.net.contacts.size()));  // rattlers settled apart
+      // A triangulation of N points on a torus has 3N edges.
+      REQUIRE(edges.size() == static_cast<std::size_t>(3 * N));
+      ++checked;
+    }
+  }
+  REQUIRE(checked >= 6);
 }
