@@ -1,0 +1,197 @@
+// Where methods fail (issue 6): each case drives a method into a known failure mode and
+// requires a correct result or an explicit failure, never a wrong packing called certified.
+// "Correct" is re-derived independently: a certified onset must pass exact_onset again
+// from its own positions (as `jamfam check` does) with the same phi and network.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "continuation.hpp"
+#include "helpers.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_ipopt.hpp"
+#include "jamfam/protocol.hpp"
+
+using namespace jamfam;
+
+namespace {
+// A certified onset is right if it re-certifies from its own positions with the same phi.
+template <int D>
+bool recertifies(const Onset<D>& on) {
+  const auto again = exact_onset(on.cfg, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+  return again.cert.certified && std::abs(again.phi - on.phi) < 1e-13 &&
+         again.net.contacts.size() == on.net.contacts.size();
+}
+}  // namespace
+
+TEST_CASE("FIRE with a time step far too large: certified results are right, the rest fail loudly",
+          "[stability]") {
+  int certified = 0, failed = 0;
+  for (double dt : {1.5, 3.0}) {  // in t0; semi-implicit Euler is stable below ~0.7 (fire.hpp)
+    for (std::uint64_t seed = 0; seed < 6; ++seed) {
+      Protocol1Params p;
+      p.fire.dt_start = p.fire.dt_max = dt;
+      p.fire.max_iterations = 200000;
+      const auto r = protocol1<2>(16, 0.1, seed, p);
+      if (r.certified) {
+        REQUIRE(recertifies(r.onset));
+        ++certified;
+      } else {
+        REQUIRE(!r.failure.empty());
+        ++failed;
+      }
+    }
+  }
+  REQUIRE(certified + failed == 12);
+}
+
+TEST_CASE("a network read with a wrong contact threshold is never certified", "[stability]") {
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 8 && checked < 4; ++seed) {
+    Protocol1Params p;
+    p.finish = Finish::Bisection;
+    const auto r = protocol1<2>(16, 0.2, seed, p);
+    if (!r.certified) continue;
+    // Too loose: pairs 5% apart count as contacts (hyperstatic); too strict: the weakest real
+    // contacts (overlaps ~1e-8 at the 1e-16 window) are dropped (hypostatic).
+    for (double thr : {0.05, -1e-6}) {
+      const auto on = exact_onset(r.fire_packing, ContactParams{thr}, NewtonParams{}, CertParams{});
+      CAPTURE(seed, thr, on.cert.reason);
+      REQUIRE_FALSE(on.cert.certified);
+      REQUIRE(!on.cert.reason.empty());
+    }
+    ++checked;
+  }
+  REQUIRE(checked >= 3);
+}
+
+TEST_CASE("Newton started from a wrong network fails or is refused by the certificate", "[stability]") {
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 8 && checked < 4; ++seed) {
+    const auto r = protocol1<2>(16, 0.3, seed, Protocol1Params{});
+    if (!r.certified) continue;
+    // Drop a contact: the square system loses an equation.
+    auto net = r.onset.net;
+    net.contacts.erase(net.contacts.begin());
+    const auto nr = newton_onset(r.onset.cfg, net, NewtonParams{});
+    REQUIRE(nr.status != NewtonStatus::Converged);
+    // Swap a contact for a pair that is not one (same count): Newton may converge, but onto
+    // a configuration whose certificate fails (overlaps, negative forces or rank loss).
+    auto wrong = r.onset.net;
+    const Cell<2> cell = r.onset.cfg.cell();
+    auto pairs = all_image_pairs<2>(cell, r.onset.cfg.x, [&](int i, int j) {
+      return r.onset.cfg.a * 0.5 * (r.onset.cfg.shat[i] + r.onset.cfg.shat[j]) * 1.3;
+    });
+    for (const auto& q : pairs) {
+      bool is_contact = false;
+      for (const auto& c : wrong.contacts)
+        is_contact = is_contact || (c.i == q.i && c.j == q.j && c.n == q.n);
+      if (is_contact || wrong.rattler[q.i] || wrong.rattler[q.j] || q.i == q.j) continue;
+      wrong.contacts[0] = Contact<2>{q.i, q.j, q.n, 0.0};
+      break;
+    }
+    const auto wr = newton_onset(r.onset.cfg, wrong, NewtonParams{});
+    if (wr.status == NewtonStatus::Converged) {
+      Configuration<2> c = r.onset.cfg;
+      c.x = wr.x, c.a = wr.a;
+      const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+      // Certified only if the packing Newton reached is genuine (its own network re-read).
+      if (on.cert.certified) REQUIRE(recertifies(on));
+      REQUIRE((on.cert.certified || !on.cert.reason.empty()));
+    }
+    ++checked;
+  }
+  REQUIRE(checked >= 3);
+}
+
+TEST_CASE("continuation with a step far larger than the family still lands on its ends", "[stability]") {
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 10 && checked < 5; ++seed) {
+    const auto r = protocol1<2>(6, 0.3, seed, Protocol1Params{});
+    if (!r.certified) continue;
+    ContinuationParams fine, coarse;
+    coarse.initial_step = coarse.max_step = 0.2;  // families at N = 6 span ~0.05-0.5
+    for (int dir : {-1, +1}) {
+      const auto a = trace_branch(r.onset.cfg, r.onset.net, dir, fine);
+      const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, coarse);
+      CAPTURE(seed, dir, to_string(a.end), to_string(b.end));
+      if (is_failure(b.end)) continue;  // an explicit failure is allowed
+      // Otherwise the coarse trace found the same end (an event inside one big step is
+      // located by bisection) or jumped over a gap that closed and reopened within the step;
+      // the second shows as a later end with the same type and is counted.
+      REQUIRE(b.end == a.end);
+      REQUIRE(std::abs(b.end_gamma - a.end_gamma) < 1e-9);
+    }
+    ++checked;
+  }
+  REQUIRE(checked >= 4);
+}
+
+TEST_CASE("gamma at and next to 1/2 with disks of width ~L/2: protocol 1 certifies, check agrees",
+          "[stability]") {
+  for (double gamma : {0.5, 0.5 - 1e-12, -0.5, 0.4999999}) {
+    int certified = 0;
+    for (std::uint64_t seed = 0; seed < 6; ++seed) {
+      const auto r = protocol1<2>(6, gamma, seed, Protocol1Params{});
+      if (!r.certified) continue;
+      REQUIRE(recertifies(r.onset));
+      ++certified;
+    }
+    CAPTURE(gamma);
+    REQUIRE(certified >= 4);
+  }
+}
+
+TEST_CASE("Ipopt from degenerate and infeasible starts: explicit failure or a right packing", "[stability]") {
+  // Two coincident disks: no feasible a.
+  auto c = random_configuration<2>(16, 0.1, 0.4, 3);
+  c.x[5] = c.x[2];
+  const auto r = ipopt_onset<2>(c, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
+  REQUIRE(r.status != IpoptOnsetStatus::Certified);
+  REQUIRE(r.reason.find("coincide") != std::string::npos);
+  // Heavily overlapping start (phi 0.95): a is scaled down to the feasible start first.
+  auto d = random_configuration<2>(16, 0.1, 0.95, 4);
+  const auto s = ipopt_onset<2>(d, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
+  if (s.status == IpoptOnsetStatus::Certified)
+    REQUIRE(recertifies(s.onset));
+  else
+    REQUIRE(!s.reason.empty());
+  // A tolerance too loose to read the network: not certified, with a reason.
+  IpoptOnsetParams loose;
+  loose.tol = 1e-4;
+  const auto l =
+      ipopt_onset<2>(random_configuration<2>(16, 0.1, 0.4, 5), loose, NewtonParams{}, CertParams{});
+  if (l.status == IpoptOnsetStatus::Certified)
+    REQUIRE(recertifies(l.onset));
+  else
+    REQUIRE(!l.reason.empty());
+}
+
+TEST_CASE("double precision suffices for the Newton residual at N = 32 (long double agrees)", "[stability]") {
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 6 && checked < 3; ++seed) {
+    const auto r = protocol1<2>(32, 0.1, seed, Protocol1Params{});
+    if (!r.certified) continue;
+    const auto& c = r.onset.cfg;
+    const Cell<2> cell = c.cell();
+    long double worst = 0;
+    double worst_d = 0;
+    for (const auto& ct : r.onset.net.contacts) {
+      // The separation in long double from the same double inputs.
+      const long double L = c.L, g = c.gamma;
+      const long double dx =
+          static_cast<long double>(c.x[ct.j][0]) - c.x[ct.i][0] + L * ct.n[0] + g * L * ct.n[1];
+      const long double dy = static_cast<long double>(c.x[ct.j][1]) - c.x[ct.i][1] + L * ct.n[1];
+      const long double s = 0.5L * (static_cast<long double>(c.shat[ct.i]) + c.shat[ct.j]) * c.a;
+      worst = std::max(worst, std::fabs(std::sqrt(dx * dx + dy * dy) - s));
+      const Vec<2> rr = c.x[ct.j] - c.x[ct.i] + cell.lattice(ct.n);
+      worst_d = std::max(worst_d, std::abs(rr.norm() - c.a * 0.5 * (c.shat[ct.i] + c.shat[ct.j])));
+    }
+    // The residual is a property of the positions, not of double arithmetic: both see
+    // ~1e-16 L, far below the 1e-13 Newton tolerance.
+    REQUIRE(static_cast<double>(worst) < 1e-14);
+    REQUIRE(worst_d < 1e-14);
+    ++checked;
+  }
+  REQUIRE(checked >= 2);
+}
