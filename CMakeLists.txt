@@ -67,6 +67,7 @@ add_library(jamfam_core
   src/jamfam/export.cpp
   src/jamfam/onset_ipopt.cpp
   src/jamfam/power_pairs.cpp
+  src/jamfam/onset_finder.cpp
 )
 target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(jamfam_core PRIVATE -Wall -Wextra -Wpedantic)

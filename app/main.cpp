@@ -36,6 +36,7 @@
 #include "jamfam/export.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
 #include "jamfam/packing.hpp"
 #include "jamfam/parallel.hpp"
 #include "jamfam/protocol.hpp"
@@ -142,16 +143,29 @@ int cmd_jam(const JamArgs& a) {
     throw ExitError{2, "--seed + --count overflows the seed range [0, 2^63)"};
   if (a.threads < 0 || a.threads > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256]"};
   Protocol1Params p;
-  if (a.finish == "fast")
+  const bool ipopt = a.finish == "ipopt";
+  if (a.finish == "fast" || ipopt)
     p.finish = Finish::Fast;
   else if (a.finish == "bisection")
     p.finish = Finish::Bisection;
   else
-    throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
+    throw ExitError{2, "--finish must be 'fast', 'bisection' or 'ipopt', got '" + a.finish + "'"};
   p.phi0 = a.phi0;
   p.dphi0 = a.dphi;
   p.validate();
-  const nlohmann::json params = to_json(p);
+  OnsetFinderParams fp;
+  fp.method = OnsetMethod::Ipopt;
+  fp.protocol = p;
+  nlohmann::json params = to_json(p);
+  if (ipopt)
+    params["ipopt"] = {{"tol", fp.ipopt.tol},
+                       {"max_iterations", fp.ipopt.max_iterations},
+                       {"phi_target", fp.ipopt.phi_target},
+                       {"box", fp.ipopt.box},
+                       {"max_rounds", fp.ipopt.max_rounds},
+                       {"contact_gap", fp.ipopt.contact_gap},
+                       {"mu_init", fp.ipopt.mu_init},
+                       {"bound_push", fp.ipopt.bound_push}};
   const int threads = a.threads > 0 ? a.threads : default_threads();
   Output out(a.out);
   long failed = 0, certified = 0;
@@ -162,7 +176,16 @@ int cmd_jam(const JamArgs& a) {
       [&](long k) -> std::string {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
         const auto t0 = std::chrono::steady_clock::now();
-        auto r = protocol1<2>(a.n, a.gamma, seed, p);
+        Protocol1Result<2> r;
+        if (ipopt) {  // the NLP from the same random start (onset_finder.hpp)
+          auto q = find_onset<2>(a.n, a.gamma, seed, fp);
+          r.certified = q.status == OnsetStatus::Certified;
+          r.failure = q.reason;
+          r.onset = std::move(q.onset);
+          r.phi_fire = q.phi_estimate;
+        } else {
+          r = protocol1<2>(a.n, a.gamma, seed, p);
+        }
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         {
@@ -170,9 +193,11 @@ int cmd_jam(const JamArgs& a) {
           cpu_total += ms;
         }
         if (!r.certified) return "F" + std::to_string(seed) + "\t" + r.failure;
-        Provenance prov{seed, "protocol1",
-                        p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton", params,
-                        JAMFAM_VERSION};
+        Provenance prov{seed, ipopt ? "nlp-max-phi" : "protocol1",
+                        ipopt                      ? "ipopt+newton"
+                        : p.finish == Finish::Fast ? "fire+fast+newton"
+                                                   : "fire+bisection+newton",
+                        params, JAMFAM_VERSION};
         Packing<2> pk;
         try {
           pk = make_packing(r.onset, prov);
@@ -818,8 +843,10 @@ int main(int argc, char** argv) {
                   "output file (JSON Lines; written as FILE.part, renamed when done); default stdout");
   jam->add_option("--threads", ja.threads,
                   "worker threads (default: all cores); results do not depend on it");
-  jam->add_option("--finish", ja.finish,
-                  "onset finish: 'fast' (early Newton) or 'bisection' (to the 1e-16 window)")
+  jam->add_option(
+         "--finish", ja.finish,
+         "onset finder: 'fast' (FIRE, early Newton), 'bisection' (FIRE to the 1e-16 window) or 'ipopt' "
+         "(max phi as an NLP from the same random start; another packing)")
       ->capture_default_str();
   jam->add_option("--phi0", ja.phi0, "packing fraction of the random start (< 0.5)")->capture_default_str();
   jam->add_option("--dphi", ja.dphi, "initial compression step d phi")->capture_default_str();

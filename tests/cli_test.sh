@@ -38,6 +38,12 @@ expect_fail "seeds"       ensemble --n 8 --seeds 4:4 --phi 0.7 --out "$T/e"
 expect_fail "does not exist" theory "$T/no-such-run" --out "$T/th"
 mkdir -p "$T/emptyrun";   expect_fail "none of p1.csv" theory "$T/emptyrun" --out "$T/th" --no-plot
 
+# The Ipopt finder: certified by check, the same for 1 and 2 threads (solves are serialised).
+"$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 1 -q -o "$T/i1.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt"; fail=1; }
+"$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 2 -q -o "$T/i2.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt threads"; fail=1; }
+cmp -s "$T/i1.jsonl" "$T/i2.jsonl" || { echo "FAIL: ipopt output depends on --threads"; fail=1; }
+"$J" check "$T/i1.jsonl" >/dev/null || { echo "FAIL: check rejects ipopt output"; fail=1; }
+
 # A good run: certified by check, no .part left, identical for 1 and 2 threads.
 "$J" jam --n 6 --gamma 0.3 --seed 10 --count 6 --threads 1 -q -o "$T/a.jsonl" 2>/dev/null || { echo "FAIL: jam"; fail=1; }
 "$J" jam --n 6 --gamma 0.3 --seed 10 --count 6 --threads 2 -q -o "$T/b.jsonl" 2>/dev/null || { echo "FAIL: jam threads"; fail=1; }

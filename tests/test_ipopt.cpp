@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
 
 #include "helpers.hpp"
+#include "jamfam/errors.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
 #include "jamfam/onset_ipopt.hpp"
 #include "jamfam/protocol.hpp"
 
@@ -52,4 +54,28 @@ TEST_CASE("Ipopt from a certified protocol-1 onset returns the same packing", "[
     ++checked;
   }
   REQUIRE(checked >= 3);
+}
+
+TEST_CASE("the three onset finders behind one interface return certified packings or reasons", "[ipopt]") {
+  for (auto m : {OnsetMethod::FireBisection, OnsetMethod::FireNewton, OnsetMethod::Ipopt}) {
+    OnsetFinderParams p;
+    p.method = m;
+    int certified = 0;
+    for (std::uint64_t seed = 0; seed < 4; ++seed) {
+      const auto r = find_onset<2>(16, 1.3, seed, p);  // gamma beyond 1: reported at 1.3
+      CAPTURE(to_string(m), seed, r.reason);
+      if (r.status != OnsetStatus::Certified) {
+        REQUIRE(!r.reason.empty());
+        continue;
+      }
+      REQUIRE(r.onset.cert.certified);
+      REQUIRE(r.onset.cfg.gamma == 1.3);
+      // The estimate before Newton: the fast path stops at V/N <= 1e-10 (overlaps ~1e-5).
+      REQUIRE(std::abs(r.phi_estimate - r.onset.phi) < 1e-4);
+      ++certified;
+    }
+    REQUIRE(certified >= 3);
+    REQUIRE(onset_method_from_string(to_string(m)) == m);
+  }
+  REQUIRE_THROWS_AS(onset_method_from_string("lbfgs"), InvalidArgument);
 }

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <tuple>
 
 #include "jamfam/errors.hpp"
@@ -253,6 +254,10 @@ IpoptOnsetResult<D> ipopt_onset(const Configuration<D>& start, const IpoptOnsetP
   const double box = p.box * a_cap;
   const double reach = 2.0 * std::sqrt(static_cast<double>(D)) * box;
 
+  // Debian's Ipopt 3.11 solves with sequential MUMPS, whose Fortran state is global: two
+  // solves at once crash (measured: segfault with 2 threads). Serialise them.
+  static std::mutex ipopt_mutex;
+  std::lock_guard<std::mutex> lock(ipopt_mutex);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto* o = Ipopt::GetRawPtr(app->Options());
   o->SetStringValue("sb", "yes");  // no banner

@@ -16,6 +16,8 @@
 // wall starts another round from there (at most max_rounds). The optimum is then handed
 // to exact_onset (network read with a loose threshold, Newton to round-off, certificate):
 // the result is a certified packing or a failure with its reason, never an unchecked one.
+// Thread safety: Ipopt 3.11 + sequential MUMPS keeps global Fortran state, so concurrent
+// calls are serialised by a mutex inside (threads then gain nothing for this method).
 #pragma once
 #include <string>
 #include <vector>
