@@ -1,10 +1,12 @@
 #!/usr/bin/python3
 """Speed-accuracy chart of the onset finders from bench_methods' CSV.
 
-usage: plot_methods.py METHODS.csv OUTDIR
+usage: plot_methods.py METHODS.csv OUTDIR [TRACER.csv]
 Writes OUTDIR/speed_accuracy.{png,svg} (x: median CPU time per packing, y: median
 |phi_J - phi_J(exact)|, one curve per method as its tolerance varies, one panel per N) and
-OUTDIR/speed_accuracy.csv (the medians and certified fractions behind it).
+OUTDIR/speed_accuracy.csv (the medians and certified fractions behind it); with
+bench_tracer's CSV also OUTDIR/tracer_accuracy.{png,svg,csv}: max error of phi(gamma) over a
+family against CPU time, continuation step sizes against the paper's gamma grid.
 """
 import csv
 import math
@@ -62,5 +64,41 @@ def main():
         fig.savefig(os.path.join(out, f"speed_accuracy.{ext}"), dpi=130)
 
 
+def tracer(src, out):
+    g = defaultdict(list)
+    for r in csv.DictReader(open(src)):
+        g[(r["method"], int(r["N"]), float(r["step"]))].append(r)
+    table = []
+    for (m, n, step), rs in sorted(g.items()):
+        table.append((m, n, step, statistics.median(float(r["cpu_s"]) for r in rs),
+                      statistics.median(max(float(r["max_error"]), FLOOR) for r in rs),
+                      statistics.median(float(r["end_error"]) for r in rs), len(rs)))
+    with open(os.path.join(out, "tracer_accuracy.csv"), "w") as f:
+        f.write("method,N,step,median_cpu_s,median_max_error,median_end_error,families\n")
+        for row in table:
+            f.write(",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) + "\n")
+    Ns = sorted({r[1] for r in table})
+    fig, axes = plt.subplots(1, len(Ns), figsize=(3.6 * len(Ns), 3.4), squeeze=False, sharey=True)
+    for ax, n in zip(axes[0], Ns):
+        for m, fmt, col, lab in [("continuation", "s-", "C2", "continuation (max step)"),
+                                 ("grid", "o-", "C0", "protocol 1 on a gamma grid (step)")]:
+            pts = [r for r in table if r[0] == m and r[1] == n]
+            ax.plot([p[3] * 1e3 for p in pts], [p[4] for p in pts], fmt, color=col, ms=4, label=lab)
+            for p in pts:
+                ax.annotate(f"{p[2]:g}", (p[3] * 1e3, p[4]), fontsize=6, color=col)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("CPU ms per family (median)")
+        ax.set_title(f"N = {n}", fontsize=9)
+    axes[0][0].set_ylabel("median max |phi(gamma) - exact|")
+    axes[0][0].legend(fontsize=6)
+    fig.suptitle("Family tracer: cost against accuracy", fontsize=10)
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(out, f"tracer_accuracy.{ext}"), dpi=130)
+
+
 if __name__ == "__main__":
     main()
+    if len(sys.argv) > 3:
+        tracer(sys.argv[3], sys.argv[2])
