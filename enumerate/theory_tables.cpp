@@ -269,8 +269,9 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
     double sg = NAN, ss = NAN, sn = NAN;
     for (const auto& q : pts)
       if (q.N == s.N && q.phi == s.phi) sg = q.fit.mean, ss = q.fit.sigma_mean, sn = q.naive_mean;
-    t_pure.row({double(s.N), s.phi, double(s.sheared), double(s.events), double(s.censored), double(s.self_image),
-                s.fit.rate, s.fit.sigma_rate, s.fit.mean, s.fit.sigma_mean, s.naive_mean, sg, ss, sn});
+    t_pure.row({double(s.N), s.phi, double(s.sheared), double(s.events), double(s.censored),
+                double(s.self_image), s.fit.rate, s.fit.sigma_rate, s.fit.mean, s.fit.sigma_mean,
+                s.naive_mean, sg, ss, sn});
   }
 
   // ---- fits across (N, phi) ----
@@ -305,44 +306,65 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
         {"S2_propto_S1", {{"constant", cA[N]}, {"log_rms", ra}, {"chi2_per_dof", jnum(xa)}}},
         {"S2_propto_S1_l1", {{"constant", cB[N]}, {"log_rms", rb}, {"chi2_per_dof", jnum(xb)}}}};
   }
-  // Fig. 4a: gamma_j = C / (h1 l1), one C for all N; beta from the free power of l1.
-  std::vector<double> lx, ly, lsig, lc;
-  for (const auto& s : pts)
-    if (s.usable) {
-      const double sig = std::hypot(s.fit.sigma_mean / s.fit.mean, s.h1.sigma / s.h1.h);
-      lx.push_back(std::log(s.l1));
-      ly.push_back(std::log(s.fit.mean * s.h1.h));
-      lsig.push_back(sig);
-      lc.push_back(std::log(s.fit.mean * s.h1.h * s.l1));
-    }
-  double C = NAN, C_rms = NAN;
-  LineFit beta_fit;
-  if (!lc.empty()) {
+  // Fig. 4a: gamma_j = C / (h1 l1). One C for all N (the strict test across N), and one
+  // per N (the phi dependence at each N, as the paper compares); beta from the free power
+  // of l1, over all (N, phi) and per N.
+  struct Fit4a {
+    double C = NAN, rms = NAN;
+    LineFit beta;
+    std::size_t points = 0;
+  };
+  auto fit4a = [&](int only_N) {
+    std::vector<double> lx, ly, lsig, lc;
+    for (const auto& s : pts)
+      if (s.usable && (only_N == 0 || s.N == only_N)) {
+        lx.push_back(std::log(s.l1));
+        ly.push_back(std::log(s.fit.mean * s.h1.h));
+        lsig.push_back(std::hypot(s.fit.sigma_mean / s.fit.mean, s.h1.sigma / s.h1.h));
+        lc.push_back(std::log(s.fit.mean * s.h1.h * s.l1));
+      }
+    Fit4a f;
+    f.points = lc.size();
+    if (lc.empty()) return f;
     double sw = 0, sy = 0;
     for (std::size_t k = 0; k < lc.size(); ++k)
       sw += 1 / (lsig[k] * lsig[k]), sy += lc[k] / (lsig[k] * lsig[k]);
-    C = std::exp(sy / sw);
+    f.C = std::exp(sy / sw);
     double ss = 0;
-    for (double v : lc) ss += (v - std::log(C)) * (v - std::log(C));
-    C_rms = std::sqrt(ss / lc.size());
-    beta_fit = fit_line(lx, ly, lsig);
+    for (double v : lc) ss += (v - std::log(f.C)) * (v - std::log(f.C));
+    f.rms = std::sqrt(ss / lc.size());
+    if (lc.size() >= 3) f.beta = fit_line(lx, ly, lsig);
+    return f;
+  };
+  const Fit4a all4 = fit4a(0);
+  const double C = all4.C;
+  std::map<int, double> C_N;
+  for (const auto& [N, r] : runs) {
+    const Fit4a f = fit4a(N);
+    C_N[N] = f.C;
+    if (f.points > 0)
+      per_n[N]["fig4a"] = {{"C", jnum(f.C)},
+                           {"log_rms", jnum(f.rms)},
+                           {"points", f.points},
+                           {"beta", jnum(1.0 - f.beta.slope)},
+                           {"sigma_beta", jnum(f.beta.sigma_slope)}};
   }
   summary["fig4a"] = {{"C", jnum(C)},
-                      {"log_rms", jnum(C_rms)},
-                      {"points", lc.size()},
-                      {"beta", jnum(1.0 - beta_fit.slope)},
-                      {"sigma_beta", jnum(beta_fit.sigma_slope)},
-                      {"beta_chi2_per_dof", jnum(beta_fit.chi2_per_dof)}};
+                      {"log_rms", jnum(all4.rms)},
+                      {"points", all4.points},
+                      {"beta", jnum(1.0 - all4.beta.slope)},
+                      {"sigma_beta", jnum(all4.beta.sigma_slope)},
+                      {"beta_chi2_per_dof", jnum(all4.beta.chi2_per_dof)}};
 
   // ---- tables of the protocol-2 points, KM curves, C2 ----
   Table t_sh(out / "shear.csv",
              "N,phi,seeds,m1,sigma_m1,sheared,events,uncertified_events,censored,failed,rate,sigma_rate,"
              "gamma_j,sigma_gamma_j,gof_chi2,gof_dof,gof_p,l1,sigma_l1,l2,sigma_l2,alpha,sigma_alpha,h1,"
-             "sigma_h1,negative_slope_fraction,gamma_j_pred,usable,l2_nonaffine");
+             "sigma_h1,negative_slope_fraction,gamma_j_pred,usable,l2_nonaffine,gamma_j_pred_global");
   Table t_km(out / "km.csv", "N,phi,gamma,m2_over_m1,sigma,at_risk");
   Table t_c2(out / "c2.csv", "N,phi,gamma,c2");
   for (const auto& s : pts) {
-    const double pred = C / (s.h1.h * s.l1);
+    const double pred = C_N[s.N] / (s.h1.h * s.l1);  // the per-N constant
     t_sh.row({double(s.N),
               s.phi,
               double(s.seeds),
@@ -371,7 +393,8 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
               s.certified_events ? double(s.negative_slope) / s.certified_events : NAN,
               pred,
               double(s.usable),
-              s.l2na});
+              s.l2na,
+              C / (s.h1.h * s.l1)});
     t_km.row({double(s.N), s.phi, 0.0, 1.0, 0.0, double(s.sheared)});
     for (const auto& k : s.km) t_km.row({double(s.N), s.phi, k.t, k.survival, k.sigma, double(k.at_risk)});
     // C2 on a strain grid: 1 - (M1/M0) S(gamma), S the KM step function.
@@ -392,11 +415,12 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
     std::vector<const ShearPoint*> v;
     for (const auto& s : pts)
       if (s.N == N && s.fit.ok && std::isfinite(s.l1)) v.push_back(&s);
-    if (v.empty() || !std::isfinite(C) || !phij0.count(N)) continue;
+    const double CN = C_N[N];
+    if (v.empty() || !std::isfinite(CN) || !phij0.count(N)) continue;
     double lnm = std::log(v.front()->m1), h_prev = NAN, phi_prev = NAN;
     const auto& pj = phij0[N];
     for (const auto* s : v) {
-      const double h = C / (s->fit.mean * s->l1);
+      const double h = CN / (s->fit.mean * s->l1);
       if (std::isfinite(h_prev)) lnm -= 0.5 * (h + h_prev) * (s->phi - phi_prev);
       h_prev = h, phi_prev = s->phi;
       long in = 0;

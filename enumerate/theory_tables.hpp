@@ -16,9 +16,10 @@
 //    steps; alpha = l1/l2.
 //  - Fig. 3b: h1 against k2 under S2 ~ S1 (h1 = cA k2) and S2 ~ S1 l1 (h1 = cB k2/l2), one
 //    constant per N fitted in log space; the log-rms residual says which holds.
-//  - Fig. 4a: gamma_j against C / (h1 l1) (Eq. 3, C = alpha/c one constant for all N);
-//    beta from log(gamma_j h1) = const - (beta - 1) log l1 over all (N, phi).
-//  - Fig. 4b: P1 predicted from protocol 2: h1_pred = C / (gamma_j l1), M1 integrated from
+//  - Fig. 4a: gamma_j against C / (h1 l1) (Eq. 3, C = alpha/c): one constant per N (the
+//    figure, gamma_j_pred) and one for all N (gamma_j_pred_global, the strict test); beta from
+//    log(gamma_j h1) = const - (beta - 1) log l1 over all (N, phi) and per N.
+//  - Fig. 4b: P1 predicted from protocol 2: h1_pred = C_N / (gamma_j l1), M1 integrated from
 //    the first phi (anchored to the measured M1/M0 there), P1_pred = h1_pred M1_pred.
 //  - lambda from log width = const - lambda log N; phi_inf from mean = phi_inf + b N^-lambda.
 #pragma once

@@ -73,9 +73,17 @@ def main():
         w(f"| Fig. 3b: which cross-section law (N = 32) | S2 ~ S1 l1 | log-rms misfit {fb['S2_propto_S1_l1']['log_rms']:.3f} "
           f"for S2 ~ S1 l1 against {fb['S2_propto_S1']['log_rms']:.3f} for S2 ~ S1 ({fb['points']} phi) | {run_cmd('n32')} |")
     f4 = s.get("fig4a", {})
-    w(f"| Fig. 4a: gamma_j = C/(F S1 l1^2) from protocol 1 | agrees | one C = {pm(f4.get('C'), None)} for all N, "
-      f"log-rms misfit {pm(f4.get('log_rms'), None)} over {f4.get('points')} (N, phi) | `scripts/theory.sh` |")
-    w(f"| exponent beta in gamma_j ~ alpha/(F S1 l1^beta), 2D | 2.0 | {pm(f4.get('beta'), f4.get('sigma_beta'))} | `scripts/theory.sh` |")
+    per4 = [(int(k), v["fig4a"]) for k, v in per.items() if v.get("fig4a") and v["fig4a"].get("points", 0) >= 3]
+    if per4:
+        w("| Fig. 4a: gamma_j = C/(F S1 l1^2) from protocol 1, at each N | agrees | log-rms misfit "
+          + ", ".join(f"N = {n}: {f['log_rms']:.2f} ({f['points']} phi)" for n, f in sorted(per4))
+          + " with one C per N | `scripts/theory.sh` |")
+    w(f"| the same with one C for all N | (not claimed) | log-rms misfit {pm(f4.get('log_rms'), None)} over {f4.get('points')} (N, phi): "
+      "C grows with N, " + ", ".join(f"C(N = {n}) = {f['C']:.3g}" for n, f in sorted(per4)) + " | `scripts/theory.sh` |")
+    if per4:
+        w("| exponent beta in gamma_j ~ alpha/(F S1 l1^beta), 2D | 2.0 | per N: "
+          + ", ".join(f"N = {n}: {pm(f['beta'], f['sigma_beta'])}" for n, f in sorted(per4))
+          + f"; across N (one constant): {pm(f4.get('beta'), f4.get('sigma_beta'))} | `scripts/theory.sh` |")
     p1 = s.get("p1", {})
     w(f"| width of P1 ~ N^-lambda | 0.55 ± 0.05 | {pm(p1.get('lambda'), p1.get('sigma_lambda'))} "
       f"(N = {', '.join(k for k in sorted(per, key=int) if per[k].get('p1'))}) | `scripts/theory.sh` |")
@@ -96,9 +104,11 @@ def main():
           + ", ".join(f"N = {n}: {f:.3f} of {c}" for n, f, c in sorted(neg)) + " | `scripts/theory.sh` |")
     at = [r for r in shear if abs(r["phi"] - 0.83) < 1e-9 and r["fit_ok"] if "fit_ok" in r] if False else \
         [r for r in shear if abs(r["phi"] - 0.83) < 1e-9 and r["rate"] == r["rate"]]
+    none = [r for r in shear if abs(r["phi"] - 0.83) < 1e-9 and r["events"] == 0 and r["sheared"] > 0]
     if at:
         w("| mean strain to jam at phi = 0.83 grows with N | yes | "
           + ", ".join(f"N = {int(r['N'])}: {pm(r['gamma_j'], r['sigma_gamma_j'], 2)}" for r in sorted(at, key=lambda r: r["N"]))
+          + "".join(f"; N = {int(r['N'])}: none of {int(r['sheared'])} runs jammed within the strain cap" for r in none)
           + " | `scripts/theory.sh` |")
     if pure:
         for n in sorted({int(r["N"]) for r in pure}):
@@ -106,7 +116,8 @@ def main():
             if q:
                 ratios = [r["gamma_j"] / r["simple_gamma_j"] for r in q]
                 w(f"| pure against simple shear, N = {n} (appendix C) | qualitatively the same | gamma_j(pure)/gamma_j(simple) "
-                  f"from {min(ratios):.2f} to {max(ratios):.2f} over {len(q)} phi | `scripts/theory.sh` |")
+                  f"from {min(ratios):.2f} to {max(ratios):.2f} over {len(q)} phi (a pure strain e stretches by 1 + e, simple "
+                  f"shear gamma by about 1 + gamma/2: ~0.5 expected) | `scripts/theory.sh` |")
     w("\n## Per system size\n")
     w("| N | protocol-1 runs | mean phi_J | sd of phi_J | alpha | sheared runs | jamming events | censored |")
     w("| --- | --- | --- | --- | --- | --- | --- | --- |")
