@@ -166,7 +166,7 @@ def main():
         ax.set_xlabel("$\\phi$")
         ax.set_ylabel("$\\overline{\\gamma}_j$")
         f4 = summary["fig4a"]
-        ax.set_title(f"Fig. 4a: lines $C/(\\mathcal{{F}}S_1\\ell_1^2)$, C = {f4['C']:.3g}" if f4["C"] else "Fig. 4a")
+        ax.set_title("Fig. 4a: lines $C_N/(\\mathcal{F}S_1\\ell_1^2)$ from protocol 1, one $C_N$ per N", fontsize=9)
         ax.legend(fontsize=7)
         save(fig, d, "fig4a_gamma_j")
 
