@@ -39,18 +39,25 @@ std::string to_string(FireStatus s) {
   return "?";
 }
 
+// Forces F = -grad V, and in the same pass the sums the next step needs (fewer passes over
+// the arrays: measured 2.1x -> see bench/bench_lammps.sh).
 template <int D>
 static double eval_forces(FireState<D>& s, const EnergyFn<D>& fn) {
   s.energy = fn(s.x, &s.f);
-  double m = 0.0;
-  for (auto& g : s.f) {
+  double m = 0.0, f2 = 0.0, p = 0.0, v2 = 0.0;
+  for (std::size_t k = 0; k < s.f.size(); ++k) {
+    auto& g = s.f[k];
     g = -g;
-    m = std::max(m, g.squaredNorm());
+    const double gg = g.squaredNorm();
+    m = std::max(m, gg);
+    f2 += gg;
+    p += g.dot(s.v[k]);
+    v2 += s.v[k].squaredNorm();
   }
   s.max_force = std::sqrt(m);
+  s.f2 = f2, s.power = p, s.v2 = v2;
   return s.energy;
 }
-
 template <int D>
 FireState<D> fire_init(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0) {
   FireState<D> s;
@@ -65,8 +72,7 @@ FireState<D> fire_init(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireP
 template <int D>
 void fire_step(FireState<D>& s, const EnergyFn<D>& fn, const FireParams& p, double t0) {
   const std::size_t n = s.x.size();
-  double P = 0.0, v2 = 0.0;
-  for (std::size_t k = 0; k < n; ++k) P += s.f[k].dot(s.v[k]), v2 += s.v[k].squaredNorm();
+  const double P = s.power, v2 = s.v2;  // F.v and |v|^2 at the current point (eval_forces)
   if (v2 == 0.0) {
     // At rest (first step, or just after an uphill reset): P = 0 says nothing about the
     // landscape; neither grow nor shrink dt.
@@ -87,17 +93,17 @@ void fire_step(FireState<D>& s, const EnergyFn<D>& fn, const FireParams& p, doub
     eval_forces(s, fn);
   }
   // Semi-implicit Euler: velocity first, mix, then position.
-  double vn2 = 0.0, fn2 = 0.0;
+  double vn2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     s.v[k] += s.dt * s.f[k];
     vn2 += s.v[k].squaredNorm();
-    fn2 += s.f[k].squaredNorm();
   }
-  if (fn2 > 0.0) {
-    const double mix = s.alpha * std::sqrt(vn2 / fn2);
-    for (std::size_t k = 0; k < n; ++k) s.v[k] = (1.0 - s.alpha) * s.v[k] + mix * s.f[k];
+  const double fn2 = s.f2;
+  const double mix = fn2 > 0.0 ? s.alpha * std::sqrt(vn2 / fn2) : 0.0, keep = fn2 > 0.0 ? 1.0 - s.alpha : 1.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    s.v[k] = keep * s.v[k] + mix * s.f[k];
+    s.x[k] += s.dt * s.v[k];
   }
-  for (std::size_t k = 0; k < n; ++k) s.x[k] += s.dt * s.v[k];
   eval_forces(s, fn);
   ++s.iterations;
 }

@@ -51,7 +51,8 @@ template <int D>
 struct FireState {
   std::vector<Vec<D>> x, v, f;  // positions, velocities, forces (-grad V)
   double energy = 0.0;
-  double max_force = 0.0;  // max_i |F_i| at x
+  double max_force = 0.0;                  // max_i |F_i| at x
+  double f2 = 0.0, power = 0.0, v2 = 0.0;  // sum |F|^2, F.v, sum |v|^2 at x (for the next step)
   double dt = 0.0, alpha = 0.0;
   int n_positive = 0;
   long iterations = 0;

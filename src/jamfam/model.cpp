@@ -42,12 +42,16 @@ void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const
   auto found =
       // Cell list above 64 particles (bench_pairs: 1.8x faster at N = 64, 5.7x at 512); kept
       // to N > 64 so that every result for N <= 64 stays bit-identical with earlier runs.
-      x.size() > 64
-          ? cell_list_pairs<D>(cell, x, [&](int p, int q) { return a_now * 0.5 * (shat[p] + shat[q]) + skin_now; },
-                               a_now * shat_max + skin_now)
-          : all_image_pairs<D>(cell, x, [&](int p, int q) { return a_now * 0.5 * (shat[p] + shat[q]) + skin_now; });
-  for (const auto& p : found)
-    pairs.push_back({p.i, p.j, 0.5 * (shat[p.i] + shat[p.j]), cell.lattice(p.n), p.n});
+      x.size() > 64 ? cell_list_pairs<D>(
+                          cell, x, [&](int p, int q) { return a_now * 0.5 * (shat[p] + shat[q]) + skin_now; },
+                          a_now * shat_max + skin_now)
+                    : all_image_pairs<D>(cell, x, [&](int p, int q) {
+                        return a_now * 0.5 * (shat[p] + shat[q]) + skin_now;
+                      });
+  for (const auto& p : found) {
+    const double s = 0.5 * (shat[p.i] + shat[p.j]);
+    pairs.push_back({p.i, p.j, s, 1.0 / s, cell.lattice(p.n), p.n});
+  }
 }
 
 template <int D>
@@ -64,6 +68,7 @@ double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, doub
   if (grad) {
     grad->assign(x.size(), Vec<D>::Zero());
   }
+  const double inv_a = 1.0 / a;
   double v = 0.0;
   for (const auto& pp : pl.pairs) {
     const int i = pp.i, j = pp.j;
@@ -72,10 +77,10 @@ double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, doub
     const double r2 = r.squaredNorm();
     if (r2 >= sigma * sigma) continue;
     const double rn = std::sqrt(r2);
-    const auto d = HarmonicPair::eval(rn, sigma);
+    const auto d = HarmonicPair::eval_inv(rn, inv_a * pp.inv_shat_ij);
     v += d.v;
     if (grad && i != j) {                // a self-image pair has r independent of x
-      const Vec<D> g = (d.dv / rn) * r;  // dV/dx_j
+      const Vec<D> g = d.dv_over_r * r;  // dV/dx_j
       (*grad)[j] += g;
       (*grad)[i] -= g;
     }

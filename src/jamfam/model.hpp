@@ -38,6 +38,14 @@ struct HarmonicPair {
     const double xi = 1.0 - r / sigma;  // dimensionless overlap
     return {0.5 * xi * xi, -xi / sigma, 1.0 / (sigma * sigma)};
   }
+  // The hot-loop form: V and (dV/dr)/r from r and 1/sigma (one division, by r), for r < sigma.
+  struct Force {
+    double v, dv_over_r;
+  };
+  static Force eval_inv(double r, double inv_sigma) {
+    const double xi = 1.0 - r * inv_sigma;
+    return {0.5 * xi * xi, -xi * inv_sigma / r};
+  }
 };
 
 // Candidate pairs (i, j, image shift) within a * shat_ij + skin when built (all-images search
@@ -47,9 +55,10 @@ struct HarmonicPair {
 template <int D>
 struct ListedPair {
   int i, j;
-  double shat_ij;  // (shat_i + shat_j) / 2
-  Vec<D> shift;    // h n: r_ij = x_j - x_i + shift
-  IVec<D> image;   // n
+  double shat_ij;      // (shat_i + shat_j) / 2
+  double inv_shat_ij;  // 1 / shat_ij (the energy loop multiplies instead of dividing)
+  Vec<D> shift;        // h n: r_ij = x_j - x_i + shift
+  IVec<D> image;       // n
 };
 template <int D>
 struct PairList {
