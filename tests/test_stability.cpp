@@ -195,3 +195,40 @@ TEST_CASE("double precision suffices for the Newton residual at N = 32 (long dou
   }
   REQUIRE(checked >= 2);
 }
+
+TEST_CASE("near-hyperstatic packings (a pair about to touch) are certified only while the gap is clear",
+          "[stability]") {
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 30 && checked < 3; ++seed) {
+    const auto r = protocol1<2>(6, 0.3, seed, Protocol1Params{});
+    if (!r.certified) continue;
+    for (int dir : {-1, +1}) {
+      const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, ContinuationParams{});
+      if (b.end != EndType::NewContact) continue;
+      // Walk back from the new-contact end: the closing pair's gap shrinks like the distance.
+      bool clear_seen = false, tight_seen = false;
+      for (double d : {1e-3, 1e-5, 1e-7, 1e-9, 1e-11, 1e-13}) {
+        Configuration<2> c = b.end_cfg;
+        c.gamma = b.end_gamma - dir * d;
+        const auto nr = newton_onset(c, r.onset.net, NewtonParams{});
+        if (nr.status != NewtonStatus::Converged) continue;
+        c.x = nr.x, c.a = nr.a;
+        const double gap = min_noncontact_gap(c, r.onset.net);
+        const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+        CAPTURE(seed, dir, d, gap, on.cert.reason);
+        if (gap > 1e3 * kTouchTol) {  // clearly open: the isostatic network certifies
+          REQUIRE(on.cert.certified);
+          REQUIRE(on.net.contacts.size() == r.onset.net.contacts.size());
+          clear_seen = true;
+        } else if (gap < kTouchTol) {  // touching to the tolerance: never certified as isostatic
+          REQUIRE_FALSE(on.cert.certified);
+          tight_seen = true;
+        }
+      }
+      REQUIRE(clear_seen);
+      REQUIRE(tight_seen);
+      ++checked;
+    }
+  }
+  REQUIRE(checked >= 2);
+}
