@@ -16,13 +16,17 @@ CSV=results/bench/protocol1_lammps.csv
 ratios=()
 for ((s = 0; s < S; s++)); do
   "$B/bench/bench_fire" protocol1 "$N" "$s" "$W/$s"
-  lt=$( { /usr/bin/time -f "%U %S" bash -c "cd '$W/$s' && OMP_NUM_THREADS=1 lmp -in in.lmp -log log.lammps -screen none" ; } 2>&1 | tail -1 | awk '{print $1 + $2}')
-  lphi=$(grep '^PROTOCOL1' "$W/$s/log.lammps" | awk '{print $3}')
-  jt=$( { /usr/bin/time -f "%U %S" "$B/jamfam" jam --n "$N" --gamma 0 --seed "$s" --threads 1 -q -o "$W/j$s.jsonl" ; } 2>&1 | tail -1 | awk '{print $1 + $2}')
-  jphi=$(grep -o '"phi":[0-9.e-]*' "$W/j$s.jsonl" | head -1 | cut -d: -f2)
+  lt=$( { /usr/bin/time -f "%U %S" bash -c "cd '$W/$s' && OMP_NUM_THREADS=1 lmp -in in.lmp -log log.lammps -screen none" || true; } 2>&1 | tail -1 | awk '{print $1 + $2}')
+  lphi=$(grep '^PROTOCOL1' "$W/$s/log.lammps" | awk '{print $3}' || true)
+  # LAMMPS aborts when a random start has two disks closer than the table start (0.05 sigma).
+  lphi=${lphi:-aborted}
+  # jam exits 3 when the seed does not certify (hyperstatic): recorded as phi_J = failed.
+  jt=$( { /usr/bin/time -f "%U %S" "$B/jamfam" jam --n "$N" --gamma 0 --seed "$s" --threads 1 -q -o "$W/j$s.jsonl" || true; } 2>&1 | tail -1 | awk '{print $1 + $2}')
+  jphi=$(grep -o '"phi":[0-9.e-]*' "$W/j$s.jsonl" 2>/dev/null | head -1 | cut -d: -f2)
+  jphi=${jphi:-failed}
   echo "seed $s: LAMMPS $lt s phi_J $lphi | jamfam $jt s phi_J $jphi"
   echo "$(date -u +%F),$N,$s,$lt,$jt,$lphi,$jphi" >> "$CSV"
-  ratios+=("$(awk -v a="$lt" -v b="$jt" 'BEGIN {print (b > 0 ? a / b : 0)}')")
+  [ "$lphi" = aborted ] || [ "$jphi" = failed ] || ratios+=("$(awk -v a="$lt" -v b="$jt" 'BEGIN {print (b > 0 ? a / b : 0)}')")
 done
 printf '%s\n' "${ratios[@]}" | sort -g | awk '{a[NR]=$1} END {print "median CPU ratio LAMMPS / jamfam:", a[int((NR+1)/2)]}'
 rm -rf "$W"
