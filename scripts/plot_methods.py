@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Speed-accuracy chart of the onset finders from bench_methods' CSV.
 
-usage: plot_methods.py METHODS.csv OUTDIR [TRACER.csv]
+usage: plot_methods.py METHODS.csv OUTDIR [TRACER.csv] [LAMMPS_PROTOCOL1.csv]
 Writes OUTDIR/speed_accuracy.{png,svg} (x: median CPU time per packing, y: median
 |phi_J - phi_J(exact)|, one curve per method as its tolerance varies, one panel per N) and
 OUTDIR/speed_accuracy.csv (the medians and certified fractions behind it); with
@@ -56,8 +56,29 @@ def main():
         ax.set_yscale("log")
         ax.set_xlabel("CPU ms per packing (median)")
         ax.set_title(f"N = {n}", fontsize=9)
+    # LAMMPS (bench_lammps_protocol1.sh): the paper's protocol through LAMMPS' FIRE; its error
+    # is |phi_J(LAMMPS window) - phi_J(jamfam exact)| over the seeds that reached the same packing.
+    if len(sys.argv) > 4 and os.path.exists(sys.argv[4]):
+        lm = defaultdict(list)
+        for r in csv.DictReader(open(sys.argv[4])):
+            try:
+                lp, jp = float(r["phi_lammps"]), float(r["phi_jamfam"])
+            except ValueError:
+                continue
+            lm[int(r["N"])].append((float(r["lammps_cpu_s"]), abs(lp - jp)))
+        for ax, n in zip(axes[0], Ns):
+            same = [p for p in lm.get(n, []) if p[1] < 1e-6]
+            if same:
+                ax.plot([statistics.median(p[0] for p in lm[n]) * 1e3], [statistics.median(max(p[1], FLOOR) for p in same)],
+                        "kD", ms=6, label="LAMMPS FIRE, paper's protocol")
     axes[0][0].set_ylabel("median |phi_J - phi_J(exact)|")
-    axes[0][0].legend(fontsize=6)
+    for ax in axes[0]:
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6)
+            break
+    for ax, n in zip(axes[0], Ns):
+        if n == 32 and any(l.startswith("LAMMPS") for l in ax.get_legend_handles_labels()[1]):
+            ax.legend(fontsize=6)
     fig.suptitle("Onset finders: cost against accuracy (labels: tolerance)", fontsize=10)
     fig.tight_layout()
     for ext in ("png", "svg"):
@@ -100,5 +121,5 @@ def tracer(src, out):
 
 if __name__ == "__main__":
     main()
-    if len(sys.argv) > 3:
+    if len(sys.argv) > 3 and sys.argv[3] != "-":
         tracer(sys.argv[3], sys.argv[2])
