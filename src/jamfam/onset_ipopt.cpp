@@ -211,9 +211,10 @@ template <int D>
 std::vector<Cand<D>> candidates(const Configuration<D>& c, double a_cut, double factor, double extra) {
   const Cell<D> cell = c.cell();
   auto rc = [&](int i, int j) { return factor * a_cut * 0.5 * (c.shat[i] + c.shat[j]) + extra; };
-  const double rmax = rc(0, 0) + rc(c.N() - 1, c.N() - 1);
+  const double rmax = rc(0, 0) + rc(c.N() - 1, c.N() - 1);  // bounds every rc (bins may be larger)
   const auto pairs = c.N() > 64 ? cell_list_pairs<D>(cell, c.x, rc, rmax) : all_image_pairs<D>(cell, c.x, rc);
   std::vector<Cand<D>> out;
+  out.reserve(pairs.size());
   for (const auto& p : pairs) out.push_back({p.i, p.j, p.n, 0.5 * (c.shat[p.i] + c.shat[p.j])});
   return out;
 }
