@@ -4,7 +4,8 @@
 usage: plot_methods.py METHODS.csv OUTDIR [TRACER.csv] [LAMMPS_PROTOCOL1.csv]
 Writes OUTDIR/speed_accuracy.{png,svg} (x: median CPU time per packing, y: median
 |phi_J - phi_J(exact)|, one curve per method as its tolerance varies, one panel per N) and
-OUTDIR/speed_accuracy.csv (the medians and certified fractions behind it); with
+OUTDIR/speed_accuracy.csv (the medians and certified fractions behind it), OUTDIR/cost_vs_N.{png,svg}
+(linalg.csv in OUTDIR and ../bench/pairs.csv, if present); with
 bench_tracer's CSV also OUTDIR/tracer_accuracy.{png,svg,csv}: max error of phi(gamma) over a
 family against CPU time, continuation step sizes against the paper's gamma grid.
 """
@@ -119,7 +120,43 @@ def tracer(src, out):
         fig.savefig(os.path.join(out, f"tracer_accuracy.{ext}"), dpi=130)
 
 
+def scaling(out):
+    """Cost against N: linear solvers (linalg.csv) and neighbour searches (../bench/pairs.csv)."""
+    la = os.path.join(out, "linalg.csv")
+    pa = os.path.join(out, "..", "bench", "pairs.csv")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    if os.path.exists(la):
+        g = defaultdict(list)
+        for r in csv.DictReader(open(la)):
+            g[r["method"]].append((int(r["N"]), float(r["median_us"])))
+        for m, pts in sorted(g.items()):
+            pts.sort()
+            a1.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, label=m)
+        a1.set_xscale("log")
+        a1.set_yscale("log")
+        a1.set_xlabel("N")
+        a1.set_ylabel("median us (factorise + solve)")
+        a1.set_title("contact Jacobian solves", fontsize=9)
+        a1.legend(fontsize=6)
+    if os.path.exists(pa):
+        rows = list(csv.DictReader(open(pa)))
+        ns = [int(r["N"]) for r in rows]
+        for col, lab in [("all_pairs_ms", "all images"), ("cell_list_ms", "cell list"), ("cgal_ms", "CGAL power triangulation")]:
+            if col in rows[0]:
+                a2.plot(ns, [float(r[col]) for r in rows], "o-", ms=3, label=lab)
+        a2.set_xscale("log")
+        a2.set_yscale("log")
+        a2.set_xlabel("N")
+        a2.set_ylabel("ms per search")
+        a2.set_title("neighbour search (phi 0.84, gamma 0.3)", fontsize=9)
+        a2.legend(fontsize=6)
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(out, f"cost_vs_N.{ext}"), dpi=130)
+
+
 if __name__ == "__main__":
     main()
+    scaling(sys.argv[2])
     if len(sys.argv) > 3 and sys.argv[3] != "-":
         tracer(sys.argv[3], sys.argv[2])
