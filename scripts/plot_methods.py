@@ -59,7 +59,7 @@ def main():
         ax.set_title(f"N = {n}", fontsize=9)
     # LAMMPS (bench_lammps_protocol1.sh): the paper's protocol through LAMMPS' FIRE; its error
     # is |phi_J(LAMMPS window) - phi_J(jamfam exact)| over the seeds that reached the same packing.
-    if len(sys.argv) > 4 and os.path.exists(sys.argv[4]):
+    if len(sys.argv) > 4 and sys.argv[4] != "-" and os.path.exists(sys.argv[4]):
         lm = defaultdict(list)
         for r in csv.DictReader(open(sys.argv[4])):
             try:
