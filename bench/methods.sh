@@ -14,6 +14,7 @@ $B/bench_threshold results/methods/threshold.csv 20 16 32
 $B/bench_pairs results/bench/pairs.csv
 if command -v lmp > /dev/null; then
   bench/bench_lammps.sh build 512 0.86 5000 5
+  rm -f results/bench/protocol1_lammps.csv  # this session's runs only
   bench/bench_lammps_protocol1.sh build 32 10
 else
   echo "methods.sh: LAMMPS (lmp) not installed (apt-get install lammps): no outside reference this run" >&2
