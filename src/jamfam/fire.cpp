@@ -40,7 +40,8 @@ std::string to_string(FireStatus s) {
 }
 
 // Forces F = -grad V, and in the same pass the sums the next step needs (fewer passes over
-// the arrays: measured 2.1x -> see bench/bench_lammps.sh).
+// the arrays; with the 1/sigma multiplication in model.cpp, N = 512 went from 11.5 to 9.3 us per
+// iteration: bench/bench_lammps.sh).
 template <int D>
 static double eval_forces(FireState<D>& s, const EnergyFn<D>& fn) {
   s.energy = fn(s.x, &s.f);
