@@ -124,9 +124,21 @@ struct JamArgs {
   double dphi = Protocol1Params{}.dphi0;
   bool trace = false;
   bool quiet = false;
+  int dim = 2;
 };
 
+template <int D>
+int cmd_jam_d(const JamArgs& a);
+
 int cmd_jam(const JamArgs& a) {
+  if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
+  return a.dim == 2 ? cmd_jam_d<2>(a) : cmd_jam_d<3>(a);
+}
+
+// Spheres (D = 3): the cell of physics.md sec. 1 with a3 = (0, 0, L), isostatic count
+// 3 N' - 2, rattlers with fewer than 4 contacts; the packing format carries 3-vectors.
+template <int D>
+int cmd_jam_d(const JamArgs& a) {
   if (a.n < 2 || a.n % 2 != 0)
     throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
   if (a.n > 1024)
@@ -176,15 +188,15 @@ int cmd_jam(const JamArgs& a) {
       [&](long k) -> std::string {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
         const auto t0 = std::chrono::steady_clock::now();
-        Protocol1Result<2> r;
+        Protocol1Result<D> r;
         if (ipopt) {  // the NLP from the same random start (onset_finder.hpp)
-          auto q = find_onset<2>(a.n, a.gamma, seed, fp);
+          auto q = find_onset<D>(a.n, a.gamma, seed, fp);
           r.certified = q.status == OnsetStatus::Certified;
           r.failure = q.reason;
           r.onset = std::move(q.onset);
           r.phi_fire = q.phi_estimate;
         } else {
-          r = protocol1<2>(a.n, a.gamma, seed, p);
+          r = protocol1<D>(a.n, a.gamma, seed, p);
         }
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -198,7 +210,7 @@ int cmd_jam(const JamArgs& a) {
                         : p.finish == Finish::Fast ? "fire+fast+newton"
                                                    : "fire+bisection+newton",
                         params, JAMFAM_VERSION};
-        Packing<2> pk;
+        Packing<D> pk;
         try {
           pk = make_packing(r.onset, prov);
         } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
@@ -237,9 +249,9 @@ int cmd_jam(const JamArgs& a) {
       });
   out.commit();
   std::fprintf(stderr,
-               "jam: N = %d, gamma = %g: %ld/%lld certified, %ld failed; %.2f ms per packing (wall, summed "
+               "jam%s: N = %d, gamma = %g: %ld/%lld certified, %ld failed; %.2f ms per packing (wall, summed "
                "over threads)\n",
-               a.n, a.gamma, certified, a.count, failed, cpu_total / static_cast<double>(a.count));
+               D == 3 ? " (3D)" : "", a.n, a.gamma, certified, a.count, failed, cpu_total / static_cast<double>(a.count));
   return failed > 0 ? 3 : 0;
 }
 
@@ -841,6 +853,8 @@ int main(int argc, char** argv) {
   jam->add_option("--count", ja.count, "number of seeds K")->capture_default_str();
   jam->add_option("-o,--output", ja.out,
                   "output file (JSON Lines; written as FILE.part, renamed when done); default stdout");
+  jam->add_option("--dim", ja.dim, "dimension: 2 (disks) or 3 (spheres, the paper's appendix A)")
+      ->capture_default_str();
   jam->add_option("--threads", ja.threads,
                   "worker threads (default: all cores); results do not depend on it");
   jam->add_option(

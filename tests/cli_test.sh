@@ -38,6 +38,12 @@ expect_fail "seeds"       ensemble --n 8 --seeds 4:4 --phi 0.7 --out "$T/e"
 expect_fail "does not exist" theory "$T/no-such-run" --out "$T/th"
 mkdir -p "$T/emptyrun";   expect_fail "none of p1.csv" theory "$T/emptyrun" --out "$T/th" --no-plot
 
+# Spheres: --dim 3 packings are isostatic (Nc = 3 N' - 2) and certified by check.
+"$J" jam --dim 3 --n 16 --gamma 0.1 --seed 0 --count 3 --threads 2 -q -o "$T/s3.jsonl" 2>/dev/null || { echo "FAIL: jam --dim 3"; fail=1; }
+"$J" check "$T/s3.jsonl" >/dev/null || { echo "FAIL: check rejects 3D jam output"; fail=1; }
+grep -q '"dim":3' "$T/s3.jsonl" || { echo "FAIL: 3D records without dim 3"; fail=1; }
+expect_fail "--dim"       jam --dim 4 --n 8 --gamma 0 --seed 0
+
 # The Ipopt finder: certified by check, the same for 1 and 2 threads (solves are serialised).
 "$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 1 -q -o "$T/i1.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt"; fail=1; }
 "$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 2 -q -o "$T/i2.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt threads"; fail=1; }
