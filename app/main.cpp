@@ -251,7 +251,8 @@ int cmd_jam_d(const JamArgs& a) {
   std::fprintf(stderr,
                "jam%s: N = %d, gamma = %g: %ld/%lld certified, %ld failed; %.2f ms per packing (wall, summed "
                "over threads)\n",
-               D == 3 ? " (3D)" : "", a.n, a.gamma, certified, a.count, failed, cpu_total / static_cast<double>(a.count));
+               D == 3 ? " (3D)" : "", a.n, a.gamma, certified, a.count, failed,
+               cpu_total / static_cast<double>(a.count));
   return failed > 0 ? 3 : 0;
 }
 
@@ -784,13 +785,16 @@ struct EnsembleArgs {
   double dgamma = 1e-3, gamma_max = 2.0;
   int threads = 0;
   bool quiet = false, pure = false;
+  int dim = 2;
 };
 
 int cmd_ensemble(const EnsembleArgs& a) {
   if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
   if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   EnsembleParams p;
   p.N = a.n;
+  p.dim = a.dim;
   std::tie(p.seed_lo, p.seed_hi) = parse_seed_range(a.seeds);
   if (!a.gamma.empty()) p.p1_gammas = parse_gammas(a.gamma);
   if (!a.phi.empty()) p.p2_phis = parse_number_list(a.phi, "--phi", 0.0, 1.0);
@@ -982,6 +986,7 @@ int main(int argc, char** argv) {
                   "worker threads (default: all cores); results do not depend on it");
   ens->add_option("--out", ena.out, "run directory (p1.csv, p2.csv; an existing run there is resumed)")
       ->required();
+  ens->add_option("--dim", ena.dim, "dimension: 2 (disks) or 3 (spheres)")->capture_default_str();
   ens->add_flag("--pure", ena.pure,
                 "the --phi runs use pure shear (protocol 3, the paper's appendix C), written to p3.csv");
   ens->add_flag("-q,--quiet", ena.quiet, "no progress");

@@ -16,6 +16,8 @@ namespace fs = std::filesystem;
 namespace jamfam {
 
 void EnsembleParams::validate() const {
+  if (dim != 2 && dim != 3)
+    throw InvalidArgument("EnsembleParams: dim must be 2 or 3, got " + std::to_string(dim));
   if (N < 2 || N % 2 != 0)
     throw InvalidArgument("EnsembleParams: N must be even and >= 2, got " + std::to_string(N));
   if (seed_hi <= seed_lo) throw InvalidArgument("EnsembleParams: empty seed range");
@@ -39,7 +41,7 @@ void EnsembleParams::validate() const {
 
 nlohmann::json to_json(const EnsembleParams& p) {
   return {{"N", p.N},
-          {"dim", 2},
+          {"dim", p.dim},
           {"seeds", {p.seed_lo, p.seed_hi}},
           {"p1_gammas", p.p1_gammas},
           {"p2_phis", p.p2_phis},
@@ -143,6 +145,22 @@ class Reporter {
   double last_ = 0.0;
 };
 
+template <int D>
+std::string p1_row(const Protocol1Result<D>& r, double g, std::uint64_t seed) {
+  const bool ok = r.certified;
+  const double phi = ok ? r.onset.phi : r.phi_fire;
+  std::string row = num(g) + "," + std::to_string(seed) + "," + (ok ? "certified" : "failed") + "," +
+                    num(phi) + "," + num(r.phi_fire) + "," + num(r.v_fire) + ",";
+  if (ok)
+    row += num(r.onset.tau_over_p) + "," + num(r.onset.stress(0, 1)) + "," +
+           std::to_string(r.onset.net.contacts.size()) + "," + std::to_string(r.onset.net.n_backbone()) +
+           "," + std::to_string(r.onset.net.N - r.onset.net.n_backbone()) + ",";
+  else
+    row += "nan,nan,0,0,0,";
+  row += std::to_string(r.minimisations) + "," + clean(r.failure) + "\n";
+  return row;
+}
+
 void run_p1(const fs::path& dir, const EnsembleParams& p, const std::string& prov, EnsembleProgress& prog,
             const std::function<void(const EnsembleProgress&)>& report) {
   AppendCsv csv(
@@ -166,20 +184,8 @@ void run_p1(const fs::path& dir, const EnsembleParams& p, const std::string& pro
       static_cast<long>(todo.size()), p.threads,
       [&](long k) {
         const auto [g, seed] = todo[k];
-        const auto r = protocol1<2>(p.N, g, seed, p.protocol.compression);
-        const bool ok = r.certified;
-        const double phi = ok ? r.onset.phi : r.phi_fire;
-        std::string row = num(g) + "," + std::to_string(seed) + "," + (ok ? "certified" : "failed") + "," +
-                          num(phi) + "," + num(r.phi_fire) + "," + num(r.v_fire) + ",";
-        if (ok)
-          row += num(r.onset.tau_over_p) + "," + num(r.onset.stress(0, 1)) + "," +
-                 std::to_string(r.onset.net.contacts.size()) + "," +
-                 std::to_string(r.onset.net.n_backbone()) + "," +
-                 std::to_string(r.onset.net.N - r.onset.net.n_backbone()) + ",";
-        else
-          row += "nan,nan,0,0,0,";
-        row += std::to_string(r.minimisations) + "," + clean(r.failure) + "\n";
-        return row;
+        if (p.dim == 3) return p1_row(protocol1<3>(p.N, g, seed, p.protocol.compression), g, seed);
+        return p1_row(protocol1<2>(p.N, g, seed, p.protocol.compression), g, seed);
       },
       [&](long, const std::string& row) {
         csv.write(row);
@@ -188,6 +194,39 @@ void run_p1(const fs::path& dir, const EnsembleParams& p, const std::string& pro
         rep.tick();
       });
   rep.tick(true);
+}
+
+template <int D>
+std::string p2_block(const Protocol2Pass<D>& pass, const EnsembleParams& p, std::uint64_t seed) {
+  std::string block;
+  for (std::size_t t = 0; t < p.p2_phis.size(); ++t) {
+    const double phi = p.p2_phis[t];
+    const auto& r = pass.at[t];
+    double l1 = 0.0;
+    long n1 = 0;
+    for (const auto& st : pass.compression_steps) {
+      const double end = st.phi + st.dphi;
+      if (end > phi - p.l1_window + 1e-9 && end <= phi + 1e-9 && st.dphi > 0) l1 += st.l / st.dphi, ++n1;
+    }
+    double l2 = 0.0, l2na = 0.0;
+    for (const auto& st : r.shear_steps) l2 += st.l / st.dphi, l2na += st.l_nonaffine / st.dphi;
+    double g_end = NAN;
+    if (r.status == Protocol2Status::Jammed || r.status == Protocol2Status::Failed) g_end = r.gamma_j;
+    if (r.status == Protocol2Status::JammedByCompression) g_end = 0.0;
+    if (r.status == Protocol2Status::Censored || r.status == Protocol2Status::CensoredSelfImage)
+      g_end = r.shear_steps.empty() ? 0.0 : r.shear_steps.back().phi + r.shear_steps.back().dphi;
+    block += std::to_string(seed) + "," + num(phi) + "," + to_string(r.status) + "," + num(g_end) + "," +
+             std::to_string(r.shear_steps.size()) + "," + num(l2) + "," + num(l2na) + "," +
+             std::to_string(n1) + "," + num(l1) + ",";
+    if (r.status == Protocol2Status::Jammed)
+      block += num(r.onset.phi) + "," + num(r.onset.tau_over_p) + "," + num(r.onset.stress(0, 1)) + "," +
+               std::to_string(r.onset.net.contacts.size()) + "," + std::to_string(r.onset.net.n_backbone()) +
+               ",";
+    else
+      block += "nan,nan,nan,0,0,";
+    block += clean(r.failure) + "\n";
+  }
+  return block;
 }
 
 void run_p2(const fs::path& dir, const EnsembleParams& p, const std::string& prov, EnsembleProgress& prog,
@@ -224,37 +263,8 @@ void run_p2(const fs::path& dir, const EnsembleParams& p, const std::string& pro
       static_cast<long>(todo.size()), p.threads,
       [&](long k) {
         const std::uint64_t seed = todo[k];
-        const auto pass = protocol2_pass<2>(p.N, p.p2_phis, seed, p.protocol);
-        std::string block;
-        for (std::size_t t = 0; t < p.p2_phis.size(); ++t) {
-          const double phi = p.p2_phis[t];
-          const auto& r = pass.at[t];
-          double l1 = 0.0;
-          long n1 = 0;
-          for (const auto& st : pass.compression_steps) {
-            const double end = st.phi + st.dphi;
-            if (end > phi - p.l1_window + 1e-9 && end <= phi + 1e-9 && st.dphi > 0)
-              l1 += st.l / st.dphi, ++n1;
-          }
-          double l2 = 0.0, l2na = 0.0;
-          for (const auto& st : r.shear_steps) l2 += st.l / st.dphi, l2na += st.l_nonaffine / st.dphi;
-          double g_end = NAN;
-          if (r.status == Protocol2Status::Jammed || r.status == Protocol2Status::Failed) g_end = r.gamma_j;
-          if (r.status == Protocol2Status::JammedByCompression) g_end = 0.0;
-          if (r.status == Protocol2Status::Censored || r.status == Protocol2Status::CensoredSelfImage)
-            g_end = r.shear_steps.empty() ? 0.0 : r.shear_steps.back().phi + r.shear_steps.back().dphi;
-          block += std::to_string(seed) + "," + num(phi) + "," + to_string(r.status) + "," + num(g_end) +
-                   "," + std::to_string(r.shear_steps.size()) + "," + num(l2) + "," + num(l2na) + "," +
-                   std::to_string(n1) + "," + num(l1) + ",";
-          if (r.status == Protocol2Status::Jammed)
-            block += num(r.onset.phi) + "," + num(r.onset.tau_over_p) + "," + num(r.onset.stress(0, 1)) +
-                     "," + std::to_string(r.onset.net.contacts.size()) + "," +
-                     std::to_string(r.onset.net.n_backbone()) + ",";
-          else
-            block += "nan,nan,nan,0,0,";
-          block += clean(r.failure) + "\n";
-        }
-        return block;
+        if (p.dim == 3) return p2_block(protocol2_pass<3>(p.N, p.p2_phis, seed, p.protocol), p, seed);
+        return p2_block(protocol2_pass<2>(p.N, p.p2_phis, seed, p.protocol), p, seed);
       },
       [&](long, const std::string& block) {
         csv.write(block);

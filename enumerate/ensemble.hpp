@@ -36,6 +36,7 @@ namespace jamfam {
 
 struct EnsembleParams {
   int N = 0;
+  int dim = 2;  // 2: disks; 3: spheres (the paper's appendix A)
   std::uint64_t seed_lo = 0, seed_hi = 0;  // seeds [seed_lo, seed_hi)
   std::vector<double> p1_gammas;           // protocol 1 at each (sorted; may be empty)
   std::vector<double> p2_phis;             // protocol 2 targets (strictly increasing; may be empty)

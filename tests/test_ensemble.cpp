@@ -100,3 +100,20 @@ TEST_CASE("theory tables count every protocol-2 row once and agree with protocol
   REQUIRE_THROWS_AS(write_theory_tables({d.string(), d.string()}, out.string(), TheoryParams{}),
                     InvalidArgument);
 }
+
+TEST_CASE("ensembles of spheres (D = 3): one row per (gamma, seed) and per (seed, phi)", "[ensemble]") {
+  const auto d = scratch("d3");
+  EnsembleParams p;
+  p.N = 16, p.dim = 3;
+  p.seed_lo = 0, p.seed_hi = 4;
+  p.p1_gammas = {0.0};
+  p.p2_phis = {0.55, 0.60};
+  p.protocol.gamma_max = 0.02;
+  p.threads = 2;
+  run_ensemble(d.string(), p, {});
+  const std::string p1 = slurp(d / "p1.csv"), p2 = slurp(d / "p2.csv");
+  REQUIRE(p1.find("\"dim\":3") != std::string::npos);
+  REQUIRE(std::count(p1.begin(), p1.end(), '\n') == 2 + 4);
+  REQUIRE(std::count(p2.begin(), p2.end(), '\n') == 2 + 4 * 2);
+  REQUIRE(p1.find(",certified,") != std::string::npos);  // 3D protocol 1 certifies (Nc = 3 N' - 2)
+}
