@@ -2,7 +2,7 @@
 # The paper's theory, reproduced (issue 5): protocol-1 and protocol-2 ensembles for
 # N = 32, 64, 128, 256, 512 (>= 100 trajectories each), protocol 3 for N = 32, 128, 512,
 # then the tables, figures and results/theory/README.md. Resumable: rerunning skips the
-# seeds already written in results/theory/runs/. About 40 min on 2 cores (the N = 512 shear
+# seeds already written in results/theory/runs/. 52 min on 2 cores, measured (the N = 512 shear
 # runs dominate); results/theory/timing.txt has the last run's stages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
