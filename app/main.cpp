@@ -704,9 +704,19 @@ struct ShearArgs {
   int threads = 0;
   std::string out;
   bool pure = false;
+  int dim = 2;
 };
 
+template <int D>
+int cmd_shear_d(const ShearArgs& a);
+
 int cmd_shear(const ShearArgs& a) {
+  if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
+  return a.dim == 2 ? cmd_shear_d<2>(a) : cmd_shear_d<3>(a);
+}
+
+template <int D>
+int cmd_shear_d(const ShearArgs& a) {
   if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
   if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
   if (!std::isfinite(a.phi)) throw ExitError{2, "--phi must be a finite number"};
@@ -731,11 +741,11 @@ int cmd_shear(const ShearArgs& a) {
       a.count, resolve_threads(a.threads) > 0 ? a.threads : default_threads(),
       [&](long k) -> std::string {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
-        auto r = protocol2<2>(a.n, a.phi, seed, p);
+        auto r = protocol2<D>(a.n, a.phi, seed, p);
         std::string head = std::to_string(seed) + "\t" + to_string(r.status) + "\t";
         if (r.status != Protocol2Status::Jammed)
           return "S" + head + (r.status == Protocol2Status::Failed ? r.failure : "");
-        Packing<2> pk;
+        Packing<D> pk;
         try {
           pk = make_packing(r.onset, Provenance{seed, a.pure ? "protocol3" : "protocol2",
                                                 "fire+shear-bisection+newton", params, JAMFAM_VERSION});
@@ -964,6 +974,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   sh->add_option("--threads", sa.threads, "worker threads (default: all cores)");
   sh->add_option("-o,--output", sa.out, "output file for the jammed packings (JSON Lines; default stdout)");
+  sh->add_option("--dim", sa.dim, "dimension: 2 (disks) or 3 (spheres; simple shear in x, gradient in y)")
+      ->capture_default_str();
   sh->add_flag(
       "--pure", sa.pure,
       "protocol 3: pure shear (sides L (1 + e), L/(1 + e)) instead of simple shear; censored before a "

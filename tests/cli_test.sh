@@ -43,6 +43,11 @@ mkdir -p "$T/emptyrun";   expect_fail "none of p1.csv" theory "$T/emptyrun" --ou
 "$J" check "$T/s3.jsonl" >/dev/null || { echo "FAIL: check rejects 3D jam output"; fail=1; }
 grep -q '"dim":3' "$T/s3.jsonl" || { echo "FAIL: 3D records without dim 3"; fail=1; }
 expect_fail "--dim"       jam --dim 4 --n 8 --gamma 0 --seed 0
+expect_fail "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
+# Protocol 2 for spheres: the jammed ones certify; relax reads 3D records.
+"$J" shear --dim 3 --n 16 --phi 0.58 --seed 0 --count 6 --gamma-max 0.5 --threads 2 -o "$T/sh3.jsonl" 2>/dev/null || { echo "FAIL: shear --dim 3"; fail=1; }
+[ -s "$T/sh3.jsonl" ] && "$J" check "$T/sh3.jsonl" >/dev/null || { echo "FAIL: check rejects 3D shear output"; fail=1; }
+"$J" relax "$T/sh3.jsonl" -o "$T/rl3.jsonl" 2>/dev/null || { echo "FAIL: relax of 3D records"; fail=1; }
 
 # The Ipopt finder: certified by check, the same for 1 and 2 threads (solves are serialised).
 "$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 1 -q -o "$T/i1.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt"; fail=1; }
