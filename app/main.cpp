@@ -462,6 +462,7 @@ struct EnumArgs {
   std::string gamma, seeds, catalogue, shard = "1/1", finish = "fast";
   int threads = 0;
   bool quiet = false;
+  int dim = 2;
 };
 
 void print_catalogue_summary(const Catalogue& cat) {
@@ -508,7 +509,9 @@ int cmd_enumerate(const EnumArgs& a) {
   const fs::path cp(a.catalogue);
   if (cp.has_parent_path() && !fs::is_directory(cp.parent_path()))
     throw ExitError{4, "catalogue directory '" + cp.parent_path().string() + "' does not exist"};
-  Catalogue cat = Catalogue::open(a.catalogue, 2, p.N, true);
+  if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
+  p.dim = a.dim;
+  Catalogue cat = Catalogue::open(a.catalogue, a.dim, p.N, true);
   nlohmann::json gl = p.gammas;
   const auto [lo, hi] = p.shard_range();
   const long run = cat.begin_run({{"command", "enumerate"},
@@ -911,6 +914,7 @@ int main(int argc, char** argv) {
   en->add_option("--shard", ea.shard, "run block k of K of the seed range (cluster arrays), e.g. 3/10")
       ->capture_default_str();
   en->add_option("--threads", ea.threads, "worker threads (default: all cores); results do not depend on it");
+  en->add_option("--dim", ea.dim, "dimension: 2 (disks) or 3 (spheres)")->capture_default_str();
   en->add_option("--finish", ea.finish, "onset finish: fast or bisection")->capture_default_str();
   en->add_flag("-q,--quiet", ea.quiet, "no progress bar and no summary table");
 

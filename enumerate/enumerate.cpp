@@ -16,6 +16,8 @@
 namespace jamfam {
 
 void EnumerateParams::validate() const {
+  if (dim != 2 && dim != 3)
+    throw InvalidArgument("enumerate: dim must be 2 or 3, got " + std::to_string(dim));
   if (N < 2 || N % 2) throw InvalidArgument("enumerate: N must be even and >= 2, got " + std::to_string(N));
   if (gammas.empty()) throw InvalidArgument("enumerate: no gamma values");
   for (double g : gammas)
@@ -36,12 +38,13 @@ std::pair<std::uint64_t, std::uint64_t> EnumerateParams::shard_range() const {
   return {seed_lo + n / K * k + std::min(k, n % K), seed_lo + n / K * (k + 1) + std::min(k + 1, n % K)};
 }
 
-SeedResult run_seed(int N, double gamma, std::uint64_t seed, const Protocol1Params& p,
-                    const nlohmann::json& params_json) {
+template <int D>
+SeedResult run_seed_d(int N, double gamma, std::uint64_t seed, const Protocol1Params& p,
+                      const nlohmann::json& params_json) {
   SeedResult r;
   r.gamma = gamma;
   r.seed = seed;
-  auto res = protocol1<2>(N, gamma, seed, p);
+  auto res = protocol1<D>(N, gamma, seed, p);
   r.certified = res.certified;
   if (!res.certified) {
     r.failure = res.failure;
@@ -49,7 +52,7 @@ SeedResult run_seed(int N, double gamma, std::uint64_t seed, const Protocol1Para
   }
   Provenance prov{seed, "protocol1", p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton",
                   params_json, JAMFAM_VERSION};
-  Packing<2> pk;
+  Packing<D> pk;
   try {
     pk = make_packing(res.onset, prov);
   } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
@@ -65,12 +68,20 @@ SeedResult run_seed(int N, double gamma, std::uint64_t seed, const Protocol1Para
   return r;
 }
 
+SeedResult run_seed(int N, double gamma, std::uint64_t seed, const Protocol1Params& p,
+                    const nlohmann::json& params_json, int dim) {
+  if (dim != 2 && dim != 3) throw InvalidArgument("run_seed: dim must be 2 or 3, got " + std::to_string(dim));
+  return dim == 2 ? run_seed_d<2>(N, gamma, seed, p, params_json)
+                  : run_seed_d<3>(N, gamma, seed, p, params_json);
+}
+
 EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
                            const std::function<void(const EnumerateProgress&)>& report) {
   p.validate();
-  if (cat.N() != p.N || cat.dim() != 2)
-    throw FormatError("catalogue '" + cat.path() + "' is for N = " + std::to_string(cat.N()) +
-                      ", not N = " + std::to_string(p.N));
+  if (cat.N() != p.N || cat.dim() != p.dim)
+    throw FormatError("catalogue '" + cat.path() + "' is for dim = " + std::to_string(cat.dim()) +
+                      ", N = " + std::to_string(cat.N()) + ", not dim = " + std::to_string(p.dim) +
+                      ", N = " + std::to_string(p.N));
   const auto [lo, hi] = p.shard_range();
   struct Item {
     double gamma;
@@ -105,7 +116,7 @@ EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
       if (k >= work.size()) break;
       SeedResult r;
       try {
-        r = run_seed(p.N, work[k].gamma, work[k].seed, p.protocol, params_json);
+        r = run_seed(p.N, work[k].gamma, work[k].seed, p.protocol, params_json, p.dim);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);
         if (!error) error = std::current_exception();

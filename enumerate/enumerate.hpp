@@ -15,6 +15,7 @@ namespace jamfam {
 
 struct EnumerateParams {
   int N = 0;
+  int dim = 2;  // 2: disks; 3: spheres (the catalogue records its dim)
   std::vector<double> gammas;
   std::uint64_t seed_lo = 0, seed_hi = 0;  // seeds [seed_lo, seed_hi)
   int shard = 1, shards = 1;               // this run does block `shard` of `shards` of the seed range
@@ -44,6 +45,6 @@ EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
 
 // The protocol-1 outcome for one (gamma, seed) as a catalogue row (pure; used by enumerate).
 SeedResult run_seed(int N, double gamma, std::uint64_t seed, const Protocol1Params& p,
-                    const nlohmann::json& params_json);
+                    const nlohmann::json& params_json, int dim = 2);
 
 }  // namespace jamfam

@@ -49,6 +49,10 @@ expect_fail "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
 [ -s "$T/sh3.jsonl" ] && "$J" check "$T/sh3.jsonl" >/dev/null || { echo "FAIL: check rejects 3D shear output"; fail=1; }
 "$J" relax "$T/sh3.jsonl" -o "$T/rl3.jsonl" 2>/dev/null || { echo "FAIL: relax of 3D records"; fail=1; }
 
+# Enumerating spheres: a dim-3 catalogue, refused to a dim-2 run.
+"$J" enumerate --dim 3 --n 16 --gamma 0 --seeds 0:6 -c "$T/c3.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3"; fail=1; }
+expect_fail "dim = 3"     enumerate --n 16 --gamma 0 --seeds 0:2 -c "$T/c3.sqlite" -q
+
 # The Ipopt finder: certified by check, the same for 1 and 2 threads (solves are serialised).
 "$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 1 -q -o "$T/i1.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt"; fail=1; }
 "$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 2 -q -o "$T/i2.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt threads"; fail=1; }
