@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   for (int N : Ns) {
     int done = 0;
     std::vector<double> t_p1;
+    std::vector<std::pair<double, double>> seen;  // (gamma_min, phi_min): one row per family, not per seed
     for (std::uint64_t seed = 0; done < fams && seed < 200; ++seed) {
       const double t0 = cpu();
       const auto r = protocol1<2>(N, 0.2, seed, Protocol1Params{});
@@ -48,9 +49,9 @@ int main(int argc, char** argv) {
       fine.max_step = 1e-4, fine.initial_step = 1e-4, fine.store_stride = 1;
       const auto ref = trace_family<2>(r.onset.cfg, fine);
       if (ref.points.size() < 20) continue;
-      static std::vector<std::pair<double, double>> seen;  // one row per family, not per seed
       bool dup = false;
-      for (const auto& [g, ph] : seen) dup = dup || (std::abs(g - ref.gamma_min) < 1e-9 && std::abs(ph - ref.phi_min) < 1e-9);
+      for (const auto& [g, ph] : seen)
+        dup = dup || (std::abs(g - ref.gamma_min) < 1e-9 && std::abs(ph - ref.phi_min) < 1e-9);
       if (dup) continue;
       seen.push_back({ref.gamma_min, ref.phi_min});
       const double span = ref.gamma_max - ref.gamma_min;
@@ -70,8 +71,10 @@ int main(int argc, char** argv) {
           return std::isnan(v) ? 1.0 : v;  // outside the coarse family: counts as a miss
         });
         char b[200];
-        const double ee = std::max(std::abs(f.gamma_min - ref.gamma_min), std::abs(f.gamma_max - ref.gamma_max));
-        std::snprintf(b, sizeof b, "continuation,%d,%g,%d,%.6g,%.6g,%.6g,%.3g\n", N, step, done, t, e, span, ee);
+        const double ee =
+            std::max(std::abs(f.gamma_min - ref.gamma_min), std::abs(f.gamma_max - ref.gamma_max));
+        std::snprintf(b, sizeof b, "continuation,%d,%g,%d,%.6g,%.6g,%.6g,%.3g\n", N, step, done, t, e, span,
+                      ee);
         out << b;
       }
       std::vector<double> sorted = t_p1;
@@ -94,7 +97,8 @@ int main(int argc, char** argv) {
         });
         char b[200];
         const double ee = std::max(grid.front().first - ref.gamma_min, ref.gamma_max - grid.back().first);
-        std::snprintf(b, sizeof b, "grid,%d,%g,%d,%.6g,%.6g,%.6g,%.3g\n", N, dg, done, tp * grid.size(), e, span, ee);
+        std::snprintf(b, sizeof b, "grid,%d,%g,%d,%.6g,%.6g,%.6g,%.3g\n", N, dg, done, tp * grid.size(), e,
+                      span, ee);
         out << b;
       }
       ++done;

@@ -135,7 +135,7 @@ class Table {
 struct ShearPoint {
   int N;
   double phi;
-  long seeds = 0, unjammed = 0, sheared = 0, events = 0, uncertified_events = 0, censored = 0, failed = 0;
+  long seeds = 0, sheared = 0, events = 0, uncertified_events = 0, censored = 0, failed = 0;
   long negative_slope = 0, certified_events = 0, self_image = 0;
   double naive_mean = NAN;  // mean strain of the runs that jammed (censored ones left out)
   double m1 = NAN, sigma_m1 = NAN;
@@ -221,7 +221,6 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
         ++s.seeds;
         if (q->l1_steps > 0) l1s.push_back(q->l1_sum / q->l1_steps), l1_sum += q->l1_sum, l1_n += q->l1_steps;
         if (q->status == "jammed-by-compression") continue;
-        ++s.unjammed;
         ++s.sheared;
         if (q->shear_steps > 0)
           l2s.push_back(q->l2_sum / q->shear_steps), l2_sum += q->l2_sum, l2_n += q->shear_steps,
@@ -237,7 +236,7 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
         if (q->status == "jammed") ++s.certified_events, s.negative_slope += q->slope < 0;
       }
       if (s.seeds > 0) {
-        s.m1 = double(s.unjammed) / s.seeds;
+        s.m1 = double(s.sheared) / s.seeds;  // every seed unjammed at phi is sheared
         s.sigma_m1 = std::sqrt(s.m1 * (1 - s.m1) / s.seeds);
       }
       s.fit = fit_exponential_censored(cs);

@@ -73,12 +73,9 @@ def main():
                 ax.plot([statistics.median(p[0] for p in lm[n]) * 1e3], [statistics.median(max(p[1], FLOOR) for p in same)],
                         "kD", ms=6, label="LAMMPS FIRE, paper's protocol")
     axes[0][0].set_ylabel("median |phi_J - phi_J(exact)|")
-    for ax in axes[0]:
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=6)
-            break
-    for ax, n in zip(axes[0], Ns):
-        if n == 32 and any(l.startswith("LAMMPS") for l in ax.get_legend_handles_labels()[1]):
+    # A legend on the first panel, and on any panel holding the LAMMPS point.
+    for k, ax in enumerate(axes[0]):
+        if k == 0 or any(l.startswith("LAMMPS") for l in ax.get_legend_handles_labels()[1]):
             ax.legend(fontsize=6)
     fig.suptitle("Onset finders: cost against accuracy (labels: tolerance)", fontsize=10)
     fig.tight_layout()

@@ -145,8 +145,7 @@ def main():
     if neg:
         w("| shear jams on a negative-slope family | yes | fraction with d phi/d gamma < 0: "
           + ", ".join(f"N = {n}: {f:.3f} of {c}" for n, f, c in sorted(neg)) + " | `scripts/theory.sh` |")
-    at = [r for r in shear if abs(r["phi"] - 0.83) < 1e-9 and r["fit_ok"] if "fit_ok" in r] if False else \
-        [r for r in shear if abs(r["phi"] - 0.83) < 1e-9 and r["rate"] == r["rate"]]
+    at = [r for r in shear if abs(r["phi"] - 0.83) < 1e-9 and r["rate"] == r["rate"]]
     none = [r for r in shear if abs(r["phi"] - 0.83) < 1e-9 and r["events"] == 0 and r["sheared"] > 0]
     if at:
         w("| mean strain to jam at phi = 0.83 grows with N | yes | "

@@ -336,12 +336,14 @@ Mat<D> strain_map(const Configuration<D>& c, Deformation d, double ds) {
 }
 template <int D>
 void apply_strain(Configuration<D>& c, Deformation d, double ds) {
+  if (d == Deformation::SimpleShear) {
+    affine_shear<D>(c.x, ds);  // the step tests/test_protocol2.cpp checks against the cell
+    c.gamma += ds;
+    return;
+  }
   const Mat<D> F = strain_map(c, d, ds);
   for (auto& xi : c.x) xi = F * xi;
-  if (d == Deformation::SimpleShear)
-    c.gamma += ds;
-  else
-    c.pure += ds;
+  c.pure += ds;
 }
 }  // namespace
 
