@@ -35,6 +35,8 @@ std::string to_string(IpoptOnsetStatus s) {
       return "certified";
     case IpoptOnsetStatus::IpoptFailed:
       return "ipopt-failed";
+    case IpoptOnsetStatus::RoundsExhausted:
+      return "rounds-exhausted";
     case IpoptOnsetStatus::MissedPairs:
       return "missed-pairs";
     case IpoptOnsetStatus::NotCertified:
@@ -297,7 +299,7 @@ IpoptOnsetResult<D> ipopt_onset(const Configuration<D>& start, const IpoptOnsetP
     cfg.a = nlp->a;
     if (!nlp->on_bounds()) break;  // an interior optimum of the boxes: a local max of the full problem
     if (res.rounds >= p.max_rounds) {
-      res.status = IpoptOnsetStatus::MissedPairs;
+      res.status = IpoptOnsetStatus::RoundsExhausted;
       res.reason =
           "the optimum still moves after " + std::to_string(p.max_rounds) + " rounds (box or phi cap active)";
       return res;

@@ -41,7 +41,10 @@ struct IpoptOnsetParams {
   void validate() const;
 };
 
-enum class IpoptOnsetStatus { Certified, IpoptFailed, MissedPairs, NotCertified };
+// RoundsExhausted: the optimum still touched a move box (or the phi cap) after max_rounds;
+// MissedPairs: a pair outside the candidates overlaps at the optimum (a guard; impossible by
+// construction of the boxes).
+enum class IpoptOnsetStatus { Certified, IpoptFailed, RoundsExhausted, MissedPairs, NotCertified };
 std::string to_string(IpoptOnsetStatus s);
 
 template <int D>
