@@ -54,8 +54,6 @@ struct ExitError {
   std::string message;
 };
 
-double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
-
 // Output to FILE goes to FILE.part, flushed line by line, renamed to FILE only when the run
 // completes: an interrupted run never leaves a file that looks complete.
 class Output {
@@ -567,7 +565,7 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
 
 // Draw the figures of a tables directory with scripts/<name> (matplotlib), found by walking
 // up from the executable (build/jamfam -> scripts/).
-void run_plot_script(const std::string& name, const std::string& outdir, int N) {
+void run_plot_script(const std::string& name, const std::string& outdir, int N, int dim) {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   fs::path script;
@@ -579,14 +577,27 @@ void run_plot_script(const std::string& name, const std::string& outdir, int N) 
   if (script.empty() || !fs::exists("/usr/bin/python3"))
     throw ExitError{4, "tables written, but no figures: scripts/" + name +
                            " or /usr/bin/python3 not found (run scripts/install-deps.sh, or use --no-plot)"};
-  const std::string cmd =
-      "/usr/bin/python3 '" + script.string() + "' '" + outdir + "' --title 'N = " + std::to_string(N) + "'";
+  // The title names the system when there is one (N > 0); theory tables span several N.
+  const std::string title =
+      N > 0 ? " --title 'N = " + std::to_string(N) + (dim == 3 ? " spheres" : "") + "'" : "";
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + outdir + "'" + title;
   if (std::system(cmd.c_str()) != 0) throw ExitError{4, "the plotting script failed: " + cmd};
 }
 
-int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bool plot) {
+// --dim on the commands that read a catalogue: 0 (not given) takes the catalogue's own
+// dimension; a given one must match it.
+void require_dim(const Catalogue& cat, int dim, const std::string& catalogue) {
+  if (dim == 0) return;
+  if (dim != 2 && dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(dim)};
+  if (cat.dim() != dim)
+    throw ExitError{2, "catalogue '" + catalogue + "' holds dim = " + std::to_string(cat.dim()) +
+                           " packings, but --dim " + std::to_string(dim) + " was given"};
+}
+
+int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bool plot, int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   const Catalogue cat = Catalogue::open_read_only(catalogue);
+  require_dim(cat, dim, catalogue);
   if (outdir.empty()) outdir = (fs::path("results") / "stats" / fs::path(catalogue).stem()).string();
   if (outdir.find('\'') != std::string::npos)
     throw ExitError{2, "--out: a directory name with a quote is not supported"};
@@ -606,16 +617,17 @@ int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bo
                m["pairs"].size(), m["unmatched"].get<long>(), m["max_abs_dphi"].get<double>());
   std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
   std::fprintf(stderr, "stats: CSV tables and summary.json in %s\n", outdir.c_str());
-  if (plot) run_plot_script("plot_stats.py", outdir, cat.N());
+  if (plot) run_plot_script("plot_stats.py", outdir, cat.N(), cat.dim());
   return 0;
 }
 
 int cmd_export(const std::string& catalogue, const std::string& format, const std::string& gamma_s,
-               const std::string& key, const std::string& outpath) {
+               const std::string& key, const std::string& outpath, int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   if (format != "jsonl" && format != "csv" && format != "xyz")
     throw ExitError{2, "--format must be jsonl, csv or xyz, got '" + format + "'"};
   const Catalogue cat = Catalogue::open_read_only(catalogue);
+  require_dim(cat, dim, catalogue);
   std::optional<double> gamma;
   if (!gamma_s.empty()) {
     const auto g = parse_gammas(gamma_s);
@@ -647,9 +659,10 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
   return 0;
 }
 
-int cmd_trace(const std::string& catalogue, double max_step, bool quiet) {
+int cmd_trace(const std::string& catalogue, double max_step, bool quiet, int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  require_dim(cat, dim, catalogue);
   TraceParams p;
   if (max_step > 0) {
     p.continuation.max_step = max_step;
@@ -678,9 +691,11 @@ int cmd_trace(const std::string& catalogue, double max_step, bool quiet) {
   return 0;
 }
 
-int cmd_families(const std::string& catalogue, std::string outdir, const std::string& csvdir, bool plot) {
+int cmd_families(const std::string& catalogue, std::string outdir, const std::string& csvdir, bool plot,
+                 int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   const Catalogue cat = Catalogue::open_read_only(catalogue);
+  require_dim(cat, dim, catalogue);
   if (outdir.empty()) outdir = (fs::path("results") / "families" / fs::path(catalogue).stem()).string();
   if (outdir.find('\'') != std::string::npos)
     throw ExitError{2, "--out: a directory name with a quote is not supported"};
@@ -695,7 +710,7 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
                s["families"].get<std::size_t>(), s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
   if (s.contains("paper_family"))
     std::fprintf(stderr, "paper family (N = 6): %s\n", s["paper_family"].dump().c_str());
-  if (plot) run_plot_script("plot_families.py", outdir, cat.N());
+  if (plot) run_plot_script("plot_families.py", outdir, cat.N(), cat.dim());
   return 0;
 }
 
@@ -850,7 +865,7 @@ int cmd_theory(const std::vector<std::string>& dirs, std::string outdir, bool pl
   const auto s = write_theory_tables(dirs, outdir, TheoryParams{});
   std::fprintf(stderr, "theory: %zu run directories -> %s (lambda = %s, beta = %s)\n", dirs.size(),
                outdir.c_str(), s["p1"]["lambda"].dump().c_str(), s["fig4a"]["beta"].dump().c_str());
-  if (plot) run_plot_script("plot_theory.py", outdir, 0);
+  if (plot) run_plot_script("plot_theory.py", outdir, 0, 0);
   return 0;
 }
 }  // namespace
@@ -926,37 +941,45 @@ int main(int argc, char** argv) {
   mg->add_option("-o,--output", merge_out, "output catalogue (created if missing)")->required();
 
   std::string stats_cat, stats_out;
-  int stats_bins = 0;
+  int stats_bins = 0, stats_dim = 0;
   bool stats_no_plot = false;
   auto* st = app.add_subcommand("stats",
                                 "enumeration statistics: CSV tables and PNG/SVG figures (saturation, "
                                 "completeness, basins, P(phi), density, gamma independence, mirror check)");
   st->add_option("CATALOGUE", stats_cat, "catalogue file")->required();
   st->add_option("--out", stats_out, "output directory (default results/stats/<catalogue name>)");
+  st->add_option("--dim", stats_dim,
+                 "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
   st->add_flag("--no-plot", stats_no_plot, "tables only (figures need /usr/bin/python3 with matplotlib)");
   st->add_option("--phi-bins", stats_bins,
                  "number of phi_J bins (default: about 5 packings per bin and gamma)");
 
   std::string ex_cat, ex_fmt = "jsonl", ex_gamma, ex_key, ex_out;
+  int ex_dim = 0;
   auto* ex =
       app.add_subcommand("export", "write catalogued packings as JSON Lines, CSV or extended XYZ (OVITO)");
   ex->add_option("CATALOGUE", ex_cat, "catalogue file")->required();
   ex->add_option("--format", ex_fmt, "jsonl | csv | xyz")->capture_default_str();
   ex->add_option("--gamma", ex_gamma, "only this gamma");
   ex->add_option("--key", ex_key, "only this network key");
+  ex->add_option("--dim", ex_dim, "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
   ex->add_option("-o,--output", ex_out, "output file (default stdout)");
 
   std::string tr_cat;
   double tr_step = 0.0;
   bool tr_quiet = false;
+  int tr_dim = 0;
   auto* trc = app.add_subcommand(
       "trace", "trace every catalogued packing's geometrical family phi(gamma) by continuation (resumable)");
   trc->add_option("CATALOGUE", tr_cat, "catalogue file")->required();
   trc->add_option("--max-step", tr_step, "largest continuation step in gamma (default 0.02)");
   trc->add_flag("-q,--quiet", tr_quiet, "no progress");
+  trc->add_option("--dim", tr_dim,
+                  "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
 
   std::string fa_cat, fa_out, fa_csv;
   bool fa_no_plot = false;
+  int fa_dim = 0;
   auto* fam = app.add_subcommand("families",
                                  "tables and figures of the traced families: the phi-gamma map, tau/P, "
                                  "protocol-2 panel, fits, pictures");
@@ -964,6 +987,8 @@ int main(int argc, char** argv) {
   fam->add_option("--out", fa_out, "output directory (default results/families/<catalogue name>)");
   fam->add_option("--csv", fa_csv, "also copy families.csv and points.csv into this directory");
   fam->add_flag("--no-plot", fa_no_plot, "tables only");
+  fam->add_option("--dim", fa_dim,
+                  "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
 
   ShearArgs sa;
   auto* sh = app.add_subcommand("shear",
@@ -1032,10 +1057,10 @@ int main(int argc, char** argv) {
     if (*rel) return cmd_relax(relax_file, relax_out, relax_threads);
     if (*en) return cmd_enumerate(ea);
     if (*mg) return cmd_merge(merge_in, merge_out);
-    if (*st) return cmd_stats(stats_cat, stats_out, stats_bins, !stats_no_plot);
-    if (*ex) return cmd_export(ex_cat, ex_fmt, ex_gamma, ex_key, ex_out);
-    if (*trc) return cmd_trace(tr_cat, tr_step, tr_quiet);
-    if (*fam) return cmd_families(fa_cat, fa_out, fa_csv, !fa_no_plot);
+    if (*st) return cmd_stats(stats_cat, stats_out, stats_bins, !stats_no_plot, stats_dim);
+    if (*ex) return cmd_export(ex_cat, ex_fmt, ex_gamma, ex_key, ex_out, ex_dim);
+    if (*trc) return cmd_trace(tr_cat, tr_step, tr_quiet, tr_dim);
+    if (*fam) return cmd_families(fa_cat, fa_out, fa_csv, !fa_no_plot, fa_dim);
     if (*sh) return cmd_shear(sa);
   } catch (const ExitError& e) {
     std::cerr << "jamfam: error: " << e.message << '\n';

@@ -389,7 +389,10 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         while (std::abs(hi - lo) > p.event_tol) {
           const double m = 0.5 * (lo + hi);
           Configuration<D> c;
-          if (!solve_at(m, c)) return finish(EndType::NewtonFailure, cur, "corrector failed locating a rattler-cage end");
+          if (!solve_at(m, c)) {
+            located_all = false;  // handled below like a failed event search
+            break;
+          }
           Configuration<D> moved = c;
           const bool fits = settle_rattlers(moved, net, FireParams{}, 0.15);
           if (fits)
@@ -403,9 +406,18 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
           br.links.clear();
         }
       }
-      // An event whose search failed may have come first: the branch then ends as a failure.
-      if (end_cfg.x.empty() || !located_all)
+      // An event whose search failed may have come first. The corrector failing inside the
+      // bracket usually means the step jumped (to another solution, or across a sharp turn
+      // of a nearly singular family): retry with a shorter step; fail only below min_step.
+      if (end_cfg.x.empty() || !located_all) {
+        if (h * 0.5 >= p.min_step) {
+          ++br.rejected;
+          h *= 0.5;
+          tr.factor(cur);
+          continue;
+        }
         return finish(EndType::NewtonFailure, cur, "an event could not be located to event_tol");
+      }
       if (type != EndType::NewContact) br.links.clear();
       tr.factor(end_cfg);
       Eigen::VectorXd te;

@@ -89,7 +89,11 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
     for (const auto& snap : b->stored) {
       nlohmann::json js = {{"gamma", snap.gamma}, {"a", snap.a}};
       nlohmann::json xs = nlohmann::json::array();
-      for (const auto& v : snap.x) xs.push_back({v[0], v[1]});
+      for (const auto& v : snap.x) {
+        nlohmann::json q = nlohmann::json::array();
+        for (int k = 0; k < D; ++k) q.push_back(v[k]);
+        xs.push_back(q);
+      }
       js["positions"] = xs;
       f.snapshots.emplace_back(snap.gamma, js.dump());
     }
@@ -132,7 +136,9 @@ double family_phi_at(const FamilyRecord& f, double gamma) {
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                               const std::function<void(const TraceProgress&)>& report) {
   p.validate();
-  if (cat.dim() != 2) throw InvalidArgument("trace: only 2D catalogues so far");
+  const int dim = cat.dim();
+  if (dim != 2 && dim != 3)
+    throw InvalidArgument("trace: catalogue dim must be 2 or 3, got " + std::to_string(dim));
   const auto t0 = std::chrono::steady_clock::now();
   const auto rows = cat.packings();
   std::map<std::string, std::vector<const PackingRow*>> by_key;
@@ -146,8 +152,9 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
     if (members.count(r.id)) continue;
     FamilyRecord f;
     try {
-      const Configuration<2> c = configuration_from_json<2>(nlohmann::json::parse(r.record));
-      f = trace_family<2>(c, p.continuation);
+      const auto j = nlohmann::json::parse(r.record);
+      f = dim == 2 ? trace_family<2>(configuration_from_json<2>(j), p.continuation)
+                   : trace_family<3>(configuration_from_json<3>(j), p.continuation);
     } catch (const std::exception& e) {
       ++pr.failures;
       // Record the packing as its own (failed) family so a resumed run does not retry it forever.
@@ -182,5 +189,6 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
 }
 
 template FamilyRecord trace_family<2>(const Configuration<2>&, const ContinuationParams&);
+template FamilyRecord trace_family<3>(const Configuration<3>&, const ContinuationParams&);
 
 }  // namespace jamfam

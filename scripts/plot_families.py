@@ -144,6 +144,8 @@ def main():
                 X = rec["positions"]
                 D = rec["diameters"]
                 a1, a2 = (L, 0.0), (g * L, L)
+                # 3D records are drawn projected on the x-y plane (a3 = (0, 0, L) drops out).
+                X = [p[:2] for p in X]
                 for n1 in (-1, 0, 1):
                     for n2 in (-1, 0, 1):
                         for (x, y), dia in zip(X, D):
@@ -154,7 +156,7 @@ def main():
                 for c in rec["contacts"]:
                     xi, yi = X[c["i"]]
                     xj, yj = X[c["j"]]
-                    n1, n2 = c["image"]
+                    n1, n2 = c["image"][:2]
                     segs.append([(xi, yi), (xj + n1 * a1[0] + n2 * a2[0], yj + n2 * a2[1])])
                     widths.append(0.5 + 3.0 * c["force"] / fmax)
                 ax.add_collection(LineCollection(segs, linewidths=widths, colors="C3"))

@@ -177,3 +177,23 @@ TEST_CASE("catalogue refuses other schema versions, non-SQLite files and other N
     REQUIRE(s == "this is not a database\n");
   }
 }
+
+TEST_CASE("a 3D catalogue with keys of the older 3D key version (k2) is refused for writing",
+          "[catalogue][bad-input][3d]") {
+  TempDir t;
+  {
+    auto c = Catalogue::open(t.file("c3.sqlite"), 3, 16, true);
+    const Protocol1Params p;
+    c.insert({run_seed(16, 0.1, 0, p, to_json(p), 3)});
+    REQUIRE(c.packings().size() == 1);
+    REQUIRE(c.packings().front().network_key.rfind("k3;d3;", 0) == 0);
+  }
+  REQUIRE_NOTHROW(Catalogue::open(t.file("c3.sqlite"), 3, 16, false));
+  sqlite3* db = nullptr;  // rewrite its key as an older jamfam would have stored it
+  REQUIRE(sqlite3_open(t.file("c3.sqlite").c_str(), &db) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(db, "UPDATE packings SET network_key = 'k2' || substr(network_key, 3)", nullptr,
+                       nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(db);
+  REQUIRE_THROWS_WITH(Catalogue::open(t.file("c3.sqlite"), 3, 16, false), Catch::Contains("older jamfam"));
+  REQUIRE_NOTHROW(Catalogue::open_read_only(t.file("c3.sqlite")));  // still readable by stats
+}

@@ -18,16 +18,22 @@ namespace fs = std::filesystem;
 
 namespace {
 // Exact onsets at gamma for seeds [0, n) (N = 6: many seeds share packings).
-std::vector<Onset<2>> onsets(int N, double gamma, int n) {
-  std::vector<Onset<2>> out;
+template <int D = 2>
+std::vector<Onset<D>> onsets(int N, double gamma, int n) {
+  std::vector<Onset<D>> out;
   for (int s = 0; s < n; ++s) {
-    auto r = protocol1<2>(N, gamma, s, Protocol1Params{});
+    auto r = protocol1<D>(N, gamma, s, Protocol1Params{});
     if (r.certified) out.push_back(r.onset);
   }
   return out;
 }
+// The smallest system of the dimension-generic tests: N = 6 disks; N = 8 spheres (the
+// smallest 3D size with isostatic packings at most seeds; ~20 % are hyperstatic, skipped).
+template <int D>
+constexpr int kSmallN = D == 2 ? 6 : 8;
 // The solution of `net` at gamma near `c` (Newton from c's positions).
-Configuration<2> solve_at(Configuration<2> c, const ContactNetwork<2>& net, double gamma) {
+template <int D>
+Configuration<D> solve_at(Configuration<D> c, const ContactNetwork<D>& net, double gamma) {
   c.gamma = gamma;
   auto nr = newton_onset(c, net, NewtonParams{});
   REQUIRE(nr.status == NewtonStatus::Converged);
@@ -37,10 +43,11 @@ Configuration<2> solve_at(Configuration<2> c, const ContactNetwork<2>& net, doub
 }
 }  // namespace
 
-TEST_CASE("slope identity d ln phi / d gamma = Sigma_xy / P at every point, and |slope| <= tau/P",
-          "[families]") {
+TEMPLATE_TEST_CASE_SIG(
+    "slope identity d ln phi / d gamma = Sigma_xy / P at every point, and |slope| <= tau/P", "[families]",
+    ((int D), D), 2, 3) {
   int checked = 0;
-  for (const auto& on : onsets(6, 0.2, 12))
+  for (const auto& on : onsets<D>(kSmallN<D>, 0.2, 12))
     for (int dir : {-1, 1}) {
       const auto br = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
       REQUIRE_FALSE(is_failure(br.end));
@@ -53,24 +60,27 @@ TEST_CASE("slope identity d ln phi / d gamma = Sigma_xy / P at every point, and 
   REQUIRE(checked > 100);
 }
 
-TEST_CASE("tangent d phi / d gamma against finite differences of solutions", "[families][fd]") {
-  for (const auto& on : onsets(16, 0.1, 3)) {
+TEMPLATE_TEST_CASE_SIG("tangent d phi / d gamma against finite differences of solutions", "[families][fd]",
+                       ((int D), D), 2, 3) {
+  for (const auto& on : onsets<D>(16, 0.1, 3)) {
     const auto br = trace_branch(on.cfg, on.net, +1, ContinuationParams{});
     const double h = 1e-6;
     const auto cp = solve_at(on.cfg, on.net, on.cfg.gamma + h),
                cm = solve_at(on.cfg, on.net, on.cfg.gamma - h);
     const double fd =
-        (packing_fraction(2, cp.shat, cp.a, 1.0) - packing_fraction(2, cm.shat, cm.a, 1.0)) / (2 * h);
+        (packing_fraction(D, cp.shat, cp.a, 1.0) - packing_fraction(D, cm.shat, cm.a, 1.0)) / (2 * h);
     REQUIRE(std::abs(br.points.front().dphi_dgamma) > 1e-6);
     REQUIRE(br.points.front().dphi_dgamma == Approx(fd).epsilon(1e-6));
   }
 }
 
-TEST_CASE("continuation lands on protocol-1 packings found at another gamma (same key): phi to 1e-12",
-          "[families]") {
+TEMPLATE_TEST_CASE_SIG(
+    "continuation lands on protocol-1 packings found at another gamma (same key): phi to 1e-12", "[families]",
+    ((int D), D), 2, 3) {
   const double g1 = 0.10, g2 = 0.13;
-  const auto A = onsets(6, g1, 60), B = onsets(6, g2, 60);
-  std::map<std::string, const Onset<2>*> at2;
+  const int seeds = D == 2 ? 60 : 300;  // 3D N = 8 has many more packings: more seeds to meet twice
+  const auto A = onsets<D>(kSmallN<D>, g1, seeds), B = onsets<D>(kSmallN<D>, g2, seeds);
+  std::map<std::string, const Onset<D>*> at2;
   for (const auto& o : B) at2[network_key(o.net, o.cfg.shat, g2)] = &o;
   int pairs = 0;
   std::set<std::string> done;
@@ -89,10 +99,11 @@ TEST_CASE("continuation lands on protocol-1 packings found at another gamma (sam
   REQUIRE(pairs >= 5);
 }
 
-TEST_CASE("ends: force zero within 1e-10 or gap zero within 1e-12, and past the end not certified",
-          "[families]") {
+TEMPLATE_TEST_CASE_SIG(
+    "ends: force zero within 1e-10 or gap zero within 1e-12, and past the end not certified", "[families]",
+    ((int D), D), 2, 3) {
   int force_ends = 0, gap_ends = 0;
-  for (const auto& on : onsets(6, 0.3, 15))
+  for (const auto& on : onsets<D>(kSmallN<D>, 0.3, 15))
     for (int dir : {-1, 1}) {
       const auto br = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
       const auto& e = br.points.back();
@@ -100,7 +111,7 @@ TEST_CASE("ends: force zero within 1e-10 or gap zero within 1e-12, and past the 
       if (br.end == EndType::ForceZero) {
         REQUIRE(std::abs(e.min_force) <= 1e-10);
         auto c = solve_at(br.end_cfg, on.net, beyond);
-        ContactNetwork<2> n = on.net;
+        ContactNetwork<D> n = on.net;
         REQUIRE(solve_self_stress(c, n));
         double fmin = 1;
         for (const auto& ct : n.contacts) fmin = std::min(fmin, ct.force);
@@ -121,9 +132,10 @@ TEST_CASE("ends: force zero within 1e-10 or gap zero within 1e-12, and past the 
   REQUIRE(gap_ends >= 3);
 }
 
-TEST_CASE("mirror and period: the family of the mirrored / shifted packing is the mirrored / shifted curve",
-          "[families][invariance]") {
-  for (const auto& on : onsets(6, 0.15, 4)) {
+TEMPLATE_TEST_CASE_SIG(
+    "mirror and period: the family of the mirrored / shifted packing is the mirrored / shifted curve",
+    "[families][invariance]", ((int D), D), 2, 3) {
+  for (const auto& on : onsets<D>(kSmallN<D>, 0.15, 4)) {
     const ContinuationParams p;
     const auto up = trace_branch(on.cfg, on.net, +1, p);
     // Mirror: x -> -x, gamma -> -gamma; the +gamma branch becomes the -gamma branch.
@@ -146,8 +158,9 @@ TEST_CASE("mirror and period: the family of the mirrored / shifted packing is th
   }
 }
 
-TEST_CASE("step control: a 10x smaller max step gives the same ends to 1e-11", "[families]") {
-  for (const auto& on : onsets(6, 0.25, 6))
+TEMPLATE_TEST_CASE_SIG("step control: a 10x smaller max step gives the same ends to 1e-11", "[families]",
+                       ((int D), D), 2, 3) {
+  for (const auto& on : onsets<D>(kSmallN<D>, 0.25, 6))
     for (int dir : {-1, 1}) {
       ContinuationParams coarse, fine;
       fine.max_step = coarse.max_step / 10;
@@ -160,18 +173,21 @@ TEST_CASE("step control: a 10x smaller max step gives the same ends to 1e-11", "
     }
 }
 
-TEST_CASE("trace a catalogue: one family for seeds on the same family, resumable, parabola fitted",
-          "[families][catalogue]") {
-  const fs::path dir = fs::temp_directory_path() / ("jamfam_fam_" + std::to_string(::getpid()));
+TEMPLATE_TEST_CASE_SIG(
+    "trace a catalogue: one family for seeds on the same family, resumable, parabola fitted",
+    "[families][catalogue]", ((int D), D), 2, 3) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("jamfam_fam" + std::to_string(D) + "_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "c.sqlite").string();
   {
-    auto cat = Catalogue::open(path, 2, 6, true);
+    auto cat = Catalogue::open(path, D, kSmallN<D>, true);
     EnumerateParams ep;
-    ep.N = 6;
+    ep.N = kSmallN<D>;
+    ep.dim = D;
     ep.gammas = {0.3, 0.32};
     ep.seed_lo = 0;
-    ep.seed_hi = 80;
+    ep.seed_hi = D == 2 ? 80 : 300;
     enumerate(cat, ep, [](const EnumerateProgress&) {});
     const auto first = trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
     REQUIRE(first.failures == 0);
@@ -186,7 +202,8 @@ TEST_CASE("trace a catalogue: one family for seeds on the same family, resumable
       REQUIRE(f.points.size() >= 2);
       REQUIRE(f.gamma_min <= f.gamma_max);
       fitted += f.fit_ok;
-      REQUIRE(f.snapshots.size() >= 2);  // positions at the ends (and at the stride)
+      REQUIRE(f.snapshots.size() >= 2);  // positions at the ends (and at the stride), D-vectors
+      REQUIRE(nlohmann::json::parse(f.snapshots.front().second)["positions"][0].size() == D);
       if (f.fit_ok) REQUIRE(f.fit_max_residual < 1e-2);
     }
     REQUIRE(fitted > 0);

@@ -10,16 +10,21 @@ using namespace jamfam;
 using nlohmann::json;
 
 namespace {
+template <int D = 2>
 json record(int N, double gamma, std::uint64_t seed) {
-  auto on = test::certified_onset(N, gamma, seed);
+  auto on = test::certified_onset<D>(N, gamma, seed);
   Provenance prov{seed, "protocol1", "fire+fast+newton", to_json(Protocol1Params{}), JAMFAM_VERSION};
   return to_json(make_packing(on, prov));
 }
 }  // namespace
 
-TEST_CASE("packing record round trip: JSON -> Packing -> JSON is the identity", "[io]") {
-  const json j = record(16, -0.35, 4);
-  const auto p = packing_from_json<2>(j);
+TEMPLATE_TEST_CASE_SIG("packing record round trip: JSON -> Packing -> JSON is the identity", "[io]",
+                       ((int D), D), 2, 3) {
+  const json j = record<D>(16, -0.35, 4);
+  REQUIRE(j["dim"] == D);
+  REQUIRE(j["positions"][0].size() == D);
+  REQUIRE(j["contacts"][0]["image"].size() == D);
+  const auto p = packing_from_json<D>(j);
   REQUIRE(to_json(p) == j);
   const json back = json::parse(j.dump());  // text round trip keeps every double exactly
   REQUIRE(back == j);
@@ -29,13 +34,14 @@ TEST_CASE("packing record round trip: JSON -> Packing -> JSON is the identity", 
     REQUIRE(j.contains(f));
 }
 
-TEST_CASE("check certifies a fresh record and catches every tampered field", "[io][check]") {
-  const json j = record(16, 0.2, 6);
-  REQUIRE(check_packing<2>(j).ok);
+TEMPLATE_TEST_CASE_SIG("check certifies a fresh record and catches every tampered field", "[io][check]",
+                       ((int D), D), 2, 3) {
+  const json j = record<D>(16, 0.2, 6);
+  REQUIRE(check_packing<D>(j).ok);
   auto tampered = [&](auto edit) {
     json t = j;
     edit(t);
-    return check_packing<2>(t);
+    return check_packing<D>(t);
   };
   REQUIRE_FALSE(tampered([](json& t) { t["phi"] = t["phi"].get<double>() + 1e-9; }).ok);
   REQUIRE_FALSE(tampered([](json& t) { t["network_key"] = "k1;d2;n16;bogus"; }).ok);
@@ -55,6 +61,13 @@ TEST_CASE("check certifies a fresh record and catches every tampered field", "[i
   // Move one position: contacts open, the network is no longer the stored one.
   auto mv = tampered([](json& t) { t["positions"][3][0] = t["positions"][3][0].get<double>() + 1e-3; });
   REQUIRE_FALSE(mv.ok);
+  if constexpr (D == 3) {  // the third coordinate and the third image index are checked too
+    REQUIRE_FALSE(
+        tampered([](json& t) { t["positions"][3][2] = t["positions"][3][2].get<double>() + 1e-3; }).ok);
+    REQUIRE_FALSE(tampered([](json& t) {
+                    t["contacts"][0]["image"][2] = t["contacts"][0]["image"][2].get<int>() + 1;
+                  }).ok);
+  }
 }
 
 TEST_CASE("check accepts a record at negative gamma and at gamma > 1", "[io][check]") {

@@ -8,16 +8,26 @@ using namespace jamfam;
 
 namespace {
 // Re-derive the network and key of an exact configuration, as `jamfam check` does.
-std::string key_of(const Configuration<2>& c) {
+template <int D>
+std::string key_of(const Configuration<D>& c) {
   auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
   REQUIRE(on.cert.certified);
   return network_key(on.net, on.cfg.shat, on.cfg.gamma);
 }
+// Lattice index vectors (n1, n2) in 2D, (n1, n2, n3) in 3D.
+template <int D>
+IVec<D> iv(int n1, int n2, int n3) {
+  IVec<D> n{};
+  n[0] = n1, n[1] = n2;
+  if constexpr (D == 3) n[2] = n3;
+  return n;
+}
 }  // namespace
 
-TEST_CASE("network key is invariant under relabelling, lattice shifts, translation, inversion", "[key]") {
+TEMPLATE_TEST_CASE_SIG("network key is invariant under relabelling, lattice shifts, translation, inversion",
+                       "[key]", ((int D), D), 2, 3) {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
-    auto on = test::certified_onset(16, 0.3, seed);
+    auto on = test::certified_onset<D>(16, 0.3, seed);
     const std::string k0 = network_key(on.net, on.cfg.shat, on.cfg.gamma);
     REQUIRE(key_of(on.cfg) == k0);
     const int N = on.cfg.N(), h = N / 2;
@@ -29,10 +39,10 @@ TEST_CASE("network key is invariant under relabelling, lattice shifts, translati
     }
     {  // lattice shifts of several particles change contact images, not the key
       auto c = on.cfg;
-      const Cell<2> cell = c.cell();
-      c.x[0] += cell.lattice({1, 0});
-      c.x[5] += cell.lattice({-2, 1});
-      c.x[11] += cell.lattice({0, -1});
+      const Cell<D> cell = c.cell();
+      c.x[0] += cell.lattice(iv<D>(1, 0, 0));
+      c.x[5] += cell.lattice(iv<D>(-2, 1, 1));
+      c.x[11] += cell.lattice(iv<D>(0, -1, -1));
       auto moved = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
       bool images_changed = false;
       for (std::size_t q = 0; q < moved.net.contacts.size(); ++q)
@@ -42,9 +52,11 @@ TEST_CASE("network key is invariant under relabelling, lattice shifts, translati
     }
     {  // global translation (then wrapped back into the cell)
       auto c = on.cfg;
-      const Cell<2> cell = c.cell();
+      const Cell<D> cell = c.cell();
+      Vec<D> t = Vec<D>::Constant(0.23);
+      t[0] = 0.37, t[1] = -0.61;
       for (auto& x : c.x) {
-        x += Vec<2>(0.37, -0.61);
+        x += t;
         cell.wrap(x);
       }
       REQUIRE(key_of(c) == k0);
@@ -54,26 +66,43 @@ TEST_CASE("network key is invariant under relabelling, lattice shifts, translati
       for (auto& x : c.x) x = -x;
       REQUIRE(key_of(c) == k0);
     }
+    if constexpr (D == 3) {  // the mirror z -> -z: a symmetry of the 3D cell at every gamma
+      auto c = on.cfg;
+      for (auto& x : c.x) x[2] = -x[2];
+      REQUIRE(key_of(c) == k0);
+      for (auto& x : c.x) x = -x;  // with the inversion: the 180-degree rotation about z
+      REQUIRE(key_of(c) == k0);
+    }
   }
 }
 
-TEST_CASE("different networks get different keys; equal keys have equal phi_J", "[key]") {
+TEMPLATE_TEST_CASE_SIG("different networks get different keys; equal keys have equal phi_J", "[key]",
+                       ((int D), D), 2, 3) {
   std::map<std::string, double> phi_of_key;
   std::map<long long, std::string> key_of_phi;  // phi rounded to 1e-10
-  for (std::uint64_t seed = 0; seed < 40; ++seed) {
-    auto on = test::certified_onset(6, 0.2, seed);
+  // N = 6 disks / 8 spheres: small enough that seeds repeat packings (3D N = 8 is often
+  // hyperstatic: those seeds are skipped).
+  int repeats = 0;
+  for (std::uint64_t seed = 0; seed < (D == 2 ? 40u : 150u); ++seed) {
+    auto r = protocol1<D>(D == 2 ? 6 : 8, 0.2, seed, Protocol1Params{});
+    if (!r.certified) continue;
+    const auto& on = r.onset;
     const std::string k = network_key(on.net, on.cfg.shat, on.cfg.gamma);
     auto it = phi_of_key.find(k);
-    if (it != phi_of_key.end()) REQUIRE(std::abs(it->second - on.phi) < 1e-10);
+    if (it != phi_of_key.end()) {
+      REQUIRE(std::abs(it->second - on.phi) < 1e-10);
+      ++repeats;
+    }
     phi_of_key[k] = on.phi;
     key_of_phi[std::llround(on.phi * 1e10)] = k;
   }
   REQUIRE(phi_of_key.size() >= 3);                  // several distinct packings found
+  REQUIRE(repeats >= 3);                            // and some found more than once
   REQUIRE(key_of_phi.size() == phi_of_key.size());  // distinct phi <=> distinct key here
 }
 
-TEST_CASE("same graph, different winding: a different key", "[key]") {
-  auto on = test::certified_onset(16, 0.1, 4);
+TEMPLATE_TEST_CASE_SIG("same graph, different winding: a different key", "[key]", ((int D), D), 2, 3) {
+  auto on = test::certified_onset<D>(16, 0.1, 4);
   const std::string k0 = network_key(on.net, on.cfg.shat, on.cfg.gamma);
   for (std::size_t c : {std::size_t{0}, on.net.contacts.size() / 2}) {
     auto net = on.net;
@@ -88,17 +117,30 @@ TEST_CASE("same graph, different winding: a different key", "[key]") {
     if (c.j == p) c.n[1] -= 1;  // ... contacts to p lose it
   }
   REQUIRE(network_key(net, on.cfg.shat, on.cfg.gamma) == k0);
+  if constexpr (D == 3) {  // the same two checks along a3
+    auto wound = on.net;
+    wound.contacts[0].n[2] += 1;
+    REQUIRE(network_key(wound, on.cfg.shat, on.cfg.gamma) != k0);
+    auto gauge = on.net;
+    for (auto& c : gauge.contacts) {
+      if (c.i == p) c.n[2] += 1;
+      if (c.j == p) c.n[2] -= 1;
+    }
+    REQUIRE(network_key(gauge, on.cfg.shat, on.cfg.gamma) == k0);
+  }
 }
 
-TEST_CASE("key distinguishes species: swapping a small and a large disk's role changes it", "[key]") {
-  auto on = test::certified_onset(6, 0.1, 1);
+TEMPLATE_TEST_CASE_SIG("key distinguishes species: swapping a small and a large particle's role changes it",
+                       "[key]", ((int D), D), 2, 3) {
+  auto on = test::certified_onset<D>(D == 2 ? 6 : 16, 0.1, 1);
   auto shat = on.cfg.shat;
-  std::swap(shat[0], shat[5]);
+  std::swap(shat[0], shat[on.cfg.N() - 1]);
   REQUIRE(network_key(on.net, shat, on.cfg.gamma) != network_key(on.net, on.cfg.shat, on.cfg.gamma));
 }
 
-TEST_CASE("key is periodic in gamma: the same positions at gamma + k give the same key", "[key]") {
-  auto on = test::certified_onset(16, 0.3, 6);
+TEMPLATE_TEST_CASE_SIG("key is periodic in gamma: the same positions at gamma + k give the same key", "[key]",
+                       ((int D), D), 2, 3) {
+  auto on = test::certified_onset<D>(16, 0.3, 6);
   const std::string k0 = network_key(on.net, on.cfg.shat, on.cfg.gamma);
   for (double dk : {1.0, -1.0, 7.0}) {
     auto c = on.cfg;

@@ -7,12 +7,15 @@
 
 using namespace jamfam;
 
-TEST_CASE("Newton from the FIRE packing lands on the exact onset with residual <= 1e-13",
-          "[network][newton]") {
-  for (int N : {6, 16, 32}) {
+// Dimension-generic tests run for D = 2 (disks) and D = 3 (spheres). System sizes: 3D
+// packings below N ~ 12 are often hyperstatic (small-cell crystallites), so 3D uses 12+.
+TEMPLATE_TEST_CASE_SIG("Newton from the FIRE packing lands on the exact onset with residual <= 1e-13",
+                       "[network][newton]", ((int D), D), 2, 3) {
+  for (int N : D == 2 ? std::vector<int>{6, 16, 32} : std::vector<int>{12, 16, 32}) {
     Protocol1Params p;
     p.finish = Finish::Bisection;
-    auto r = protocol1<2>(N, 0.1, 3, p);
+    auto r = protocol1<D>(N, 0.1, 3, p);
+    CAPTURE(N);
     REQUIRE(r.certified);
     // Solve again from the FIRE packing itself (overlaps ~1e-8), not from the exact onset.
     const auto net = read_network(r.fire_packing, ContactParams{});
@@ -20,18 +23,20 @@ TEST_CASE("Newton from the FIRE packing lands on the exact onset with residual <
     REQUIRE(nr.status == NewtonStatus::Converged);
     REQUIRE(nr.residual_history.front() > 1e-10);  // the start is not exact ...
     REQUIRE(nr.iterations >= 1);
-    ContactSystem<2> sys(net, r.fire_packing.shat);
+    ContactSystem<D> sys(net, r.fire_packing.shat);
     REQUIRE(sys.residual(r.fire_packing.cell(), nr.x, nr.a).cwiseAbs().maxCoeff() <=
             1e-13);  // ... the end is
-    REQUIRE(packing_fraction(2, r.fire_packing.shat, nr.a, 1.0) == Approx(r.onset.phi).margin(1e-14));
+    REQUIRE(packing_fraction(D, r.fire_packing.shat, nr.a, 1.0) == Approx(r.onset.phi).margin(1e-14));
   }
 }
 
-TEST_CASE("Newton converges quadratically from a perturbed onset", "[network][newton]") {
-  auto on = test::certified_onset(16, 0.2, 5);
-  Configuration<2> c = on.cfg;
+TEMPLATE_TEST_CASE_SIG("Newton converges quadratically from a perturbed onset", "[network][newton]",
+                       ((int D), D), 2, 3) {
+  auto on = test::certified_onset<D>(16, 0.2, 5);
+  Configuration<D> c = on.cfg;
   Rng rng(9);
-  for (auto& x : c.x) x += 1e-4 * Vec<2>(rng.uniform() - 0.5, rng.uniform() - 0.5);
+  for (auto& x : c.x)
+    for (int k = 0; k < D; ++k) x[k] += 1e-4 * (rng.uniform() - 0.5);
   c.a *= 1.0 + 1e-4;
   auto r = newton_onset(c, on.net, NewtonParams{});
   REQUIRE(r.status == NewtonStatus::Converged);
@@ -48,11 +53,12 @@ TEST_CASE("Newton converges quadratically from a perturbed onset", "[network][ne
   REQUIRE(checked >= 1);
 }
 
-TEST_CASE("contact Jacobian matches finite differences of g, every entry", "[network][fd]") {
-  auto on = test::certified_onset(16, -0.3, 2);
-  ContactSystem<2> sys(on.net, on.cfg.shat);
+TEMPLATE_TEST_CASE_SIG("contact Jacobian matches finite differences of g, every entry", "[network][fd]",
+                       ((int D), D), 2, 3) {
+  auto on = test::certified_onset<D>(16, -0.3, 2);
+  ContactSystem<D> sys(on.net, on.cfg.shat);
   REQUIRE(sys.n_unknowns() == sys.n_equations());
-  const Cell<2> cell = on.cfg.cell();
+  const Cell<D> cell = on.cfg.cell();
   const Eigen::MatrixXd J = Eigen::MatrixXd(sys.jacobian(cell, on.cfg.x, on.cfg.a));
   REQUIRE(J.cwiseAbs().maxCoeff() > 0.5);
   Eigen::VectorXd u = sys.pack(on.cfg.x, on.cfg.a);
@@ -72,44 +78,46 @@ TEST_CASE("contact Jacobian matches finite differences of g, every entry", "[net
   REQUIRE((fd - J).cwiseAbs().maxCoeff() <= test::kFdTol);
 }
 
-TEST_CASE("self-stress balances every backbone particle, P = 1, all forces positive", "[network]") {
-  auto on = test::certified_onset(32, 0.1, 1);
-  const Cell<2> cell = on.cfg.cell();
-  std::vector<Vec<2>> net_force(on.cfg.N(), Vec<2>::Zero());
+TEMPLATE_TEST_CASE_SIG("self-stress balances every backbone particle, P = 1, all forces positive",
+                       "[network]", ((int D), D), 2, 3) {
+  auto on = test::certified_onset<D>(32, 0.1, 1);
+  const Cell<D> cell = on.cfg.cell();
+  std::vector<Vec<D>> net_force(on.cfg.N(), Vec<D>::Zero());
   for (const auto& c : on.net.contacts) {
-    const Vec<2> r = on.cfg.x[c.j] - on.cfg.x[c.i] + cell.lattice(c.n);
+    const Vec<D> r = on.cfg.x[c.j] - on.cfg.x[c.i] + cell.lattice(c.n);
     net_force[c.j] += c.force * r.normalized();
     net_force[c.i] -= c.force * r.normalized();
     REQUIRE(c.force > 0);
   }
   for (const auto& f : net_force) REQUIRE(f.norm() < 1e-12);
-  REQUIRE(on.stress.trace() / 2 == Approx(1.0).epsilon(1e-12));
+  REQUIRE(on.stress.trace() / D == Approx(1.0).epsilon(1e-12));
   REQUIRE(on.cert.rank_deficit == 0);
-  REQUIRE(on.cert.n_contacts == 2 * on.cert.n_backbone - 1);
+  REQUIRE(on.cert.n_contacts == D * on.cert.n_backbone - D + 1);
 }
 
-TEST_CASE("certificate: an unjammed configuration is rejected with a reason", "[network][certificate]") {
-  auto c = test::random_cfg<2>(16, 0.1, 0.6, 4);
+TEMPLATE_TEST_CASE_SIG("certificate: an unjammed configuration is rejected with a reason",
+                       "[network][certificate]", ((int D), D), 2, 3) {
+  auto c = test::random_cfg<D>(16, 0.1, D == 2 ? 0.6 : 0.45, 4);
   relax(c, FireParams{}, 0.15);  // V = 0: no contacts at all
   auto on = exact_onset(c, ContactParams{}, NewtonParams{}, CertParams{});
   REQUIRE_FALSE(on.cert.certified);
   REQUIRE_THAT(on.cert.reason, Catch::Contains("unjammed"));
 }
 
-TEST_CASE("certificate: a separated contact or an overlapping rattler is rejected",
-          "[network][certificate]") {
+TEMPLATE_TEST_CASE_SIG("certificate: a separated contact or an overlapping rattler is rejected",
+                       "[network][certificate]", ((int D), D), 2, 3) {
   // A packing with a rattler (seed found by scanning; the fixture fails loudly if not).
-  Onset<2> on;
+  Onset<D> on;
   bool found = false;
   for (std::uint64_t s = 0; s < 40 && !found; ++s) {
-    on = test::certified_onset(32, 0.1, s);
+    on = test::certified_onset<D>(32, 0.1, s);
     found = on.cert.n_rattlers > 0;
   }
   REQUIRE(found);
   {  // separate one contact: move a backbone particle away from its neighbour
     auto c = on.cfg;
     const auto& ct = on.net.contacts[0];
-    const Vec<2> r = c.x[ct.j] - c.x[ct.i] + c.cell().lattice(ct.n);
+    const Vec<D> r = c.x[ct.j] - c.x[ct.i] + c.cell().lattice(ct.n);
     c.x[ct.j] += 1e-3 * r.normalized();
     auto bad = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
     REQUIRE_FALSE(bad.cert.certified);
@@ -121,14 +129,14 @@ TEST_CASE("certificate: a separated contact or an overlapping rattler is rejecte
       if (on.net.rattler[k]) rat = k;
     int nb = -1;
     double best = 1e9;
-    Vec<2> best_r;
-    auto pairs = all_image_pairs<2>(c.cell(), c.x, [&](int, int) { return 0.6; });
+    Vec<D> best_r = Vec<D>::Zero();
+    auto pairs = all_image_pairs<D>(c.cell(), c.x, [&](int, int) { return 0.6; });
     for (const auto& p : pairs) {
       if ((p.i != rat && p.j != rat) || p.i == p.j) continue;
       const int other = p.i == rat ? p.j : p.i;
       if (on.net.rattler[other]) continue;
       const double gap = p.r.norm() - c.a * 0.5 * (c.shat[p.i] + c.shat[p.j]);
-      if (gap < best) best = gap, nb = other, best_r = p.i == rat ? Vec<2>(-p.r) : Vec<2>(p.r);
+      if (gap < best) best = gap, nb = other, best_r = p.i == rat ? Vec<D>(-p.r) : Vec<D>(p.r);
     }
     REQUIRE(nb >= 0);
     // best_r points from the neighbour to the rattler; move the rattler along -best_r.
@@ -154,10 +162,26 @@ TEST_CASE("certificate: a square crystal (hyperstatic) is reported as hyperstati
   REQUIRE_THAT(on.cert.reason, Catch::Contains("hyperstatic"));
 }
 
-TEST_CASE("mirror and period: a certified packing at gamma is certified at -gamma and gamma+1",
-          "[network][invariance]") {
+TEST_CASE("certificate: a simple cubic crystal (hyperstatic) is reported as hyperstatic",
+          "[network][certificate][3d]") {
+  // Eight equal spheres of diameter 1/2 on a cubic lattice of spacing 1/2: z = 6, Nc = 24
+  // while an isostatic network of N' = 8 has 3 N' - 2 = 22.
+  Configuration<3> c;
+  c.shat.assign(8, 1.0);
+  c.a = 0.5 * (1.0 + 1e-9);
+  for (int k = 0; k < 8; ++k)
+    c.x.push_back(Vec<3>(0.25 + 0.5 * (k & 1), 0.25 + 0.5 * ((k >> 1) & 1), 0.25 + 0.5 * (k >> 2)));
+  auto on = exact_onset(c, ContactParams{}, NewtonParams{}, CertParams{});
+  REQUIRE(on.cert.n_contacts == 24);
+  REQUIRE_FALSE(on.cert.isostatic);
+  REQUIRE_FALSE(on.cert.certified);
+  REQUIRE_THAT(on.cert.reason, Catch::Contains("hyperstatic"));
+}
+
+TEMPLATE_TEST_CASE_SIG("mirror and period: a certified packing at gamma is certified at -gamma and gamma+1",
+                       "[network][invariance]", ((int D), D), 2, 3) {
   for (double gamma : {0.1, 0.45, -0.3}) {
-    auto on = test::certified_onset(16, gamma, 8);
+    auto on = test::certified_onset<D>(16, gamma, 8);
     auto m = on.cfg;
     m.gamma = -gamma;
     for (auto& x : m.x) x[0] = -x[0];
@@ -175,18 +199,18 @@ TEST_CASE("mirror and period: a certified packing at gamma is certified at -gamm
   }
 }
 
-TEST_CASE("contact threshold: a plateau of thresholds reads the same network off a FIRE packing",
-          "[network][threshold]") {
+TEMPLATE_TEST_CASE_SIG("contact threshold: a plateau of thresholds reads the same network off a FIRE packing",
+                       "[network][threshold]", ((int D), D), 2, 3) {
   // At the 1e-16 window contact overlaps are ~1e-8 and non-contacts have gaps >~ 1e-4:
   // thresholds between -1e-11 and +1e-6 read the same contact set; outside it fails loudly.
   Protocol1Params p;
   p.finish = Finish::Bisection;
   for (std::uint64_t seed : {12u, 13u, 14u}) {
-    auto r = protocol1<2>(16, 0.1, seed, p);
+    auto r = protocol1<D>(16, 0.1, seed, p);
     REQUIRE(r.certified);
     const auto& fire = r.fire_packing;  // the real FIRE packing handed to Newton
     auto contact_set = [&](double t) {
-      std::set<std::tuple<int, int, std::array<int, 2>>> out;
+      std::set<std::tuple<int, int, IVec<D>>> out;
       for (const auto& c : read_network(fire, ContactParams{t}).contacts) out.insert({c.i, c.j, c.n});
       return out;
     };

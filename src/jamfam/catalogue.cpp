@@ -205,6 +205,13 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
       throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) +
                         ", not N = " + std::to_string(N));
     if (read_only) return Catalogue(std::move(impl), path, fdim, fN);
+    if (fdim == 3) {  // 3D keys before the z mirror was identified ("k2;d3") would not dedup with new ones
+      Stmt q(db, "SELECT 1 FROM packings WHERE network_key LIKE 'k2;d3;%' LIMIT 1");
+      if (q.step())
+        throw FormatError("catalogue '" + path +
+                          "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept "
+                          "apart); enumerate into a new catalogue");
+    }
     exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
     if (version == 1) migrate_v1_to_v2(db);
     return Catalogue(std::move(impl), path, fdim, fN);

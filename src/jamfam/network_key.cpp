@@ -115,65 +115,71 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   // Under labelling lambda(v) = pos[g[v]], gauge-fix and list voltages in edge-label order.
   std::vector<int> best;
   std::vector<std::pair<int, int>> ends;  // (lo, hi) particle labels per edge label
+  // Cell symmetries that hold at every gamma: the inversion r -> -r (sign), and in 3D also
+  // the mirror z -> -z (zsign; a3 = (0, 0, L) is orthogonal to the shear plane).
+  const std::vector<int> zsigns = D == 3 ? std::vector<int>{+1, -1} : std::vector<int>{+1};
   for (int sign : {+1, -1})
-    for (const auto& aut : group) {
-      std::vector<int> lam(n);
-      for (int v = 0; v < n; ++v) lam[v] = pos[aut[v]];
-      // Edges by label: oriented lo -> hi.
-      struct E {
-        int lo, hi;
-        IVec<D> volt;
-      };
-      std::vector<E> edges(nc);
-      for (int c = 0; c < nc; ++c) {
-        const auto& ct = cts[c];
-        E e{lam[ct.i], lam[ct.j], ct.n};
-        for (auto& q : e.volt) q *= sign;  // sign -1: the inverted packing r -> -r
-        if (e.lo > e.hi) {
-          std::swap(e.lo, e.hi);
-          for (auto& q : e.volt) q = -q;
+    for (int zsign : zsigns)
+      for (const auto& aut : group) {
+        std::vector<int> lam(n);
+        for (int v = 0; v < n; ++v) lam[v] = pos[aut[v]];
+        // Edges by label: oriented lo -> hi.
+        struct E {
+          int lo, hi;
+          IVec<D> volt;
+        };
+        std::vector<E> edges(nc);
+        for (int c = 0; c < nc; ++c) {
+          const auto& ct = cts[c];
+          E e{lam[ct.i], lam[ct.j], ct.n};
+          for (auto& q : e.volt) q *= sign;  // sign -1: the inverted packing r -> -r
+          e.volt[D - 1] *= zsign;            // zsign -1 (3D): the mirrored packing z -> -z
+          if (e.lo > e.hi) {
+            std::swap(e.lo, e.hi);
+            for (auto& q : e.volt) q = -q;
+          }
+          edges[lam[np + c] - np] = e;
         }
-        edges[lam[np + c] - np] = e;
-      }
-      // BFS forest over particle labels, incident edges visited in edge-label order.
-      std::vector<std::vector<int>> inc(np);
-      for (int k = 0; k < nc; ++k) inc[edges[k].lo].push_back(k), inc[edges[k].hi].push_back(k);
-      std::vector<IVec<D>> pot(np);
-      std::vector<char> seen(np, 0);
-      for (int root = 0; root < np; ++root) {
-        if (seen[root]) continue;
-        seen[root] = 1;
-        pot[root] = IVec<D>{};
-        std::vector<int> queue{root};
-        for (std::size_t q = 0; q < queue.size(); ++q) {
-          const int u = queue[q];
-          for (int k : inc[u]) {
-            const E& e = edges[k];
-            const int w = e.lo == u ? e.hi : e.lo;
-            if (seen[w]) continue;
-            seen[w] = 1;
-            // Voltage u -> w must vanish after the shift: n' = n + m_u - m_w = 0.
-            for (int d = 0; d < D; ++d) pot[w][d] = pot[u][d] + (e.lo == u ? e.volt[d] : -e.volt[d]);
-            queue.push_back(w);
+        // BFS forest over particle labels, incident edges visited in edge-label order.
+        std::vector<std::vector<int>> inc(np);
+        for (int k = 0; k < nc; ++k) inc[edges[k].lo].push_back(k), inc[edges[k].hi].push_back(k);
+        std::vector<IVec<D>> pot(np);
+        std::vector<char> seen(np, 0);
+        for (int root = 0; root < np; ++root) {
+          if (seen[root]) continue;
+          seen[root] = 1;
+          pot[root] = IVec<D>{};
+          std::vector<int> queue{root};
+          for (std::size_t q = 0; q < queue.size(); ++q) {
+            const int u = queue[q];
+            for (int k : inc[u]) {
+              const E& e = edges[k];
+              const int w = e.lo == u ? e.hi : e.lo;
+              if (seen[w]) continue;
+              seen[w] = 1;
+              // Voltage u -> w must vanish after the shift: n' = n + m_u - m_w = 0.
+              for (int d = 0; d < D; ++d) pot[w][d] = pot[u][d] + (e.lo == u ? e.volt[d] : -e.volt[d]);
+              queue.push_back(w);
+            }
           }
         }
+        std::vector<int> code;
+        code.reserve(static_cast<std::size_t>(nc) * D);
+        for (const auto& e : edges)
+          for (int d = 0; d < D; ++d) code.push_back(e.volt[d] + pot[e.lo][d] - pot[e.hi][d]);
+        if (best.empty() || code < best) {
+          best = std::move(code);
+          ends.clear();
+          for (const auto& e : edges) ends.emplace_back(e.lo, e.hi);
+        }
       }
-      std::vector<int> code;
-      code.reserve(static_cast<std::size_t>(nc) * D);
-      for (const auto& e : edges)
-        for (int d = 0; d < D; ++d) code.push_back(e.volt[d] + pot[e.lo][d] - pot[e.hi][d]);
-      if (best.empty() || code < best) {
-        best = std::move(code);
-        ends.clear();
-        for (const auto& e : edges) ends.emplace_back(e.lo, e.hi);
-      }
-    }
   // Species of each canonical particle label.
   std::ostringstream os;
   std::vector<int> rattlers_by_size(sizes.size(), 0);
   for (int v = 0; v < net.N; ++v)
     if (net.rattler[v]) ++rattlers_by_size[size_rank(v)];
-  os << "k2;d" << D << ";n" << net.N << ";r";
+  // k2: 2D keys (and 3D keys before the z mirror was identified); k3: 3D keys with it.
+  os << (D == 3 ? "k3;d" : "k2;d") << D << ";n" << net.N << ";r";
   for (std::size_t s = 0; s < sizes.size(); ++s) os << (s ? "." : "") << rattlers_by_size[s];
   os << ";c";
   for (int k = 0; k < np; ++k) os << colour(lab[k]);

@@ -57,7 +57,7 @@ Configuration<D> configuration_from_json(const nlohmann::json& j);
 // gamma and gamma' are mirror partners (x -> -x maps one cell to the other) when
 // gamma + gamma' is an integer (to 1e-9).
 bool gammas_mirror(double gamma, double gamma_partner);
-// The mirror x -> -x of a stored 2D record, re-expressed at gamma_partner (which must be a
+// The mirror x -> -x of a stored record (2D or 3D), re-expressed at gamma_partner (which must be a
 // mirror partner of its gamma): its network key there, or "" if it does not certify.
 std::string mirrored_key(const std::string& record_json, double gamma_partner);
 

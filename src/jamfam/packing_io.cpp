@@ -266,8 +266,10 @@ bool gammas_mirror(double a, double b) {
   return std::abs(s - std::round(s)) < 1e-9;
 }
 
-std::string mirrored_key(const std::string& record_json, double gamma_partner) {
-  Configuration<2> c = configuration_from_json<2>(json::parse(record_json));
+namespace {
+template <int D>
+std::string mirrored_key_d(const json& j, double gamma_partner) {
+  Configuration<D> c = configuration_from_json<D>(j);
   if (!gammas_mirror(c.gamma, gamma_partner))
     throw InvalidArgument("mirrored_key: gamma' must equal -gamma modulo 1");
   for (auto& x : c.x) x[0] = -x[0];
@@ -275,6 +277,15 @@ std::string mirrored_key(const std::string& record_json, double gamma_partner) {
   const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
   if (!on.cert.certified) return "";
   return network_key(on.net, on.cfg.shat, on.cfg.gamma);
+}
+}  // namespace
+
+std::string mirrored_key(const std::string& record_json, double gamma_partner) {
+  const json j = json::parse(record_json);
+  const int dim = j.value("dim", 2);
+  if (dim == 2) return mirrored_key_d<2>(j, gamma_partner);
+  if (dim == 3) return mirrored_key_d<3>(j, gamma_partner);
+  throw FormatError("mirrored_key: dim must be 2 or 3, got " + std::to_string(dim));
 }
 
 std::vector<json> read_json_lines(std::istream& in, const std::string& name) {
