@@ -167,7 +167,8 @@ def main():
                 ax.set_xticks([])
                 ax.set_yticks([])
                 ax.set_title(f"family {rec.get('family_id')}: $\\gamma$={g:.3f}, $\\phi_J$={rec['phi']:.4f}", fontsize=7)
-            fig.suptitle(t + "packings (contact lines: width ~ force)", fontsize=9)
+            proj = ", projected on x-y" if recs[0].get("dim") == 3 else ""
+            fig.suptitle(t + "packings (contact lines: width ~ force" + proj + ")", fontsize=9)
             save(fig, d, "packings")
     print(f"plot_families: figures written to {d}")
 

@@ -52,6 +52,19 @@ expect_fail "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
 # Enumerating spheres: a dim-3 catalogue, refused to a dim-2 run.
 "$J" enumerate --dim 3 --n 16 --gamma 0 --seeds 0:6 -c "$T/c3.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3"; fail=1; }
 expect_fail "dim = 3"     enumerate --n 16 --gamma 0 --seeds 0:2 -c "$T/c3.sqlite" -q
+# Trace, families, stats and export read a sphere catalogue; a --dim that disagrees is refused.
+"$J" enumerate --dim 3 --n 8 --gamma 0.3,0.32 --seeds 0:40 -c "$T/c8.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3 n 8"; fail=1; }
+for cmd in "trace $T/c8.sqlite -q" "stats $T/c8.sqlite --no-plot --out $T/s8" "families $T/c8.sqlite --no-plot --out $T/f8" "export $T/c8.sqlite -o $T/x8.jsonl"; do
+  # shellcheck disable=SC2086
+  "$J" $cmd --dim 3 2>/dev/null || { echo "FAIL: jamfam $cmd --dim 3"; fail=1; }
+  # shellcheck disable=SC2086
+  expect_fail "holds dim = 3" $cmd --dim 2
+done
+[ "$(sqlite3 "$T/c8.sqlite" 'SELECT COUNT(*) FROM families')" -gt 0 ] || { echo "FAIL: no 3D families traced"; fail=1; }
+grep -q '"end_types"' "$T/f8/summary.json" || { echo "FAIL: 3D families summary"; fail=1; }
+"$J" check "$T/x8.jsonl" >/dev/null || { echo "FAIL: exported 3D records do not pass check"; fail=1; }
+"$J" export "$T/c8.sqlite" --format xyz -o "$T/x8.xyz" 2>/dev/null || { echo "FAIL: export xyz 3D"; fail=1; }
+grep -q 'pbc="T T T"' "$T/x8.xyz" || { echo "FAIL: 3D xyz without pbc T T T"; fail=1; }
 
 # The Ipopt finder: certified by check, the same for 1 and 2 threads (solves are serialised).
 "$J" jam --n 6 --gamma 0.2 --seed 0 --count 3 --finish ipopt --threads 1 -q -o "$T/i1.jsonl" 2>/dev/null || { echo "FAIL: jam ipopt"; fail=1; }
