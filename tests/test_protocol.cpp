@@ -7,23 +7,25 @@
 
 using namespace jamfam;
 
-TEST_CASE("protocol 1 is deterministic: same seed, same packing, bit for bit", "[protocol]") {
+TEMPLATE_TEST_CASE_SIG("protocol 1 is deterministic: same seed, same packing, bit for bit", "[protocol]",
+                       ((int D), D), 2, 3) {
   Protocol1Params p;
-  auto a = protocol1<2>(16, 0.25, 77, p);
-  auto b = protocol1<2>(16, 0.25, 77, p);
+  auto a = protocol1<D>(16, 0.25, 77, p);
+  auto b = protocol1<D>(16, 0.25, 77, p);
   REQUIRE(a.certified);
   REQUIRE(std::memcmp(&a.onset.phi, &b.onset.phi, sizeof(double)) == 0);
   REQUIRE(a.onset.cfg.x.size() == b.onset.cfg.x.size());
   for (std::size_t k = 0; k < a.onset.cfg.x.size(); ++k)
-    REQUIRE(std::memcmp(a.onset.cfg.x[k].data(), b.onset.cfg.x[k].data(), 2 * sizeof(double)) == 0);
+    REQUIRE(std::memcmp(a.onset.cfg.x[k].data(), b.onset.cfg.x[k].data(), D * sizeof(double)) == 0);
   REQUIRE(a.fire_iterations == b.fire_iterations);
   REQUIRE(a.steps.size() == b.steps.size());
-  auto c = protocol1<2>(16, 0.25, 78, p);
+  auto c = protocol1<D>(16, 0.25, 78, p);
   REQUIRE(c.onset.phi != a.onset.phi);
 }
 
-TEST_CASE("protocol 1 step records chain up and give l for every step", "[protocol]") {
-  auto r = protocol1<2>(16, 0.1, 3, Protocol1Params{});
+TEMPLATE_TEST_CASE_SIG("protocol 1 step records chain up and give l for every step", "[protocol]",
+                       ((int D), D), 2, 3) {
+  auto r = protocol1<D>(16, 0.1, 3, Protocol1Params{});
   REQUIRE(r.certified);
   REQUIRE(static_cast<long>(r.steps.size()) == r.minimisations - 1);
   for (std::size_t k = 0; k + 1 < r.steps.size(); ++k)
@@ -38,21 +40,24 @@ TEST_CASE("protocol 1 step records chain up and give l for every step", "[protoc
 }
 
 // The fast path (early Newton) must land on the packing the full bisection finds.
-TEST_CASE("fast finish and full bisection agree on network key and phi_J (>= 100 seeds each N)",
-          "[protocol][fast-vs-bisection]") {
+TEMPLATE_TEST_CASE_SIG("fast finish and full bisection agree on network key and phi_J (>= 100 seeds each N)",
+                       "[protocol][fast-vs-bisection]", ((int D), D), 2, 3) {
   struct Case {
     int N;
     double gamma;
     int seeds;
   };
-  for (const Case cs : {Case{6, 0.5, 100}, Case{16, 0.1, 100}, Case{32, 0.1, 100}}) {
+  // 3D: N = 12 (not 8, where a quarter of the runs are hyperstatic and neither certifies).
+  const std::vector<Case> cases = D == 2 ? std::vector<Case>{{6, 0.5, 100}, {16, 0.1, 100}, {32, 0.1, 100}}
+                                         : std::vector<Case>{{12, 0.5, 100}, {16, 0.1, 100}, {32, 0.1, 100}};
+  for (const Case cs : cases) {
     Protocol1Params fast, full;
     fast.finish = Finish::Fast;
     full.finish = Finish::Bisection;
     int both = 0;
     for (int s = 0; s < cs.seeds; ++s) {
-      auto a = protocol1<2>(cs.N, cs.gamma, s, fast);
-      auto b = protocol1<2>(cs.N, cs.gamma, s, full);
+      auto a = protocol1<D>(cs.N, cs.gamma, s, fast);
+      auto b = protocol1<D>(cs.N, cs.gamma, s, full);
       if (!a.certified || !b.certified) continue;
       ++both;
       CAPTURE(cs.N, s);
@@ -64,11 +69,13 @@ TEST_CASE("fast finish and full bisection agree on network key and phi_J (>= 100
   }
 }
 
-TEST_CASE("phi_J is reproducible to 1e-13 across re-solves from other starts", "[protocol]") {
+TEMPLATE_TEST_CASE_SIG("phi_J is reproducible to 1e-13 across re-solves from other starts", "[protocol]",
+                       ((int D), D), 2, 3) {
+  int checked = 0;
   for (std::uint64_t s = 0; s < 10; ++s) {
     Protocol1Params p;
     p.finish = Finish::Bisection;
-    auto r = protocol1<2>(32, 0.1, s, p);
+    auto r = protocol1<D>(32, 0.1, s, p);
     if (!r.certified) continue;
     // (a) the FIRE packing with particles relabelled within each species (another pinned
     //     particle, another unknown ordering), (b) the exact onset perturbed by 1e-7.
@@ -79,26 +86,29 @@ TEST_CASE("phi_J is reproducible to 1e-13 across re-solves from other starts", "
     auto a = exact_onset(relabelled, ContactParams{}, NewtonParams{}, CertParams{});
     auto perturbed = r.onset.cfg;
     Rng rng(s);
-    for (auto& x : perturbed.x) x += 1e-7 * Vec<2>(rng.uniform() - 0.5, rng.uniform() - 0.5);
+    for (auto& x : perturbed.x)
+      for (int k = 0; k < D; ++k) x[k] += 1e-7 * (rng.uniform() - 0.5);
     auto b = exact_onset(perturbed, ContactParams{1e-5}, NewtonParams{}, CertParams{});
     CAPTURE(s);
     REQUIRE(a.newton.iterations >= 1);
     REQUIRE(b.newton.iterations >= 1);
     REQUIRE(std::abs(a.phi - r.onset.phi) <= 1e-13);
     REQUIRE(std::abs(b.phi - r.onset.phi) <= 1e-13);
+    ++checked;
   }
+  REQUIRE(checked >= 5);
 }
 
-TEST_CASE("protocol 1 at gamma + k is the same packing (period), reported at the user's gamma",
-          "[protocol]") {
+TEMPLATE_TEST_CASE_SIG("protocol 1 at gamma + k is the same packing (period), reported at the user's gamma",
+                       "[protocol]", ((int D), D), 2, 3) {
   // The work is done at gamma - floor(gamma); for dyadic gamma that reduction is exact, so
   // the runs are bit-identical up to the basis of the report. (For other gamma it differs by
   // round-off, and the chaotic FIRE trajectory may then reach another packing.)
   Protocol1Params p;
   for (double g : {0.25, 0.5, -0.375}) {
-    auto a = protocol1<2>(16, g, 4, p);
-    auto b = protocol1<2>(16, g + 1.0, 4, p);
-    auto c = protocol1<2>(16, g - 3.0, 4, p);
+    auto a = protocol1<D>(16, g, 4, p);
+    auto b = protocol1<D>(16, g + 1.0, 4, p);
+    auto c = protocol1<D>(16, g - 3.0, 4, p);
     REQUIRE(a.certified);
     REQUIRE(b.certified);
     REQUIRE(c.certified);
@@ -110,7 +120,7 @@ TEST_CASE("protocol 1 at gamma + k is the same packing (period), reported at the
     REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, g) ==
             network_key(c.onset.net, c.onset.cfg.shat, g - 3.0));
   }
-  auto far = protocol1<2>(16, 100.1, 4, p);  // large strains work (computed at 0.1)
+  auto far = protocol1<D>(16, 100.1, 4, p);  // large strains work (computed at 0.1)
   REQUIRE(far.certified);
   REQUIRE(far.onset.cfg.gamma == 100.1);
 }

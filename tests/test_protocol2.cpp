@@ -47,12 +47,13 @@ TEST_CASE("protocol 2 reports jammed-by-compression and censored runs as such", 
   REQUIRE(!loose.compression_steps.empty());
 }
 
-TEST_CASE("protocol 2 jams at the strain where a traced negative-slope family reaches phi", "[protocol2]") {
+TEMPLATE_TEST_CASE_SIG("protocol 2 jams at the strain where a traced negative-slope family reaches phi",
+                       "[protocol2]", ((int D), D), 2, 3) {
   // A family phi_F(gamma) decreasing on [g1, g2]: start from its packing at g1 shrunk to
   // phi = phi_F(g2) (unjammed there) and shear: it must jam at g2 on the same network.
   int checked = 0;
   for (std::uint64_t s = 0; s < 30 && checked < 2; ++s) {
-    auto r = protocol1<2>(6, 0.2, s, Protocol1Params{});
+    auto r = protocol1<D>(D == 2 ? 6 : 8, 0.2, s, Protocol1Params{});
     if (!r.certified) continue;
     ContinuationParams cp;
     cp.gamma_span = 0.01;
@@ -62,17 +63,19 @@ TEST_CASE("protocol 2 jams at the strain where a traced negative-slope family re
     for (const auto& q : br.points) decreasing = decreasing && q.dphi_dgamma < 0;
     if (!decreasing) continue;
     const double g2 = br.end_gamma, phi2 = br.end_phi;
-    Configuration<2> start = r.onset.cfg;
-    start.a = scale_for_phi(2, start.shat, phi2, 1.0);
+    Configuration<D> start = r.onset.cfg;
+    start.a = scale_for_phi(D, start.shat, phi2, 1.0);
     Protocol2Params p;
     p.gamma_max = 0.05;
-    const auto res = protocol2_shear<2>(start, p);
+    const auto res = protocol2_shear<D>(start, p);
     if (res.status != Protocol2Status::Jammed) continue;
     const std::string k0 = network_key(r.onset.net, r.onset.cfg.shat, 0.2);
     if (network_key(res.onset.net, res.onset.cfg.shat, res.gamma_j) != k0) continue;  // left the basin
-    CAPTURE(s, g2, res.gamma_j);
-    // The V/N window leaves overlaps ~1e-8: gamma_j agrees with g2 to ~1e-8 / |d phi / d gamma|.
-    REQUIRE(std::abs(res.gamma_j - g2) < 1e-6);
+    const double slope = br.points.back().dphi_dgamma;
+    CAPTURE(s, g2, res.gamma_j, slope);
+    // The V/N window leaves overlaps ~1e-8, so phi_J(window) - phi_J ~ D 1e-8 and gamma_j agrees
+    // with g2 to ~D 1e-8 / |d phi / d gamma|: 1e-7 / |slope| allows a factor ~5 (and 1e-6 at least).
+    REQUIRE(std::abs(res.gamma_j - g2) < std::max(1e-6, 1e-7 / std::abs(slope)));
     REQUIRE(std::abs(res.onset.phi - phi2) < 1e-6);
     ++checked;
   }
