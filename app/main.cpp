@@ -587,6 +587,11 @@ void run_plot_script(const std::string& name, const std::string& outdir, int N, 
 // --dim on the commands that read a catalogue: 0 (not given) takes the catalogue's own
 // dimension; a given one must match it.
 void require_dim(const Catalogue& cat, int dim, const std::string& catalogue) {
+  if (cat.has_legacy_3d_keys())
+    std::fprintf(stderr,
+                 "warning: catalogue '%s' holds 3D keys of an older jamfam (k2): its mirror check compares "
+                 "them with current (k3) keys and finds no partners\n",
+                 catalogue.c_str());
   if (dim == 0) return;
   if (dim != 2 && dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(dim)};
   if (cat.dim() != dim)
@@ -661,8 +666,8 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
 
 int cmd_trace(const std::string& catalogue, double max_step, bool quiet, int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  require_dim(Catalogue::open_read_only(catalogue), dim, catalogue);  // before anything is written
   Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
-  require_dim(cat, dim, catalogue);
   TraceParams p;
   if (max_step > 0) {
     p.continuation.max_step = max_step;

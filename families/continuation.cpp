@@ -410,6 +410,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       // bracket usually means the step jumped (to another solution, or across a sharp turn
       // of a nearly singular family): retry with a shorter step; fail only below min_step.
       if (end_cfg.x.empty() || !located_all) {
+        br.links.clear();  // links of a new contact found in this (rejected) step
         if (h * 0.5 >= p.min_step) {
           ++br.rejected;
           h *= 0.5;

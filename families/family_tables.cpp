@@ -75,15 +75,16 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   }
   sum["end_types"] = ends;
   long failed = 0;
-  for (const auto& f : fams) failed += f.end_low == "newton-failure" || f.end_low == "rank-loss" ||
-                                       f.end_high == "newton-failure" || f.end_high == "rank-loss";
+  for (const auto& f : fams)
+    failed += f.end_low == "newton-failure" || f.end_low == "rank-loss" || f.end_high == "newton-failure" ||
+              f.end_high == "rank-loss";
   sum["families_with_a_failure_end"] = failed;
   sum["fitted"] = fitted;
   sum["worst_fit_residual"] = worst_fit;
 
   // The paper's N = 6 family: phi = 0.776 (gamma - 0.35)^2 + 0.665. Closest traced family by
   // the rms distance between the curves over the family's own points.
-  if (cat.N() == 6) {
+  if (cat.N() == 6 && cat.dim() == 2) {
     double best = INFINITY;
     const FamilyRecord* bf = nullptr;
     for (const auto& f : fams) {

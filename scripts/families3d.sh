@@ -4,13 +4,13 @@
 # included), every catalogued packing's family traced by continuation, then the enumeration
 # statistics (results/families-3d/n<N>/stats/) and the family tables and figures
 # (results/families-3d/n<N>/) and results/families-3d/README.md. Catalogues go to
-# results/catalogues/3d-n<N>.sqlite (not committed); everything is resumable. ~6 min on 2 cores.
+# results/catalogues/3d-n<N>.sqlite (not committed); everything is resumable. ~5 min on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/jamfam ] || scripts/build.sh
 J="${JAMFAM:-build/jamfam}"
 mkdir -p results/catalogues results/families-3d
-: > results/families-3d/timing.txt
+tt=$(mktemp)  # timings replace timing.txt only when every stage has run
 for spec in 8:2000 12:500 16:300; do
   N=${spec%%:*} S=${spec##*:}
   cat=results/catalogues/3d-n$N.sqlite out=results/families-3d/n$N
@@ -23,6 +23,7 @@ for spec in 8:2000 12:500 16:300; do
   $J stats "$cat" --dim 3 --out "$out/stats" 2> "$out/stats/stats.log"
   $J families "$cat" --dim 3 --out "$out" 2> "$out/families.log"
   tail -n 3 "$out/families.log"
-  echo "n$N: enumerate $((t1 - t0)) s (20 gamma x $S seeds), trace $((t2 - t1)) s" >> results/families-3d/timing.txt
+  echo "n$N: enumerate $((t1 - t0)) s (20 gamma x $S seeds), trace $((t2 - t1)) s" >> "$tt"
 done
+mv "$tt" results/families-3d/timing.txt
 /usr/bin/python3 scripts/write_families3d_readme.py

@@ -2,20 +2,24 @@
 # The paper's appendix A (issue 7): N = 64 bidisperse spheres, protocol 1 (P1) and protocol 2
 # (strain to jam), then P1 against its prediction from protocol 2 and the exponent beta, into
 # results/theory-3d/; N = 32 as well, for a second beta. Resumable like scripts/theory.sh.
-# About 15 min on 2 cores (N = 64: ~11.5 min, N = 32: ~3.5 min).
+# About 15 min on 2 cores (measured 14 min 45 s: N = 64 705 s, N = 32 177 s).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/jamfam ] || scripts/build.sh
 J="${JAMFAM:-build/jamfam}"
 R=results/theory-3d/runs
 mkdir -p "$R"
-: > results/theory-3d/timing.txt
+# Timings go to a scratch file and replace timing.txt only when every stage has run, so an
+# interrupted run leaves the last complete timings in place. (A resumed run times only the
+# part it did.)
+tt=$(mktemp)
 for N in 64 32; do
   t0=$SECONDS
   args="--dim 3 --n $N --seeds 0:300 --gamma 0 --phi 0.595:0.645:0.005 --gamma-max 1"
   # shellcheck disable=SC2086
   $J ensemble $args --threads "${THREADS:-$(nproc)}" --out "$R/n$N"
-  echo "n$N: $((SECONDS - t0)) s, jamfam ensemble $args" >> results/theory-3d/timing.txt
+  echo "n$N: $((SECONDS - t0)) s, jamfam ensemble $args" >> "$tt"
 done
+mv "$tt" results/theory-3d/timing.txt
 $J theory "$R/n32" "$R/n64" --out results/theory-3d
 /usr/bin/python3 scripts/write_theory_readme.py results/theory-3d --dim 3

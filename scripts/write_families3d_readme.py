@@ -78,7 +78,8 @@ def main():
         t = {}
         t["protocol-1 runs (20 gamma)"] = f"{runs}"
         t["certified isostatic"] = f"{cert} ({100 * cert / runs:.1f} %)"
-        t["hyperstatic (not certified)"] = f"{hyper} ({100 * hyper / runs:.1f} %)" if fl else "n/a"
+        has_fl = os.path.exists(os.path.join(d, "failures.csv"))
+        t["hyperstatic (not certified)"] = f"{hyper} ({100 * hyper / runs:.1f} %)" if has_fl else "n/a"
         t["distinct packings per gamma (median)"] = f"{med([int(r['distinct']) for r in comp]):.0f}"
         t["Chao1 estimate per gamma (median)"] = f"{med([float(r['chao1']) for r in comp]):.0f}"
         t["Good-Turing coverage per gamma (median)"] = f"{med([float(r['good_turing_coverage']) for r in comp]):.2f}"
@@ -102,36 +103,56 @@ def main():
     for k in table[NS[0]]:
         w(f"| {k} | " + " | ".join(table[N][k] for N in NS) + " |")
     w("\nWhat this first look shows (compare results/families/ and results/enumerate/ for 2D):\n")
-    cov = {N: med([float(r["good_turing_coverage"]) for r in rows(os.path.join(ROOT, f"n{N}", "stats", "completeness.csv"))]) for N in NS}
-    w(f"- The enumeration saturates only at N = 8 (Good-Turing coverage {cov[8]:.2f}); at N = 12 and 16 almost every")
-    w("  seed finds a new packing, so those maps sample families rather than list them all. The x -> -x mirror")
-    w("  check then finds a family's mirror partner only where both were sampled (most at N = 8).")
+    comp = {N: rows(os.path.join(ROOT, f"n{N}", "stats", "completeness.csv")) for N in NS}
+    cov = {N: med([float(r["good_turing_coverage"]) for r in comp[N]]) for N in NS}
+    new = {N: med([int(r["distinct"]) / max(1, int(r["certified"])) for r in comp[N]]) for N in NS}
+    w("- Saturation: median Good-Turing coverage per gamma " + ", ".join(f"{cov[N]:.2f} (N = {N})" for N in NS) + ";")
+    w("  median share of certified seeds that found a packing not seen before at that gamma "
+      + ", ".join(f"{100 * new[N]:.0f} %" for N in NS) + ". Where that share is near 100 % the map samples")
+    w("  families rather than lists them, and the x -> -x mirror check finds a family's partner only where")
+    w("  both were sampled.")
     hp = {N: table[N]["hyperstatic (not certified)"] for N in NS}
-    w(f"- Small cells make hyperstatic packings: {hp[8]} of the N = 8 runs, {hp[12]} at N = 12, {hp[16]} at N = 16")
-    w("  (n<N>/failures.csv: mostly 2-3 self-stresses).")
-    c8 = rows(os.path.join(ROOT, "n8", "stats", "completeness.csv"))
+    fl8 = failures(NS[0])
+    top = sorted(((v, k) for k, v in fl8.items() if k.startswith("hyperstatic")), reverse=True)[:2]
+    tot8 = sum(v for k, v in fl8.items() if k.startswith("hyperstatic"))
+    tops = " and ".join(f"{k.split(', ')[1]} ({100 * v / tot8:.0f} %)" for v, k in top) if tot8 else "none"
+    w(f"- Hyperstatic packings: {hp[8]} of the N = 8 runs, {hp[12]} at N = 12, {hp[16]} at N = 16; the most")
+    w(f"  common at N = 8 have {tops} (n<N>/failures.csv).")
+    gi = {N: json.load(open(os.path.join(ROOT, f"n{N}", "stats", "summary.json")))["gamma_independence"]["p"] for N in NS}
+    rej = [N for N in NS if gi[N] < 0.01]
+    acc = [N for N in NS if gi[N] >= 0.01]
+    c8 = comp[8]
     d0 = int(c8[0]["distinct"])
     dmid = med([int(r["distinct"]) for r in c8 if 0.2 <= float(r["gamma"]) <= 0.8])
-    gi = {N: json.load(open(os.path.join(ROOT, f"n{N}", "stats", "summary.json")))["gamma_independence"]["p"] for N in NS}
-    w(f"- The density of distinct packings is not independent of gamma at N = 8 and 12 (chi-square p = {gi[8]:.1g},")
-    w(f"  {gi[12]:.1g}): at N = 8 the cubic cell gamma = 0 has {d0} distinct packings against a median {dmid:.0f} for")
-    w(f"  gamma in [0.2, 0.8]. At N = 16 the test passes (p = {gi[16]:.2g}): the paper's assumption holds from there.")
-    convex = []
+    w("- Density of distinct packings against gamma (chi-square homogeneity over phi bins): p = "
+      + ", ".join(f"{gi[N]:.2g} (N = {N})" for N in NS) + "; "
+      + (f"rejected (p < 0.01) at N = {', '.join(map(str, rej))}" if rej else "never rejected at p < 0.01")
+      + (f", not rejected at N = {', '.join(map(str, acc))}." if acc else "."))
+    w(f"  At N = 8 the cubic cell gamma = 0 gives {d0} distinct packings against a median {dmid:.0f} for gamma in [0.2, 0.8].")
+    convex, exts, As = [], [], []
     for N in NS:
-        A = [float(r["A"]) for r in rows(os.path.join(ROOT, f"n{N}", "families.csv")) if r["A"]]
+        fam = rows(os.path.join(ROOT, f"n{N}", "families.csv"))
+        A = [float(r["A"]) for r in fam if r["A"]]
         convex.append(f"{100 * sum(a > 0 for a in A) / len(A):.1f} %")
-    w(f"- Families are arcs phi_J(gamma) close to parabolas, convex as in 2D (A > 0: {', '.join(convex)} of the fits")
-    w("  at N = 8, 12, 16), narrower and more curved as N grows. They end at new contacts (hyperstatic points")
-    w("  linking families), vanishing forces and closing rattler cages, in shares close to 2D's (N = 16 disks:")
+        exts.append(med([float(r["gamma_max"]) - float(r["gamma_min"]) for r in fam]))
+        As.append(med(A))
+    narrower = all(b < a for a, b in zip(exts, exts[1:]))
+    curved = all(b > a for a, b in zip(As, As[1:]))
+    w(f"- Parabola fits phi = A (gamma - gamma0)^2 + phi0 with A > 0 (convex): {', '.join(convex)} at N = "
+      + ", ".join(map(str, NS)) + ". Median gamma extent " + ", ".join(f"{e:.4f}" for e in exts)
+      + f" ({'shrinking' if narrower else 'not monotonic'} with N), median A " + ", ".join(f"{a:.2f}" for a in As)
+      + f" ({'growing' if curved else 'not monotonic'}).")
     d2 = "results/families/n16/summary.json"
     if os.path.exists(d2):
         e2 = json.load(open(d2))["end_types"]
         n2 = sum(e2.values())
-        w("  " + ", ".join(f"{k} {100 * v / n2:.0f} %" for k, v in e2.items()) + ").")
-    else:
-        w("  see results/families/n16).")
-    w("- No family ends in a failure; every end is located to 1e-12 in gamma. The slope identity")
-    w("  d ln phi/d gamma = Sigma_xy/P and |slope| <= tau/P are tested for D = 3 (tests/test_families.cpp).\n")
+        w("- End types at N = 16: spheres " + ", ".join(f"{k} {100 * v / sum(json.load(open(os.path.join(ROOT, 'n16', 'summary.json')))['end_types'].values()):.0f} %"
+                                                    for k, v in json.load(open(os.path.join(ROOT, "n16", "summary.json")))["end_types"].items())
+          + "; disks (results/families/n16) " + ", ".join(f"{k} {100 * v / n2:.0f} %" for k, v in e2.items()) + ".")
+    nf = sum(json.load(open(os.path.join(ROOT, f"n{N}", "summary.json")))["families_with_a_failure_end"] for N in NS)
+    w(f"- Families with a failure end (newton-failure, rank-loss): {nf} in all. Ends are located to 1e-12 in gamma")
+    w("  or to 1e-13 in their event function. The slope identity d ln phi/d gamma = Sigma_xy/P and")
+    w("  |slope| <= tau/P are tested for D = 3 (tests/test_families.cpp).\n")
     tp = os.path.join(ROOT, "timing.txt")
     if os.path.exists(tp):
         w("Time on 2 cores:\n")

@@ -27,6 +27,20 @@ def pm(v, s, digits=3):
     return f"{v:.{digits}g} ± {s:.2g}"
 
 
+def chi2_sf(x, k):
+    """P(chi2_k > x): the regularized upper incomplete gamma Q(k/2, x/2), by its series."""
+    a, z = k / 2.0, x / 2.0
+    if z <= 0:
+        return 1.0
+    term = total = 1.0 / a
+    n = 1
+    while term > 1e-15 * total and n < 1000:
+        term *= z / (a + n)
+        total += term
+        n += 1
+    return max(0.0, 1.0 - math.exp(-z + a * math.log(z) - math.lgamma(a)) * total)
+
+
 def main_3d(d):
     """The paper's appendix A: N = 64 spheres (and N = 32 for a second beta)."""
     s = json.load(open(os.path.join(d, "summary.json")))
@@ -54,11 +68,15 @@ def main_3d(d):
         wsum = sum(1 / e ** 2 for _, e in betas)
         mean = sum(b / e ** 2 for b, e in betas) / wsum
         chi2 = sum((b - mean) ** 2 / e ** 2 for b, e in betas)
-        w(f"| beta, weighted mean over N = {ns} | ~1.75 | {pm(mean, 1 / math.sqrt(wsum))} (chi2 = {chi2:.2f} for {len(betas) - 1} dof: the N agree) |")
+        p = chi2_sf(chi2, len(betas) - 1)
+        verdict = "consistent across N" if p > 0.05 else "the N disagree"
+        w(f"| beta, weighted mean over N = {ns} | ~1.75 | {pm(mean, 1 / math.sqrt(wsum))} (chi2 = {chi2:.2f} for {len(betas) - 1} dof, p = {p:.2g}: {verdict}) |")
     g = s.get("fig4a", {})
     if len(betas) >= 2 and g.get("points"):
+        cv = [v["fig4a"]["C"] for k, v in per_n if v.get("fig4a")]
         cs = ", ".join(f"{v['fig4a']['C']:.0f} (N = {k})" for k, v in per_n if v.get("fig4a"))
-        w(f"| beta from one constant C for all N | (not stated) | {pm(g['beta'], g['sigma_beta'])} (log-rms misfit {g['log_rms']:.2f}; the per-N constants grow with N: {cs}, as in 2D) |")
+        trend = "grow with N" if all(b > a for a, b in zip(cv, cv[1:])) else "do not grow monotonically with N"
+        w(f"| beta from one constant C for all N | (not stated) | {pm(g['beta'], g['sigma_beta'])} (log-rms misfit {g['log_rms']:.2f}; the per-N constants {trend}: {cs}) |")
     for k, v in per_n:
         pp = v.get("p1")
         if pp:

@@ -195,5 +195,10 @@ TEST_CASE("a 3D catalogue with keys of the older 3D key version (k2) is refused 
                        nullptr, nullptr) == SQLITE_OK);
   sqlite3_close(db);
   REQUIRE_THROWS_WITH(Catalogue::open(t.file("c3.sqlite"), 3, 16, false), Catch::Contains("older jamfam"));
-  REQUIRE_NOTHROW(Catalogue::open_read_only(t.file("c3.sqlite")));  // still readable by stats
+  const auto old = Catalogue::open_read_only(t.file("c3.sqlite"));  // still readable by stats
+  REQUIRE(old.has_legacy_3d_keys());
+  auto fresh = Catalogue::open(t.file("new3.sqlite"), 3, 16, true);
+  REQUIRE_FALSE(fresh.has_legacy_3d_keys());
+  REQUIRE_THROWS_WITH(fresh.merge_from(old), Catch::Contains("older jamfam"));  // merge cannot mix them in
+  REQUIRE(fresh.packings().empty());
 }

@@ -83,15 +83,17 @@ TEST_CASE("multiple images of one pair at N = 6 and gamma = 0.5 are all found", 
   REQUIRE(imgs == std::set<std::array<int, 2>>{{0, 0}, {0, -1}});
 }
 
-TEST_CASE("wrap puts points in the cell and returns the lattice shift", "[cell]") {
+TEMPLATE_TEST_CASE_SIG("wrap puts points in the cell and returns the lattice shift", "[cell]", ((int D), D),
+                       2, 3) {
   for (double gamma : {0.0, 0.5, -0.4, 2.7}) {
-    Cell<2> cell(1.0, gamma);
+    Cell<D> cell(1.0, gamma);
     jamfam::Rng rng(3);
     for (int k = 0; k < 100; ++k) {
-      Vec<2> x(10 * rng.uniform() - 5, 10 * rng.uniform() - 5);
-      Vec<2> w = x;
+      Vec<D> x;
+      for (int d = 0; d < D; ++d) x[d] = 10 * rng.uniform() - 5;
+      Vec<D> w = x;
       auto m = cell.wrap(w);
-      const Vec<2> s = cell.to_affine(w);
+      const Vec<D> s = cell.to_affine(w);
       REQUIRE(s.minCoeff() >= 0.0);
       REQUIRE(s.maxCoeff() < 1.0);
       REQUIRE((w + cell.lattice(m) - x).norm() < 1e-12);

@@ -25,6 +25,9 @@ std::vector<Onset<D>> onsets(int N, double gamma, int n) {
     auto r = protocol1<D>(N, gamma, s, Protocol1Params{});
     if (r.certified) out.push_back(r.onset);
   }
+  // The loops over these onsets must check something: at least half the seeds certify
+  // (3D N = 8: ~76 %).
+  REQUIRE(2 * static_cast<int>(out.size()) >= n);
   return out;
 }
 // The smallest system of the dimension-generic tests: N = 6 disks; N = 8 spheres (the

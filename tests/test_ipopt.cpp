@@ -35,18 +35,21 @@ TEST_CASE("Ipopt onset from random starts: certified, KKT multipliers are the se
   }
 }
 
-TEST_CASE("Ipopt from a certified protocol-1 onset returns the same packing", "[ipopt]") {
+TEMPLATE_TEST_CASE_SIG("Ipopt from a certified protocol-1 onset returns the same packing", "[ipopt]",
+                       ((int D), D), 2, 3) {
   int checked = 0;
   for (std::uint64_t seed = 0; seed < 5; ++seed) {
-    const auto p1 = protocol1<2>(16, 0.3, seed, Protocol1Params{});
+    const auto p1 = protocol1<D>(16, 0.3, seed, Protocol1Params{});
     if (!p1.certified) continue;
-    Configuration<2> start = p1.onset.cfg;
+    Configuration<D> start = p1.onset.cfg;
     start.a *= 1 - 1e-6;  // strictly feasible, inside the basin of this local maximum
     IpoptOnsetParams ip;
     // Start at the optimum: a small barrier, and a small box. With box 0.1 diameters the
-    // interior-point steps jump to a denser local maximum nearby in 2 of 3 seeds (measured).
-    ip.mu_init = 1e-10, ip.bound_push = 1e-12, ip.box = 0.01;
-    const auto r = ipopt_onset<2>(start, ip, NewtonParams{}, CertParams{});
+    // interior-point steps jump to a denser local maximum nearby in 2 of 3 disk seeds; for
+    // spheres, whose local maxima lie closer together, box 0.01 did so at 1 of 5 seeds
+    // (phi_J + 1.4e-4) and box 0.001 at none (measured).
+    ip.mu_init = 1e-10, ip.bound_push = 1e-12, ip.box = D == 2 ? 0.01 : 0.001;
+    const auto r = ipopt_onset<D>(start, ip, NewtonParams{}, CertParams{});
     REQUIRE(r.status == IpoptOnsetStatus::Certified);
     REQUIRE(std::abs(r.onset.phi - p1.onset.phi) < 1e-12);
     REQUIRE(network_key(r.onset.net, r.onset.cfg.shat, 0.3) ==

@@ -65,31 +65,36 @@ TEMPLATE_TEST_CASE_SIG("sparse Hessian matches finite differences of the gradien
   REQUIRE((H - H.transpose()).cwiseAbs().maxCoeff() < 1e-12);
 }
 
-TEST_CASE("Hessian near contact (r -> sigma): finite differences of the gradient", "[model][fd]") {
-  // Two disks overlapping by 1e-4 of sigma: the Hessian's pre-stress term V'/r is tiny
+TEMPLATE_TEST_CASE_SIG("Hessian near contact (r -> sigma): finite differences of the gradient", "[model][fd]",
+                       ((int D), D), 2, 3) {
+  // Two particles overlapping by 1e-4 of sigma: the Hessian's pre-stress term V'/r is tiny
   // there and the stiffness term dominates; FD steps of 1e-9 stay inside the contact.
-  Configuration<2> c;
+  Configuration<D> c;
   c.shat = {1.0, 1.4};
   c.a = 0.25;
   const double sigma = c.a * 1.2;
-  c.x = {Vec<2>(0.3, 0.4), Vec<2>(0.3, 0.4) + sigma * (1 - 1e-4) * Vec<2>(0.6, 0.8)};
-  PairList<2> pl;
+  Vec<D> x0 = Vec<D>::Constant(0.35), e = Vec<D>::Zero();
+  x0[0] = 0.3, x0[1] = 0.4;
+  e[0] = 0.6, e[1] = 0.8;
+  if constexpr (D == 3) e = Vec<D>(0.48, 0.64, 0.6);  // unit, with a z component
+  c.x = {x0, x0 + sigma * (1 - 1e-4) * e};
+  PairList<D> pl;
   pl.build(c.cell(), c.x, c.shat, c.a, 0.0);
   const Eigen::MatrixXd H = Eigen::MatrixXd(hessian(pl, c.x, c.a));
   REQUIRE(H.cwiseAbs().maxCoeff() > 1.0);
   const double h = 1e-9;
   for (int i = 0; i < 2; ++i)
-    for (int k = 0; k < 2; ++k) {
+    for (int k = 0; k < D; ++k) {
       auto xp = c.x, xm = c.x;
       xp[i][k] += h;
       xm[i][k] -= h;
-      std::vector<Vec<2>> gp, gm;
+      std::vector<Vec<D>> gp, gm;
       energy_gradient(pl, xp, c.a, &gp);
       energy_gradient(pl, xm, c.a, &gm);
       for (int j = 0; j < 2; ++j)
-        for (int l = 0; l < 2; ++l)
+        for (int l = 0; l < D; ++l)
           REQUIRE((gp[j][l] - gm[j][l]) / (2 * h) ==
-                  Approx(H(2 * j + l, 2 * i + k)).margin(1e-5 * H.cwiseAbs().maxCoeff()));
+                  Approx(H(D * j + l, D * i + k)).margin(1e-5 * H.cwiseAbs().maxCoeff()));
     }
 }
 

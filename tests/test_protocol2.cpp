@@ -72,9 +72,11 @@ TEMPLATE_TEST_CASE_SIG("protocol 2 jams at the strain where a traced negative-sl
     const std::string k0 = network_key(r.onset.net, r.onset.cfg.shat, 0.2);
     if (network_key(res.onset.net, res.onset.cfg.shat, res.gamma_j) != k0) continue;  // left the basin
     const double slope = br.points.back().dphi_dgamma;
+    if (std::abs(slope) < 1e-3) continue;  // too flat: the strain of the window is ill-defined
     CAPTURE(s, g2, res.gamma_j, slope);
     // The V/N window leaves overlaps ~1e-8, so phi_J(window) - phi_J ~ D 1e-8 and gamma_j agrees
-    // with g2 to ~D 1e-8 / |d phi / d gamma|: 1e-7 / |slope| allows a factor ~5 (and 1e-6 at least).
+    // with g2 to ~D 1e-8 / |d phi / d gamma|: 1e-7 / |slope| allows a factor ~5, at most 1e-4
+    // (with the flat families skipped), and 1e-6 at least.
     REQUIRE(std::abs(res.gamma_j - g2) < std::max(1e-6, 1e-7 / std::abs(slope)));
     REQUIRE(std::abs(res.onset.phi - phi2) < 1e-6);
     ++checked;

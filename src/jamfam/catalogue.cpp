@@ -204,17 +204,15 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
     if (N != 0 && fN != N)
       throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) +
                         ", not N = " + std::to_string(N));
-    if (read_only) return Catalogue(std::move(impl), path, fdim, fN);
-    if (fdim == 3) {  // 3D keys before the z mirror was identified ("k2;d3") would not dedup with new ones
-      Stmt q(db, "SELECT 1 FROM packings WHERE network_key LIKE 'k2;d3;%' LIMIT 1");
-      if (q.step())
-        throw FormatError("catalogue '" + path +
-                          "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept "
-                          "apart); enumerate into a new catalogue");
-    }
+    Catalogue c(std::move(impl), path, fdim, fN);
+    if (read_only) return c;
+    if (c.has_legacy_3d_keys())
+      throw FormatError("catalogue '" + path +
+                        "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept "
+                        "apart); enumerate into a new catalogue");
     exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
     if (version == 1) migrate_v1_to_v2(db);
-    return Catalogue(std::move(impl), path, fdim, fN);
+    return c;
   }
   if (dim != 2 && dim != 3) throw InvalidArgument("catalogue: dim must be 2 or 3 to create one");
   if (N < 2) throw InvalidArgument("catalogue: N must be >= 2 to create one");
@@ -395,7 +393,17 @@ nlohmann::json Catalogue::runs() const {
   return out;
 }
 
+bool Catalogue::has_legacy_3d_keys() const {
+  if (dim_ != 3) return false;
+  Stmt q(impl_->db, "SELECT 1 FROM packings WHERE network_key LIKE 'k2;d3;%' LIMIT 1");
+  return q.step();
+}
+
 void Catalogue::merge_from(const Catalogue& other) {
+  if (other.has_legacy_3d_keys())
+    throw FormatError("merge: '" + other.path_ +
+                      "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept apart); "
+                      "they would not deduplicate against current keys");
   if (other.dim_ != dim_ || other.N_ != N_)
     throw FormatError("merge: '" + other.path_ + "' holds dim = " + std::to_string(other.dim_) +
                       ", N = " + std::to_string(other.N_) + "; '" + path_ +

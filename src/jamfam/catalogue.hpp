@@ -95,6 +95,9 @@ class Catalogue {
   ~Catalogue();
 
   int dim() const { return dim_; }
+  // True if the catalogue holds 3D keys of the older key version ("k2;d3": the z mirror not
+  // identified). Such keys do not deduplicate against current ones: writing is refused.
+  bool has_legacy_3d_keys() const;
   int N() const { return N_; }
   const std::string& path() const { return path_; }
 
