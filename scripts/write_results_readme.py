@@ -129,7 +129,8 @@ N = 32:
 
 ## bench/
 
-- `core.csv` — `build/bench/bench_jam 200 results/bench/core.csv`;
+- `core.csv` — `build/bench/bench_jam 200 results/bench/core.csv`; `core3d.csv` — `build/bench/bench_jam 100
+  results/bench/core3d.csv 3` (spheres, N = 16, 32, 64);
 - `enumerate.txt` — `bench/bench_enumerate.sh build`;
 - `catalogue.txt` — `build/bench/bench_catalogue 20000`;
 - `pairs.txt`, `pairs.csv` — `build/bench/bench_pairs results/bench/pairs.csv`;
