@@ -255,8 +255,23 @@ int cmd_jam_d(const JamArgs& a) {
 }
 
 // ---------------- check ----------------
-int cmd_check(const std::string& path, int threads) {
+// --dim on check and relax: 0 (not given) takes each record's own dim; a given one must be
+// every record's (a mixed or mistaken file is refused before any work).
+void require_record_dims(const std::vector<nlohmann::json>& recs, int dim, const std::string& path) {
+  if (dim == 0) return;
+  if (dim != 2 && dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(dim)};
+  for (std::size_t k = 0; k < recs.size(); ++k) {
+    const std::string where = path + ":" + std::to_string(k + 1);
+    if (recs[k].is_object() && recs[k].contains("dim") && recs[k]["dim"].is_number_integer() &&
+        recs[k]["dim"].get<int>() != dim)
+      throw ExitError{2, where + ": the record has dim = " + std::to_string(recs[k]["dim"].get<int>()) +
+                             ", but --dim " + std::to_string(dim) + " was given"};
+  }
+}
+
+int cmd_check(const std::string& path, int threads, int dim) {
   const auto recs = read_records(path);
+  require_record_dims(recs, dim, path);
   long bad = 0;
   run_ordered(
       static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
@@ -322,8 +337,9 @@ std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
   return to_json(pk).dump();
 }
 
-int cmd_relax(const std::string& path, const std::string& outpath, int threads) {
+int cmd_relax(const std::string& path, const std::string& outpath, int threads, int dim) {
   const auto recs = read_records(path);
+  require_record_dims(recs, dim, path);
   FireParams fp;
   Output out(outpath);
   long bad = 0;
@@ -906,20 +922,24 @@ int main(int argc, char** argv) {
   jam->add_flag("-q,--quiet", ja.quiet, "no per-packing summary on stderr");
 
   std::string check_file;
-  int check_threads = 0;
+  int check_threads = 0, check_dim = 0;
   auto* check = app.add_subcommand("check",
                                    "re-derive each packing from gamma, diameters and positions; exit 1 "
                                    "unless all are certified and consistent");
   check->add_option("FILE", check_file, "JSON Lines packing file")->required();
   check->add_option("--threads", check_threads, "worker threads (default: all cores)");
+  check->add_option("--dim", check_dim,
+                    "dimension every record must have: 2 or 3 (default: each record's own)");
 
   std::string relax_file, relax_out;
-  int relax_threads = 0;
+  int relax_threads = 0, relax_dim = 0;
   auto* rel = app.add_subcommand(
       "relax", "FIRE-minimise each configuration at its own phi and gamma (plain energy minimisation)");
   rel->add_option("FILE", relax_file, "JSON Lines packing file")->required();
   rel->add_option("-o,--output", relax_out, "output file (default stdout)");
   rel->add_option("--threads", relax_threads, "worker threads (default: all cores)");
+  rel->add_option("--dim", relax_dim,
+                  "dimension every record must have: 2 or 3 (default: each record's own)");
 
   EnumArgs ea;
   auto* en = app.add_subcommand(
@@ -1058,8 +1078,8 @@ int main(int argc, char** argv) {
     if (*jam) return cmd_jam(ja);
     if (*ens) return cmd_ensemble(ena);
     if (*th) return cmd_theory(th_dirs, th_out, !th_no_plot);
-    if (*check) return cmd_check(check_file, check_threads);
-    if (*rel) return cmd_relax(relax_file, relax_out, relax_threads);
+    if (*check) return cmd_check(check_file, check_threads, check_dim);
+    if (*rel) return cmd_relax(relax_file, relax_out, relax_threads, relax_dim);
     if (*en) return cmd_enumerate(ea);
     if (*mg) return cmd_merge(merge_in, merge_out);
     if (*st) return cmd_stats(stats_cat, stats_out, stats_bins, !stats_no_plot, stats_dim);

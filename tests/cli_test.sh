@@ -52,6 +52,10 @@ expect_fail "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
 # Enumerating spheres: a dim-3 catalogue, refused to a dim-2 run.
 "$J" enumerate --dim 3 --n 16 --gamma 0 --seeds 0:6 -c "$T/c3.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3"; fail=1; }
 expect_fail "dim = 3"     enumerate --n 16 --gamma 0 --seeds 0:2 -c "$T/c3.sqlite" -q
+"$J" check "$T/s3.jsonl" --dim 3 >/dev/null || { echo "FAIL: check --dim 3 on 3D records"; fail=1; }
+expect_fail "dim = 3"     check "$T/s3.jsonl" --dim 2
+expect_fail "dim = 3"     relax "$T/s3.jsonl" --dim 2
+expect_fail "--dim"       check "$T/s3.jsonl" --dim 5
 # Trace, families, stats and export read a sphere catalogue; a --dim that disagrees is refused.
 "$J" enumerate --dim 3 --n 8 --gamma 0.3,0.32 --seeds 0:40 -c "$T/c8.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3 n 8"; fail=1; }
 for cmd in "trace $T/c8.sqlite -q" "stats $T/c8.sqlite --no-plot --out $T/s8" "families $T/c8.sqlite --no-plot --out $T/f8" "export $T/c8.sqlite -o $T/x8.jsonl"; do
