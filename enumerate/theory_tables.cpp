@@ -38,6 +38,7 @@ struct P2Row {
 };
 struct Run {
   int N = 0;
+  int dim = 0;  // from the provenance line (files before 3D support: 2)
   std::vector<P1Row> p1;
   std::vector<P2Row> p2, p3;  // p3: protocol 3 (pure shear), the same columns
 };
@@ -64,7 +65,7 @@ double dnum(const std::string& s, const std::string& where) {
 }
 
 // Rows of an ensemble CSV (after the provenance line and the header); N from the provenance.
-std::vector<std::vector<std::string>> read_csv(const fs::path& path, int& N, std::size_t ncols) {
+std::vector<std::vector<std::string>> read_csv(const fs::path& path, int& N, int& dim, std::size_t ncols) {
   std::ifstream in(path);
   if (!in) throw IoError("cannot read '" + path.string() + "'");
   std::string line;
@@ -76,6 +77,9 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& path, int& N, std
   const int n = prov.at("N").get<int>();
   if (N != 0 && N != n) throw FormatError("'" + path.string() + "': N differs from its sibling file");
   N = n;
+  const int d = prov.value("dim", 2);
+  if (dim != 0 && dim != d) throw FormatError("'" + path.string() + "': dim differs from its sibling file");
+  dim = d;
   std::getline(in, line);  // header
   std::vector<std::vector<std::string>> rows;
   while (std::getline(in, line)) {
@@ -94,11 +98,11 @@ Run read_run(const std::string& dir) {
   if (!fs::exists(f1) && !fs::exists(f2) && !fs::exists(f3))
     throw InvalidArgument("run directory '" + dir + "' has none of p1.csv, p2.csv, p3.csv");
   if (fs::exists(f1))
-    for (const auto& f : read_csv(f1, r.N, 13))
+    for (const auto& f : read_csv(f1, r.N, r.dim, 13))
       r.p1.push_back({dnum(f[0], "p1.csv gamma"), dnum(f[3], "p1.csv phi_j"), f[2] == "certified"});
   for (const auto& [file, rows] : {std::pair{f2, &r.p2}, std::pair{f3, &r.p3}})
     if (fs::exists(file))
-      for (const auto& f : read_csv(file, r.N, 15))
+      for (const auto& f : read_csv(file, r.N, r.dim, 15))
         rows->push_back({std::stoull(f[0]), dnum(f[1], "phi"), dnum(f[3], "gamma_end"), dnum(f[5], "l2_sum"),
                          dnum(f[6], "l2na_sum"), dnum(f[8], "l1_sum"), dnum(f[11], "slope"), std::stol(f[4]),
                          std::stol(f[7]), f[2]});
@@ -133,8 +137,8 @@ class Table {
 
 // Per (N, phi) protocol-2 results.
 struct ShearPoint {
-  int N;
-  double phi;
+  int N = 0;
+  double phi = NAN;
   long seeds = 0, sheared = 0, events = 0, uncertified_events = 0, censored = 0, failed = 0;
   long negative_slope = 0, certified_events = 0, self_image = 0;
   double naive_mean = NAN;  // mean strain of the runs that jammed (censored ones left out)
@@ -154,6 +158,10 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   std::map<int, Run> runs;
   for (const auto& d : run_dirs) {
     Run r = read_run(d);
+    // Disks and spheres obey different statistics: one table set is one dimension.
+    if (!runs.empty() && runs.begin()->second.dim != r.dim)
+      throw InvalidArgument("run directory '" + d + "' holds dim = " + std::to_string(r.dim) +
+                            " ensembles, the others dim = " + std::to_string(runs.begin()->second.dim));
     if (runs.count(r.N))
       throw InvalidArgument("two run directories hold N = " + std::to_string(r.N) + " ('" + d + "')");
     runs[r.N] = std::move(r);
@@ -163,6 +171,7 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   if (!fs::is_directory(outdir)) throw IoError("cannot create '" + outdir + "'");
   const fs::path out(outdir);
   nlohmann::json summary;
+  summary["dim"] = runs.empty() ? 2 : runs.begin()->second.dim;
   summary["params"] = {{"hazard_width", p.hazard_width},
                        {"hist_bin", p.hist_bin},
                        {"min_sheared", p.min_sheared},
@@ -207,7 +216,8 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
     std::map<double, std::vector<const P2Row*>> by_phi;
     for (const auto& q : all) by_phi[q.phi].push_back(&q);
     for (const auto& [phi, rows] : by_phi) {
-      ShearPoint s{N, phi};
+      ShearPoint s;
+      s.N = N, s.phi = phi;
       CensoredSample cs;
       std::vector<double> l1s, l2s, jammed_strains;
       double l1_sum = 0, l2_sum = 0, l2na_sum = 0;

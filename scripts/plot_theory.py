@@ -50,6 +50,7 @@ def main():
     pred = rows(d, "p1_prediction.csv")
     p1s = rows(d, "p1_summary.csv")
     summary = json.load(open(os.path.join(d, "summary.json")))
+    sph = " spheres" if summary.get("dim") == 3 else ""  # label 3D figures as such
     Ns = sorted({int(r["N"]) for r in shear} | {int(r["N"]) for r in p1s})
     by_n = defaultdict(list)
     for r in shear:
@@ -82,7 +83,7 @@ def main():
             ax.plot(xs, [y / cum for y in ys], "k--", lw=1, label="$\\mathcal{C}_1(\\phi, 0)$, protocol 1")
         ax.set_xlabel("$\\phi$")
         ax.set_ylabel("$\\mathcal{C}_2(\\phi, \\gamma)$")
-        ax.set_title("Fig. 1a: protocol 2, N = 32")
+        ax.set_title(f"Fig. 1a: protocol 2, N = 32{sph}")
         ax.legend(fontsize=7)
         save(fig, d, "fig1a_c2")
 
@@ -100,7 +101,7 @@ def main():
         ax.set_xlim(0, 0.55)
         ax.set_xlabel("$\\gamma$")
         ax.set_ylabel("fraction jammed")
-        ax.set_title("Fig. 1b: N = 32")
+        ax.set_title(f"Fig. 1b: N = 32{sph}")
         ax.legend(fontsize=7)
         save(fig, d, "fig1b_c1_c2")
 
@@ -116,7 +117,7 @@ def main():
         ax.plot([0, 4], [0, -4], "k--", lw=1, label="slope -1")
         ax.set_xlabel("$\\mathcal{F} S_2 \\ell_2 \\, \\gamma$ (fitted rate $\\times \\gamma$)")
         ax.set_ylabel("$\\ln(M_2/M_1)$")
-        ax.set_title("Fig. 3a: N = 32")
+        ax.set_title(f"Fig. 3a: N = 32{sph}")
         ax.legend(fontsize=6, ncol=2)
         save(fig, d, "fig3a_m2_decay")
 
@@ -136,7 +137,7 @@ def main():
                 ax.plot([r["phi"] for r in pts], [a * r["rate"] for r in pts], "r--", label="$S_2 \\propto S_1$")
             ax.set_yscale("log")
             ax.set_xlabel("$\\phi$")
-            ax.set_title(f"N = {n}", fontsize=9)
+            ax.set_title(f"N = {n}{sph}", fontsize=9)
         axes[0][0].set_ylabel("$\\mathcal{F} S_1 \\ell_1$")
         axes[0][0].legend(fontsize=6)
         fig.suptitle("Fig. 3b: rates from protocols 1 and 2", fontsize=10)
@@ -182,7 +183,7 @@ def main():
             ax.plot([r["phi"] for r in q], [r["p1_pred"] for r in q], MARK.get(n, "o"), mfc="none", label=f"from protocol 2, N = {n}")
     ax.set_xlabel("$\\phi$")
     ax.set_ylabel("$\\mathcal{P}_1(\\phi)$")
-    ax.set_title("Fig. 4b")
+    ax.set_title(f"Fig. 4b{(':' + sph) if sph else ''}")
     ax.legend(fontsize=6)
     save(fig, d, "fig4b_p1")
 

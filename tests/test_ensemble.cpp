@@ -116,4 +116,14 @@ TEST_CASE("ensembles of spheres (D = 3): one row per (gamma, seed) and per (seed
   REQUIRE(std::count(p1.begin(), p1.end(), '\n') == 2 + 4);
   REQUIRE(std::count(p2.begin(), p2.end(), '\n') == 2 + 4 * 2);
   REQUIRE(p1.find(",certified,") != std::string::npos);  // 3D protocol 1 certifies (Nc = 3 N' - 2)
+  // Theory tables know the dimension, and refuse to mix disks with spheres.
+  const auto out = scratch("d3_out");
+  REQUIRE(write_theory_tables({d.string()}, out.string(), TheoryParams{})["dim"] == 3);
+  const auto d2 = scratch("d2");
+  auto q = p;
+  q.dim = 2, q.N = 8;
+  run_ensemble(d2.string(), q, {});
+  REQUIRE(write_theory_tables({d2.string()}, out.string(), TheoryParams{})["dim"] == 2);
+  REQUIRE_THROWS_WITH(write_theory_tables({d2.string(), d.string()}, out.string(), TheoryParams{}),
+                      Catch::Contains("dim = 3"));
 }
