@@ -7,6 +7,8 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")
+# Byte-reproducible figures: fixed SVG ids, no creation date.
+matplotlib.rcParams["svg.hashsalt"] = "jamfam"
 import matplotlib.pyplot as plt  # noqa: E402
 
 src = sys.argv[1] if len(sys.argv) > 1 else "results/bench/families_step_cost.csv"
@@ -23,5 +25,5 @@ ax.set_title("family tracer cost (KLU, one core)")
 ax.legend(fontsize=7)
 fig.tight_layout()
 for ext in ("png", "svg"):
-    fig.savefig(f"{out}.{ext}", dpi=150)
+    fig.savefig(f"{out}.{ext}", dpi=150, metadata={"Date": None} if ext == "svg" else {})
 print(f"plot_bench: {out}.png/.svg")

@@ -19,6 +19,8 @@ from collections import defaultdict
 import matplotlib
 
 matplotlib.use("Agg")
+# Byte-reproducible figures: fixed SVG ids, no creation date.
+matplotlib.rcParams["svg.hashsalt"] = "jamfam"
 import matplotlib.pyplot as plt  # noqa: E402
 
 FLOOR = 1e-17  # errors of exactly 0 (the same double) drawn here
@@ -80,7 +82,7 @@ def main():
     fig.suptitle("Onset finders: cost against accuracy (labels: tolerance)", fontsize=10)
     fig.tight_layout()
     for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"speed_accuracy.{ext}"), dpi=130)
+        fig.savefig(os.path.join(out, f"speed_accuracy.{ext}"), dpi=130, metadata={"Date": None} if ext == "svg" else {})
 
 
 def tracer(src, out):
@@ -114,7 +116,7 @@ def tracer(src, out):
     fig.suptitle("Family tracer: cost against accuracy", fontsize=10)
     fig.tight_layout()
     for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"tracer_accuracy.{ext}"), dpi=130)
+        fig.savefig(os.path.join(out, f"tracer_accuracy.{ext}"), dpi=130, metadata={"Date": None} if ext == "svg" else {})
 
 
 def scaling(out):
@@ -149,7 +151,7 @@ def scaling(out):
         a2.legend(fontsize=6)
     fig.tight_layout()
     for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"cost_vs_N.{ext}"), dpi=130)
+        fig.savefig(os.path.join(out, f"cost_vs_N.{ext}"), dpi=130, metadata={"Date": None} if ext == "svg" else {})
 
 
 if __name__ == "__main__":

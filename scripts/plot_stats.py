@@ -16,6 +16,8 @@ from collections import defaultdict
 import matplotlib
 
 matplotlib.use("Agg")
+# Byte-reproducible figures: fixed SVG ids, no creation date.
+matplotlib.rcParams["svg.hashsalt"] = "jamfam"
 import matplotlib.pyplot as plt  # noqa: E402
 
 
@@ -27,7 +29,7 @@ def read(path):
 def save(fig, d, name):
     fig.tight_layout()
     for ext in ("png", "svg"):
-        fig.savefig(os.path.join(d, f"{name}.{ext}"), dpi=150)
+        fig.savefig(os.path.join(d, f"{name}.{ext}"), dpi=150, metadata={"Date": None} if ext == "svg" else {})
     plt.close(fig)
 
 

@@ -15,6 +15,8 @@ from collections import defaultdict
 import matplotlib
 
 matplotlib.use("Agg")
+# Byte-reproducible figures: fixed SVG ids, no creation date.
+matplotlib.rcParams["svg.hashsalt"] = "jamfam"
 import matplotlib.pyplot as plt  # noqa: E402
 
 
@@ -32,7 +34,7 @@ def rows(d, name):
 def save(fig, d, name):
     fig.tight_layout()
     for ext in ("png", "svg"):
-        fig.savefig(os.path.join(d, f"{name}.{ext}"), dpi=130)
+        fig.savefig(os.path.join(d, f"{name}.{ext}"), dpi=130, metadata={"Date": None} if ext == "svg" else {})
     plt.close(fig)
 
 
