@@ -147,32 +147,23 @@ TEMPLATE_TEST_CASE_SIG("certificate: a separated contact or an overlapping rattl
   }
 }
 
-TEST_CASE("certificate: a square crystal (hyperstatic) is reported as hyperstatic",
-          "[network][certificate]") {
-  // Four equal disks of diameter 1/2 on a square lattice of spacing 1/2: z = 4, Nc = 8
-  // while an isostatic network of N' = 4 has 2 N' - 1 = 7.
-  Configuration<2> c;
-  c.shat = {1, 1, 1, 1};
+TEMPLATE_TEST_CASE_SIG(
+    "certificate: a square / simple cubic crystal (hyperstatic) is reported as hyperstatic",
+    "[network][certificate]", ((int D), D), 2, 3) {
+  // 2^D equal particles of diameter 1/2 on a (hyper)cubic lattice of spacing 1/2: z = 2D, so
+  // Nc = D 2^D (8 disks, 24 spheres) while an isostatic network of N' = 2^D has D N' - D + 1.
+  Configuration<D> c;
+  const int n = 1 << D;
+  c.shat.assign(n, 1.0);
   c.a = 0.5 * (1.0 + 1e-9);  // slightly compressed so the contacts read as overlaps
-  c.x = {Vec<2>(0.25, 0.25), Vec<2>(0.75, 0.25), Vec<2>(0.25, 0.75), Vec<2>(0.75, 0.75)};
+  for (int k = 0; k < n; ++k) {
+    Vec<D> x;
+    for (int d = 0; d < D; ++d) x[d] = 0.25 + 0.5 * ((k >> d) & 1);
+    c.x.push_back(x);
+  }
   auto on = exact_onset(c, ContactParams{}, NewtonParams{}, CertParams{});
-  REQUIRE(on.cert.n_contacts == 8);
-  REQUIRE_FALSE(on.cert.isostatic);
-  REQUIRE_FALSE(on.cert.certified);
-  REQUIRE_THAT(on.cert.reason, Catch::Contains("hyperstatic"));
-}
-
-TEST_CASE("certificate: a simple cubic crystal (hyperstatic) is reported as hyperstatic",
-          "[network][certificate][3d]") {
-  // Eight equal spheres of diameter 1/2 on a cubic lattice of spacing 1/2: z = 6, Nc = 24
-  // while an isostatic network of N' = 8 has 3 N' - 2 = 22.
-  Configuration<3> c;
-  c.shat.assign(8, 1.0);
-  c.a = 0.5 * (1.0 + 1e-9);
-  for (int k = 0; k < 8; ++k)
-    c.x.push_back(Vec<3>(0.25 + 0.5 * (k & 1), 0.25 + 0.5 * ((k >> 1) & 1), 0.25 + 0.5 * (k >> 2)));
-  auto on = exact_onset(c, ContactParams{}, NewtonParams{}, CertParams{});
-  REQUIRE(on.cert.n_contacts == 24);
+  REQUIRE(on.cert.n_contacts == D * n);
+  REQUIRE(D * n > D * n - D + 1);
   REQUIRE_FALSE(on.cert.isostatic);
   REQUIRE_FALSE(on.cert.certified);
   REQUIRE_THAT(on.cert.reason, Catch::Contains("hyperstatic"));
