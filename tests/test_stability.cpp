@@ -24,15 +24,16 @@ bool recertifies(const Onset<D>& on) {
 }
 }  // namespace
 
-TEST_CASE("FIRE with a time step far too large: certified results are right, the rest fail loudly",
-          "[stability]") {
+TEMPLATE_TEST_CASE_SIG(
+    "FIRE with a time step far too large: certified results are right, the rest fail loudly", "[stability]",
+    ((int D), D), 2, 3) {
   int certified = 0, failed = 0;
   for (double dt : {1.5, 3.0}) {  // in t0; semi-implicit Euler is stable below ~0.7 (fire.hpp)
     for (std::uint64_t seed = 0; seed < 6; ++seed) {
       Protocol1Params p;
       p.fire.dt_start = p.fire.dt_max = dt;
       p.fire.max_iterations = 200000;
-      const auto r = protocol1<2>(16, 0.1, seed, p);
+      const auto r = protocol1<D>(16, 0.1, seed, p);
       if (r.certified) {
         REQUIRE(recertifies(r.onset));
         ++certified;
@@ -45,12 +46,13 @@ TEST_CASE("FIRE with a time step far too large: certified results are right, the
   REQUIRE(certified + failed == 12);
 }
 
-TEST_CASE("a network read with a wrong contact threshold is never certified", "[stability]") {
+TEMPLATE_TEST_CASE_SIG("a network read with a wrong contact threshold is never certified", "[stability]",
+                       ((int D), D), 2, 3) {
   int checked = 0;
   for (std::uint64_t seed = 0; seed < 8 && checked < 4; ++seed) {
     Protocol1Params p;
     p.finish = Finish::Bisection;
-    const auto r = protocol1<2>(16, 0.2, seed, p);
+    const auto r = protocol1<D>(16, 0.2, seed, p);
     if (!r.certified) continue;
     // Too loose: pairs 5% apart count as contacts (hyperstatic); too strict: the weakest real
     // contacts (overlaps ~1e-8 at the 1e-16 window) are dropped (hypostatic).
@@ -65,10 +67,11 @@ TEST_CASE("a network read with a wrong contact threshold is never certified", "[
   REQUIRE(checked >= 3);
 }
 
-TEST_CASE("Newton started from a wrong network fails or is refused by the certificate", "[stability]") {
+TEMPLATE_TEST_CASE_SIG("Newton started from a wrong network fails or is refused by the certificate",
+                       "[stability]", ((int D), D), 2, 3) {
   int checked = 0;
   for (std::uint64_t seed = 0; seed < 8 && checked < 4; ++seed) {
-    const auto r = protocol1<2>(16, 0.3, seed, Protocol1Params{});
+    const auto r = protocol1<D>(16, 0.3, seed, Protocol1Params{});
     if (!r.certified) continue;
     // Drop a contact: the square system loses an equation.
     auto net = r.onset.net;
@@ -78,8 +81,8 @@ TEST_CASE("Newton started from a wrong network fails or is refused by the certif
     // Swap a contact for a pair that is not one (same count): Newton may converge, but onto
     // a configuration whose certificate fails (overlaps, negative forces or rank loss).
     auto wrong = r.onset.net;
-    const Cell<2> cell = r.onset.cfg.cell();
-    auto pairs = all_image_pairs<2>(cell, r.onset.cfg.x, [&](int i, int j) {
+    const Cell<D> cell = r.onset.cfg.cell();
+    auto pairs = all_image_pairs<D>(cell, r.onset.cfg.x, [&](int i, int j) {
       return r.onset.cfg.a * 0.5 * (r.onset.cfg.shat[i] + r.onset.cfg.shat[j]) * 1.3;
     });
     for (const auto& q : pairs) {
@@ -87,12 +90,12 @@ TEST_CASE("Newton started from a wrong network fails or is refused by the certif
       for (const auto& c : wrong.contacts)
         is_contact = is_contact || (c.i == q.i && c.j == q.j && c.n == q.n);
       if (is_contact || wrong.rattler[q.i] || wrong.rattler[q.j] || q.i == q.j) continue;
-      wrong.contacts[0] = Contact<2>{q.i, q.j, q.n, 0.0};
+      wrong.contacts[0] = Contact<D>{q.i, q.j, q.n, 0.0};
       break;
     }
     const auto wr = newton_onset(r.onset.cfg, wrong, NewtonParams{});
     if (wr.status == NewtonStatus::Converged) {
-      Configuration<2> c = r.onset.cfg;
+      Configuration<D> c = r.onset.cfg;
       c.x = wr.x, c.a = wr.a;
       const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
       // Certified only if the packing Newton reached is genuine (its own network re-read).
@@ -104,13 +107,15 @@ TEST_CASE("Newton started from a wrong network fails or is refused by the certif
   REQUIRE(checked >= 3);
 }
 
-TEST_CASE("continuation with a step far larger than the family still lands on its ends", "[stability]") {
+TEMPLATE_TEST_CASE_SIG("continuation with a step far larger than the family still lands on its ends",
+                       "[stability]", ((int D), D), 2, 3) {
   int checked = 0;
   for (std::uint64_t seed = 0; seed < 10 && checked < 5; ++seed) {
-    const auto r = protocol1<2>(6, 0.3, seed, Protocol1Params{});
+    const auto r = protocol1<D>(D == 2 ? 6 : 8, 0.3, seed, Protocol1Params{});
     if (!r.certified) continue;
     ContinuationParams fine, coarse;
-    coarse.initial_step = coarse.max_step = 0.2;  // families at N = 6 span ~0.05-0.5
+    coarse.initial_step = coarse.max_step =
+        0.2;  // families span ~0.05-0.5 (N = 6 disks), ~0.03 (N = 8 spheres)
     for (int dir : {-1, +1}) {
       const auto a = trace_branch(r.onset.cfg, r.onset.net, dir, fine);
       const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, coarse);
