@@ -382,16 +382,17 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         }
         tr.factor(cur);
       }
-      if (ev_rat) {
-        // Bisection on "the rattlers can be placed" (a yes/no event).
-        double lo = cur.gamma, hi = g_next;
+      // Bisection on "the rattlers can be placed" (a yes/no event) on [cur.gamma, hi]; the
+      // cage end replaces a later end.
+      auto cage_end = [&](double hi) {
+        double lo = cur.gamma;
         Configuration<D> ok = cur;
         while (std::abs(hi - lo) > p.event_tol) {
           const double m = 0.5 * (lo + hi);
           Configuration<D> c;
           if (!solve_at(m, c)) {
             located_all = false;  // handled below like a failed event search
-            break;
+            return;
           }
           Configuration<D> moved = c;
           const bool fits = settle_rattlers(moved, net, FireParams{}, 0.15);
@@ -404,6 +405,22 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
           type = EndType::RattlerCage, end_cfg = ok, best_g = lo;
           detail = "a rattler's cage closed";
           br.links.clear();
+        }
+      };
+      if (ev_rat) cage_end(g_next);
+      // A force or gap end is located with the rattlers where they were at cur, and the
+      // backbone has moved since: place them at the end as at every accepted point. If they
+      // no longer fit, a cage closed first, and that is the end.
+      if (located_all && !end_cfg.x.empty() && type != EndType::RattlerCage) {
+        tr.refresh_candidates(end_cfg, true);
+        if (tr.min_gap(end_cfg, true).gap < 0) {
+          Configuration<D> moved = end_cfg;
+          bool placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-6);
+          if (!placed) moved = end_cfg, placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-9);
+          if (placed)
+            end_cfg.x = moved.x;
+          else
+            cage_end(best_g);
         }
       }
       // An event whose search failed may have come first. The corrector failing inside the

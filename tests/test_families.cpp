@@ -111,6 +111,9 @@ TEMPLATE_TEST_CASE_SIG(
       const auto br = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
       const auto& e = br.points.back();
       const double beyond = br.end_gamma + dir * 1e-6;
+      // The end configuration is a valid packing state: no pair overlaps, rattlers included
+      // (they are re-placed at the end, not left where they were at the last point).
+      REQUIRE(min_noncontact_gap(br.end_cfg, on.net) >= -kTouchTol);
       if (br.end == EndType::ForceZero) {
         REQUIRE(std::abs(e.min_force) <= 1e-10);
         auto c = solve_at(br.end_cfg, on.net, beyond);

@@ -201,11 +201,12 @@ TEST_CASE("double precision suffices for the Newton residual at N = 32 (long dou
   REQUIRE(checked >= 2);
 }
 
-TEST_CASE("near-hyperstatic packings (a pair about to touch) are certified only while the gap is clear",
-          "[stability]") {
+TEMPLATE_TEST_CASE_SIG(
+    "near-hyperstatic packings (a pair about to touch) are certified only while the gap is clear",
+    "[stability]", ((int D), D), 2, 3) {
   int checked = 0;
   for (std::uint64_t seed = 0; seed < 30 && checked < 3; ++seed) {
-    const auto r = protocol1<2>(6, 0.3, seed, Protocol1Params{});
+    const auto r = protocol1<D>(D == 2 ? 6 : 8, 0.3, seed, Protocol1Params{});
     if (!r.certified) continue;
     for (int dir : {-1, +1}) {
       const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, ContinuationParams{});
@@ -213,8 +214,11 @@ TEST_CASE("near-hyperstatic packings (a pair about to touch) are certified only 
       // Walk back from the new-contact end: the closing pair's gap shrinks like the distance.
       bool clear_seen = false, tight_seen = false;
       for (double d : {1e-3, 1e-5, 1e-7, 1e-9, 1e-11, 1e-13}) {
-        Configuration<2> c = b.end_cfg;
+        // Stay on this branch (some 3D families are shorter than 1e-3 in gamma).
+        if (d >= std::abs(b.end_gamma - r.onset.cfg.gamma)) continue;
+        Configuration<D> c = b.end_cfg;
         c.gamma = b.end_gamma - dir * d;
+        REQUIRE(min_noncontact_gap(b.end_cfg, r.onset.net) >= -kTouchTol);  // rattlers placed at the end too
         const auto nr = newton_onset(c, r.onset.net, NewtonParams{});
         if (nr.status != NewtonStatus::Converged) continue;
         c.x = nr.x, c.a = nr.a;
