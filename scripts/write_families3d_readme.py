@@ -117,7 +117,8 @@ def main():
     tot8 = sum(v for k, v in fl8.items() if k.startswith("hyperstatic"))
     tops = " and ".join(f"{k.split(', ')[1]} ({100 * v / tot8:.0f} %)" for v, k in top) if tot8 else "none"
     w(f"- Hyperstatic packings: {hp[8]} of the N = 8 runs, {hp[12]} at N = 12, {hp[16]} at N = 16; the most")
-    w(f"  common at N = 8 have {tops} (n<N>/failures.csv).")
+    w(f"  common at N = 8 have {tops} (n<N>/failures.csv). In small cells a pair can touch through two images at")
+    w("  once when its contact distance exceeds L/2 (docs/3d.md).")
     gi = {N: json.load(open(os.path.join(ROOT, f"n{N}", "stats", "summary.json")))["gamma_independence"]["p"] for N in NS}
     rej = [N for N in NS if gi[N] < 0.01]
     acc = [N for N in NS if gi[N] >= 0.01]
