@@ -62,21 +62,29 @@ TEST_CASE("catalogue dedup: one row per distinct packing, hits per seed", "[cata
   REQUIRE(cat.canonical_dump() == before);
 }
 
-TEST_CASE("catalogue dedup: a relabelled, lattice-shifted copy is the same row; another packing is a new one",
-          "[catalogue]") {
+TEMPLATE_TEST_CASE_SIG(
+    "catalogue dedup: a relabelled, lattice-shifted copy is the same row; another packing is a new one",
+    "[catalogue]", ((int D), D), 2, 3) {
   TempDir t;
-  auto cat = Catalogue::open(t.file("c.sqlite"), 2, 16, true);
+  auto cat = Catalogue::open(t.file("c.sqlite"), D, 16, true);
   const Protocol1Params pp;
-  auto r0 = run_seed(16, 0.2, 3, pp, to_json(pp));
+  auto r0 = run_seed(16, 0.2, 3, pp, to_json(pp), D);
   REQUIRE(r0.certified);
   cat.insert({r0});
   // The same packing, relabelled within species and with two particles moved by lattice
   // vectors, re-derived from scratch as a new record (seed 1000 pretends to have found it).
-  auto c = configuration_from_json<2>(r0.record);
+  // In 3D the copy is also mirrored z -> -z (the same packing under the cell's point group).
+  auto c = configuration_from_json<D>(r0.record);
   std::swap(c.x[0], c.x[5]);
   std::swap(c.x[9], c.x[12]);
-  c.x[2] += c.cell().lattice({1, -1});
-  c.x[14] += c.cell().lattice({0, 2});
+  IVec<D> m1{}, m2{};
+  m1[0] = 1, m1[1] = -1, m2[1] = 2;
+  if constexpr (D == 3) {
+    m1[2] = 1;
+    for (auto& x : c.x) x[2] = -x[2];
+  }
+  c.x[2] += c.cell().lattice(m1);
+  c.x[14] += c.cell().lattice(m2);
   auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
   REQUIRE(on.cert.certified);
   const auto pk = make_packing(on, Provenance{1000, "protocol1", "test", {}, JAMFAM_VERSION});
@@ -86,7 +94,7 @@ TEST_CASE("catalogue dedup: a relabelled, lattice-shifted copy is the same row; 
   REQUIRE(cat.packings(0.2)[0].hits == 2);
   // A different packing (another seed with another phi) is a second row.
   for (int s = 4; s < 20; ++s) {
-    auto r = run_seed(16, 0.2, s, pp, to_json(pp));
+    auto r = run_seed(16, 0.2, s, pp, to_json(pp), D);
     if (r.certified && std::abs(r.phi - r0.phi) > 1e-6) {
       cat.insert({r});
       break;
@@ -121,27 +129,30 @@ TEST_CASE("catalogue content does not depend on insertion order", "[catalogue]")
   REQUIRE(a.canonical_dump() == b.canonical_dump());
 }
 
-TEST_CASE("enumerate: thread count independence, shards merged equal one run", "[catalogue][enumerate]") {
+TEMPLATE_TEST_CASE_SIG("enumerate: thread count independence, shards merged equal one run",
+                       "[catalogue][enumerate]", ((int D), D), 2, 3) {
   TempDir t;
   EnumerateParams p;
-  p.N = 6;
+  const int N = D == 2 ? 6 : 8;
+  p.N = N;
+  p.dim = D;
   p.gammas = {0.1, 0.45};
   p.seed_lo = 0;
   p.seed_hi = 60;
   auto quiet = [](const EnumerateProgress&) {};
   p.threads = 1;
-  auto one = Catalogue::open(t.file("one.sqlite"), 2, 6, true);
+  auto one = Catalogue::open(t.file("one.sqlite"), D, N, true);
   enumerate(one, p, quiet);
   p.threads = 2;
   p.batch = 7;  // many small transactions
-  auto two = Catalogue::open(t.file("two.sqlite"), 2, 6, true);
+  auto two = Catalogue::open(t.file("two.sqlite"), D, N, true);
   enumerate(two, p, quiet);
   REQUIRE(one.canonical_dump() == two.canonical_dump());
-  auto merged = Catalogue::open(t.file("merged.sqlite"), 2, 6, true);
+  auto merged = Catalogue::open(t.file("merged.sqlite"), D, N, true);
   for (int k = 1; k <= 3; ++k) {
     p.shard = k;
     p.shards = 3;
-    auto sh = Catalogue::open(t.file("shard" + std::to_string(k) + ".sqlite"), 2, 6, true);
+    auto sh = Catalogue::open(t.file("shard" + std::to_string(k) + ".sqlite"), D, N, true);
     enumerate(sh, p, quiet);
     merged.merge_from(sh);
   }

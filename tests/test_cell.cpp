@@ -69,18 +69,23 @@ TEMPLATE_TEST_CASE_SIG("all_image_pairs finds exactly the brute-force image pair
   }
 }
 
-TEST_CASE("multiple images of one pair at N = 6 and gamma = 0.5 are all found", "[cell]") {
-  // Two large disks 0.47 L wide one above the other at distance L/2: at gamma = 0.5 the
+TEMPLATE_TEST_CASE_SIG("multiple images of one pair at gamma = 0.5 are all found", "[cell]", ((int D), D), 2,
+                       3) {
+  // Two large particles 0.47 L wide one above the other at distance L/2: at gamma = 0.5 the
   // pair touches through n = (0,0) and n = (0,-1) shifted by the tilt; a minimum image
-  // would keep one.
-  Cell<2> cell(1.0, 0.5);
-  std::vector<Vec<2>> x{Vec<2>(0.25, 0.25), Vec<2>(0.5, 0.75)};
-  auto pairs = all_image_pairs<2>(cell, x, [](int i, int j) { return i == j ? 0.0 : 0.6; });
-  std::set<std::array<int, 2>> imgs;
+  // would keep one. (3D: both at the same z, so n3 = 0.)
+  Cell<D> cell(1.0, 0.5);
+  Vec<D> a = Vec<D>::Constant(0.4), b = Vec<D>::Constant(0.4);
+  a[0] = 0.25, a[1] = 0.25, b[0] = 0.5, b[1] = 0.75;
+  std::vector<Vec<D>> x{a, b};
+  auto pairs = all_image_pairs<D>(cell, x, [](int i, int j) { return i == j ? 0.0 : 0.6; });
+  std::set<std::array<int, D>> imgs;
   for (const auto& p : pairs)
     if (p.i != p.j) imgs.insert(p.n);
   // r = (0.25, 0.5) + n1 (1,0) + n2 (0.5,1): |r| < 0.6 for (0,0) and (0,-1) -> (-0.25,-0.5).
-  REQUIRE(imgs == std::set<std::array<int, 2>>{{0, 0}, {0, -1}});
+  std::array<int, D> n00{}, n0m{};
+  n0m[1] = -1;
+  REQUIRE(imgs == std::set<std::array<int, D>>{n00, n0m});
 }
 
 TEMPLATE_TEST_CASE_SIG("wrap puts points in the cell and returns the lattice shift", "[cell]", ((int D), D),

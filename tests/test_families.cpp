@@ -249,8 +249,9 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
   fs::remove_all(dir);
 }
 
-TEST_CASE("a corrector that cannot converge is reported as a failure, not as an end", "[families]") {
-  const auto on = onsets(6, 0.2, 1).front();
+TEMPLATE_TEST_CASE_SIG("a corrector that cannot converge is reported as a failure, not as an end",
+                       "[families]", ((int D), D), 2, 3) {
+  const auto on = onsets<D>(kSmallN<D>, 0.2, 2).front();
   ContinuationParams p;
   p.newton_tol = 1e-18;         // below round-off: never met
   p.min_step = p.initial_step;  // the first failure is final

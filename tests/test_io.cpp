@@ -70,9 +70,29 @@ TEMPLATE_TEST_CASE_SIG("check certifies a fresh record and catches every tampere
   }
 }
 
-TEST_CASE("check accepts a record at negative gamma and at gamma > 1", "[io][check]") {
-  REQUIRE(check_packing<2>(record(6, -0.9, 2)).ok);
-  REQUIRE(check_packing<2>(record(6, 1.3, 2)).ok);
+TEMPLATE_TEST_CASE_SIG("check accepts a record at negative gamma and at gamma > 1", "[io][check]",
+                       ((int D), D), 2, 3) {
+  const int N = D == 2 ? 6 : 16;
+  REQUIRE(check_packing<D>(record<D>(N, -0.9, 2)).ok);
+  REQUIRE(check_packing<D>(record<D>(N, 1.3, 2)).ok);
+}
+
+TEST_CASE("bad 3D records: vectors of the wrong length and a dim mismatch", "[io][bad-input][3d]") {
+  const json j = record<3>(16, 0.1, 1);
+  auto err = [&](auto edit) {
+    json t = j;
+    edit(t);
+    try {
+      packing_from_json<3>(t);
+    } catch (const FormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  REQUIRE(err([](json&) {}) == "no error");
+  REQUIRE_THAT(err([](json& t) { t["positions"][4] = {0.1, 0.2}; }), Catch::Contains("positions[4]"));
+  REQUIRE_THAT(err([](json& t) { t["contacts"][0]["image"] = {0, 0}; }), Catch::Contains("image"));
+  REQUIRE_THAT(err([](json& t) { t["dim"] = 2; }), Catch::Contains("dim"));
 }
 
 TEST_CASE("bad records: clear FormatError naming the field", "[io][bad-input]") {

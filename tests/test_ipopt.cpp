@@ -10,12 +10,13 @@
 
 using namespace jamfam;
 
-TEST_CASE("Ipopt onset from random starts: certified, KKT multipliers are the self-stress", "[ipopt]") {
-  for (int N : {6, 16, 32}) {
+TEMPLATE_TEST_CASE_SIG("Ipopt onset from random starts: certified, KKT multipliers are the self-stress",
+                       "[ipopt]", ((int D), D), 2, 3) {
+  for (int N : D == 2 ? std::vector<int>{6, 16, 32} : std::vector<int>{12, 16}) {
     int certified = 0;
     for (std::uint64_t seed = 0; seed < 6; ++seed) {
-      const auto start = random_configuration<2>(N, 0.2, 0.4, seed);
-      const auto r = ipopt_onset<2>(start, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
+      const auto start = random_configuration<D>(N, 0.2, 0.4, seed);
+      const auto r = ipopt_onset<D>(start, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
       CAPTURE(N, seed, r.reason, r.ipopt_iterations, r.rounds);
       if (r.status != IpoptOnsetStatus::Certified) {
         // Allowed: a failure with its reason (never a wrong packing called certified).
@@ -59,13 +60,14 @@ TEMPLATE_TEST_CASE_SIG("Ipopt from a certified protocol-1 onset returns the same
   REQUIRE(checked >= 3);
 }
 
-TEST_CASE("the three onset finders behind one interface return certified packings or reasons", "[ipopt]") {
+TEMPLATE_TEST_CASE_SIG("the three onset finders behind one interface return certified packings or reasons",
+                       "[ipopt]", ((int D), D), 2, 3) {
   for (auto m : {OnsetMethod::FireBisection, OnsetMethod::FireNewton, OnsetMethod::Ipopt}) {
     OnsetFinderParams p;
     p.method = m;
     int certified = 0;
     for (std::uint64_t seed = 0; seed < 4; ++seed) {
-      const auto r = find_onset<2>(16, 1.3, seed, p);  // gamma beyond 1: reported at 1.3
+      const auto r = find_onset<D>(16, 1.3, seed, p);  // gamma beyond 1: reported at 1.3
       CAPTURE(to_string(m), seed, r.reason);
       if (r.status != OnsetStatus::Certified) {
         REQUIRE(!r.reason.empty());

@@ -175,3 +175,24 @@ TEST_CASE("key of a symmetric crystal: the minimum over the automorphism group i
   wound.contacts[0].n[1] += 1;
   REQUIRE(network_key(wound, shat, 0.0) != k0);
 }
+
+TEST_CASE("key of a simple cubic crystal of 8 spheres: a group beyond the limit is a clear error",
+          "[key][3d]") {
+  // Sites (i, j, k)/2; every neighbour pair touches twice (directly and through the image
+  // along its axis), so the contact multigraph has 48 x 2^12 automorphisms: more than the
+  // 20000 the key enumerates. network_key says so instead of returning a partial minimum.
+  ContactNetwork<3> net;
+  net.N = 8;
+  net.rattler.assign(8, 0);
+  for (int s = 0; s < 8; ++s)
+    for (int axis = 0; axis < 3; ++axis) {
+      if ((s >> axis) & 1) continue;  // from the lower site of each pair along the axis
+      const int t = s | (1 << axis);
+      IVec<3> direct{}, image{};
+      image[axis] = -1;  // x_t - x_s + h n has length 1/2 for n = 0 and n = -e_axis
+      net.contacts.push_back({s, t, direct});
+      net.contacts.push_back({s, t, image});
+    }
+  REQUIRE(net.contacts.size() == 24);
+  REQUIRE_THROWS_WITH(network_key(net, std::vector<double>(8, 1.0), 0.0), Catch::Contains("20000"));
+}

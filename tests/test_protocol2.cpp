@@ -8,12 +8,13 @@
 
 using namespace jamfam;
 
-TEST_CASE("affine shear step equals the cell's own strain update", "[protocol2]") {
-  auto c = test::random_cfg<2>(16, 0.3, 0.6, 2);
+TEMPLATE_TEST_CASE_SIG("affine shear step equals the cell's own strain update", "[protocol2]", ((int D), D),
+                       2, 3) {
+  auto c = test::random_cfg<D>(16, 0.3, 0.6, 2);
   const double dg = 1e-3;
   auto x = c.x;
-  affine_shear<2>(x, dg);
-  const Cell<2> from(1.0, 0.3), to(1.0, 0.3 + dg);
+  affine_shear<D>(x, dg);
+  const Cell<D> from(1.0, 0.3), to(1.0, 0.3 + dg);
   double l2 = 0, y2 = 0;
   for (int k = 0; k < c.N(); ++k) {
     REQUIRE((x[k] - to.to_cartesian(from.to_affine(c.x[k]))).norm() < 1e-15);
@@ -27,20 +28,24 @@ TEST_CASE("affine shear step equals the cell's own strain update", "[protocol2]"
   double ym = 0, yc2 = 0;
   for (const auto& xi : c.x) ym += xi[1] / c.N();
   for (const auto& xi : c.x) yc2 += (xi[1] - ym) * (xi[1] - ym);
-  REQUIRE(config_distance<2>(c.x, x) == Approx(dg * std::sqrt(yc2)).epsilon(1e-12));
-  REQUIRE(config_distance<2>(c.x, x, dg) < 1e-15);
+  REQUIRE(config_distance<D>(c.x, x) == Approx(dg * std::sqrt(yc2)).epsilon(1e-12));
+  REQUIRE(config_distance<D>(c.x, x, dg) < 1e-15);
   // A uniform translation on top changes neither.
   auto moved = x;
-  for (auto& xi : moved) xi += Vec<2>(0.3, -0.1);
-  REQUIRE(config_distance<2>(c.x, moved) == Approx(dg * std::sqrt(yc2)).epsilon(1e-12));
+  Vec<D> t = Vec<D>::Constant(0.2);
+  t[0] = 0.3, t[1] = -0.1;
+  for (auto& xi : moved) xi += t;
+  REQUIRE(config_distance<D>(c.x, moved) == Approx(dg * std::sqrt(yc2)).epsilon(1e-12));
 }
 
-TEST_CASE("protocol 2 reports jammed-by-compression and censored runs as such", "[protocol2]") {
+TEMPLATE_TEST_CASE_SIG("protocol 2 reports jammed-by-compression and censored runs as such", "[protocol2]",
+                       ((int D), D), 2, 3) {
+  // Dense: above every phi_J (0.9 disks, 0.72 spheres); loose: far below (0.6, 0.45).
   Protocol2Params p;
-  auto dense = protocol2<2>(6, 0.9, 1, p);
+  auto dense = protocol2<D>(D == 2 ? 6 : 12, D == 2 ? 0.9 : 0.72, 1, p);
   REQUIRE(dense.status == Protocol2Status::JammedByCompression);
   p.gamma_max = 0.003;
-  auto loose = protocol2<2>(16, 0.6, 1, p);
+  auto loose = protocol2<D>(16, D == 2 ? 0.6 : 0.45, 1, p);
   REQUIRE(loose.status == Protocol2Status::Censored);
   REQUIRE(loose.shear_steps.size() == 3);
   for (const auto& s : loose.shear_steps) REQUIRE(s.l > 0);
@@ -84,35 +89,38 @@ TEMPLATE_TEST_CASE_SIG("protocol 2 jams at the strain where a traced negative-sl
   REQUIRE(checked >= 1);
 }
 
-TEST_CASE("pure-shear step equals the cell's own strain update; its non-affine distance is zero",
-          "[protocol2][protocol3]") {
-  auto c = test::random_cfg<2>(16, 0.0, 0.6, 4);
+TEMPLATE_TEST_CASE_SIG("pure-shear step equals the cell's own strain update; its non-affine distance is zero",
+                       "[protocol2][protocol3]", ((int D), D), 2, 3) {
+  auto c = test::random_cfg<D>(16, 0.0, 0.6, 4);
   c.pure = 0.2;
   const double de = 1e-3, lam = (1.2 + de) / 1.2;
-  Mat<2> F = Mat<2>::Identity();
+  Mat<D> F = Mat<D>::Identity();  // z untouched in 3D
   F(0, 0) = lam, F(1, 1) = 1.0 / lam;
-  const Cell<2> from = c.cell(), to(1.0, 0.0, 0.2 + de);
+  const Cell<D> from = c.cell(), to(1.0, 0.0, 0.2 + de);
   for (const auto& xi : c.x) REQUIRE((F * xi - to.to_cartesian(from.to_affine(xi))).norm() < 1e-15);
-  std::vector<Vec<2>> x;
+  std::vector<Vec<D>> x;
   for (const auto& xi : c.x) x.push_back(F * xi);
-  REQUIRE(config_distance<2>(c.x, x, F) < 1e-15);
-  REQUIRE(config_distance<2>(c.x, x) > 1e-5);
+  REQUIRE(config_distance<D>(c.x, x, F) < 1e-15);
+  REQUIRE(config_distance<D>(c.x, x) > 1e-5);
 }
 
-TEST_CASE("protocol 3 is censored before a disk meets its own image", "[protocol3]") {
+TEMPLATE_TEST_CASE_SIG("protocol 3 is censored before a particle meets its own image", "[protocol3]",
+                       ((int D), D), 2, 3) {
   Protocol2Params p;
   p.deformation = Deformation::PureShear;
   p.gamma_max = 100;
   p.dgamma = 0.01;
-  // N = 6 at phi = 0.55: far from jamming; the thin side reaches the large diameter first.
-  const auto r = protocol2<2>(6, 0.55, 3, p);
+  // N = 6 far from jamming (disks at phi = 0.55, spheres at 0.45): the thin side reaches the
+  // large diameter first.
+  const double phi = D == 2 ? 0.55 : 0.45;
+  const auto r = protocol2<D>(6, phi, 3, p);
   REQUIRE(r.status == Protocol2Status::CensoredSelfImage);
   REQUIRE(!r.shear_steps.empty());
   const double e = r.shear_steps.back().phi + r.shear_steps.back().dphi;  // strain reached
-  const double a = scale_for_phi(2, std::vector<double>{1, 1, 1, 1.4, 1.4, 1.4}, 0.55, 1.0);
+  const double a = scale_for_phi(D, std::vector<double>{1, 1, 1, 1.4, 1.4, 1.4}, phi, 1.0);
   REQUIRE(1.0 / (1.0 + e) > 1.4 * a);              // never met
   REQUIRE(1.0 / (1.0 + e + p.dgamma) <= 1.4 * a);  // the next step would have
   // Pure shear is refused a tilted start (protocol 3 starts rectangular).
-  auto c = test::random_cfg<2>(6, 0.1, 0.5, 1);
-  REQUIRE_THROWS_AS(protocol2_shear<2>(c, p), InvalidArgument);
+  auto c = test::random_cfg<D>(6, 0.1, phi, 1);
+  REQUIRE_THROWS_AS(protocol2_shear<D>(c, p), InvalidArgument);
 }

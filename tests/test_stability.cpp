@@ -132,12 +132,14 @@ TEMPLATE_TEST_CASE_SIG("continuation with a step far larger than the family stil
   REQUIRE(checked >= 4);
 }
 
-TEST_CASE("gamma at and next to 1/2 with disks of width ~L/2: protocol 1 certifies, check agrees",
-          "[stability]") {
+TEMPLATE_TEST_CASE_SIG(
+    "gamma at and next to 1/2 with particles of width ~L/2: protocol 1 certifies, check agrees",
+    "[stability]", ((int D), D), 2, 3) {
+  // N = 6 disks (large 0.47 L wide); N = 12 spheres (large 0.52 L; N = 8 is mostly hyperstatic).
   for (double gamma : {0.5, 0.5 - 1e-12, -0.5, 0.4999999}) {
     int certified = 0;
     for (std::uint64_t seed = 0; seed < 6; ++seed) {
-      const auto r = protocol1<2>(6, gamma, seed, Protocol1Params{});
+      const auto r = protocol1<D>(D == 2 ? 6 : 12, gamma, seed, Protocol1Params{});
       if (!r.certified) continue;
       REQUIRE(recertifies(r.onset));
       ++certified;
@@ -147,16 +149,17 @@ TEST_CASE("gamma at and next to 1/2 with disks of width ~L/2: protocol 1 certifi
   }
 }
 
-TEST_CASE("Ipopt from degenerate and infeasible starts: explicit failure or a right packing", "[stability]") {
-  // Two coincident disks: no feasible a.
-  auto c = random_configuration<2>(16, 0.1, 0.4, 3);
+TEMPLATE_TEST_CASE_SIG("Ipopt from degenerate and infeasible starts: explicit failure or a right packing",
+                       "[stability]", ((int D), D), 2, 3) {
+  // Two coincident particles: no feasible a.
+  auto c = random_configuration<D>(16, 0.1, 0.4, 3);
   c.x[5] = c.x[2];
-  const auto r = ipopt_onset<2>(c, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
+  const auto r = ipopt_onset<D>(c, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
   REQUIRE(r.status != IpoptOnsetStatus::Certified);
   REQUIRE(r.reason.find("coincide") != std::string::npos);
   // Heavily overlapping start (phi 0.95): a is scaled down to the feasible start first.
-  auto d = random_configuration<2>(16, 0.1, 0.95, 4);
-  const auto s = ipopt_onset<2>(d, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
+  auto d = random_configuration<D>(16, 0.1, 0.95, 4);
+  const auto s = ipopt_onset<D>(d, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
   if (s.status == IpoptOnsetStatus::Certified)
     REQUIRE(recertifies(s.onset));
   else
@@ -165,20 +168,21 @@ TEST_CASE("Ipopt from degenerate and infeasible starts: explicit failure or a ri
   IpoptOnsetParams loose;
   loose.tol = 1e-4;
   const auto l =
-      ipopt_onset<2>(random_configuration<2>(16, 0.1, 0.4, 5), loose, NewtonParams{}, CertParams{});
+      ipopt_onset<D>(random_configuration<D>(16, 0.1, 0.4, 5), loose, NewtonParams{}, CertParams{});
   if (l.status == IpoptOnsetStatus::Certified)
     REQUIRE(recertifies(l.onset));
   else
     REQUIRE(!l.reason.empty());
 }
 
-TEST_CASE("double precision suffices for the Newton residual at N = 32 (long double agrees)", "[stability]") {
+TEMPLATE_TEST_CASE_SIG("double precision suffices for the Newton residual at N = 32 (long double agrees)",
+                       "[stability]", ((int D), D), 2, 3) {
   int checked = 0;
   for (std::uint64_t seed = 0; seed < 6 && checked < 3; ++seed) {
-    const auto r = protocol1<2>(32, 0.1, seed, Protocol1Params{});
+    const auto r = protocol1<D>(32, 0.1, seed, Protocol1Params{});
     if (!r.certified) continue;
     const auto& c = r.onset.cfg;
-    const Cell<2> cell = c.cell();
+    const Cell<D> cell = c.cell();
     long double worst = 0;
     double worst_d = 0;
     for (const auto& ct : r.onset.net.contacts) {
@@ -187,9 +191,11 @@ TEST_CASE("double precision suffices for the Newton residual at N = 32 (long dou
       const long double dx =
           static_cast<long double>(c.x[ct.j][0]) - c.x[ct.i][0] + L * ct.n[0] + g * L * ct.n[1];
       const long double dy = static_cast<long double>(c.x[ct.j][1]) - c.x[ct.i][1] + L * ct.n[1];
+      long double dz = 0;  // a3 = (0, 0, L)
+      if constexpr (D == 3) dz = static_cast<long double>(c.x[ct.j][2]) - c.x[ct.i][2] + L * ct.n[2];
       const long double s = 0.5L * (static_cast<long double>(c.shat[ct.i]) + c.shat[ct.j]) * c.a;
-      worst = std::max(worst, std::fabs(std::sqrt(dx * dx + dy * dy) - s));
-      const Vec<2> rr = c.x[ct.j] - c.x[ct.i] + cell.lattice(ct.n);
+      worst = std::max(worst, std::fabs(std::sqrt(dx * dx + dy * dy + dz * dz) - s));
+      const Vec<D> rr = c.x[ct.j] - c.x[ct.i] + cell.lattice(ct.n);
       worst_d = std::max(worst_d, std::abs(rr.norm() - c.a * 0.5 * (c.shat[ct.i] + c.shat[ct.j])));
     }
     // The residual is a property of the positions, not of double arithmetic: both see
