@@ -19,6 +19,7 @@
 #include <functional>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network.hpp"
 #include "jamfam/protocol.hpp"
@@ -40,15 +41,11 @@ double median_us(int reps, const std::function<void()>& f) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_linalg OUT.csv [REPEATS] [N...]\n");
-    return 2;
-  }
-  const int reps = argc > 2 ? std::atoi(argv[2]) : 21;
-  std::vector<int> Ns;
-  for (int k = 3; k < argc; ++k) Ns.push_back(std::atoi(argv[k]));
-  if (Ns.empty()) Ns = {6, 16, 32, 64, 128, 256, 512};
-  std::ofstream out(argv[1]);
+  const auto args =
+      bench::parse_args(argc, argv, "bench_linalg", "REPEATS", 21, {6, 16, 32, 64, 128, 256, 512});
+  const int reps = args.count;
+  const std::vector<int>& Ns = args.Ns;
+  std::ofstream out(args.out);
   out << "N,unknowns,nnz,method,median_us,rel_residual\n";
   for (int N : Ns) {
     Protocol1Result<2> r;

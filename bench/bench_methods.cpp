@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network_key.hpp"
 #include "jamfam/onset_ipopt.hpp"
@@ -29,20 +30,13 @@
 
 using namespace jamfam;
 
-namespace {
-double cpu() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
-}  // namespace
+using bench::cpu;
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_methods OUT.csv [SEEDS] [N...]\n");
-    return 2;
-  }
-  const int seeds = argc > 2 ? std::atoi(argv[2]) : 10;
-  std::vector<int> Ns;
-  for (int k = 3; k < argc; ++k) Ns.push_back(std::atoi(argv[k]));
-  if (Ns.empty()) Ns = {6, 16, 32, 128};
-  std::ofstream out(argv[1]);
+  const auto args = bench::parse_args(argc, argv, "bench_methods", "SEEDS", 10, {6, 16, 32, 128});
+  const int seeds = args.count;
+  const std::vector<int>& Ns = args.Ns;
+  std::ofstream out(args.out);
   out << "method,N,tol,seed,cpu_s,error,certified\n";
   const double gamma = 0.1;
   auto row = [&](const char* m, int N, double tol, int seed, double t, double err, bool ok) {

@@ -13,23 +13,19 @@
 #include <map>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "jamfam/network_key.hpp"
 #include "jamfam/protocol.hpp"
 
 using namespace jamfam;
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_threshold OUT.csv [SEEDS] [N...]\n");
-    return 2;
-  }
-  const int seeds = argc > 2 ? std::atoi(argv[2]) : 20;
-  std::vector<int> Ns;
-  for (int k = 3; k < argc; ++k) Ns.push_back(std::atoi(argv[k]));
-  if (Ns.empty()) Ns = {16, 32};
+  const auto args = bench::parse_args(argc, argv, "bench_threshold", "SEEDS", 20, {16, 32});
+  const int seeds = args.count;
+  const std::vector<int>& Ns = args.Ns;
   const std::vector<double> windows{1e-16, 1e-14, 1e-12, 1e-10, 1e-8, 1e-6};
   const std::vector<double> thresholds{-1e-5, -1e-7, -1e-9, -1e-11, -1e-13, 0.0, 1e-9, 1e-6, 1e-3};
-  std::ofstream out(argv[1]);
+  std::ofstream out(args.out);
   out << "N,v_window,threshold,right,runs\n";
   const double gamma = 0.1;
   for (int N : Ns) {

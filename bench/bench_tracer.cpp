@@ -16,25 +16,19 @@
 #include <fstream>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "jamfam/protocol.hpp"
 #include "trace.hpp"
 
 using namespace jamfam;
 
-namespace {
-double cpu() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
-}  // namespace
+using bench::cpu;
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_tracer OUT.csv [FAMILIES] [N...]\n");
-    return 2;
-  }
-  const int fams = argc > 2 ? std::atoi(argv[2]) : 8;
-  std::vector<int> Ns;
-  for (int k = 3; k < argc; ++k) Ns.push_back(std::atoi(argv[k]));
-  if (Ns.empty()) Ns = {6, 16};
-  std::ofstream out(argv[1]);
+  const auto args = bench::parse_args(argc, argv, "bench_tracer", "FAMILIES", 8, {6, 16});
+  const int fams = args.count;
+  const std::vector<int>& Ns = args.Ns;
+  std::ofstream out(args.out);
   out << "method,N,step,family,cpu_s,max_error,span,end_error\n";
   for (int N : Ns) {
     int done = 0;

@@ -277,8 +277,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     const long its = tr.newton_its - its0;
     if (!tr.self_stress(nxt)) return finish(EndType::RankLoss, nxt, "self-stress solve failed");
     // Events between cur and nxt.
-    const int cmin = static_cast<int>(std::min_element(tr.f.data(), tr.f.data() + tr.f.size()) - tr.f.data());
-    const double fmin = tr.f[cmin];
+    const double fmin = tr.f.minCoeff();
     const auto gb = tr.min_gap(nxt, false);
     auto rgap = tr.min_gap(nxt, true);
     if (rgap.gap < 0) {  // a rattler is overlapped: let it find room in its (changed) cage
@@ -302,19 +301,10 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       EndType type = EndType::ForceZero;
       std::string detail;
       Configuration<D> end_cfg;
-      const double f_cur = br.points.back().min_force;
       bool located_all = true;
       if (ev_force) {
-        const auto& ct = net.contacts[cmin];
-        const double f0 = [&] {  // force of contact cmin at cur
-          tr.factor(cur);
-          tr.self_stress(cur);
-          return tr.f[cmin];
-        }();
-        (void)f_cur;
         // The event function is the smallest force (continuous; another contact may cross
         // before the one that is smallest at the far end of the step).
-        (void)f0;
         const double fmin0 = br.points.back().min_force;
         if (locate(
                 cur.gamma, fmin0 - p.force_floor, g_next, fmin - p.force_floor,
@@ -324,7 +314,6 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
           const auto& cc = net.contacts[cz];
           best_g = at.gamma, type = EndType::ForceZero, end_cfg = at;
           detail = "contact (" + std::to_string(cc.i) + "," + std::to_string(cc.j) + ") force -> 0";
-          (void)ct;
         } else {
           located_all = false;
         }
@@ -332,14 +321,9 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       }
       if (ev_gap) {
         const double g0 = br.points.back().min_gap;
-        typename Tracer<D>::Gap hit = gb;
         const bool gap_located = locate(
             cur.gamma, g0, g_next, gb.gap,
-            [&](const Configuration<D>& c) {
-              hit = tr.min_gap(c, false);
-              return hit.gap;
-            },
-            at);
+            [&](const Configuration<D>& c) { return tr.min_gap(c, false).gap; }, at);
         if (!gap_located) located_all = false;
         if (gap_located &&
             // A force that vanishes where the new contact forms (to 1e-11) is the same event:

@@ -4,12 +4,7 @@
 import csv
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-# Byte-reproducible figures: fixed SVG ids, no creation date.
-matplotlib.rcParams["svg.hashsalt"] = "jamfam"
-import matplotlib.pyplot as plt  # noqa: E402
+from figures import plt, save as save_figure  # noqa: E402
 
 src = sys.argv[1] if len(sys.argv) > 1 else "results/bench/families_step_cost.csv"
 out = sys.argv[2] if len(sys.argv) > 2 else "results/bench/families_step_cost"
@@ -23,7 +18,5 @@ ax.set_xlabel("number of disks N")
 ax.set_ylabel("wall time per step or family (us)")
 ax.set_title("family tracer cost (KLU, one core)")
 ax.legend(fontsize=7)
-fig.tight_layout()
-for ext in ("png", "svg"):
-    fig.savefig(f"{out}.{ext}", dpi=150, metadata={"Date": None} if ext == "svg" else {})
+save_figure(fig, out)
 print(f"plot_bench: {out}.png/.svg")

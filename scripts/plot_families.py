@@ -15,12 +15,7 @@ import os
 import sys
 from collections import defaultdict
 
-import matplotlib
-
-matplotlib.use("Agg")
-# Byte-reproducible figures: fixed SVG ids, no creation date.
-matplotlib.rcParams["svg.hashsalt"] = "jamfam"
-import matplotlib.pyplot as plt  # noqa: E402
+from figures import plt, save as save_figure  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
@@ -31,10 +26,7 @@ def read(path):
 
 
 def save(fig, d, name):
-    fig.tight_layout()
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(d, f"{name}.{ext}"), dpi=150, metadata={"Date": None} if ext == "svg" else {})
-    plt.close(fig)
+    save_figure(fig, os.path.join(d, name), dpi=150)
 
 
 def segments(pts, key):

@@ -16,12 +16,7 @@ import statistics
 import sys
 from collections import defaultdict
 
-import matplotlib
-
-matplotlib.use("Agg")
-# Byte-reproducible figures: fixed SVG ids, no creation date.
-matplotlib.rcParams["svg.hashsalt"] = "jamfam"
-import matplotlib.pyplot as plt  # noqa: E402
+from figures import plt, save as save_figure  # noqa: E402
 
 FLOOR = 1e-17  # errors of exactly 0 (the same double) drawn here
 
@@ -80,9 +75,7 @@ def main():
         if k == 0 or any(l.startswith("LAMMPS") for l in ax.get_legend_handles_labels()[1]):
             ax.legend(fontsize=6)
     fig.suptitle("Onset finders: cost against accuracy (labels: tolerance)", fontsize=10)
-    fig.tight_layout()
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"speed_accuracy.{ext}"), dpi=130, metadata={"Date": None} if ext == "svg" else {})
+    save_figure(fig, os.path.join(out, "speed_accuracy"), dpi=130)
 
 
 def tracer(src, out):
@@ -114,9 +107,7 @@ def tracer(src, out):
     axes[0][0].set_ylabel("median max |phi(gamma) - exact|")
     axes[0][0].legend(fontsize=6)
     fig.suptitle("Family tracer: cost against accuracy", fontsize=10)
-    fig.tight_layout()
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"tracer_accuracy.{ext}"), dpi=130, metadata={"Date": None} if ext == "svg" else {})
+    save_figure(fig, os.path.join(out, "tracer_accuracy"), dpi=130)
 
 
 def scaling(out):
@@ -149,9 +140,7 @@ def scaling(out):
         a2.set_ylabel("ms per search")
         a2.set_title("neighbour search (phi 0.84, gamma 0.3)", fontsize=9)
         a2.legend(fontsize=6)
-    fig.tight_layout()
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"cost_vs_N.{ext}"), dpi=130, metadata={"Date": None} if ext == "svg" else {})
+    save_figure(fig, os.path.join(out, "cost_vs_N"), dpi=130)
 
 
 if __name__ == "__main__":

@@ -13,12 +13,7 @@ import os
 import sys
 from collections import defaultdict
 
-import matplotlib
-
-matplotlib.use("Agg")
-# Byte-reproducible figures: fixed SVG ids, no creation date.
-matplotlib.rcParams["svg.hashsalt"] = "jamfam"
-import matplotlib.pyplot as plt  # noqa: E402
+from figures import plt, save as save_figure  # noqa: E402
 
 
 def read(path):
@@ -27,10 +22,7 @@ def read(path):
 
 
 def save(fig, d, name):
-    fig.tight_layout()
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(d, f"{name}.{ext}"), dpi=150, metadata={"Date": None} if ext == "svg" else {})
-    plt.close(fig)
+    save_figure(fig, os.path.join(d, name), dpi=150)
 
 
 def main():
