@@ -9,7 +9,7 @@
 #     to results/families/n6/;
 #  4. writes 20 certified packings by protocol 1 for N = 6 and N = 32 at gamma = 0.1 to
 #     results/core/ and re-certifies them with `jamfam check`.
-# About 3 minutes on 2 cores.
+# About 5 minutes on 2 cores from a fresh clone (the build included), 3 once built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh
