@@ -16,15 +16,21 @@ dump() {  # the catalogue's content, independent of row ids and run history
 ARGS=(--n 16 --gamma 0.1,0.3 --seeds 0:800 --threads 2 -q)
 
 "$J" enumerate "${ARGS[@]}" -c "$T/full.sqlite" || say "uninterrupted enumerate"
-# Kill -9 at several moments, then resume with the same command.
+# Kill -9 at two moments, then resume with the same command. Each kill must land mid-run
+# (some results committed, not all), and the last run must skip exactly what the two
+# killed runs committed: a resume, not a rerun from scratch.
+done_in() { sqlite3 "$1" "SELECT (SELECT COUNT(*) FROM hits) + (SELECT COUNT(*) FROM failures)" 2>/dev/null || echo 0; }
 "$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" & pid=$!
 sleep 1.5; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-n_partial=$(sqlite3 "$T/killed.sqlite" "SELECT (SELECT COUNT(*) FROM hits) + (SELECT COUNT(*) FROM failures)" 2>/dev/null || echo 0)
+n_partial=$(done_in "$T/killed.sqlite")
 "$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" & pid=$!
-sleep 0.7; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
-"$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" || say "resumed enumerate"
+sleep 1.6; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+n_second=$(done_in "$T/killed.sqlite")
+out=$("$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" 2>&1) || say "resumed enumerate"
 [ "$(dump "$T/full.sqlite")" == "$(dump "$T/killed.sqlite")" ] || say "killed + resumed catalogue differs from an uninterrupted run"
 [ "$n_partial" -gt 0 ] && [ "$n_partial" -lt 1600 ] || say "the first kill left $n_partial of 1600 results: not a mid-run kill, resume untested"
+[ "$n_second" -gt "$n_partial" ] && [ "$n_second" -lt 1600 ] || say "the second kill left $n_second (first $n_partial) of 1600: not a mid-run kill"
+grep -q "($n_second already in the catalogue)" <<<"$out" || say "the resumed run did not skip the $n_second committed results: $out"
 interrupted=$(sqlite3 "$T/killed.sqlite" "SELECT COUNT(*) FROM runs WHERE ended IS NULL")
 [ "$interrupted" -ge 1 ] || say "interrupted runs should stay recorded with ended = NULL"
 
@@ -37,21 +43,21 @@ for k in 1 2 3; do "$J" enumerate "${ARGS[@]}" --shard $k/3 -c "$T/s$k.sqlite" |
 cp "$T/full.sqlite" "$T/other.sqlite"
 before=$(sha256sum "$T/other.sqlite")
 out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 0:2 -q -c "$T/other.sqlite" 2>&1); rc=$?
-[ $rc -ne 0 ] && grep -q "N = 16" <<<"$out" || say "other N: rc=$rc $out"
+[ $rc -eq 2 ] && grep -q "N = 16" <<<"$out" || say "other N: rc=$rc $out"
 [ "$before" == "$(sha256sum "$T/other.sqlite")" ] || say "catalogue modified by a refused run"
 echo "not a database" > "$T/text.sqlite"
 out=$("$J" stats "$T/text.sqlite" --out "$T/st" 2>&1); rc=$?
-[ $rc -ne 0 ] && grep -qi "not a jamfam catalogue" <<<"$out" || say "non-SQLite file: rc=$rc $out"
+[ $rc -eq 2 ] && grep -qi "not a jamfam catalogue" <<<"$out" || say "non-SQLite file: rc=$rc $out"
 [ "$(cat "$T/text.sqlite")" == "not a database" ] || say "non-SQLite file was modified"
 sqlite3 "$T/other.sqlite" "UPDATE meta SET value='7' WHERE key='schema_version'"
 out=$("$J" enumerate "${ARGS[@]}" -c "$T/other.sqlite" 2>&1); rc=$?
-[ $rc -ne 0 ] && grep -q "newer" <<<"$out" || say "newer schema: rc=$rc $out"
+[ $rc -eq 2 ] && grep -q "newer" <<<"$out" || say "newer schema: rc=$rc $out"
 out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 5:2 -q -c "$T/x.sqlite" 2>&1); rc=$?
-[ $rc -ne 0 ] && grep -q "seeds" <<<"$out" || say "bad seed range: rc=$rc $out"
+[ $rc -eq 2 ] && grep -q "seeds" <<<"$out" || say "bad seed range: rc=$rc $out"
 out=$("$J" enumerate --n 6 --gamma 0:1:0 --seeds 0:2 -q -c "$T/x.sqlite" 2>&1); rc=$?
-[ $rc -ne 0 ] && grep -q "step" <<<"$out" || say "bad grid: rc=$rc $out"
+[ $rc -eq 2 ] && grep -q "step" <<<"$out" || say "bad grid: rc=$rc $out"
 out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 0:2 --shard 4/3 -q -c "$T/x.sqlite" 2>&1); rc=$?
-[ $rc -ne 0 ] && grep -q "shard" <<<"$out" || say "bad shard: rc=$rc $out"
+[ $rc -eq 2 ] && grep -q "shard" <<<"$out" || say "bad shard: rc=$rc $out"
 
 # Read-only commands leave the catalogue file untouched.
 h0=$(sha256sum < "$T/full.sqlite")
@@ -60,6 +66,12 @@ h0=$(sha256sum < "$T/full.sqlite")
 [ "$h0" == "$(sha256sum < "$T/full.sqlite")" ] || say "stats/export modified the catalogue"
 
 # Stats and exports.
+# The mirror check pairs gamma with -gamma: N = 6 at +-0.1 has partners (36 of 42 matched
+# with 300 seeds each, measured); phi_J of a matched pair agrees to round-off.
+"$J" enumerate --n 6 --gamma=-0.1,0.1 --seeds 0:300 -q -c "$T/mir.sqlite" 2>/dev/null || say "enumerate +-0.1"
+"$J" stats "$T/mir.sqlite" --out "$T/mstats" --no-plot 2>/dev/null || say "stats +-0.1"
+awk -F, 'NR > 1 { n++; if ($5 < 1 || $5 > $3 || $7 > 1e-12) bad++ } END { exit !(n == 2 && bad == 0) }' \
+  "$T/mstats/mirror.csv" || say "mirror.csv: expected 2 pairs with matched packings and |dphi| <= 1e-12: $(cat "$T/mstats/mirror.csv")"
 "$J" stats "$T/full.sqlite" --out "$T/stats" 2>/dev/null || say "stats"
 for f in saturation completeness hits phi_hist points gamma_independence mirror; do
   [ -s "$T/stats/$f.csv" ] || say "stats: $f.csv missing"

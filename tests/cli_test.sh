@@ -6,44 +6,46 @@ J="$1"
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 fail=0
-expect_fail() {  # expect_fail "pattern" args...
-  local pat="$1"; shift
+# Exit codes (README): 1 check found a bad packing, 2 bad input, 3 some seeds failed,
+# 4 I/O error, 5 internal numeric failure. Each refusal below pins its code.
+expect_fail() {  # expect_fail CODE "pattern" args...
+  local want="$1" pat="$2"; shift 2
   local out rc
   out=$("$J" "$@" 2>&1 >/dev/null); rc=$?
-  if [ $rc -eq 0 ] || ! grep -qi -- "$pat" <<<"$out"; then
-    echo "FAIL: jamfam $* -> rc=$rc, stderr: $out (wanted non-zero and /$pat/)"; fail=1
+  if [ $rc -ne "$want" ] || ! grep -qi -- "$pat" <<<"$out"; then
+    echo "FAIL: jamfam $* -> rc=$rc, stderr: $out (wanted exit $want and /$pat/)"; fail=1
   fi
 }
-expect_fail "even"        jam --n 7 --gamma 0.1 --seed 0
-expect_fail "even"        jam --n 0 --gamma 0.1 --seed 0
-expect_fail "too large"   jam --n 1000000 --gamma 0.1 --seed 0
-expect_fail "gamma"       jam --n 6 --gamma nan --seed 0
-expect_fail "gamma"       jam --n 6 --gamma inf --seed 0
-expect_fail "gamma"       jam --n 6 --gamma 1e300 --seed 0
-expect_fail "seed"        jam --n 6 --gamma 0.1 --seed -1
-expect_fail "seed"        jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 2
-expect_fail "count"       jam --n 6 --gamma 0.1 --seed 0 --count 0
-expect_fail "directory"   jam --n 6 --gamma 0.1 --seed 0 -o "$T/no/such/dir/out.jsonl"
-expect_fail "finish"      jam --n 6 --gamma 0.1 --seed 0 --finish maybe
-expect_fail "cannot open" check "$T/missing.jsonl"
-: > "$T/empty.jsonl";          expect_fail "empty"      check "$T/empty.jsonl"
-echo "not json" > "$T/text.jsonl"; expect_fail "not valid JSON" check "$T/text.jsonl"
-expect_fail "directory"   check "$T"
-expect_fail "--gamma (protocol 1), --phi"  ensemble --n 8 --seeds 0:4 --out "$T/e"
-expect_fail "--phi"       ensemble --n 8 --seeds 0:4 --phi 1.5 --out "$T/e"
-expect_fail "phi0"        ensemble --n 8 --seeds 0:4 --phi 0.3 --out "$T/e"
-expect_fail "--pure needs --phi" ensemble --n 8 --seeds 0:4 --gamma 0 --pure --out "$T/e"
-expect_fail "gamma-max"   ensemble --n 8 --seeds 0:4 --phi 0.7 --gamma-max 0 --out "$T/e"
-expect_fail "seeds"       ensemble --n 8 --seeds 4:4 --phi 0.7 --out "$T/e"
-expect_fail "does not exist" theory "$T/no-such-run" --out "$T/th"
-mkdir -p "$T/emptyrun";   expect_fail "none of p1.csv" theory "$T/emptyrun" --out "$T/th" --no-plot
+expect_fail 2 "even"        jam --n 7 --gamma 0.1 --seed 0
+expect_fail 2 "even"        jam --n 0 --gamma 0.1 --seed 0
+expect_fail 2 "too large"   jam --n 1000000 --gamma 0.1 --seed 0
+expect_fail 2 "gamma"       jam --n 6 --gamma nan --seed 0
+expect_fail 2 "gamma"       jam --n 6 --gamma inf --seed 0
+expect_fail 2 "gamma"       jam --n 6 --gamma 1e300 --seed 0
+expect_fail 2 "seed"        jam --n 6 --gamma 0.1 --seed -1
+expect_fail 2 "seed"        jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 2
+expect_fail 2 "count"       jam --n 6 --gamma 0.1 --seed 0 --count 0
+expect_fail 4 "directory"   jam --n 6 --gamma 0.1 --seed 0 -o "$T/no/such/dir/out.jsonl"
+expect_fail 2 "finish"      jam --n 6 --gamma 0.1 --seed 0 --finish maybe
+expect_fail 4 "cannot open" check "$T/missing.jsonl"
+: > "$T/empty.jsonl";          expect_fail 2 "empty"      check "$T/empty.jsonl"
+echo "not json" > "$T/text.jsonl"; expect_fail 2 "not valid JSON" check "$T/text.jsonl"
+expect_fail 2 "directory"   check "$T"
+expect_fail 2 "--gamma (protocol 1), --phi"  ensemble --n 8 --seeds 0:4 --out "$T/e"
+expect_fail 2 "--phi"       ensemble --n 8 --seeds 0:4 --phi 1.5 --out "$T/e"
+expect_fail 2 "phi0"        ensemble --n 8 --seeds 0:4 --phi 0.3 --out "$T/e"
+expect_fail 2 "--pure needs --phi" ensemble --n 8 --seeds 0:4 --gamma 0 --pure --out "$T/e"
+expect_fail 2 "gamma-max"   ensemble --n 8 --seeds 0:4 --phi 0.7 --gamma-max 0 --out "$T/e"
+expect_fail 2 "seeds"       ensemble --n 8 --seeds 4:4 --phi 0.7 --out "$T/e"
+expect_fail 4 "does not exist" theory "$T/no-such-run" --out "$T/th"
+mkdir -p "$T/emptyrun";   expect_fail 2 "none of p1.csv" theory "$T/emptyrun" --out "$T/th" --no-plot
 
 # Spheres: --dim 3 packings are isostatic (Nc = 3 N' - 2) and certified by check.
 "$J" jam --dim 3 --n 16 --gamma 0.1 --seed 0 --count 3 --threads 2 -q -o "$T/s3.jsonl" 2>/dev/null || { echo "FAIL: jam --dim 3"; fail=1; }
 "$J" check "$T/s3.jsonl" >/dev/null || { echo "FAIL: check rejects 3D jam output"; fail=1; }
 grep -q '"dim":3' "$T/s3.jsonl" || { echo "FAIL: 3D records without dim 3"; fail=1; }
-expect_fail "--dim"       jam --dim 4 --n 8 --gamma 0 --seed 0
-expect_fail "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
+expect_fail 2 "--dim"       jam --dim 4 --n 8 --gamma 0 --seed 0
+expect_fail 2 "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
 # Protocol 2 for spheres: the jammed ones certify; relax reads 3D records.
 "$J" shear --dim 3 --n 16 --phi 0.58 --seed 0 --count 6 --gamma-max 0.5 --threads 2 -o "$T/sh3.jsonl" 2>/dev/null || { echo "FAIL: shear --dim 3"; fail=1; }
 [ -s "$T/sh3.jsonl" ] && "$J" check "$T/sh3.jsonl" >/dev/null || { echo "FAIL: check rejects 3D shear output"; fail=1; }
@@ -51,18 +53,18 @@ expect_fail "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
 
 # Enumerating spheres: a dim-3 catalogue, refused to a dim-2 run.
 "$J" enumerate --dim 3 --n 16 --gamma 0 --seeds 0:6 -c "$T/c3.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3"; fail=1; }
-expect_fail "dim = 3"     enumerate --n 16 --gamma 0 --seeds 0:2 -c "$T/c3.sqlite" -q
+expect_fail 2 "dim = 3"     enumerate --n 16 --gamma 0 --seeds 0:2 -c "$T/c3.sqlite" -q
 "$J" check "$T/s3.jsonl" --dim 3 >/dev/null || { echo "FAIL: check --dim 3 on 3D records"; fail=1; }
-expect_fail "dim = 3"     check "$T/s3.jsonl" --dim 2
-expect_fail "dim = 3"     relax "$T/s3.jsonl" --dim 2
-expect_fail "--dim"       check "$T/s3.jsonl" --dim 5
+expect_fail 2 "dim = 3"     check "$T/s3.jsonl" --dim 2
+expect_fail 2 "dim = 3"     relax "$T/s3.jsonl" --dim 2
+expect_fail 2 "--dim"       check "$T/s3.jsonl" --dim 5
 # Trace, families, stats and export read a sphere catalogue; a --dim that disagrees is refused.
 "$J" enumerate --dim 3 --n 8 --gamma 0.3,0.32 --seeds 0:40 -c "$T/c8.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3 n 8"; fail=1; }
 for cmd in "trace $T/c8.sqlite -q" "stats $T/c8.sqlite --no-plot --out $T/s8" "families $T/c8.sqlite --no-plot --out $T/f8" "export $T/c8.sqlite -o $T/x8.jsonl"; do
   # shellcheck disable=SC2086
   "$J" $cmd --dim 3 2>/dev/null || { echo "FAIL: jamfam $cmd --dim 3"; fail=1; }
   # shellcheck disable=SC2086
-  expect_fail "holds dim = 3" $cmd --dim 2
+  expect_fail 2 "holds dim = 3" $cmd --dim 2
 done
 [ "$(sqlite3 "$T/c8.sqlite" 'SELECT COUNT(*) FROM families')" -gt 0 ] || { echo "FAIL: no 3D families traced"; fail=1; }
 grep -q '"end_types"' "$T/f8/summary.json" || { echo "FAIL: 3D families summary"; fail=1; }
@@ -85,7 +87,7 @@ cmp -s "$T/a.jsonl" "$T/b.jsonl" || { echo "FAIL: output depends on --threads"; 
 [ "$(wc -l < "$T/a.jsonl")" -eq 6 ] || { echo "FAIL: expected 6 records"; fail=1; }
 
 # Truncated file: check names the line; a tampered phi fails with exit 1.
-head -c 500 "$T/a.jsonl" > "$T/cut.jsonl"; expect_fail "cut.jsonl:1" check "$T/cut.jsonl"
+head -c 500 "$T/a.jsonl" > "$T/cut.jsonl"; expect_fail 2 "cut.jsonl:1" check "$T/cut.jsonl"
 sed '2s/"phi":0\./"phi":0.1/' "$T/a.jsonl" > "$T/tampered.jsonl"
 "$J" check "$T/tampered.jsonl" >/dev/null 2>&1; rc=$?
 [ $rc -eq 1 ] || { echo "FAIL: tampered phi: rc=$rc, wanted 1"; fail=1; }
@@ -98,6 +100,6 @@ sed '2s/"phi":0\./"phi":0.1/' "$T/a.jsonl" > "$T/tampered.jsonl"
 "$J" shear --n 6 --phi 0.76 --seed 0 --count 8 --threads 2 -o "$T/s.jsonl" 2> "$T/s.log" || { echo "FAIL: shear"; cat "$T/s.log"; fail=1; }
 if [ -s "$T/s.jsonl" ]; then "$J" check "$T/s.jsonl" >/dev/null || { echo "FAIL: check rejects shear output"; fail=1; }; fi
 grep -q "[1-9][0-9]* jammed by shear" "$T/s.log" || { echo "FAIL: shear summary (no packing jammed by shear)"; fail=1; }
-expect_fail "phi"          shear --n 6 --phi 1.5 --seed 0
+expect_fail 2 "phi"          shear --n 6 --phi 1.5 --seed 0
 [ $fail -eq 0 ] && echo "cli_test: all passed"
 exit $fail

@@ -104,18 +104,29 @@ TEMPLATE_TEST_CASE_SIG(
 }
 
 TEST_CASE("catalogue: same key with phi apart by more than 1e-9 is kept twice and flagged", "[catalogue]") {
-  TempDir t;
-  auto cat = Catalogue::open(t.file("c.sqlite"), 2, 6, true);
+  // The dedup tolerance is 1e-9 in phi (catalogue.hpp): probe a decade on each side of it,
+  // so a tolerance moved by a factor 10 either way fails one of the two cases.
   auto r = results(6, 0.1, 0, 1)[0];
   REQUIRE(r.certified);
-  auto fake = r;
-  fake.seed = 99;
-  fake.phi += 1e-6;
-  cat.insert({r, fake});
-  const auto rows = cat.packings(0.1);
-  REQUIRE(rows.size() == 2);
-  REQUIRE(rows[0].flagged);
-  REQUIRE(rows[1].flagged);
+  for (const double dphi : {1e-10, 1e-8}) {
+    TempDir t;
+    auto cat = Catalogue::open(t.file("c.sqlite"), 2, 6, true);
+    auto other = r;
+    other.seed = 99;
+    other.phi += dphi;
+    cat.insert({r, other});
+    const auto rows = cat.packings(0.1);
+    CAPTURE(dphi);
+    if (dphi < 1e-9) {  // one packing, two hits, no flag
+      REQUIRE(rows.size() == 1);
+      REQUIRE(rows[0].hits == 2);
+      REQUIRE_FALSE(rows[0].flagged);
+    } else {  // two packings with one key: both kept and flagged
+      REQUIRE(rows.size() == 2);
+      REQUIRE(rows[0].flagged);
+      REQUIRE(rows[1].flagged);
+    }
+  }
 }
 
 TEST_CASE("catalogue content does not depend on insertion order", "[catalogue]") {

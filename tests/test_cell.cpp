@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <set>
 
@@ -115,26 +116,35 @@ TEST_CASE("Cell rejects non-finite strain and bad L", "[cell][bad-input]") {
   REQUIRE_THROWS_AS(Cell<2>(1.0, 0.0, NAN), InvalidArgument);
 }
 
-TEMPLATE_TEST_CASE_SIG("cell list finds exactly the pairs of the all-images search (N up to 512)", "[cell]",
+TEMPLATE_TEST_CASE_SIG("cell list finds exactly the pairs of the all-images search (N up to 1024)", "[cell]",
                        ((int D), D), 2, 3) {
   struct Case {
     int N;
     double gamma, pure;
+    bool binned;  // the grid has >= 3 bins along every direction: the cell list itself runs
   };
-  for (const Case c :
-       {Case{512, 0.0, 0}, Case{512, 0.3, 0}, Case{512, 0.5, 0}, Case{512, 0.9, 0}, Case{128, -0.4, 0},
-        Case{128, 2.7, 0}, Case{6, 0.5, 0}, Case{512, 0.0, 0.7}, Case{512, 0.0, 3.0}, Case{128, 0.0, -0.3}}) {
-    if (D == 3 && c.N > 128) continue;  // 3D: the same code path, smaller N keeps the test fast
-    auto cfg = test::random_cfg<D>(c.N, c.gamma, 0.8, 3 + c.N);
+  // 3D needs N ~ 1000 for three bins of ~1.1 large diameters along each side (N = 128 has
+  // 3.5 of them along a side, so any tilt drops x below 3 bins and takes the fallback).
+  const std::vector<Case> cases =
+      D == 2 ? std::vector<Case>{{512, 0.0, 0, true},   {512, 0.3, 0, true},   {512, 0.5, 0, true},
+                                 {512, 0.9, 0, true},   {128, -0.4, 0, true},  {128, 2.7, 0, true},
+                                 {6, 0.5, 0, false},    {512, 0.0, 0.7, true}, {512, 0.0, 3.0, true},
+                                 {128, 0.0, -0.3, true}}
+             : std::vector<Case>{{1024, 0.0, 0, true}, {1024, 0.3, 0, true},   {1024, -0.45, 0, true},
+                                 {1024, 2.7, 0, true}, {1024, 0.0, 0.3, true}, {128, 0.3, 0, false}};
+  for (const Case c : cases) {
+    auto cfg = test::random_cfg<D>(c.N, c.gamma, D == 2 ? 0.8 : 0.6, 3 + c.N);
     cfg.pure = c.pure;  // protocol 3's rectangular cell (bins differ along x and y)
     const Cell<D> cell = cfg.cell();
     auto rc = [&](int i, int j) { return cfg.a * 0.5 * (cfg.shat[i] + cfg.shat[j]) * 1.1; };
     const double rmax = cfg.a * 1.4 * 1.1;
     std::set<std::tuple<int, int, std::array<int, D>>> a, b;
     for (const auto& p : all_image_pairs<D>(cell, cfg.x, rc)) a.insert({p.i, p.j, p.n});
+    const auto grid = cell_list_grid<D>(cell, rmax);
+    CAPTURE(c.N, c.gamma, c.pure, grid);
+    REQUIRE((*std::min_element(grid.begin(), grid.end()) >= 3) == c.binned);
     const auto cl = cell_list_pairs<D>(cell, cfg.x, rc, rmax);
     for (const auto& p : cl) b.insert({p.i, p.j, p.n});
-    CAPTURE(c.N, c.gamma, c.pure);
     REQUIRE(cl.size() == b.size());  // no duplicates
     REQUIRE(a == b);
     REQUIRE(a.size() > static_cast<std::size_t>(c.N));

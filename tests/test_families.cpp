@@ -1,5 +1,6 @@
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <map>
@@ -204,15 +205,36 @@ TEMPLATE_TEST_CASE_SIG(
     const auto again = trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
     REQUIRE(again.families == 0);
     int fitted = 0;
+    std::vector<double> ratios;  // fit_max_residual / phi span
     for (const auto& f : cat.families()) {
       REQUIRE(f.points.size() >= 2);
       REQUIRE(f.gamma_min <= f.gamma_max);
       fitted += f.fit_ok;
       REQUIRE(f.snapshots.size() >= 2);  // positions at the ends (and at the stride), D-vectors
       REQUIRE(nlohmann::json::parse(f.snapshots.front().second)["positions"][0].size() == D);
-      if (f.fit_ok) REQUIRE(f.fit_max_residual < 1e-2);
+      if (!f.fit_ok) continue;
+      // The stored parabola phi = A (gamma - gamma0)^2 + phi0 reproduces the stored points to
+      // its stated max residual (recomputed here), and that residual is small against the
+      // family's own phi span: a constant misses by >= span / 2, a line through a parabola's
+      // vertex by ~span / 4.
+      double worst = 0;
+      for (const auto& q : f.points)
+        worst = std::max(worst, std::abs(f.A * (q.gamma - f.gamma0) * (q.gamma - f.gamma0) + f.phi0 - q.phi));
+      REQUIRE(worst == Approx(f.fit_max_residual).epsilon(1e-6).margin(1e-15));
+      const double span = f.phi_max - f.phi_min;
+      if (span > 1e-6) {
+        // A constant misses any curve by >= 0.5 span; worst measured 0.046 span (D = 2, 35
+        // families), 0.106 (D = 3, 316 families; the worst 3D arcs are not quite parabolic).
+        REQUIRE(f.fit_max_residual <= 0.25 * span);
+        ratios.push_back(f.fit_max_residual / span);
+      }
     }
     REQUIRE(fitted > 0);
+    // Typical families are fitted far better: median 0.009 span (D = 2), 0.0018 (D = 3)
+    // measured; a straight line along a monotone parabolic arc misses by 0.125 span.
+    REQUIRE(ratios.size() >= 10);
+    std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+    REQUIRE(ratios[ratios.size() / 2] < 0.02);
   }
   fs::remove_all(dir);
 }

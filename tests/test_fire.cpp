@@ -65,3 +65,38 @@ TEST_CASE("FireParams validation names the bad field", "[fire][bad-input]") {
   q.f_dec = 1.5;
   REQUIRE_THROWS_WITH(q.validate(), Catch::Contains("f_dec"));
 }
+
+TEST_CASE("FIRE 2.0 uphill step: half step back, velocity reset, dt shrunk, mixing restarted", "[fire]") {
+  // One particle in V = |x|^2 / 2 (force -x), so every update can be written out by hand.
+  EnergyFn<2> fn = [](const std::vector<Vec<2>>& x, std::vector<Vec<2>>* g) {
+    if (g) *g = x;
+    return 0.5 * x[0].squaredNorm();
+  };
+  const FireParams p;
+  const double t0 = 1.0;
+  auto s = fire_init<2>({Vec<2>(1.0, 0.0)}, fn, p, t0);
+  REQUIRE(s.f[0].x() == -1.0);
+  // Moving uphill: v = (2, 0) against F = (-1, 0), P = F.v = -2.
+  s.v[0] = Vec<2>(2.0, 0.0);
+  s.power = -2.0, s.v2 = 4.0;
+  s.alpha = 0.05, s.n_positive = 7;
+  fire_step<2>(s, fn, p, t0);
+  const double dt = p.dt_start * p.f_dec;  // shrunk before the half step back
+  const double x_back = 1.0 - 0.5 * dt * 2.0;
+  // From rest at x_back: v = dt F(x_back) (mixing keeps a v parallel to F), x += dt v.
+  const double v_new = dt * (-x_back);
+  REQUIRE(s.dt == dt);
+  REQUIRE(s.alpha == p.alpha_start);
+  REQUIRE(s.n_positive == 0);
+  REQUIRE(s.v[0].x() == Approx(v_new).epsilon(1e-15));
+  REQUIRE(s.x[0].x() == Approx(x_back + dt * v_new).epsilon(1e-15));
+  REQUIRE(s.x[0].y() == 0.0);
+  // Downhill (P > 0) keeps the velocity: no reset.
+  auto d = fire_init<2>({Vec<2>(1.0, 0.0)}, fn, p, t0);
+  d.v[0] = Vec<2>(-2.0, 0.0);
+  d.power = 2.0, d.v2 = 4.0;
+  fire_step<2>(d, fn, p, t0);
+  REQUIRE(d.dt == p.dt_start);
+  // v = (1 - alpha)(v + dt F) + alpha |v + dt F| F/|F|, all along -x: |v| = 2 + dt.
+  REQUIRE(d.v[0].x() == Approx(-(2.0 + p.dt_start)).epsilon(1e-15));
+}

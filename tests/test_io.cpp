@@ -4,6 +4,7 @@
 #include "helpers.hpp"
 #include "jamfam/check.hpp"
 #include "jamfam/errors.hpp"
+#include "jamfam/network_key.hpp"
 #include "jamfam/packing.hpp"
 
 using namespace jamfam;
@@ -34,39 +35,61 @@ TEMPLATE_TEST_CASE_SIG("packing record round trip: JSON -> Packing -> JSON is th
     REQUIRE(j.contains(f));
 }
 
-TEMPLATE_TEST_CASE_SIG("check certifies a fresh record and catches every tampered field", "[io][check]",
-                       ((int D), D), 2, 3) {
-  const json j = record<D>(16, 0.2, 6);
-  REQUIRE(check_packing<D>(j).ok);
-  auto tampered = [&](auto edit) {
+TEMPLATE_TEST_CASE_SIG("check certifies a fresh record and catches every tampered field, naming it",
+                       "[io][check]", ((int D), D), 2, 3) {
+  // Seed 6 at gamma 0.2: a 16-particle packing with a rattler (N = 16 disks; 3D: scanned below).
+  json j;
+  for (std::uint64_t seed = 6; seed < 60; ++seed) {
+    j = record<D>(16, 0.2, seed);
+    if (!j["rattlers"].empty()) break;
+  }
+  REQUIRE(!j["rattlers"].empty());  // the fixture: a rattler to tamper with
+  {
+    const auto good = check_packing<D>(j);
+    INFO(good.problems.size());
+    REQUIRE(good.ok);
+    REQUIRE(good.problems.empty());
+  }
+  // Each edit must be caught AND reported as the problem it is.
+  auto reports = [&](auto edit, const std::string& what) {
     json t = j;
     edit(t);
-    return check_packing<D>(t);
+    const auto rep = check_packing<D>(t);
+    std::string all;
+    for (const auto& q : rep.problems) all += q + " | ";
+    INFO("expected \"" << what << "\" among: " << all);
+    REQUIRE_FALSE(rep.ok);
+    REQUIRE(all.find(what) != std::string::npos);
   };
-  REQUIRE_FALSE(tampered([](json& t) { t["phi"] = t["phi"].get<double>() + 1e-9; }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["network_key"] = "k1;d2;n16;bogus"; }).ok);
-  REQUIRE_FALSE(tampered([](json& t) {
-                  t["contacts"][0]["force"] = t["contacts"][0]["force"].get<double>() * 1.01;
-                }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["contacts"].erase(0); }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["certified"] = false; }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["tau_over_p"] = 0.0; }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["contacts"][1] = t["contacts"][0]; }).ok);  // duplicate contact
-  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["min_force"] = -5.0; }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["rank_deficit"] = 3; }).ok);
-  REQUIRE_FALSE(tampered([](json& t) { t["certificate"]["n_contacts"] = 1; }).ok);
+  reports([](json& t) { t["phi"] = t["phi"].get<double>() + 1e-9; }, "phi: stored");
+  reports([](json& t) { t["network_key"] = "k1;d2;n16;bogus"; }, "network_key differs");
+  reports([](json& t) { t["contacts"][0]["force"] = t["contacts"][0]["force"].get<double>() * 1.01; },
+          "force of contact");
+  reports([](json& t) { t["contacts"].erase(0); }, "contact count: stored");
+  reports([](json& t) { t["certificate"]["certified"] = false; },
+          "the record itself says it is not certified");
+  reports([](json& t) { t["tau_over_p"] = 0.0; }, "tau_over_p differs");
+  reports([](json& t) { t["contacts"][1] = t["contacts"][0]; }, "duplicates");
+  reports([](json& t) { t["certificate"]["min_force"] = -5.0; }, "min_force differs");
+  reports([](json& t) { t["certificate"]["rank_deficit"] = 3; }, "certificate counts");
+  reports([](json& t) { t["certificate"]["n_contacts"] = 1; }, "certificate counts");
+  reports([](json& t) { t["certificate"]["min_gap"] = t["certificate"]["min_gap"].get<double>() + 1e-6; },
+          "min_gap differs");
+  reports([](json& t) { t["certificate"]["max_residual"] = 1e-9; }, "max_residual is above");
+  reports([](json& t) { t["stress"]["xy"] = t["stress"]["xy"].get<double>() + 1e-6; }, "stress differs");
+  reports([](json& t) { t["pressure"] = t["pressure"].get<double>() * (1 + 1e-6); }, "pressure differs");
+  reports([](json& t) { t["rattlers"].erase(0); }, "rattlers differ");
+  reports([](json& t) { t["rattlers"].push_back(t["contacts"][0]["i"]); }, "rattlers differ");
   // Overlapping positions: grow one diameter so it overlaps its contacts by 1e-6.
-  auto ov = tampered([](json& t) { t["diameters"][0] = t["diameters"][0].get<double>() * (1 + 1e-6); });
-  REQUIRE_FALSE(ov.ok);
+  reports([](json& t) { t["diameters"][0] = t["diameters"][0].get<double>() * (1 + 1e-6); },
+          "positions are not an exact onset");
   // Move one position: contacts open, the network is no longer the stored one.
-  auto mv = tampered([](json& t) { t["positions"][3][0] = t["positions"][3][0].get<double>() + 1e-3; });
-  REQUIRE_FALSE(mv.ok);
+  reports([](json& t) { t["positions"][3][0] = t["positions"][3][0].get<double>() + 1e-3; }, "not certified");
   if constexpr (D == 3) {  // the third coordinate and the third image index are checked too
-    REQUIRE_FALSE(
-        tampered([](json& t) { t["positions"][3][2] = t["positions"][3][2].get<double>() + 1e-3; }).ok);
-    REQUIRE_FALSE(tampered([](json& t) {
-                    t["contacts"][0]["image"][2] = t["contacts"][0]["image"][2].get<int>() + 1;
-                  }).ok);
+    reports([](json& t) { t["positions"][3][2] = t["positions"][3][2].get<double>() + 1e-3; },
+            "not certified");
+    reports([](json& t) { t["contacts"][0]["image"][2] = t["contacts"][0]["image"][2].get<int>() + 1; },
+            "is not a contact");
   }
 }
 
@@ -139,4 +162,31 @@ TEST_CASE("JSON Lines reader: empty, truncated and non-JSON input", "[io][bad-in
     std::istringstream in("hello world\n");
     REQUIRE_THROWS_AS(read_json_lines(in, "text.txt"), FormatError);
   }
+}
+
+TEMPLATE_TEST_CASE_SIG("mirrored_key is the key protocol 1 finds from the mirrored start at -gamma",
+                       "[io][mirror]", ((int D), D), 2, 3) {
+  // Independent of mirrored_key's own construction: run protocol 1 at -gamma from the
+  // mirror image (x -> -x) of the start used at gamma; every step is mirrored, so it must
+  // land on the mirror packing, whose key mirrored_key predicts from the record alone.
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 8 && checked < 3; ++seed) {
+    const double gamma = 0.15;
+    const auto a = protocol1<D>(D == 2 ? 6 : 12, gamma, seed, Protocol1Params{});
+    if (!a.certified) continue;
+    auto start = random_configuration<D>(D == 2 ? 6 : 12, gamma, Protocol1Params{}.phi0, seed);
+    for (auto& x : start.x) x[0] = -x[0];
+    start.gamma = -gamma;
+    const auto b = protocol1_from<D>(start, Protocol1Params{});
+    if (!b.certified) continue;
+    CAPTURE(seed);
+    REQUIRE(std::abs(b.onset.phi - a.onset.phi) < 1e-12);
+    const Provenance prov{seed, "protocol1", "test", {}, JAMFAM_VERSION};
+    const std::string rec = to_json(make_packing(a.onset, prov)).dump();
+    const std::string kb = network_key(b.onset.net, b.onset.cfg.shat, -gamma);
+    REQUIRE(mirrored_key(rec, -gamma) == kb);
+    REQUIRE_THROWS_AS(mirrored_key(rec, gamma + 0.1), InvalidArgument);
+    ++checked;
+  }
+  REQUIRE(checked >= 2);
 }

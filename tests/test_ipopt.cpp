@@ -25,11 +25,15 @@ TEMPLATE_TEST_CASE_SIG("Ipopt onset from random starts: certified, KKT multiplie
         continue;
       }
       ++certified;
-      REQUIRE(r.onset.cert.certified);
-      // Newton moved the Ipopt optimum by little: Ipopt's tol is 1e-10.
-      REQUIRE(std::abs(r.phi_ipopt - r.onset.phi) < 1e-7);
-      // Multipliers -2 lambda |r| are the contact forces up to one scale.
-      REQUIRE(r.multiplier_deviation < 1e-4);
+      const std::string why = test::onset_problems(r.onset);  // judged independently
+      INFO(why);
+      REQUIRE(why.empty());
+      // Newton moved the Ipopt optimum by little: Ipopt's tol is 1e-10, and phi_ipopt lies
+      // below phi_J by 2e-11 (N = 6) to 3.5e-10 (N = 32) (measured, D = 2 and 3): 1e-9.
+      REQUIRE(std::abs(r.phi_ipopt - r.onset.phi) < 1e-9);
+      // Multipliers -2 lambda |r| are the contact forces up to one scale (deviation 1e-10 to
+      // 3.6e-6 measured): 1e-5.
+      REQUIRE(r.multiplier_deviation < 1e-5);
     }
     CAPTURE(N);
     REQUIRE(certified >= 4);
@@ -73,10 +77,18 @@ TEMPLATE_TEST_CASE_SIG("the three onset finders behind one interface return cert
         REQUIRE(!r.reason.empty());
         continue;
       }
-      REQUIRE(r.onset.cert.certified);
+      const std::string why = test::onset_problems(r.onset);
+      INFO(why);
+      REQUIRE(why.empty());
       REQUIRE(r.onset.cfg.gamma == 1.3);
-      // The estimate before Newton: the fast path stops at V/N <= 1e-10 (overlaps ~1e-5).
-      REQUIRE(std::abs(r.phi_estimate - r.onset.phi) < 1e-4);
+      // The estimate before Newton, per finder (measured, D = 2 and 3): bisection stops in
+      // the 1e-16 <= V/N <= 2e-16 window, overlaps ~1e-8, phi_J + 2.1e-8 to 2.7e-8; the
+      // fast path stops at V/N <= 1e-10, overlaps ~1e-5, phi_J + 6.5e-6 to 1.4e-5; Ipopt
+      // solves to its tol 1e-10 from below, phi_J - 1.0e-10 to 1.25e-10.
+      const double d = r.phi_estimate - r.onset.phi;
+      if (m == OnsetMethod::FireBisection) REQUIRE((d > 0 && d < 1e-7));
+      if (m == OnsetMethod::FireNewton) REQUIRE((d > 1e-6 && d < 5e-5));
+      if (m == OnsetMethod::Ipopt) REQUIRE((d < 0 && d > -1e-9));
       ++certified;
     }
     REQUIRE(certified >= 3);

@@ -1,53 +1,70 @@
 #include <catch2/catch.hpp>
 #include <set>
 
+#include "continuation.hpp"
 #include "helpers.hpp"
 #include "jamfam/model.hpp"
 #include "jamfam/network.hpp"
+#include "jamfam/network_key.hpp"
 
 using namespace jamfam;
 
 // Dimension-generic tests run for D = 2 (disks) and D = 3 (spheres). System sizes: 3D
 // packings below N ~ 12 are often hyperstatic (small-cell crystallites), so 3D uses 12+.
-TEMPLATE_TEST_CASE_SIG("Newton from the FIRE packing lands on the exact onset with residual <= 1e-13",
-                       "[network][newton]", ((int D), D), 2, 3) {
+TEMPLATE_TEST_CASE_SIG(
+    "Newton from a relabelled, lattice-shifted, translated FIRE packing lands on the same exact onset",
+    "[network][newton]", ((int D), D), 2, 3) {
   for (int N : D == 2 ? std::vector<int>{6, 16, 32} : std::vector<int>{12, 16, 32}) {
     Protocol1Params p;
     p.finish = Finish::Bisection;
     auto r = protocol1<D>(N, 0.1, 3, p);
     CAPTURE(N);
     REQUIRE(r.certified);
-    // Solve again from the FIRE packing itself (overlaps ~1e-8), not from the exact onset.
-    const auto net = read_network(r.fire_packing, ContactParams{});
-    auto nr = newton_onset(r.fire_packing, net, NewtonParams{});
+    // Another input than protocol 1's own: the FIRE packing (overlaps ~1e-8) with the labels
+    // reversed, every particle moved by a random lattice vector, and all moved by one vector.
+    Configuration<D> c = r.fire_packing;
+    const Cell<D> cell = c.cell();
+    Rng rng(17);
+    Vec<D> t;
+    for (int k = 0; k < D; ++k) t[k] = rng.uniform();
+    for (int k = 0; k < N; ++k) {
+      IVec<D> m;
+      for (int q = 0; q < D; ++q) m[q] = static_cast<int>(std::floor(5 * rng.uniform())) - 2;
+      c.x[k] = r.fire_packing.x[N - 1 - k] + cell.lattice(m) + t;
+      c.shat[k] = r.fire_packing.shat[N - 1 - k];
+    }
+    const auto net = read_network(c, ContactParams{});
+    auto nr = newton_onset(c, net, NewtonParams{});
     REQUIRE(nr.status == NewtonStatus::Converged);
     REQUIRE(nr.residual_history.front() > 1e-10);  // the start is not exact ...
-    REQUIRE(nr.iterations >= 1);
-    ContactSystem<D> sys(net, r.fire_packing.shat);
-    REQUIRE(sys.residual(r.fire_packing.cell(), nr.x, nr.a).cwiseAbs().maxCoeff() <=
-            1e-13);  // ... the end is
-    REQUIRE(packing_fraction(D, r.fire_packing.shat, nr.a, 1.0) == Approx(r.onset.phi).margin(1e-14));
+    ContactSystem<D> sys(net, c.shat);
+    REQUIRE(sys.residual(cell, nr.x, nr.a).cwiseAbs().maxCoeff() <= 1e-13);  // ... the end is
+    // The same packing: phi to round-off, the same network up to the relabelling.
+    REQUIRE(std::abs(packing_fraction(D, c.shat, nr.a, 1.0) - r.onset.phi) <= 1e-14);
+    REQUIRE(network_key(net, c.shat, 0.1) == network_key(r.onset.net, r.onset.cfg.shat, 0.1));
   }
 }
 
-TEMPLATE_TEST_CASE_SIG("Newton converges quadratically from a perturbed onset", "[network][newton]",
-                       ((int D), D), 2, 3) {
+TEMPLATE_TEST_CASE_SIG("Newton converges quadratically from a perturbed onset (order >= 1.7)",
+                       "[network][newton]", ((int D), D), 2, 3) {
   auto on = test::certified_onset<D>(16, 0.2, 5);
   Configuration<D> c = on.cfg;
   Rng rng(9);
   for (auto& x : c.x)
-    for (int k = 0; k < D; ++k) x[k] += 1e-4 * (rng.uniform() - 0.5);
-  c.a *= 1.0 + 1e-4;
+    for (int k = 0; k < D; ++k) x[k] += 1e-3 * (rng.uniform() - 0.5);
+  c.a *= 1.0 + 1e-3;
   auto r = newton_onset(c, on.net, NewtonParams{});
   REQUIRE(r.status == NewtonStatus::Converged);
   const auto& h = r.residual_history;
-  REQUIRE(h.front() > 1e-6);
-  REQUIRE(r.iterations <= 6);
-  // Quadratic: r_{k+1} <= C r_k^2 with C ~ 1/sigma; C = 1e3 is generous, linear would fail.
+  REQUIRE(h.front() > 1e-5);
+  // Order of convergence from three consecutive residuals above the round-off floor (1e-12):
+  // p = log(r2 / r1) / log(r1 / r0) is 2 for Newton and 1 for a chord or any linear method.
   int checked = 0;
-  for (std::size_t k = 0; k + 1 < h.size(); ++k)
-    if (h[k] > 1e-7) {
-      REQUIRE(h[k + 1] <= 1e3 * h[k] * h[k]);
+  for (std::size_t k = 0; k + 2 < h.size(); ++k)
+    if (h[k + 2] > 1e-12) {
+      const double order = std::log(h[k + 2] / h[k + 1]) / std::log(h[k + 1] / h[k]);
+      CAPTURE(k, h[k], h[k + 1], h[k + 2], order);
+      REQUIRE(order >= 1.7);
       ++checked;
     }
   REQUIRE(checked >= 1);
@@ -121,6 +138,9 @@ TEMPLATE_TEST_CASE_SIG("certificate: a separated contact or an overlapping rattl
     c.x[ct.j] += 1e-3 * r.normalized();
     auto bad = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
     REQUIRE_FALSE(bad.cert.certified);
+    // The opened contact is no longer read (and the moved particle's other contacts open
+    // too): fewer contacts than the isostatic count.
+    REQUIRE_THAT(bad.cert.reason, Catch::Contains("hypostatic"));
   }
   {  // push a rattler into a backbone particle: 1e-6 overlap
     auto c = on.cfg;
@@ -163,10 +183,80 @@ TEMPLATE_TEST_CASE_SIG(
   }
   auto on = exact_onset(c, ContactParams{}, NewtonParams{}, CertParams{});
   REQUIRE(on.cert.n_contacts == D * n);
-  REQUIRE(D * n > D * n - D + 1);
+  REQUIRE(on.cert.n_backbone == n);
   REQUIRE_FALSE(on.cert.isostatic);
   REQUIRE_FALSE(on.cert.certified);
-  REQUIRE_THAT(on.cert.reason, Catch::Contains("hyperstatic"));
+  // The rigidity matrix splits by axis: along each axis the 2^(D-1) lines of two particles
+  // carry two contacts each with equal rows, rank 1 per line. Rank D 2^(D-1) of D 2^D - D
+  // (4 of 6 disks, 12 of 21 spheres): the rows can slide; Nc - rank = D 2^(D-1)
+  // self-stresses (4, 12).
+  const int rank = D * (n / 2), full = D * n - D;
+  REQUIRE(on.cert.rank_deficit == full - rank);
+  REQUIRE_THAT(on.cert.reason,
+               Catch::Contains("hyperstatic: Nc = " + std::to_string(D * n) +
+                               " > D N' - D + 1 = " + std::to_string(D * n - D + 1) + " (rigidity rank " +
+                               std::to_string(rank) + " of " + std::to_string(full) + ", " +
+                               std::to_string(D * n - rank) + " self-stresses)"));
+}
+
+TEST_CASE("rattler rule: a particle with exactly D contacts is a rattler, with D + 1 it is not",
+          "[network][rattler]") {
+  // The square crystal of 4 disks (diameter 1/2, slightly compressed: every particle has 4
+  // contacts) with a small fifth disk in one hole, touching exactly 2 = D crystal disks.
+  Configuration<2> c;
+  const double r_small = 0.05;  // radius, in units of L (shat = 2 r / a)
+  c.a = 0.5 * (1.0 + 1e-9);
+  c.shat = {1.0, 1.0, 1.0, 1.0, 2 * r_small / c.a};
+  for (int k = 0; k < 4; ++k) c.x.push_back(Vec<2>(0.25 + 0.5 * (k & 1), 0.25 + 0.5 * (k >> 1)));
+  // Above the midpoint of disks 0 (0.25, 0.25) and 1 (0.75, 0.25), at distance
+  // (sigma_0 + sigma_small) / 2 (1 - 1e-9) from both; it is 0.418 > 0.3 from disks 2 and 3.
+  const double touch = 0.5 * c.a * (1.0 + c.shat[4]) * (1.0 - 1e-9);
+  c.x.push_back(Vec<2>(0.5, 0.25 + std::sqrt(touch * touch - 0.0625)));
+  const auto net = read_network(c, ContactParams{});
+  int z = 0;
+  for (const auto& p : all_image_pairs<2>(
+           c.cell(), c.x, [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * (1 - 1e-12); }))
+    z += (p.i == 4) + (p.j == 4);
+  REQUIRE(z == 2);  // the fixture: exactly D contacts
+  REQUIRE(net.rattler[4] == 1);
+  REQUIRE(net.n_backbone() == 4);
+  for (const auto& ct : net.contacts) REQUIRE((ct.i != 4 && ct.j != 4));
+  REQUIRE(net.contacts.size() == 8u);
+  // Moved into the hole's centre it touches all four (D + 1 = 3 or more): backbone.
+  c.shat[4] = 2 * (std::sqrt(0.125) - 0.25) / c.a * (1 + 1e-8);  // radius 0.1036, slightly overlapping
+  c.x[4] = Vec<2>(0.5, 0.5);
+  REQUIRE(read_network(c, ContactParams{}).rattler[4] == 0);
+}
+
+TEMPLATE_TEST_CASE_SIG("certificate: an isostatic network with a negative force is rejected",
+                       "[network][certificate]", ((int D), D), 2, 3) {
+  // Past a force-zero end the family's network still solves g = 0 (an attractive contact):
+  // the network is isostatic and rigid, Newton converges, only the force sign is wrong.
+  int checked = 0;
+  for (std::uint64_t seed = 0; seed < 30 && checked < 2; ++seed) {
+    const auto r = protocol1<D>(D == 2 ? 6 : 12, 0.3, seed, Protocol1Params{});
+    if (!r.certified) continue;
+    for (int dir : {-1, +1}) {
+      const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, ContinuationParams{});
+      if (b.end != EndType::ForceZero) continue;
+      Configuration<D> c = b.end_cfg;
+      c.gamma = b.end_gamma + dir * 1e-6;
+      const auto nr = newton_onset(c, r.onset.net, NewtonParams{});
+      REQUIRE(nr.status == NewtonStatus::Converged);
+      c.x = nr.x, c.a = nr.a;
+      const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+      CAPTURE(seed, dir, on.cert.reason, on.cert.min_force);
+      if (on.net.contacts.size() != r.onset.net.contacts.size()) continue;  // a rattler's cage closed
+      REQUIRE(on.cert.isostatic);
+      REQUIRE(on.cert.rank_deficit == 0);
+      REQUIRE(on.cert.min_force < -1e-9);  // ~ slope x 1e-6 past the zero
+      REQUIRE_FALSE(on.cert.certified);
+      REQUIRE_THAT(on.cert.reason, Catch::Contains("non-positive contact force"));
+      ++checked;
+      break;
+    }
+  }
+  REQUIRE(checked >= 2);
 }
 
 TEMPLATE_TEST_CASE_SIG("mirror and period: a certified packing at gamma is certified at -gamma and gamma+1",

@@ -54,18 +54,26 @@ TEMPLATE_TEST_CASE_SIG("fast finish and full bisection agree on network key and 
     Protocol1Params fast, full;
     fast.finish = Finish::Fast;
     full.finish = Finish::Bisection;
-    int both = 0;
+    int both = 0, shorter = 0;
+    double worst = 0;
     for (int s = 0; s < cs.seeds; ++s) {
       auto a = protocol1<D>(cs.N, cs.gamma, s, fast);
       auto b = protocol1<D>(cs.N, cs.gamma, s, full);
       if (!a.certified || !b.certified) continue;
       ++both;
+      shorter += a.minimisations < b.minimisations;
       CAPTURE(cs.N, s);
+      REQUIRE(a.minimisations <= b.minimisations);
       REQUIRE(network_key(a.onset.net, a.onset.cfg.shat, a.onset.cfg.gamma) ==
               network_key(b.onset.net, b.onset.cfg.shat, b.onset.cfg.gamma));
-      REQUIRE(std::abs(a.onset.phi - b.onset.phi) <= 1e-10);
+      worst = std::max(worst, std::abs(a.onset.phi - b.onset.phi));
+      REQUIRE(std::abs(a.onset.phi - b.onset.phi) <= 1e-13);
     }
     REQUIRE(both >= cs.seeds * 95 / 100);
+    // The fast path really ran: it skips the bisection's last minimisations (fewer for
+    // every seed measured, 100 of 100 at each N, D = 2 and 3). phi_J agrees to 2.2e-15
+    // (measured), so 1e-13 (the Newton tolerance) is the limit above.
+    REQUIRE(shorter >= both * 9 / 10);
   }
 }
 

@@ -72,18 +72,21 @@ TEMPLATE_TEST_CASE_SIG("protocol 2 jams at the strain where a traced negative-sl
     start.a = scale_for_phi(D, start.shat, phi2, 1.0);
     Protocol2Params p;
     p.gamma_max = 0.05;
-    const auto res = protocol2_shear<D>(start, p);
-    if (res.status != Protocol2Status::Jammed) continue;
-    const std::string k0 = network_key(r.onset.net, r.onset.cfg.shat, 0.2);
-    if (network_key(res.onset.net, res.onset.cfg.shat, res.gamma_j) != k0) continue;  // left the basin
     const double slope = br.points.back().dphi_dgamma;
     if (std::abs(slope) < 1e-3) continue;  // too flat: the strain of the window is ill-defined
-    CAPTURE(s, g2, res.gamma_j, slope);
+    // Every such family must be met: the shear jams, on this network (measured: the first
+    // two candidates for D = 2 and 3 all do; none is skipped).
+    const auto res = protocol2_shear<D>(start, p);
+    CAPTURE(s, g2, res.gamma_j, slope, to_string(res.status));
+    REQUIRE(res.status == Protocol2Status::Jammed);
+    const std::string k0 = network_key(r.onset.net, r.onset.cfg.shat, 0.2);
+    REQUIRE(network_key(res.onset.net, res.onset.cfg.shat, res.gamma_j) == k0);
     // The V/N window leaves overlaps ~1e-8, so phi_J(window) - phi_J ~ D 1e-8 and gamma_j agrees
     // with g2 to ~D 1e-8 / |d phi / d gamma|: 1e-7 / |slope| allows a factor ~5, at most 1e-4
     // (with the flat families skipped), and 1e-6 at least.
     REQUIRE(std::abs(res.gamma_j - g2) < std::max(1e-6, 1e-7 / std::abs(slope)));
-    REQUIRE(std::abs(res.onset.phi - phi2) < 1e-6);
+    // phi: the family's own phi at g2 to D 1e-8 (measured 2.0e-8 to 3.2e-8): 1e-7.
+    REQUIRE(std::abs(res.onset.phi - phi2) < 1e-7);
     ++checked;
   }
   REQUIRE(checked >= 1);
@@ -91,17 +94,31 @@ TEMPLATE_TEST_CASE_SIG("protocol 2 jams at the strain where a traced negative-sl
 
 TEMPLATE_TEST_CASE_SIG("pure-shear step equals the cell's own strain update; its non-affine distance is zero",
                        "[protocol2][protocol3]", ((int D), D), 2, 3) {
+  // The production step (the one protocol 3 takes) against the cell's own affine map.
   auto c = test::random_cfg<D>(16, 0.0, 0.6, 4);
   c.pure = 0.2;
-  const double de = 1e-3, lam = (1.2 + de) / 1.2;
-  Mat<D> F = Mat<D>::Identity();  // z untouched in 3D
-  F(0, 0) = lam, F(1, 1) = 1.0 / lam;
+  const double de = 1e-3;
+  const Mat<D> F = strain_map(c, Deformation::PureShear, de);
   const Cell<D> from = c.cell(), to(1.0, 0.0, 0.2 + de);
-  for (const auto& xi : c.x) REQUIRE((F * xi - to.to_cartesian(from.to_affine(xi))).norm() < 1e-15);
-  std::vector<Vec<D>> x;
-  for (const auto& xi : c.x) x.push_back(F * xi);
-  REQUIRE(config_distance<D>(c.x, x, F) < 1e-15);
-  REQUIRE(config_distance<D>(c.x, x) > 1e-5);
+  auto moved = c;
+  apply_strain(moved, Deformation::PureShear, de);
+  REQUIRE(moved.pure == 0.2 + de);
+  REQUIRE(moved.gamma == 0.0);
+  for (int k = 0; k < c.N(); ++k) {
+    REQUIRE((moved.x[k] - to.to_cartesian(from.to_affine(c.x[k]))).norm() < 1e-15);
+    REQUIRE((F * c.x[k] - moved.x[k]).norm() < 1e-15);
+  }
+  REQUIRE(F(0, 0) > 1.0);  // stretched along x, compressed along y, z untouched
+  REQUIRE(F(1, 1) == Approx(1.0 / F(0, 0)).epsilon(1e-15));
+  REQUIRE(config_distance<D>(c.x, moved.x, F) < 1e-15);
+  REQUIRE(config_distance<D>(c.x, moved.x) > 1e-5);
+  // Simple shear through the same entry point is the cell's tilt update.
+  auto sheared = c;
+  sheared.pure = 0.0;
+  apply_strain(sheared, Deformation::SimpleShear, de);
+  const Cell<D> s0(1.0, 0.0), s1(1.0, de);
+  for (int k = 0; k < c.N(); ++k)
+    REQUIRE((sheared.x[k] - s1.to_cartesian(s0.to_affine(c.x[k]))).norm() < 1e-15);
 }
 
 TEMPLATE_TEST_CASE_SIG("protocol 3 is censored before a particle meets its own image", "[protocol3]",

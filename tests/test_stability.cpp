@@ -1,7 +1,8 @@
 // Where methods fail (issue 6): each case drives a method into a known failure mode and
 // requires a correct result or an explicit failure, never a wrong packing called certified.
-// "Correct" is re-derived independently: a certified onset must pass exact_onset again
-// from its own positions (as `jamfam check` does) with the same phi and network.
+// "Correct" is judged independently of the certificate: test::onset_problems (helpers.hpp)
+// re-enumerates every image pair by brute force, recomputes distances, force balance and
+// pressure from the claimed forces, and the rigidity rank by a dense LU.
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -15,35 +16,41 @@
 using namespace jamfam;
 
 namespace {
-// A certified onset is right if it re-certifies from its own positions with the same phi.
+// A certified onset is right if the independent judge finds no problem with it.
 template <int D>
-bool recertifies(const Onset<D>& on) {
-  const auto again = exact_onset(on.cfg, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
-  return again.cert.certified && std::abs(again.phi - on.phi) < 1e-13 &&
-         again.net.contacts.size() == on.net.contacts.size();
+void require_genuine(const Onset<D>& on) {
+  REQUIRE(on.cert.certified);
+  const std::string why = test::onset_problems(on);
+  INFO(why);
+  REQUIRE(why.empty());
 }
 }  // namespace
 
 TEMPLATE_TEST_CASE_SIG(
-    "FIRE with a time step far too large: certified results are right, the rest fail loudly", "[stability]",
-    ((int D), D), 2, 3) {
-  int certified = 0, failed = 0;
+    "FIRE with a time step far too large: adaptive dt recovers and every packing is right; pinned, it fails "
+    "loudly",
+    "[stability]", ((int D), D), 2, 3) {
   for (double dt : {1.5, 3.0}) {  // in t0; semi-implicit Euler is stable below ~0.7 (fire.hpp)
     for (std::uint64_t seed = 0; seed < 6; ++seed) {
       Protocol1Params p;
       p.fire.dt_start = p.fire.dt_max = dt;
       p.fire.max_iterations = 200000;
+      // FIRE 2.0 halves dt on every uphill step (down to dt_min = 0.01): it recovers, and
+      // every run certifies (12 of 12 for D = 2 and 3, measured).
       const auto r = protocol1<D>(16, 0.1, seed, p);
-      if (r.certified) {
-        REQUIRE(recertifies(r.onset));
-        ++certified;
-      } else {
-        REQUIRE(!r.failure.empty());
-        ++failed;
-      }
+      CAPTURE(dt, seed, r.failure);
+      require_genuine(r.onset);
+      // With dt_min = dt it cannot adapt: the integration is unstable, and every run must
+      // end as an explicit failure, never as a packing.
+      p.fire.dt_min = dt;
+      p.fire.max_iterations = 20000;
+      const auto q = protocol1<D>(16, 0.1, seed, p);
+      CAPTURE(q.failure);
+      REQUIRE_FALSE(q.certified);
+      // Measured: every run reaches FIRE's iteration cap (D = 2 and 3, both dt).
+      REQUIRE_THAT(q.failure, Catch::Contains("FIRE max-iterations"));
     }
   }
-  REQUIRE(certified + failed == 12);
 }
 
 TEMPLATE_TEST_CASE_SIG("a network read with a wrong contact threshold is never certified", "[stability]",
@@ -69,7 +76,7 @@ TEMPLATE_TEST_CASE_SIG("a network read with a wrong contact threshold is never c
 
 TEMPLATE_TEST_CASE_SIG("Newton started from a wrong network fails or is refused by the certificate",
                        "[stability]", ((int D), D), 2, 3) {
-  int checked = 0;
+  int checked = 0, diverged = 0, refused = 0;
   for (std::uint64_t seed = 0; seed < 8 && checked < 4; ++seed) {
     const auto r = protocol1<D>(16, 0.3, seed, Protocol1Params{});
     if (!r.certified) continue;
@@ -85,26 +92,45 @@ TEMPLATE_TEST_CASE_SIG("Newton started from a wrong network fails or is refused 
     auto pairs = all_image_pairs<D>(cell, r.onset.cfg.x, [&](int i, int j) {
       return r.onset.cfg.a * 0.5 * (r.onset.cfg.shat[i] + r.onset.cfg.shat[j]) * 1.3;
     });
+    bool swapped = false;
     for (const auto& q : pairs) {
       bool is_contact = false;
       for (const auto& c : wrong.contacts)
-        is_contact = is_contact || (c.i == q.i && c.j == q.j && c.n == q.n);
+        is_contact = is_contact || (c.i == q.i && c.j == q.j && c.n == q.n) ||
+                     (c.i == q.j && c.j == q.i && c.n == IVec<D>{} && q.n == IVec<D>{});
       if (is_contact || wrong.rattler[q.i] || wrong.rattler[q.j] || q.i == q.j) continue;
       wrong.contacts[0] = Contact<D>{q.i, q.j, q.n, 0.0};
+      swapped = true;
       break;
     }
+    REQUIRE(swapped);  // the network handed to Newton really is not the packing's
+    REQUIRE(wrong.contacts.size() == r.onset.net.contacts.size());
     const auto wr = newton_onset(r.onset.cfg, wrong, NewtonParams{});
     if (wr.status == NewtonStatus::Converged) {
       Configuration<D> c = r.onset.cfg;
       c.x = wr.x, c.a = wr.a;
+      // The swap took effect: the wrong pair touches in what Newton returned.
+      ContactSystem<D> sys(wrong, c.shat);
+      REQUIRE(std::abs(sys.residual(c.cell(), c.x, c.a)[0]) <= 1e-13);
       const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+      CAPTURE(seed, on.cert.reason);
       // Certified only if the packing Newton reached is genuine (its own network re-read).
-      if (on.cert.certified) REQUIRE(recertifies(on));
-      REQUIRE((on.cert.certified || !on.cert.reason.empty()));
+      if (on.cert.certified) {
+        require_genuine(on);
+      } else {
+        ++refused;
+        REQUIRE(!on.cert.reason.empty());
+      }
+    } else {
+      ++diverged;
     }
     ++checked;
   }
   REQUIRE(checked >= 3);
+  // Both branches ran (measured: D = 2 and 3 each have 3 divergences and 1 refusal, a
+  // hyperstatic network, in the first 4 certified seeds).
+  REQUIRE(diverged >= 1);
+  REQUIRE(refused >= 1);
 }
 
 TEMPLATE_TEST_CASE_SIG("continuation with a step far larger than the family still lands on its ends",
@@ -126,8 +152,8 @@ TEMPLATE_TEST_CASE_SIG("continuation with a step far larger than the family stil
       // the second shows as a later end with the same type and is counted.
       REQUIRE(b.end == a.end);
       REQUIRE(std::abs(b.end_gamma - a.end_gamma) < 1e-9);
+      ++checked;
     }
-    ++checked;
   }
   REQUIRE(checked >= 4);
 }
@@ -141,7 +167,7 @@ TEMPLATE_TEST_CASE_SIG(
     for (std::uint64_t seed = 0; seed < 6; ++seed) {
       const auto r = protocol1<D>(D == 2 ? 6 : 12, gamma, seed, Protocol1Params{});
       if (!r.certified) continue;
-      REQUIRE(recertifies(r.onset));
+      require_genuine((r.onset));
       ++certified;
     }
     CAPTURE(gamma);
@@ -157,22 +183,22 @@ TEMPLATE_TEST_CASE_SIG("Ipopt from degenerate and infeasible starts: explicit fa
   const auto r = ipopt_onset<D>(c, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
   REQUIRE(r.status != IpoptOnsetStatus::Certified);
   REQUIRE(r.reason.find("coincide") != std::string::npos);
-  // Heavily overlapping start (phi 0.95): a is scaled down to the feasible start first.
+  // Heavily overlapping start (phi 0.95): a is scaled down to the feasible start first, and
+  // the result is a right packing (certified for D = 2 and 3, measured).
   auto d = random_configuration<D>(16, 0.1, 0.95, 4);
   const auto s = ipopt_onset<D>(d, IpoptOnsetParams{}, NewtonParams{}, CertParams{});
-  if (s.status == IpoptOnsetStatus::Certified)
-    REQUIRE(recertifies(s.onset));
-  else
-    REQUIRE(!s.reason.empty());
-  // A tolerance too loose to read the network: not certified, with a reason.
+  REQUIRE(s.status == IpoptOnsetStatus::Certified);
+  require_genuine(s.onset);
+  // A tolerance too loose to read the network (1e-4 against the default 1e-10): Ipopt stops
+  // far below the onset (phi 0.74 disks, 0.60 spheres, measured), where no pair touches:
+  // not certified, and the reason says why.
   IpoptOnsetParams loose;
   loose.tol = 1e-4;
   const auto l =
       ipopt_onset<D>(random_configuration<D>(16, 0.1, 0.4, 5), loose, NewtonParams{}, CertParams{});
-  if (l.status == IpoptOnsetStatus::Certified)
-    REQUIRE(recertifies(l.onset));
-  else
-    REQUIRE(!l.reason.empty());
+  REQUIRE(l.status != IpoptOnsetStatus::Certified);
+  REQUIRE_FALSE(l.onset.cert.certified);
+  REQUIRE_THAT(l.reason, Catch::Contains("unjammed"));
 }
 
 TEMPLATE_TEST_CASE_SIG("double precision suffices for the Newton residual at N = 32 (long double agrees)",

@@ -93,14 +93,22 @@ std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector
 }
 
 template <int D>
+IVec<D> cell_list_grid(const Cell<D>& cell, double max_cutoff) {
+  const double gr = cell.gamma() - std::round(cell.gamma());
+  const Cell<D> red(cell.L(), gr, cell.pure());
+  IVec<D> nb{};
+  nb[0] = static_cast<int>(std::floor(red.h()(0, 0) / (max_cutoff * (1.0 + std::abs(gr)))));
+  for (int k = 1; k < D; ++k) nb[k] = static_cast<int>(std::floor(red.h()(k, k) / max_cutoff));
+  return nb;
+}
+
+template <int D>
 std::vector<ImagePair<D>> cell_list_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                                           const std::function<double(int, int)>& cutoff, double max_cutoff) {
   const int n = static_cast<int>(x.size());
   const double gr = cell.gamma() - std::round(cell.gamma());
   const Cell<D> red(cell.L(), gr, cell.pure());  // the same lattice, a compact basis for binning
-  IVec<D> nb{};
-  nb[0] = static_cast<int>(std::floor(red.h()(0, 0) / (max_cutoff * (1.0 + std::abs(gr)))));
-  for (int k = 1; k < D; ++k) nb[k] = static_cast<int>(std::floor(red.h()(k, k) / max_cutoff));
+  const IVec<D> nb = cell_list_grid(cell, max_cutoff);
   bool small = false;
   for (int k = 0; k < D; ++k) small = small || nb[k] < 3;
   if (small) return all_image_pairs<D>(cell, x, cutoff);
@@ -157,6 +165,8 @@ template std::vector<ImagePair<2>> all_image_pairs(const Cell<2>&, const std::ve
                                                    const std::function<double(int, int)>&);
 template std::vector<ImagePair<3>> all_image_pairs(const Cell<3>&, const std::vector<Vec<3>>&,
                                                    const std::function<double(int, int)>&);
+template IVec<2> cell_list_grid<2>(const Cell<2>&, double);
+template IVec<3> cell_list_grid<3>(const Cell<3>&, double);
 template std::vector<ImagePair<2>> cell_list_pairs(const Cell<2>&, const std::vector<Vec<2>>&,
                                                    const std::function<double(int, int)>&, double);
 template std::vector<ImagePair<3>> cell_list_pairs(const Cell<3>&, const std::vector<Vec<3>>&,

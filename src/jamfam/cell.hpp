@@ -83,6 +83,11 @@ template <int D>
 std::vector<ImagePair<D>> all_image_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                                           const std::function<double(int, int)>& cutoff);
 
+// Bins per direction of cell_list_pairs' grid for this cell and largest cutoff; a count
+// below 3 along any direction means cell_list_pairs falls back to all_image_pairs.
+template <int D>
+IVec<D> cell_list_grid(const Cell<D>& cell, double max_cutoff);
+
 // The same set as all_image_pairs (same order of i, j within a pair; pairs in another order),
 // from a cell list in affine coordinates: O(N) for a fixed density. Bins are sized from the
 // largest cutoff (max_cutoff must bound cutoff(i, j)); a pair within it, through any image,

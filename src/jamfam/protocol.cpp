@@ -322,7 +322,8 @@ template <int D>
 double strain_of(const Configuration<D>& c, Deformation d) {
   return d == Deformation::SimpleShear ? c.gamma : c.pure;
 }
-// The affine map of positions when the strain grows by ds.
+}  // namespace
+
 template <int D>
 Mat<D> strain_map(const Configuration<D>& c, Deformation d, double ds) {
   Mat<D> F = Mat<D>::Identity();
@@ -345,7 +346,6 @@ void apply_strain(Configuration<D>& c, Deformation d, double ds) {
   for (auto& xi : c.x) xi = F * xi;
   c.pure += ds;
 }
-}  // namespace
 
 template <int D>
 Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& p) {
@@ -509,6 +509,10 @@ Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protoc
 }
 
 template void affine_shear<2>(std::vector<Vec<2>>&, double);
+template Mat<2> strain_map(const Configuration<2>&, Deformation, double);
+template Mat<3> strain_map(const Configuration<3>&, Deformation, double);
+template void apply_strain(Configuration<2>&, Deformation, double);
+template void apply_strain(Configuration<3>&, Deformation, double);
 template void affine_shear<3>(std::vector<Vec<3>>&, double);
 template Protocol2Result<2> protocol2_shear(Configuration<2>, const Protocol2Params&);
 template Protocol2Result<3> protocol2_shear(Configuration<3>, const Protocol2Params&);

@@ -135,6 +135,15 @@ void affine_shear(std::vector<Vec<D>>& x, double dgamma);
 enum class Deformation { SimpleShear, PureShear };
 std::string to_string(Deformation d);
 
+// The affine map F of positions (x -> F x) when the strain of deformation d grows by ds
+// from the cell of c: simple shear F = 1 + ds e_x e_y^T; pure shear diag(lam, 1/lam, 1) with
+// lam = (1 + e + ds) / (1 + e), e = c.pure, so the cell's sides L (1 + e) and L / (1 + e)
+// follow (cell.hpp). apply_strain moves c's positions by F and updates its strain.
+template <int D>
+Mat<D> strain_map(const Configuration<D>& c, Deformation d, double ds);
+template <int D>
+void apply_strain(Configuration<D>& c, Deformation d, double ds);
+
 struct Protocol2Params {
   Protocol1Params compression;  // phi0, d phi, the V/N window, FIRE, Newton, certificate
   Deformation deformation = Deformation::SimpleShear;
