@@ -180,6 +180,26 @@ TEMPLATE_TEST_CASE_SIG("step control: a 10x smaller max step gives the same ends
     }
 }
 
+TEMPLATE_TEST_CASE_SIG("the predictor follows the tangent: a family costs < 10 steps per max_step of length",
+                       "[families]", ((int D), D), 2, 3) {
+  // A predictor u + h t with t = du/dgamma leaves an O(h^2) residual; a wrong one (sign,
+  // scale) leaves O(h), and step control then shortens the steps, although the corrector
+  // still lands on the same curve and ends. Measured over these 12 branches: 5.7 (D = 2) and
+  // 6.7 (D = 3) accepted steps per max_step of family length (steps include the event
+  // location solves); with the predictor's sign flipped, 16 and 22.
+  long steps = 0;
+  double ideal = 0;
+  for (const auto& on : onsets<D>(kSmallN<D>, 0.25, 6))
+    for (int dir : {-1, 1}) {
+      const auto b = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
+      steps += b.steps;
+      ideal += std::ceil(std::abs(b.end_gamma - on.cfg.gamma) / ContinuationParams{}.max_step);
+    }
+  REQUIRE(ideal >= 40);
+  CAPTURE(steps, ideal);
+  REQUIRE(steps < 10 * ideal);
+}
+
 TEMPLATE_TEST_CASE_SIG(
     "trace a catalogue: one family for seeds on the same family, resumable, parabola fitted",
     "[families][catalogue]", ((int D), D), 2, 3) {

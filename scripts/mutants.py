@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""Mutation check of the test suite (issue 12): plant each bug below, one at a time, rebuild,
+run the tests that should catch it, and require that they fail; then restore the source.
+
+    scripts/mutants.py [ID ...]        # all mutants, or the named ones; needs build/ (Release)
+
+Each mutant is a small plausible bug (or a broken test input) with the tests that must catch
+it. Prints one line per mutant (caught / MISSED, seconds) and exits 1 if any was missed.
+Opt-in: it rebuilds once per mutant (~1 min each on 2 cores), so it is not part of CI.
+Sources are restored from their text before the run (not from git), also on Ctrl-C.
+"""
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+T = "build/tests/jamfam_tests"
+
+# id, [(file, old, new), ...], command that must FAIL with the mutant, what it plants.
+MUTANTS = [
+    ("rattler-rule", [("src/jamfam/network.cpp", "z[k] < D + 1", "z[k] < D")],
+     [T, "rattler rule*"], "a particle with exactly D contacts kept in the backbone"),
+    ("abs-min-force", [("src/jamfam/network.cpp", "cert.min_force = std::min(cert.min_force, c.force);",
+                        "cert.min_force = std::min(cert.min_force, std::abs(c.force));")],
+     [T, "certificate: an isostatic network with a negative force*"], "negative forces pass the certificate"),
+    ("fire-no-reset", [("src/jamfam/fire.cpp", "      s.v[k].setZero();\n", "")],
+     [T, "[fire],[golden]"], "FIRE 2.0 without the velocity reset on an uphill step"),
+    ("dedup-1e-6", [("src/jamfam/catalogue.hpp", "kSamePhi = 1e-9;", "kSamePhi = 1e-6;")],
+     [T, "catalogue: same key with phi apart*"], "catalogue dedup tolerance 1e-9 -> 1e-6"),
+    ("pure-shear-lam", [("src/jamfam/protocol.cpp", "F(0, 0) = lam, F(1, 1) = 1.0 / lam;",
+                         "F(0, 0) = 1.0 / lam, F(1, 1) = lam;")],
+     [T, "pure-shear step*"], "protocol 3's strain map with lam and 1/lam swapped"),
+    ("stencil-3d", [("src/jamfam/cell.cpp", "c < static_cast<int>(std::pow(3, D))",
+                     "c < static_cast<int>(std::pow(3, D)) - 1")],
+     [T, "cell list finds exactly the pairs of the all-images search (N up to 1024) - 3"], "one bin dropped from the cell-list stencil (3D instance)"),
+    ("predictor-sign", [("families/continuation.cpp", "u0 + (gamma - cur.gamma) * t", "u0 - (gamma - cur.gamma) * t")],
+     [T, "the predictor follows the tangent*"], "continuation predictor with the wrong sign"),
+    ("self-stress-scale", [("src/jamfam/network.cpp", "net.contacts[c].force = f[c];",
+                            "net.contacts[c].force = f[c] * (1 + 1e-6);")],
+     [T, "[stability]"], "forces off by 1e-6 (positive, so the certificate cannot see it)"),
+    ("newton-chord", [("src/jamfam/network.cpp", "    if (lu.factorise(J) != LuStatus::Ok || lu.solve(g, du) != LuStatus::Ok) {",
+                       "    if ((it == 0 && lu.factorise(J) != LuStatus::Ok) || lu.solve(g, du) != LuStatus::Ok) {")],
+     [T, "Newton converges quadratically*"], "Newton as a chord method (Jacobian of the first iterate)"),
+    ("hyperstatic-count", [("src/jamfam/network.cpp", "std::to_string(cert.n_contacts - rank) + \" self-stresses)\"",
+                            "std::to_string(cert.n_contacts - full_rank) + \" self-stresses)\"")],
+     [T, "certificate: a square / simple cubic crystal*"], "self-stress count from the full rank, not the rank"),
+    ("hypostatic-unchecked", [("src/jamfam/network.cpp", "  if (cert.n_contacts < out.net.isostatic_count())\n",
+                               "  if (false)\n")],
+     [T, "certificate: a separated contact*"], "hypostatic networks handed to Newton"),
+    ("event-unlocated", [("families/continuation.cpp", "it < 200 && (std::abs(hi - lo) > p.event_tol", "it < 3 && (std::abs(hi - lo) > p.event_tol"),
+                         ("families/continuation.cpp", "if (std::abs(hi - lo) > p.event_tol && std::abs(flo) > 1e-13) return false;", "")],
+     [T, "continuation with a step far larger*"], "events taken after 3 root-finding iterations"),
+    ("fit-constant", [("families/trace.cpp", "f.A = fit.A,", "f.A = 0 * fit.A,")],
+     [T, "trace a catalogue*"], "a stored parabola with A = 0 (a constant)"),
+    ("p2-no-bisection", [("src/jamfam/protocol.cpp", "    while (v > q.v_high || v < q.v_low) {  // until the V/N window",
+                          "    while (false) {")],
+     [T, "protocol 2 jams at the strain*"], "protocol 2 without the strain bisection of the last step"),
+    ("check-pressure", [("src/jamfam/check.cpp", 'problem("pressure differs");', "(void)0;")],
+     [T, "check certifies a fresh record*"], "check no longer compares the pressure"),
+    ("check-rattlers", [("src/jamfam/check.cpp", 'problem("rattlers differ from the re-derived rattlers");', "(void)0;")],
+     [T, "check certifies a fresh record*"], "check no longer compares the rattlers"),
+    ("mirror-unmirrored", [("src/jamfam/packing_io.cpp", "  for (auto& x : c.x) x[0] = -x[0];\n  c.gamma = gamma_partner;",
+                            "  c.gamma = gamma_partner;")],
+     ["ctest", "--test-dir", "build", "-R", "cli_enumerate|mirrored_key"], "mirrored_key without the mirror"),
+    ("resume-from-scratch", [("enumerate/enumerate.cpp", "      if (done.count(s))\n", "      if (false)\n")],
+     ["ctest", "--test-dir", "build", "-R", "cli_enumerate"], "enumerate reruns seeds already committed"),
+    ("merge-no-failures", [("src/jamfam/catalogue.cpp",
+                            "  for (const auto& f : other.failures()) rest.push_back(", "  if (false) for (const auto& f : other.failures()) rest.push_back(")],
+     ["ctest", "--test-dir", "build", "-R", "cli_enumerate"], "merge drops the failures table (2D shards)"),
+    ("io-exit-code", [("app/main.cpp", "if (!in) throw ExitError{4, \"cannot open '\"", "if (!in) throw ExitError{2, \"cannot open '\"")],
+     ["ctest", "--test-dir", "build", "-R", "cli_bad_input"], "an unreadable input reported as bad input (exit 2, not 4)"),
+    ("fast-is-bisection", [("src/jamfam/protocol.cpp", "if (p.finish == Finish::Fast && jammed",
+                            "if (false && p.finish == Finish::Fast && jammed")],
+     [T, "fast finish and full bisection agree*"], "the fast finish never taken"),
+    ("finder-estimate", [("src/jamfam/onset_finder.cpp", "    res.phi_estimate = r.phi_fire;", "    res.phi_estimate = res.onset.phi;")],
+     [T, "the three onset finders*"], "the FIRE finders report phi_J as their estimate"),
+    # Broken test inputs: each must make its own test fail for the reason the test names.
+    ("wrong-network-noop", [("tests/test_stability.cpp", "wrong.contacts[0] = Contact<D>{q.i, q.j, q.n, 0.0};",
+                             "wrong.contacts[0] = wrong.contacts[0];")],
+     [T, "Newton started from a wrong network*"], "the 'wrong' network is the right one (no swap)"),
+    ("dt-unpinned", [("tests/test_stability.cpp", "p.fire.dt_min = dt;", "p.fire.dt_min = 0.01;")],
+     [T, "FIRE with a time step far too large*"], "the pinned-dt runs may adapt after all"),
+    ("ipopt-tol-fine", [("tests/test_stability.cpp", "loose.tol = 1e-4;", "loose.tol = 1e-12;")],
+     [T, "Ipopt from degenerate and infeasible starts*"], "the 'loose' Ipopt tolerance is the default"),
+    ("newton-other-packing", [("tests/test_network.cpp", "c.x[k] = r.fire_packing.x[N - 1 - k] + cell.lattice(m) + t;",
+                               "c.x[k] = r.fire_packing.x[N - 1 - k] + cell.lattice(m) + t + Vec<D>::Constant(k == 0 ? 2e-3 : 0.0);")],
+     [T, "Newton from a relabelled*"], "the relabelled input is another configuration"),
+    ("wrong-threshold", [("src/jamfam/network.cpp", "if (!(cert.min_gap > certp.gap_tol))", "if (false)")],
+     [T, "certificate: a separated contact*"], "an overlapping rattler passes the certificate"),
+]
+
+
+def run(cmd):
+    return subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
+
+
+def main(argv):
+    chosen = [m for m in MUTANTS if not argv or m[0] in argv]
+    missed = []
+    # Baseline: every command must pass on the unmutated code and (Catch) match some test.
+    run(["cmake", "--build", "build", "-j2"])
+    for mid, _, cmd, _ in chosen:
+        base = cmd + ["-w", "NoTests"] if cmd[0] == T else cmd
+        if run(base) != 0:
+            raise SystemExit(f"mutant {mid}: its test command fails (or matches no test) without the mutant: {base}")
+    for mid, edits, cmd, what in chosen:
+        saved = {}
+        t0 = time.time()
+        try:
+            for f, old, new in edits:
+                path = ROOT / f
+                text = saved.setdefault(f, path.read_text())
+                cur = path.read_text()
+                if cur.count(old) != 1:
+                    raise SystemExit(f"mutant {mid}: '{old[:60]}' occurs {cur.count(old)} times in {f}")
+                path.write_text(cur.replace(old, new))
+            if run(["cmake", "--build", "build", "-j2"]) != 0:
+                print(f"{mid:22s} caught by the compiler ({what})")
+                continue
+            rc = run(cmd)
+            verdict = "caught" if rc != 0 else "MISSED"
+            if rc == 0:
+                missed.append(mid)
+            print(f"{mid:22s} {verdict:7s} {time.time() - t0:5.0f} s  {what}  [{' '.join(cmd[1:])}]", flush=True)
+        finally:
+            for f, text in saved.items():
+                (ROOT / f).write_text(text)
+    run(["cmake", "--build", "build", "-j2"])
+    print(f"{len(chosen) - len(missed)} of {len(chosen)} mutants caught" + (f"; missed: {' '.join(missed)}" if missed else ""))
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
