@@ -303,37 +303,10 @@ int cmd_check(const std::string& path, int threads, int dim) {
 // ---------------- relax ----------------
 template <int D>
 std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
-  Configuration<D> cfg = configuration_from_json<D>(rec);
-  auto r = relax(cfg, fp, Protocol1Params{}.skin);
-  // Record the relaxed configuration with its physical (not normalised) forces.
-  Packing<D> pk;
-  pk.cfg = cfg;
-  const Cell<D> cell = cfg.cell();
-  for (auto& x : pk.cfg.x) cell.wrap(x);
-  pk.phi = packing_fraction(D, cfg.shat, cfg.a, cfg.L);
-  PairList<D> pl;
-  pl.build(cell, pk.cfg.x, cfg.shat, cfg.a, 0.0);
-  for (const auto& q : pl.pairs) {
-    const Vec<D> rv = pk.cfg.x[q.j] - pk.cfg.x[q.i] + q.shift;
-    const double rn = rv.norm(), sigma = cfg.a * q.shat_ij;
-    if (q.i == q.j || rn >= sigma) continue;
-    pk.contacts.push_back({q.i, q.j, q.image, -HarmonicPair::eval(rn, sigma).dv});
-  }
-  pk.stress = virial_stress(cell, pl, pk.cfg.x, cfg.a);
-  const auto inv = stress_invariants<D>(pk.stress);
-  pk.pressure = inv.pressure;
-  pk.tau_over_p = inv.pressure > 0 ? inv.tau / inv.pressure : NAN;
-  pk.cert.reason = "relaxed configuration, not an onset: forces are physical (eps/L), not normalised";
-  pk.prov.protocol = "relax";
-  pk.prov.method = "fire";
-  pk.prov.params = to_json(fp);
+  Packing<D> pk = relaxed_packing(configuration_from_json<D>(rec), fp, Protocol1Params{}.skin);
   if (rec.contains("provenance") && rec["provenance"].is_object() && rec["provenance"].contains("seed") &&
       rec["provenance"]["seed"].is_number_unsigned())
     pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
-  pk.extra["relax"] = {{"status", to_string(r.status)},
-                       {"iterations", r.iterations},
-                       {"energy_per_particle", r.energy / cfg.N()},
-                       {"max_force", r.max_force}};
   return to_json(pk).dump();
 }
 

@@ -75,6 +75,9 @@ MUTANTS = [
      [T, "fast finish and full bisection agree*"], "the fast finish never taken"),
     ("finder-estimate", [("src/jamfam/onset_finder.cpp", "    res.phi_estimate = r.phi_fire;", "    res.phi_estimate = res.onset.phi;")],
      [T, "the three onset finders*"], "the FIRE finders report phi_J as their estimate"),
+    ("loop-names-law", [("src/jamfam/pair_loops.hpp", "const auto d = Law::eval_inv(rn, inv_a * pp.inv_shat_ij);",
+                         "const auto d = HarmonicPair::eval_inv(rn, inv_a * pp.inv_shat_ij);")],
+     [T, "[pair-law]"], "the energy loop names the harmonic law instead of its Law parameter"),
     # Broken test inputs: each must make its own test fail for the reason the test names.
     ("wrong-network-noop", [("tests/test_stability.cpp", "wrong.contacts[0] = Contact<D>{q.i, q.j, q.n, 0.0};",
                              "wrong.contacts[0] = wrong.contacts[0];")],

@@ -17,6 +17,7 @@ add_executable(jamfam_tests
   test_ipopt.cpp
   test_stability.cpp
   test_golden.cpp
+  test_pair_law.cpp
 )
 target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate jamfam_families SQLite::SQLite3 Catch2::Catch2)
 target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "jamfam/errors.hpp"
+#include "jamfam/pair_loops.hpp"
 
 namespace jamfam {
 
@@ -63,73 +64,6 @@ bool PairList<D>::stale(const std::vector<Vec<D>>& x, double a) const {
 }
 
 template <int D>
-double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
-                       std::vector<Vec<D>>* grad) {
-  if (grad) {
-    grad->assign(x.size(), Vec<D>::Zero());
-  }
-  const double inv_a = 1.0 / a;
-  double v = 0.0;
-  for (const auto& pp : pl.pairs) {
-    const int i = pp.i, j = pp.j;
-    const Vec<D> r = x[j] - x[i] + pp.shift;
-    const double sigma = a * pp.shat_ij;
-    const double r2 = r.squaredNorm();
-    if (r2 >= sigma * sigma) continue;
-    const double rn = std::sqrt(r2);
-    const auto d = HarmonicPair::eval_inv(rn, inv_a * pp.inv_shat_ij);
-    v += d.v;
-    if (grad && i != j) {                // a self-image pair has r independent of x
-      const Vec<D> g = d.dv_over_r * r;  // dV/dx_j
-      (*grad)[j] += g;
-      (*grad)[i] -= g;
-    }
-  }
-  return v;
-}
-
-template <int D>
-Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a) {
-  const int n = static_cast<int>(x.size()) * D;
-  std::vector<Eigen::Triplet<double>> t;
-  for (const auto& pp : pl.pairs) {
-    const int i = pp.i, j = pp.j;
-    if (i == j) continue;
-    const Vec<D> r = x[j] - x[i] + pp.shift;
-    const double sigma = a * pp.shat_ij;
-    const double rn = r.norm();
-    if (rn >= sigma) continue;
-    const auto d = HarmonicPair::eval(rn, sigma);
-    const Vec<D> u = r / rn;
-    const Mat<D> K = d.d2v * u * u.transpose() + (d.dv / rn) * (Mat<D>::Identity() - u * u.transpose());
-    for (int k = 0; k < D; ++k)
-      for (int l = 0; l < D; ++l) {
-        t.emplace_back(D * i + k, D * i + l, K(k, l));
-        t.emplace_back(D * j + k, D * j + l, K(k, l));
-        t.emplace_back(D * i + k, D * j + l, -K(k, l));
-        t.emplace_back(D * j + k, D * i + l, -K(k, l));
-      }
-  }
-  Eigen::SparseMatrix<double> H(n, n);
-  H.setFromTriplets(t.begin(), t.end());
-  return H;
-}
-
-template <int D>
-Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x, double a) {
-  Mat<D> s = Mat<D>::Zero();
-  for (const auto& pp : pl.pairs) {
-    const Vec<D> r = x[pp.j] - x[pp.i] + pp.shift;
-    const double sigma = a * pp.shat_ij;
-    const double rn = r.norm();
-    if (rn >= sigma) continue;
-    const double f = -HarmonicPair::eval(rn, sigma).dv;
-    s += (f / rn) * r * r.transpose();
-  }
-  return s / cell.volume();
-}
-
-template <int D>
 StressInvariants<D> stress_invariants(const Mat<D>& sigma) {
   const Mat<D> sym = 0.5 * (sigma + sigma.transpose());
   Eigen::SelfAdjointEigenSolver<Mat<D>> es(sym, Eigen::EigenvaluesOnly);
@@ -137,12 +71,16 @@ StressInvariants<D> stress_invariants(const Mat<D>& sigma) {
   return {sym.trace() / D, 0.5 * (ev[D - 1] - ev[0])};
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                            \
-  template struct PairList<D>;                                                                           \
-  template double energy_gradient(const PairList<D>&, const std::vector<Vec<D>>&, double,                \
-                                  std::vector<Vec<D>>*);                                                 \
-  template Eigen::SparseMatrix<double> hessian(const PairList<D>&, const std::vector<Vec<D>>&, double);  \
-  template Mat<D> virial_stress(const Cell<D>&, const PairList<D>&, const std::vector<Vec<D>>&, double); \
+#define JAMFAM_INSTANTIATE(D)                                                                              \
+  template struct PairList<D>;                                                                             \
+  template double energy_gradient<D, HarmonicPair>(const PairList<D>&, const std::vector<Vec<D>>&, double, \
+                                                   std::vector<Vec<D>>*);                                  \
+  template Eigen::SparseMatrix<double> hessian<D, HarmonicPair>(const PairList<D>&,                        \
+                                                                const std::vector<Vec<D>>&, double);       \
+  template Mat<D> virial_stress<D, HarmonicPair>(const Cell<D>&, const PairList<D>&,                       \
+                                                 const std::vector<Vec<D>>&, double);                      \
+  template std::vector<PairForce<D>> pair_forces<D, HarmonicPair>(const PairList<D>&,                      \
+                                                                  const std::vector<Vec<D>>&, double);     \
   template StressInvariants<D> stress_invariants(const Mat<D>&);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)

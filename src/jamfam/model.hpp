@@ -6,7 +6,9 @@
 // phi = sum_i v_D (sigma_i / 2)^D / L^D. Positions are Cartesian and may be unwrapped.
 //
 // Following pele's simple_pairwise_potential: the pair law (HarmonicPair), the distance /
-// box policy (Cell + PairList) and the pair loop (free functions below) are separate.
+// box policy (Cell + PairList) and the pair loop (free functions below, templates over the
+// law in pair_loops.hpp) are separate types: a second law is one struct plus an explicit
+// instantiation of the loops.
 #pragma once
 #include <Eigen/Sparse>
 #include <vector>
@@ -72,20 +74,34 @@ struct PairList {
   std::size_t size() const { return pairs.size(); }
 };
 
+// The pair loops, with the pair law a type parameter (definitions in pair_loops.hpp; the
+// harmonic law is instantiated in model.cpp and is the default).
+//
 // Total energy V (units eps) and, if grad != nullptr, dV/dx_i (size N, units eps/L).
-template <int D>
+template <int D, class Law = HarmonicPair>
 double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
                        std::vector<Vec<D>>* grad);
 
 // Sparse Hessian d^2V/dx dx (D N x D N, coordinate-major index D*i + k), analytic:
 // block K = V'' n n^T + (V'/r)(I - n n^T) for each overlapping pair.
-template <int D>
+template <int D, class Law = HarmonicPair>
 Eigen::SparseMatrix<double> hessian(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a);
 
 // Virial stress of the pair forces, Sigma_ab = (1/L^D) sum_pairs f n_a r_b with
 // f = -dV/dr >= 0 (compression positive).
-template <int D>
+template <int D, class Law = HarmonicPair>
 Mat<D> virial_stress(const Cell<D>& cell, const PairList<D>& pl, const std::vector<Vec<D>>& x, double a);
+
+// The overlapping pairs (self-images excluded) with their physical force f = -dV/dr
+// (eps/L, > 0 repulsive): the contacts of a relaxed, not exactly jammed, configuration.
+template <int D>
+struct PairForce {
+  int i, j;
+  IVec<D> image;
+  double force;
+};
+template <int D, class Law = HarmonicPair>
+std::vector<PairForce<D>> pair_forces(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a);
 
 // Pressure P = tr(Sigma)/D and anisotropy tau = (Sigma_max - Sigma_min)/2 from the
 // eigenvalues of the symmetric part (2D: tau = |Sigma_1 - Sigma_2| / 2, as in the paper).

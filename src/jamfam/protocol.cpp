@@ -508,6 +508,35 @@ Protocol2Result<D> protocol2(int N, double phi, std::uint64_t seed, const Protoc
   return res;
 }
 
+template <int D>
+Packing<D> relaxed_packing(const Configuration<D>& start, const FireParams& fp, double skin) {
+  Configuration<D> cfg = start;
+  const auto r = relax(cfg, fp, skin);
+  Packing<D> pk;
+  pk.cfg = cfg;
+  const Cell<D> cell = cfg.cell();
+  for (auto& x : pk.cfg.x) cell.wrap(x);
+  pk.phi = packing_fraction(D, cfg.shat, cfg.a, cfg.L);
+  PairList<D> pl;
+  pl.build(cell, pk.cfg.x, cfg.shat, cfg.a, 0.0);
+  for (const auto& q : pair_forces(pl, pk.cfg.x, cfg.a)) pk.contacts.push_back({q.i, q.j, q.image, q.force});
+  pk.stress = virial_stress(cell, pl, pk.cfg.x, cfg.a);
+  const auto inv = stress_invariants<D>(pk.stress);
+  pk.pressure = inv.pressure;
+  pk.tau_over_p = inv.pressure > 0 ? inv.tau / inv.pressure : NAN;
+  pk.cert.reason = "relaxed configuration, not an onset: forces are physical (eps/L), not normalised";
+  pk.prov.protocol = "relax";
+  pk.prov.method = "fire";
+  pk.prov.params = to_json(fp);
+  pk.extra["relax"] = {{"status", to_string(r.status)},
+                       {"iterations", r.iterations},
+                       {"energy_per_particle", r.energy / cfg.N()},
+                       {"max_force", r.max_force}};
+  return pk;
+}
+template Packing<2> relaxed_packing(const Configuration<2>&, const FireParams&, double);
+template Packing<3> relaxed_packing(const Configuration<3>&, const FireParams&, double);
+
 template void affine_shear<2>(std::vector<Vec<2>>&, double);
 template Mat<2> strain_map(const Configuration<2>&, Deformation, double);
 template Mat<3> strain_map(const Configuration<3>&, Deformation, double);

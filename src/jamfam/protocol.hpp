@@ -109,6 +109,17 @@ FireResult<D> relax(Configuration<D>& cfg, const FireParams& fp, double skin);
 
 }  // namespace jamfam
 
+#include "jamfam/packing.hpp"
+
+namespace jamfam {
+// `jamfam relax`: FIRE at the configuration's own phi and gamma, returned as a record of the
+// relaxed configuration (positions wrapped) with its physical pair forces (eps/L, not
+// normalised: it is not an onset), virial stress, P and tau/P, provenance "relax"/"fire" with
+// fp, and extra.relax = {status, iterations, energy_per_particle, max_force}.
+template <int D>
+Packing<D> relaxed_packing(const Configuration<D>& cfg, const FireParams& fp, double skin);
+}  // namespace jamfam
+
 #include <nlohmann/json.hpp>
 namespace jamfam {
 // The resolved parameters as JSON (written into every output's provenance).
