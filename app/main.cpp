@@ -743,10 +743,7 @@ int cmd_shear_d(const ShearArgs& a) {
   p.validate();
   if (!(a.phi > p.compression.phi0 && a.phi < 1.0))
     throw ExitError{2, "--phi must be in (phi0 = " + std::to_string(p.compression.phi0) + ", 1)"};
-  nlohmann::json params = to_json(p.compression);
-  params["dgamma"] = p.dgamma;
-  params["gamma_max"] = p.gamma_max;
-  params["deformation"] = to_string(p.deformation);
+  const nlohmann::json params = params_to_json(p);
   Output out(a.out);
   long jammed = 0, censored = 0, by_compression = 0, failed = 0;
   run_ordered(

@@ -15,19 +15,6 @@
 
 namespace jamfam {
 
-void ContinuationParams::validate() const {
-  auto need = [](bool ok, const char* what) {
-    if (!ok) throw InvalidArgument(std::string("ContinuationParams: ") + what);
-  };
-  need(min_step > 0 && initial_step >= min_step && max_step >= initial_step,
-       "need 0 < min_step <= initial_step <= max_step");
-  need(max_step <= 0.25, "max_step must be <= 0.25");
-  need(newton_tol > 0 && newton_max >= 2, "need newton_tol > 0 and newton_max >= 2");
-  need(event_tol > 0 && event_tol < min_step * 1e3, "event_tol must be > 0 (and not coarser than the steps)");
-  need(gamma_span > 0 && gamma_span <= 10, "gamma_span must be in (0, 10]");
-  need(store_stride >= 1, "store_stride must be >= 1");
-}
-
 std::string to_string(EndType e) {
   switch (e) {
     case EndType::ForceZero:

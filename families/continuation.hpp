@@ -36,7 +36,28 @@ struct ContinuationParams {
   int store_stride = 10;          // keep positions every k accepted points (and at the ends)
   double force_floor = 0.0;       // ForceZero when a contact force (P = 1) crosses this
   LuBackend lu = LuBackend::Klu;  // measured faster than UMFPACK per step (bench_families)
-  void validate() const;
+
+  static constexpr const char* kName = "ContinuationParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.num("initial_step", s.initial_step, gt(0));
+    v.num("min_step", s.min_step, gt(0));
+    v.num("max_step", s.max_step, open_closed(0, 0.25));
+    v.num("newton_tol", s.newton_tol, gt(0));
+    v.integer("newton_max", s.newton_max, ge(2));
+    v.num("event_tol", s.event_tol, gt(0));
+    v.num("gamma_span", s.gamma_span, open_closed(0, 10));
+    v.integer("store_stride", s.store_stride, ge(1));
+    v.num("force_floor", s.force_floor, finite());
+    v.choice(
+        "lu", s.lu, [](LuBackend b) { return to_string(b); }, lu_backend_from_string);
+  }
+  void relations(const Require& need) const {
+    need(initial_step >= min_step && max_step >= initial_step,
+         "need 0 < min_step <= initial_step <= max_step");
+    need(event_tol < min_step * 1e3, "event_tol must be > 0 (and not coarser than the steps)");
+  }
+  void validate() const { params_validate(*this); }
 };
 
 enum class EndType { ForceZero, NewContact, RattlerCage, Period, NewtonFailure, RankLoss };

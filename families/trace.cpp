@@ -14,18 +14,9 @@
 
 namespace jamfam {
 
-void TraceParams::validate() const {
-  continuation.validate();
-  if (!(member_tol > 0 && member_tol < 1e-3))
-    throw InvalidArgument("TraceParams: member_tol must be in (0, 1e-3)");
-}
-
 namespace {
-nlohmann::json continuation_json(const ContinuationParams& p) {
-  return {{"initial_step", p.initial_step}, {"min_step", p.min_step},         {"max_step", p.max_step},
-          {"newton_tol", p.newton_tol},     {"newton_max", p.newton_max},     {"event_tol", p.event_tol},
-          {"gamma_span", p.gamma_span},     {"store_stride", p.store_stride}, {"force_floor", p.force_floor}};
-}
+// The full continuation params (lu included) as each family row's provenance.
+nlohmann::json continuation_json(const ContinuationParams& p) { return params_to_json(p); }
 // A plain record of an end configuration (not an isostatic onset: no certificate).
 template <int D>
 std::string end_record(const Configuration<D>& c0, EndType e, const std::string& detail) {
@@ -54,8 +45,9 @@ std::string end_record(const Configuration<D>& c0, EndType e, const std::string&
 }  // namespace
 
 template <int D>
-FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p) {
-  const auto on = exact_onset(start, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p,
+                          const RederiveParams& rp) {
+  const auto on = exact_onset(start, rp.contact(), rp.newton, rp.cert);
   if (!on.cert.certified)
     throw InvalidArgument("trace_family: the start is not certified: " + on.cert.reason);
   const Branch<D> lo = trace_branch(on.cfg, on.net, -1, p);
@@ -153,8 +145,9 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
     FamilyRecord f;
     try {
       const auto j = nlohmann::json::parse(r.record);
-      f = dim == 2 ? trace_family<2>(configuration_from_json<2>(j), p.continuation)
-                   : trace_family<3>(configuration_from_json<3>(j), p.continuation);
+      const RederiveParams rp = rederive_params(j);
+      f = dim == 2 ? trace_family<2>(configuration_from_json<2>(j), p.continuation, rp)
+                   : trace_family<3>(configuration_from_json<3>(j), p.continuation, rp);
     } catch (const std::exception& e) {
       ++pr.failures;
       // Record the packing as its own (failed) family so a resumed run does not retry it forever.
@@ -188,7 +181,9 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   return pr;
 }
 
-template FamilyRecord trace_family<2>(const Configuration<2>&, const ContinuationParams&);
-template FamilyRecord trace_family<3>(const Configuration<3>&, const ContinuationParams&);
+template FamilyRecord trace_family<2>(const Configuration<2>&, const ContinuationParams&,
+                                      const RederiveParams&);
+template FamilyRecord trace_family<3>(const Configuration<3>&, const ContinuationParams&,
+                                      const RederiveParams&);
 
 }  // namespace jamfam

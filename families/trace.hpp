@@ -7,6 +7,7 @@
 
 #include "continuation.hpp"
 #include "jamfam/catalogue.hpp"
+#include "jamfam/packing.hpp"
 
 namespace jamfam {
 
@@ -18,7 +19,14 @@ struct TraceParams {
   // points was measured at up to 3e-10 with the default max_step 0.01 (bench_families); the
   // catalogue keeps same-key packings more than 1e-9 apart as separate (flagged) rows.
   double member_tol = 1e-8;
-  void validate() const;
+
+  static constexpr const char* kName = "TraceParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.nested("continuation", s.continuation);
+    v.num("member_tol", s.member_tol, open(0, 1e-3));
+  }
+  void validate() const { params_validate(*this); }
 };
 
 struct TraceProgress {
@@ -26,10 +34,11 @@ struct TraceProgress {
   double elapsed_s = 0.0;
 };
 
-// The family through the exact onset `start` (certified) as a storable record (members and
-// start_packing_id left for the caller).
+// The family through the exact onset `start` (certified, re-derived with rp: the params its
+// record was made with) as a storable record (members and start_packing_id left for the caller).
 template <int D>
-FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p);
+FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p,
+                          const RederiveParams& rp = {});
 
 // phi of the family at gamma (modulo 1), by cubic Hermite interpolation of its points; NAN
 // if gamma + k is outside [gamma_min, gamma_max] for every integer k.

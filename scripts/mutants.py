@@ -78,6 +78,11 @@ MUTANTS = [
     ("loop-names-law", [("src/jamfam/pair_loops.hpp", "const auto d = Law::eval_inv(rn, inv_a * pp.inv_shat_ij);",
                          "const auto d = HarmonicPair::eval_inv(rn, inv_a * pp.inv_shat_ij);")],
      [T, "[pair-law]"], "the energy loop names the harmonic law instead of its Law parameter"),
+    ("check-default-params", [("src/jamfam/check.cpp", "return check_packing_with<D>(record, rederive_params(record), tol);",
+                               "return check_packing_with<D>(record, RederiveParams{}, tol);")],
+     [T, "check re-derives a record with the params recorded*"], "check ignores the params a record was made with"),
+    ("params-nested-unchecked", [("src/jamfam/params.hpp", "  params_validate(p, prefix + name + \".\");", "  (void)p, (void)name;")],
+     [T, "[params]"], "nested Params are not validated"),
     # Broken test inputs: each must make its own test fail for the reason the test names.
     ("wrong-network-noop", [("tests/test_stability.cpp", "wrong.contacts[0] = Contact<D>{q.i, q.j, q.n, 0.0};",
                              "wrong.contacts[0] = wrong.contacts[0];")],

@@ -1,10 +1,12 @@
 #include <catch2/catch.hpp>
 #include <sstream>
 
+#include "continuation.hpp"
 #include "helpers.hpp"
 #include "jamfam/check.hpp"
 #include "jamfam/errors.hpp"
 #include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
 #include "jamfam/packing.hpp"
 
 using namespace jamfam;
@@ -189,4 +191,122 @@ TEMPLATE_TEST_CASE_SIG("mirrored_key is the key protocol 1 finds from the mirror
     ++checked;
   }
   REQUIRE(checked >= 2);
+}
+
+TEMPLATE_TEST_CASE_SIG("check re-derives a record with the params recorded in it, not the defaults",
+                       "[io][check][params]", ((int D), D), 2, 3) {
+  // A packing next to a force-zero end: its weakest force lies in (0, 1e-10], below the
+  // default certificate's force_tol. Made with cert.force_tol = 0 it is certified and its
+  // record says so; check must use that recorded force_tol (ok), and the defaults reject it.
+  Protocol1Params made;
+  made.cert.force_tol = 0.0;
+  bool found = false;
+  for (std::uint64_t seed = 0; seed < 30 && !found; ++seed) {
+    const auto r = protocol1<D>(D == 2 ? 6 : 12, 0.3, seed, Protocol1Params{});
+    if (!r.certified) continue;
+    for (int dir : {-1, +1}) {
+      const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, ContinuationParams{});
+      if (b.end != EndType::ForceZero) continue;
+      for (double back : {1e-11, 3e-12, 3e-11, 1e-10}) {
+        Configuration<D> c = b.end_cfg;
+        c.gamma = b.end_gamma - dir * back;
+        const auto on = exact_onset(c, ContactParams{made.cert.gap_tol}, made.newton, made.cert);
+        if (!on.cert.certified || on.cert.min_force >= CertParams{}.force_tol) continue;
+        CAPTURE(seed, dir, back, on.cert.min_force);
+        const Provenance prov{seed, "protocol1", "test", to_json(made), JAMFAM_VERSION};
+        const json rec = to_json(make_packing(on, prov));
+        REQUIRE(rederive_params(rec).cert.force_tol == 0.0);
+        REQUIRE(check_packing<D>(rec).ok);
+        const auto with_defaults = check_packing_with<D>(rec, RederiveParams{});
+        REQUIRE_FALSE(with_defaults.ok);
+        REQUIRE_THAT(with_defaults.problems.at(0), Catch::Contains("non-positive contact force"));
+        found = true;
+        break;
+      }
+      if (found) break;
+    }
+  }
+  REQUIRE(found);
+  // The other way: a record whose recorded certificate is stricter than its weakest force
+  // fails check, although the defaults would pass it.
+  auto on = test::certified_onset<D>(16, 0.2, 6);
+  Protocol1Params strict;
+  strict.cert.force_tol = 2 * on.cert.min_force;
+  const json rec =
+      to_json(make_packing(on, Provenance{6, "protocol1", "test", to_json(strict), JAMFAM_VERSION}));
+  REQUIRE(check_packing_with<D>(rec, RederiveParams{}).ok);
+  const auto rep = check_packing<D>(rec);
+  REQUIRE_FALSE(rep.ok);
+  // A protocol-2 record states its params under "compression".
+  Protocol2Params p2;
+  p2.compression.cert.force_tol = 2 * on.cert.min_force;
+  const json rec2 =
+      to_json(make_packing(on, Provenance{6, "protocol2", "test", params_to_json(p2), JAMFAM_VERSION}));
+  REQUIRE(rederive_params(rec2).cert.force_tol == p2.compression.cert.force_tol);
+  REQUIRE_FALSE(check_packing<D>(rec2).ok);
+}
+
+TEST_CASE("Params describe themselves: JSON round trip, bounds named, unknown fields refused", "[params]") {
+  // Non-default values everywhere it is easy to get wrong (nested, enums, integers).
+  Protocol2Params p;
+  p.compression.phi0 = 0.35;
+  p.compression.finish = Finish::Bisection;
+  p.compression.fire.n_delay = 7;
+  p.compression.fire.max_iterations = 123456;
+  p.compression.newton.max_iterations = 11;
+  p.compression.cert.gap_tol = 3e-12;
+  p.compression.contact.gap_threshold = -2e-13;
+  p.deformation = Deformation::PureShear;
+  p.dgamma_min = 1e-13;
+  const json j = params_to_json(p);
+  REQUIRE(j["compression"]["fire"]["n_delay"] == 7);
+  REQUIRE(j["deformation"] == "pure-shear");
+  REQUIRE(j["compression"]["finish"] == "bisection");
+  Protocol2Params q;
+  params_from_json(q, j);
+  REQUIRE(params_to_json(q) == j);
+  REQUIRE(q.compression.fire.max_iterations == 123456);
+  REQUIRE(q.deformation == Deformation::PureShear);
+  // The record format's Protocol1Params JSON is the old hand-written one, key for key.
+  const json p1 = to_json(Protocol1Params{});
+  for (const char* k : {"phi0", "dphi0", "v_low", "v_high", "dphi_min", "phi_max", "max_minimisations",
+                        "skin", "finish", "fast_v_max", "fire", "contact", "newton", "cert"})
+    REQUIRE(p1.contains(k));
+  REQUIRE(p1.size() == 14);
+  REQUIRE(p1["fire"]["variant"].is_string());
+  // Every other Params round-trips too.
+  ContinuationParams c;
+  c.lu = LuBackend::Umfpack;
+  c.store_stride = 3;
+  ContinuationParams c2;
+  params_from_json(c2, params_to_json(c));
+  REQUIRE(params_to_json(c2) == params_to_json(c));
+  REQUIRE(params_to_json(c)["lu"] == "umfpack");
+  OnsetFinderParams o;
+  o.method = OnsetMethod::Ipopt;
+  o.ipopt.verbose = true;
+  OnsetFinderParams o2;
+  params_from_json(o2, params_to_json(o));
+  REQUIRE(o2.method == OnsetMethod::Ipopt);
+  REQUIRE(o2.ipopt.verbose);
+  // Validation names the struct, the field path and the bound.
+  Protocol1Params bad;
+  bad.fire.f_dec = 1.5;
+  REQUIRE_THROWS_WITH(bad.validate(), Catch::Contains("fire.f_dec must be in (0, 1), got 1.5"));
+  bad = Protocol1Params{};
+  bad.dphi0 = NAN;
+  REQUIRE_THROWS_WITH(bad.validate(), Catch::Contains("dphi0"));
+  bad = Protocol1Params{};
+  bad.v_high = bad.v_low / 2;
+  REQUIRE_THROWS_WITH(bad.validate(), Catch::Contains("v_low < v_high"));
+  // Reading: an unknown (misspelt) field, a wrong type and a bad value are FormatErrors naming it.
+  json typo = j;
+  typo["compression"]["fire"]["dt_strat"] = 0.5;
+  REQUIRE_THROWS_WITH(params_from_json(q, typo), Catch::Contains("unknown field 'dt_strat'"));
+  json wrong = j;
+  wrong["compression"]["newton"]["max_iterations"] = "many";
+  REQUIRE_THROWS_WITH(params_from_json(q, wrong), Catch::Contains("newton.max_iterations: not an integer"));
+  json out_of_range = j;
+  out_of_range["dgamma"] = 0.5;
+  REQUIRE_THROWS_AS(params_from_json(q, out_of_range), FormatError);
 }

@@ -32,12 +32,18 @@ std::tuple<int, int, IVec<D>> canonical(const Contact<D>& c) {
 
 template <int D>
 CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& tol) {
+  return check_packing_with<D>(record, rederive_params(record), tol);
+}
+
+template <int D>
+CheckReport check_packing_with(const nlohmann::json& record, const RederiveParams& rp,
+                               const CheckTolerances& tol) {
   const Packing<D> stored = packing_from_json<D>(record);
   const Configuration<D> cfg = configuration_from_json<D>(record);
   CheckReport rep;
   auto problem = [&](std::string s) { rep.problems.push_back(std::move(s)); };
 
-  const Onset<D> on = exact_onset(cfg, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+  const Onset<D> on = exact_onset(cfg, rp.contact(), rp.newton, rp.cert);
   rep.certified = on.cert.certified;
   if (!on.cert.certified) problem("not certified: " + on.cert.reason);
   if (!on.newton.residual_history.empty() && on.newton.residual_history.front() > tol.start_residual)
@@ -97,7 +103,8 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
           "ones");
     if (!(std::abs(cs.min_force - cd.min_force) <= tol.force)) problem("certificate.min_force differs");
     if (!(std::abs(cs.min_gap - cd.min_gap) <= tol.gap)) problem("certificate.min_gap differs");
-    if (!(cs.max_residual <= CertParams{}.residual_tol)) problem("certificate.max_residual is above 1e-13");
+    if (!(cs.max_residual <= rp.cert.residual_tol))
+      problem("certificate.max_residual is above " + fmt_double(rp.cert.residual_tol));
     if (!((derived.stress - stored.stress).cwiseAbs().maxCoeff() <= tol.stress)) problem("stress differs");
     if (!(std::abs(derived.pressure - stored.pressure) <= tol.stress)) problem("pressure differs");
     if (!(std::abs(derived.tau_over_p - stored.tau_over_p) <= tol.stress)) problem("tau_over_p differs");
@@ -108,5 +115,9 @@ CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& t
 
 template CheckReport check_packing<2>(const nlohmann::json&, const CheckTolerances&);
 template CheckReport check_packing<3>(const nlohmann::json&, const CheckTolerances&);
+template CheckReport check_packing_with<2>(const nlohmann::json&, const RederiveParams&,
+                                           const CheckTolerances&);
+template CheckReport check_packing_with<3>(const nlohmann::json&, const RederiveParams&,
+                                           const CheckTolerances&);
 
 }  // namespace jamfam

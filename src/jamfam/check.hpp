@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "jamfam/network.hpp"
+#include "jamfam/packing.hpp"
 
 namespace jamfam {
 
@@ -27,8 +28,13 @@ struct CheckReport {
   std::string network_key;
 };
 
-// Throws FormatError for a record that cannot be read at all.
+// Re-derives with the Newton and certificate params recorded in the record's provenance
+// (rederive_params, packing.hpp). Throws FormatError for a record that cannot be read.
 template <int D>
 CheckReport check_packing(const nlohmann::json& record, const CheckTolerances& tol = {});
+// The same with the given params instead of the recorded ones.
+template <int D>
+CheckReport check_packing_with(const nlohmann::json& record, const RederiveParams& rp,
+                               const CheckTolerances& tol = {});
 
 }  // namespace jamfam

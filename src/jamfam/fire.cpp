@@ -7,24 +7,6 @@
 
 namespace jamfam {
 
-void FireParams::validate() const {
-  auto need = [](bool ok, const char* what) {
-    if (!ok) throw InvalidArgument(std::string("FireParams: ") + what);
-  };
-  need(dt_start > 0 && std::isfinite(dt_start), "dt_start must be > 0");
-  need(dt_max >= dt_start, "dt_max must be >= dt_start");
-  need(dt_min > 0 && dt_min <= dt_start, "dt_min must be in (0, dt_start]");
-  need(n_delay >= 0, "n_delay must be >= 0");
-  need(f_inc > 1, "f_inc must be > 1");
-  need(f_dec > 0 && f_dec < 1, "f_dec must be in (0, 1)");
-  need(alpha_start > 0 && alpha_start < 1, "alpha_start must be in (0, 1)");
-  need(f_alpha > 0 && f_alpha <= 1, "f_alpha must be in (0, 1]");
-  need(max_iterations > 0, "max_iterations must be > 0");
-  need(f_tol > 0 && k_tol > 0, "f_tol and k_tol must be > 0");
-  need(f_tol_rel >= 0 && k_tol_rel >= 0, "f_tol_rel and k_tol_rel must be >= 0");
-  need(energy_floor >= 0, "energy_floor must be >= 0");
-}
-
 std::string to_string(FireStatus s) {
   switch (s) {
     case FireStatus::Converged:

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "jamfam/cell.hpp"
+#include "jamfam/params.hpp"
 
 namespace jamfam {
 
@@ -41,7 +42,32 @@ struct FireParams {
   // below energy_floor: an unjammed state for protocol 1 (energy_floor << its v_low = 1e-16).
   double energy_floor = 1e-20;
 
-  void validate() const;  // throws InvalidArgument naming the bad field
+  // The one field list (params.hpp): validation, JSON (provenance) and reading back.
+  static constexpr const char* kName = "FireParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.note("variant", "FIRE 2.0 (Guenole 2020), semi-implicit Euler, half step back");
+    v.num("dt_start", s.dt_start, gt(0));
+    v.num("dt_max", s.dt_max, gt(0));
+    v.num("dt_min", s.dt_min, gt(0));
+    v.note("time_unit", "sqrt(m sigma_S^2 / eps)");
+    v.integer("n_delay", s.n_delay, ge(0));
+    v.num("f_inc", s.f_inc, gt(1));
+    v.num("f_dec", s.f_dec, open(0, 1));
+    v.num("alpha_start", s.alpha_start, open(0, 1));
+    v.num("f_alpha", s.f_alpha, open_closed(0, 1));
+    v.integer("max_iterations", s.max_iterations, ge(1));
+    v.num("f_tol", s.f_tol, gt(0));
+    v.num("f_tol_rel", s.f_tol_rel, ge(0));
+    v.num("k_tol", s.k_tol, gt(0));
+    v.num("k_tol_rel", s.k_tol_rel, ge(0));
+    v.num("energy_floor", s.energy_floor, ge(0));
+  }
+  void relations(const Require& need) const {
+    need(dt_max >= dt_start, "dt_max must be >= dt_start");
+    need(dt_min <= dt_start, "dt_min must be in (0, dt_start]");
+  }
+  void validate() const { params_validate(*this); }  // throws InvalidArgument naming the bad field
 };
 
 enum class FireStatus { Converged, EnergyFloor, MaxIterations, NonFinite };

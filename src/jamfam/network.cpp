@@ -10,20 +10,6 @@
 
 namespace jamfam {
 
-void ContactParams::validate() const {
-  if (!std::isfinite(gap_threshold) || std::abs(gap_threshold) > 0.1)
-    throw InvalidArgument("ContactParams: gap_threshold must be finite and in [-0.1, 0.1], got " +
-                          std::to_string(gap_threshold));
-}
-void NewtonParams::validate() const {
-  if (!(residual_tol > 0) || max_iterations < 1 || !(max_step > 0))
-    throw InvalidArgument("NewtonParams: residual_tol > 0, max_iterations >= 1, max_step > 0 required");
-}
-void CertParams::validate() const {
-  if (!(force_tol >= 0) || !(gap_tol >= 0) || !(residual_tol > 0))
-    throw InvalidArgument("CertParams: tolerances must be >= 0 (residual_tol > 0)");
-}
-
 std::string to_string(NewtonStatus s) {
   switch (s) {
     case NewtonStatus::Converged:

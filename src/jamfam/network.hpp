@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "jamfam/cell.hpp"
+#include "jamfam/params.hpp"
 
 namespace jamfam {
 
@@ -44,7 +45,12 @@ struct Contact {
 //  - On an exact packing (jamfam check) use kTouchTol: contacts touch to round-off.
 struct ContactParams {
   double gap_threshold = -1e-13;
-  void validate() const;
+  static constexpr const char* kName = "ContactParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.num("gap_threshold", s.gap_threshold, closed(-0.1, 0.1));
+  }
+  void validate() const { params_validate(*this); }
 };
 // |gap| below which two disks of an exact (Newton-solved) packing touch, and above which
 // a non-contact pair counts as separated. Positions are exact to ~1e-15 L after Newton, so
@@ -103,7 +109,14 @@ struct NewtonParams {
   double residual_tol = 1e-13;
   int max_iterations = 30;
   double max_step = 0.05;
-  void validate() const;
+  static constexpr const char* kName = "NewtonParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.num("residual_tol", s.residual_tol, gt(0));
+    v.integer("max_iterations", s.max_iterations, ge(1));
+    v.num("max_step", s.max_step, gt(0));
+  }
+  void validate() const { params_validate(*this); }
 };
 enum class NewtonStatus { Converged, MaxIterations, Singular, NonFinite, Diverged, NotSquare };
 std::string to_string(NewtonStatus s);
@@ -131,11 +144,20 @@ Mat<D> network_stress(const Configuration<D>& cfg, const ContactNetwork<D>& net)
 
 // Thresholds of the certificate. force_tol: forces are accurate to ~1e-13 at P = 1; a force
 // below 1e-10 cannot be told from an opening contact (a family end).
+// gap_tol is also the touching rule when an exact packing is re-derived (check, trace,
+// mirrored keys): pairs within gap_tol of contact are contacts (ContactParams{gap_tol}).
 struct CertParams {
   double force_tol = 1e-10;
   double gap_tol = kTouchTol;
   double residual_tol = 1e-13;
-  void validate() const;
+  static constexpr const char* kName = "CertParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.num("force_tol", s.force_tol, ge(0));
+    v.num("gap_tol", s.gap_tol, ge(0));
+    v.num("residual_tol", s.residual_tol, gt(0));
+  }
+  void validate() const { params_validate(*this); }
 };
 
 struct Certificate {

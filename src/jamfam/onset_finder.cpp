@@ -23,11 +23,6 @@ OnsetMethod onset_method_from_string(const std::string& s) {
   throw InvalidArgument("onset method must be 'fast', 'bisection' or 'ipopt', got '" + s + "'");
 }
 
-void OnsetFinderParams::validate() const {
-  protocol.validate();
-  ipopt.validate();
-}
-
 template <int D>
 OnsetFinderResult<D> find_onset(int N, double gamma, std::uint64_t seed, const OnsetFinderParams& p) {
   p.validate();
@@ -58,7 +53,7 @@ OnsetFinderResult<D> find_onset(int N, double gamma, std::uint64_t seed, const O
   }
   Configuration<D> c = r.onset.cfg;
   c.gamma = gamma;  // same lattice, the user's basis
-  res.onset = exact_onset(c, ContactParams{kTouchTol}, p.protocol.newton, p.protocol.cert);
+  res.onset = exact_onset(c, ContactParams{p.protocol.cert.gap_tol}, p.protocol.newton, p.protocol.cert);
   res.status = res.onset.cert.certified ? OnsetStatus::Certified : OnsetStatus::Failed;
   if (!res.onset.cert.certified) res.reason = "not certified at the reported gamma: " + res.onset.cert.reason;
   return res;

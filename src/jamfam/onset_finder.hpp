@@ -23,7 +23,16 @@ struct OnsetFinderParams {
   OnsetMethod method = OnsetMethod::FireNewton;
   Protocol1Params protocol;  // the random start (phi0), FIRE, Newton, certificate for every method
   IpoptOnsetParams ipopt;
-  void validate() const;
+
+  static constexpr const char* kName = "OnsetFinderParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.choice(
+        "method", s.method, [](OnsetMethod m) { return to_string(m); }, onset_method_from_string);
+    v.nested("protocol", s.protocol);
+    v.nested("ipopt", s.ipopt);
+  }
+  void validate() const { params_validate(*this); }
 };
 
 enum class OnsetStatus { Certified, Failed };

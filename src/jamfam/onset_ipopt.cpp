@@ -16,19 +16,6 @@
 
 namespace jamfam {
 
-void IpoptOnsetParams::validate() const {
-  if (!(tol > 0 && tol < 1e-3)) throw InvalidArgument("IpoptOnsetParams: tol must be in (0, 1e-3)");
-  if (max_iterations < 1) throw InvalidArgument("IpoptOnsetParams: max_iterations must be >= 1");
-  if (!(phi_target > 0 && phi_target < 1)) throw InvalidArgument("IpoptOnsetParams: phi_target in (0, 1)");
-  if (!(box > 0 && box <= 2)) throw InvalidArgument("IpoptOnsetParams: box in (0, 2] small diameters");
-  if (max_rounds < 1) throw InvalidArgument("IpoptOnsetParams: max_rounds >= 1");
-  if (!(contact_gap > 0 && contact_gap < 1e-3))
-    throw InvalidArgument("IpoptOnsetParams: contact_gap in (0, 1e-3)");
-  if (!(mu_init > 0 && mu_init <= 1)) throw InvalidArgument("IpoptOnsetParams: mu_init in (0, 1]");
-  if (!(bound_push > 0 && bound_push < 0.5))
-    throw InvalidArgument("IpoptOnsetParams: bound_push in (0, 0.5)");
-}
-
 std::string to_string(IpoptOnsetStatus s) {
   switch (s) {
     case IpoptOnsetStatus::Certified:
@@ -327,7 +314,7 @@ IpoptOnsetResult<D> ipopt_onset(const Configuration<D>& start, const IpoptOnsetP
       res.reason = "a rattler does not fit in its cage at the onset";
       return res;
     }
-    res.onset = exact_onset(exact, ContactParams{kTouchTol}, np, cp);
+    res.onset = exact_onset(exact, ContactParams{cp.gap_tol}, np, cp);
   }
   if (!res.onset.cert.certified) {
     res.status = IpoptOnsetStatus::NotCertified;

@@ -38,7 +38,26 @@ struct IpoptOnsetParams {
   double mu_init = 0.1;
   double bound_push = 0.01;  // Ipopt `bound_push` and `slack_bound_push`
   bool verbose = false;      // Ipopt's own output (print_level 5) instead of silence
-  void validate() const;
+
+  static constexpr const char* kName = "IpoptOnsetParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.num("tol", s.tol, open(0, 1e-3));
+    v.integer("max_iterations", s.max_iterations, ge(1));
+    v.num("phi_target", s.phi_target, open(0, 1));
+    v.num("box", s.box, open_closed(0, 2));
+    v.integer("max_rounds", s.max_rounds, ge(1));
+    v.num("contact_gap", s.contact_gap, open(0, 1e-3));
+    v.num("mu_init", s.mu_init, open_closed(0, 1));
+    v.num("bound_push", s.bound_push, open(0, 0.5));
+    v.choice(
+        "verbose", s.verbose, [](bool b) { return std::string(b ? "yes" : "no"); },
+        [](const std::string& t) {
+          if (t != "yes" && t != "no") throw InvalidArgument("verbose must be 'yes' or 'no'");
+          return t == "yes";
+        });
+  }
+  void validate() const { params_validate(*this); }
 };
 
 // RoundsExhausted: the optimum still touched a move box (or the phi cap) after max_rounds;

@@ -40,6 +40,17 @@ struct Packing {
 template <int D>
 Packing<D> make_packing(const Onset<D>& onset, Provenance prov);
 
+// The Newton and certificate params a record was made with, for re-deriving it: read from
+// provenance.params ("newton", "cert"; for protocol 2/3 records under "compression"),
+// defaults for what the record does not state. The touching rule for the exact packing is
+// cert.gap_tol (network.hpp). FormatError if a stated params object is malformed.
+struct RederiveParams {
+  NewtonParams newton;
+  CertParams cert;
+  ContactParams contact() const { return ContactParams{cert.gap_tol}; }
+};
+RederiveParams rederive_params(const nlohmann::json& record);
+
 template <int D>
 nlohmann::json to_json(const Packing<D>& p);
 

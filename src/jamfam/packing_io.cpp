@@ -266,6 +266,19 @@ bool gammas_mirror(double a, double b) {
   return std::abs(s - std::round(s)) < 1e-9;
 }
 
+RederiveParams rederive_params(const json& record) {
+  RederiveParams rp;
+  const auto prov = record.find("provenance");
+  if (prov == record.end() || !prov->is_object()) return rp;
+  const auto params = prov->find("params");
+  if (params == prov->end() || !params->is_object()) return rp;
+  const json* p = &*params;
+  if (auto c = p->find("compression"); c != p->end() && c->is_object()) p = &*c;
+  if (auto n = p->find("newton"); n != p->end()) params_from_json(rp.newton, *n, "provenance.params.newton");
+  if (auto c = p->find("cert"); c != p->end()) params_from_json(rp.cert, *c, "provenance.params.cert");
+  return rp;
+}
+
 namespace {
 template <int D>
 std::string mirrored_key_d(const json& j, double gamma_partner) {
@@ -274,7 +287,8 @@ std::string mirrored_key_d(const json& j, double gamma_partner) {
     throw InvalidArgument("mirrored_key: gamma' must equal -gamma modulo 1");
   for (auto& x : c.x) x[0] = -x[0];
   c.gamma = gamma_partner;  // -gamma and gamma_partner are the same lattice
-  const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+  const RederiveParams rp = rederive_params(j);
+  const auto on = exact_onset(c, rp.contact(), rp.newton, rp.cert);
   if (!on.cert.certified) return "";
   return network_key(on.net, on.cfg.shat, on.cfg.gamma);
 }

@@ -10,23 +10,10 @@
 namespace jamfam {
 
 std::string to_string(Finish f) { return f == Finish::Bisection ? "bisection" : "fast"; }
-
-void Protocol1Params::validate() const {
-  auto need = [](bool ok, const std::string& what) {
-    if (!ok) throw InvalidArgument("Protocol1Params: " + what);
-  };
-  need(phi0 > 0 && phi0 < 0.5, "phi0 must be in (0, 0.5), got " + std::to_string(phi0));
-  need(dphi0 > 0 && dphi0 < 0.1, "dphi0 must be in (0, 0.1), got " + std::to_string(dphi0));
-  need(v_low > 0 && v_high > v_low, "need 0 < v_low < v_high");
-  need(dphi_min > 0 && dphi_min < dphi0, "need 0 < dphi_min < dphi0");
-  need(phi_max > phi0 && phi_max < 1.0, "need phi0 < phi_max < 1");
-  need(max_minimisations > 0, "max_minimisations must be > 0");
-  need(skin > 0 && skin < 1.0, "skin must be in (0, 1) small diameters");
-  need(fast_v_max >= v_high, "fast_v_max must be >= v_high");
-  fire.validate();
-  contact.validate();
-  newton.validate();
-  cert.validate();
+Finish finish_from_string(const std::string& s) {
+  if (s == "bisection") return Finish::Bisection;
+  if (s == "fast") return Finish::Fast;
+  throw InvalidArgument("finish must be 'bisection' or 'fast', got '" + s + "'");
 }
 
 template <int D>
@@ -171,7 +158,7 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
         return false;
       }
       if (std::isfinite(report_gamma)) exact.gamma = report_gamma;  // same lattice, user's basis
-      res.onset = exact_onset(exact, ContactParams{kTouchTol}, p.newton, p.cert);
+      res.onset = exact_onset(exact, ContactParams{p.cert.gap_tol}, p.newton, p.cert);
     }
     res.certified = res.onset.cert.certified;
     res.failure = res.certified ? "" : "not certified: " + res.onset.cert.reason;
@@ -241,58 +228,11 @@ JAMFAM_INSTANTIATE(3)
 }  // namespace jamfam
 
 namespace jamfam {
-nlohmann::json to_json(const FireParams& p) {
-  return {{"variant", "FIRE 2.0 (Guenole 2020), semi-implicit Euler, half step back"},
-          {"dt_start", p.dt_start},
-          {"dt_max", p.dt_max},
-          {"dt_min", p.dt_min},
-          {"time_unit", "sqrt(m sigma_S^2 / eps)"},
-          {"n_delay", p.n_delay},
-          {"f_inc", p.f_inc},
-          {"f_dec", p.f_dec},
-          {"alpha_start", p.alpha_start},
-          {"f_alpha", p.f_alpha},
-          {"max_iterations", p.max_iterations},
-          {"f_tol", p.f_tol},
-          {"f_tol_rel", p.f_tol_rel},
-          {"k_tol", p.k_tol},
-          {"k_tol_rel", p.k_tol_rel},
-          {"energy_floor", p.energy_floor}};
-}
-nlohmann::json to_json(const Protocol1Params& p) {
-  return {{"phi0", p.phi0},
-          {"dphi0", p.dphi0},
-          {"v_low", p.v_low},
-          {"v_high", p.v_high},
-          {"dphi_min", p.dphi_min},
-          {"phi_max", p.phi_max},
-          {"max_minimisations", p.max_minimisations},
-          {"skin", p.skin},
-          {"finish", to_string(p.finish)},
-          {"fast_v_max", p.fast_v_max},
-          {"fire", to_json(p.fire)},
-          {"contact", {{"gap_threshold", p.contact.gap_threshold}}},
-          {"newton",
-           {{"residual_tol", p.newton.residual_tol},
-            {"max_iterations", p.newton.max_iterations},
-            {"max_step", p.newton.max_step}}},
-          {"cert",
-           {{"force_tol", p.cert.force_tol},
-            {"gap_tol", p.cert.gap_tol},
-            {"residual_tol", p.cert.residual_tol}}}};
-}
+nlohmann::json to_json(const FireParams& p) { return params_to_json(p); }
+nlohmann::json to_json(const Protocol1Params& p) { return params_to_json(p); }
 }  // namespace jamfam
 
 namespace jamfam {
-
-void Protocol2Params::validate() const {
-  compression.validate();
-  if (!(dgamma > 0 && dgamma <= 0.01)) throw InvalidArgument("Protocol2Params: dgamma must be in (0, 0.01]");
-  if (!(gamma_max > 0 && gamma_max <= kMaxAbsGamma))
-    throw InvalidArgument("Protocol2Params: gamma_max must be in (0, 1e3]");
-  if (!(dgamma_min > 0 && dgamma_min < dgamma))
-    throw InvalidArgument("Protocol2Params: need 0 < dgamma_min < dgamma");
-}
 
 std::string to_string(Protocol2Status s) {
   switch (s) {
@@ -316,6 +256,11 @@ void affine_shear(std::vector<Vec<D>>& x, double dgamma) {
 }
 
 std::string to_string(Deformation d) { return d == Deformation::SimpleShear ? "simple-shear" : "pure-shear"; }
+Deformation deformation_from_string(const std::string& s) {
+  if (s == "simple-shear") return Deformation::SimpleShear;
+  if (s == "pure-shear") return Deformation::PureShear;
+  throw InvalidArgument("deformation must be 'simple-shear' or 'pure-shear', got '" + s + "'");
+}
 
 namespace {
 template <int D>
@@ -435,7 +380,7 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
     Configuration<D> exact = on.cfg;
     if (!settle_rattlers(exact, on.net, q.fire, q.skin))
       return res.failure = "a rattler does not fit in its cage at the onset", res;
-    on = exact_onset(exact, ContactParams{kTouchTol}, q.newton, q.cert);
+    on = exact_onset(exact, ContactParams{q.cert.gap_tol}, q.newton, q.cert);
   }
   res.onset = on;
   res.gamma_j = strain_of(cfg, def);

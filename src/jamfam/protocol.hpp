@@ -25,6 +25,7 @@ namespace jamfam {
 
 enum class Finish { Bisection, Fast };
 std::string to_string(Finish f);
+Finish finish_from_string(const std::string& s);  // "bisection" | "fast"; InvalidArgument otherwise
 
 struct Protocol1Params {
   double phi0 = 0.4;     // initial packing fraction of the random start (paper: < 0.5)
@@ -41,7 +42,33 @@ struct Protocol1Params {
   ContactParams contact;
   NewtonParams newton;
   CertParams cert;
-  void validate() const;
+
+  static constexpr const char* kName = "Protocol1Params";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.num("phi0", s.phi0, open(0, 0.5));
+    v.num("dphi0", s.dphi0, open(0, 0.1));
+    v.num("v_low", s.v_low, gt(0));
+    v.num("v_high", s.v_high, gt(0));
+    v.num("dphi_min", s.dphi_min, gt(0));
+    v.num("phi_max", s.phi_max, open(0, 1));
+    v.integer("max_minimisations", s.max_minimisations, ge(1));
+    v.num("skin", s.skin, open(0, 1));
+    v.choice(
+        "finish", s.finish, [](Finish f) { return to_string(f); }, finish_from_string);
+    v.num("fast_v_max", s.fast_v_max, gt(0));
+    v.nested("fire", s.fire);
+    v.nested("contact", s.contact);
+    v.nested("newton", s.newton);
+    v.nested("cert", s.cert);
+  }
+  void relations(const Require& need) const {
+    need(v_high > v_low, "need 0 < v_low < v_high");
+    need(dphi_min < dphi0, "need 0 < dphi_min < dphi0");
+    need(phi_max > phi0, "need phi0 < phi_max < 1");
+    need(fast_v_max >= v_high, "fast_v_max must be >= v_high");
+  }
+  void validate() const { params_validate(*this); }
 };
 
 // One protocol step: the packing fraction before it, the signed step, V/N after relaxation,
@@ -145,6 +172,7 @@ void affine_shear(std::vector<Vec<D>>& x, double dgamma);
 // disk would meet its own image. All strains below (d gamma, gamma_max, gamma_j) are then e.
 enum class Deformation { SimpleShear, PureShear };
 std::string to_string(Deformation d);
+Deformation deformation_from_string(const std::string& s);  // "simple-shear" | "pure-shear"
 
 // The affine map F of positions (x -> F x) when the strain of deformation d grows by ds
 // from the cell of c: simple shear F = 1 + ds e_x e_y^T; pure shear diag(lam, 1/lam, 1) with
@@ -161,7 +189,19 @@ struct Protocol2Params {
   double dgamma = 1e-3;       // strain step (the paper: < 1e-3)
   double gamma_max = 2.0;     // no onset by then: censored (not a failure)
   double dgamma_min = 1e-14;  // the bisection of the last step fails below this
-  void validate() const;
+
+  static constexpr const char* kName = "Protocol2Params";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.nested("compression", s.compression);
+    v.choice(
+        "deformation", s.deformation, [](Deformation d) { return to_string(d); }, deformation_from_string);
+    v.num("dgamma", s.dgamma, open_closed(0, 0.01));
+    v.num("gamma_max", s.gamma_max, open_closed(0, 1e3));
+    v.num("dgamma_min", s.dgamma_min, gt(0));
+  }
+  void relations(const Require& need) const { need(dgamma_min < dgamma, "need 0 < dgamma_min < dgamma"); }
+  void validate() const { params_validate(*this); }
 };
 
 enum class Protocol2Status { Jammed, JammedByCompression, Censored, CensoredSelfImage, Failed };

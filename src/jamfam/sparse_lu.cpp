@@ -5,7 +5,16 @@
 
 #include <vector>
 
+#include "jamfam/errors.hpp"
+
 namespace jamfam {
+
+std::string to_string(LuBackend b) { return b == LuBackend::Klu ? "klu" : "umfpack"; }
+LuBackend lu_backend_from_string(const std::string& s) {
+  if (s == "klu") return LuBackend::Klu;
+  if (s == "umfpack") return LuBackend::Umfpack;
+  throw InvalidArgument("lu must be 'klu' or 'umfpack', got '" + s + "'");
+}
 
 struct SparseLU::Impl {
   void* symbolic = nullptr;

@@ -4,6 +4,7 @@
 #pragma once
 #include <Eigen/Sparse>
 #include <memory>
+#include <string>
 
 namespace jamfam {
 
@@ -13,6 +14,8 @@ enum class LuStatus { Ok, Singular, NotAnalysed, Failed };
 // many refactorisations of small sparse matrices with one pattern: the continuation's case;
 // refactorise() keeps KLU's pivot order). bench/bench_families measures both.
 enum class LuBackend { Umfpack, Klu };
+std::string to_string(LuBackend b);                      // "umfpack" | "klu"
+LuBackend lu_backend_from_string(const std::string& s);  // InvalidArgument otherwise
 
 class SparseLU {
  public:
