@@ -90,7 +90,10 @@ target_compile_options(jamfam_families PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(jamfam_families PUBLIC jamfam_core PRIVATE jamfam_suitesparse)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
-add_executable(jamfam app/main.cpp)
+add_executable(jamfam app/main.cpp app/cmd/jam.cpp app/cmd/check.cpp app/cmd/relax.cpp app/cmd/enumerate.cpp
+  app/cmd/merge.cpp app/cmd/stats.cpp app/cmd/export.cpp app/cmd/trace.cpp app/cmd/families.cpp
+  app/cmd/shear.cpp app/cmd/ensemble.cpp app/cmd/theory.cpp)
+target_include_directories(jamfam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(jamfam PRIVATE jamfam_core jamfam_enumerate jamfam_families CLI11::CLI11 fmt::fmt Threads::Threads)
 target_compile_options(jamfam PRIVATE -Wall -Wextra)
 endif()

@@ -1,0 +1,124 @@
+// `jamfam enumerate`: protocol 1 over seeds x gamma into an SQLite catalogue (resumable)
+// Binds the options to the library's params, validates, makes one library call, prints.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <set>
+
+#include "catalogue_stats.hpp"
+#include "cli.hpp"
+#include "commands.hpp"
+#include "ensemble.hpp"
+#include "family_tables.hpp"
+#include "jamfam/check.hpp"
+#include "jamfam/export.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
+#include "jamfam/parallel.hpp"
+#include "jamfam/protocol.hpp"
+#include "jamfam/stats.hpp"
+#include "theory_tables.hpp"
+#include "trace.hpp"
+
+namespace jamfam::cli {
+namespace {
+struct EnumArgs {
+  int n = 0;
+  std::string gamma, seeds, catalogue, shard = "1/1", finish = "fast";
+  int threads = 0;
+  bool quiet = false;
+  int dim = 2;
+};
+
+int cmd_enumerate(const EnumArgs& a) {
+  EnumerateParams p;
+  if (a.n < 2 || a.n % 2) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
+  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  p.N = a.n;
+  p.gammas = parse_gammas(a.gamma);
+  std::tie(p.seed_lo, p.seed_hi) = parse_seed_range(a.seeds);
+  const auto slash = a.shard.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    std::size_t u1 = 0, u2 = 0;
+    p.shard = std::stoi(a.shard.substr(0, slash), &u1);
+    p.shards = std::stoi(a.shard.substr(slash + 1), &u2);
+    if (u1 != slash || u2 != a.shard.size() - slash - 1) throw std::invalid_argument("junk");
+  } catch (const std::exception&) {
+    throw ExitError{2, "--shard must be k/K (e.g. 3/10), got '" + a.shard + "'"};
+  }
+  if (p.shards < 1 || p.shard < 1 || p.shard > p.shards)
+    throw ExitError{2, "--shard k/K needs 1 <= k <= K, got '" + a.shard + "'"};
+  p.threads = resolve_threads(a.threads) > 0 ? a.threads : default_threads();
+  if (a.finish == "fast")
+    p.protocol.finish = Finish::Fast;
+  else if (a.finish == "bisection")
+    p.protocol.finish = Finish::Bisection;
+  else
+    throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
+  p.validate();
+  const fs::path cp(a.catalogue);
+  if (cp.has_parent_path() && !fs::is_directory(cp.parent_path()))
+    throw ExitError{4, "catalogue directory '" + cp.parent_path().string() + "' does not exist"};
+  if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
+  p.dim = a.dim;
+  Catalogue cat = Catalogue::open(a.catalogue, a.dim, p.N, true);
+  nlohmann::json gl = p.gammas;
+  const auto [lo, hi] = p.shard_range();
+  const long run = cat.begin_run({{"command", "enumerate"},
+                                  {"N", p.N},
+                                  {"gammas", gl},
+                                  {"seeds", {p.seed_lo, p.seed_hi}},
+                                  {"shard", a.shard},
+                                  {"shard_seeds", {lo, hi}},
+                                  {"threads", p.threads},
+                                  {"protocol", to_json(p.protocol)},
+                                  {"version", JAMFAM_VERSION}});
+  Progress prog(a.quiet);
+  const auto sum = enumerate(cat, p, [&](const EnumerateProgress& e) { prog(e); });
+  cat.end_run(run, {{"done", sum.progress.done},
+                    {"skipped", sum.progress.skipped},
+                    {"certified", sum.progress.certified},
+                    {"failed", sum.progress.failed},
+                    {"elapsed_s", sum.progress.elapsed_s},
+                    {"insert_s", sum.insert_seconds},
+                    {"batches", sum.batches}});
+  std::fprintf(stderr,
+               "enumerate: N = %d, %zu gamma values, shard %s seeds [%llu, %llu): %ld run (%ld already in "
+               "the catalogue), "
+               "%ld certified, %ld failed in %.1f s wall (%.2f s in %ld insert transactions)\n",
+               p.N, p.gammas.size(), a.shard.c_str(), static_cast<unsigned long long>(lo),
+               static_cast<unsigned long long>(hi), sum.progress.done, sum.progress.skipped,
+               sum.progress.certified, sum.progress.failed, sum.progress.elapsed_s, sum.insert_seconds,
+               sum.batches);
+  if (!a.quiet) print_catalogue_summary(cat);
+  return 0;
+}
+}  // namespace
+
+Command add_enumerate(CLI::App& app) {
+  auto ea = std::make_shared<EnumArgs>();
+  auto* en = app.add_subcommand(
+      "enumerate", "protocol 1 from every seed at every gamma into an SQLite catalogue (resumable)");
+  en->add_option("--n", ea->n, "number of disks N (even)")->required();
+  en->add_option("--gamma", ea->gamma,
+                 "gamma values: a list 0.1,0.2 and/or grids start:stop:step (stop inclusive)")
+      ->required();
+  en->add_option("--seeds", ea->seeds, "seed range A:B (seeds A ... B-1)")->required();
+  en->add_option("-c,--catalogue", ea->catalogue, "catalogue file (created if missing; re-running resumes)")
+      ->required();
+  en->add_option("--shard", ea->shard, "run block k of K of the seed range (cluster arrays), e.g. 3/10")
+      ->capture_default_str();
+  en->add_option("--threads", ea->threads,
+                 "worker threads (default: all cores); results do not depend on it");
+  en->add_option("--dim", ea->dim, "dimension: 2 (disks) or 3 (spheres)")->capture_default_str();
+  en->add_option("--finish", ea->finish, "onset finish: fast or bisection")->capture_default_str();
+  en->add_flag("-q,--quiet", ea->quiet, "no progress bar and no summary table");
+  return {en, [ea] { return cmd_enumerate(*ea); }};
+}
+
+}  // namespace jamfam::cli

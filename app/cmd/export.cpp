@@ -1,0 +1,86 @@
+// `jamfam export`: catalogued packings as JSON Lines, CSV or extended XYZ
+// Binds the options to the library's params, validates, makes one library call, prints.
+#include "jamfam/export.hpp"
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <set>
+
+#include "catalogue_stats.hpp"
+#include "cli.hpp"
+#include "commands.hpp"
+#include "ensemble.hpp"
+#include "family_tables.hpp"
+#include "jamfam/check.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
+#include "jamfam/parallel.hpp"
+#include "jamfam/protocol.hpp"
+#include "jamfam/stats.hpp"
+#include "theory_tables.hpp"
+#include "trace.hpp"
+
+namespace jamfam::cli {
+namespace {
+int cmd_export(const std::string& catalogue, const std::string& format, const std::string& gamma_s,
+               const std::string& key, const std::string& outpath, int dim) {
+  if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  if (format != "jsonl" && format != "csv" && format != "xyz")
+    throw ExitError{2, "--format must be jsonl, csv or xyz, got '" + format + "'"};
+  const Catalogue cat = Catalogue::open_read_only(catalogue);
+  require_dim(cat, dim, catalogue);
+  std::optional<double> gamma;
+  if (!gamma_s.empty()) {
+    const auto g = parse_gammas(gamma_s);
+    if (g.size() != 1) throw ExitError{2, "--gamma for export takes one value"};
+    gamma = g.front();
+  }
+  const auto rows = cat.packings(gamma, key);
+  Output out(outpath);
+  if (format == "csv")
+    out.line("gamma,packing_id,key_digest,phi,hits,first_seed,tau_over_p,sxy_over_p,flagged,network_key");
+  for (const auto& p : rows) {
+    if (format == "jsonl") {
+      out.line(p.record);
+    } else if (format == "csv") {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "%.17g,%ld,%s,%.17g,%ld,%llu,%.17g,%.17g,%d,", p.gamma, p.id,
+                    key_digest(p.network_key).c_str(), p.phi, p.hits,
+                    static_cast<unsigned long long>(p.first_seed), p.tau_over_p, p.sxy_over_p,
+                    p.flagged ? 1 : 0);
+      out.line(buf + ("\"" + p.network_key + "\""));  // keys contain commas: quoted
+    } else {
+      std::string frame = extxyz_frame(nlohmann::json::parse(p.record));
+      frame.pop_back();  // Output::line adds the newline
+      out.line(frame);
+    }
+  }
+  out.commit();
+  std::fprintf(stderr, "export: %zu packings as %s\n", rows.size(), format.c_str());
+  return 0;
+}
+}  // namespace
+
+Command add_export(CLI::App& app) {
+  struct Args {
+    std::string cat, fmt = "jsonl", gamma, key, out;
+    int dim = 0;
+  };
+  auto a = std::make_shared<Args>();
+  auto* ex =
+      app.add_subcommand("export", "write catalogued packings as JSON Lines, CSV or extended XYZ (OVITO)");
+  ex->add_option("CATALOGUE", a->cat, "catalogue file")->required();
+  ex->add_option("--format", a->fmt, "jsonl | csv | xyz")->capture_default_str();
+  ex->add_option("--gamma", a->gamma, "only this gamma");
+  ex->add_option("--key", a->key, "only this network key");
+  ex->add_option("--dim", a->dim, "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
+  ex->add_option("-o,--output", a->out, "output file (default stdout)");
+  return {ex, [a] { return cmd_export(a->cat, a->fmt, a->gamma, a->key, a->out, a->dim); }};
+}
+
+}  // namespace jamfam::cli

@@ -1,0 +1,72 @@
+// `jamfam families`: tables and figures of the traced families
+// Binds the options to the library's params, validates, makes one library call, prints.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <set>
+
+#include "catalogue_stats.hpp"
+#include "cli.hpp"
+#include "commands.hpp"
+#include "ensemble.hpp"
+#include "family_tables.hpp"
+#include "jamfam/check.hpp"
+#include "jamfam/export.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
+#include "jamfam/parallel.hpp"
+#include "jamfam/protocol.hpp"
+#include "jamfam/stats.hpp"
+#include "theory_tables.hpp"
+#include "trace.hpp"
+
+namespace jamfam::cli {
+namespace {
+int cmd_families(const std::string& catalogue, std::string outdir, const std::string& csvdir, bool plot,
+                 int dim) {
+  if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  const Catalogue cat = Catalogue::open_read_only(catalogue);
+  require_dim(cat, dim, catalogue);
+  if (outdir.empty()) outdir = (fs::path("results") / "families" / fs::path(catalogue).stem()).string();
+  if (outdir.find('\'') != std::string::npos)
+    throw ExitError{2, "--out: a directory name with a quote is not supported"};
+  const auto s = write_family_tables(cat, outdir);
+  if (!csvdir.empty()) {
+    fs::create_directories(csvdir);
+    for (const char* f : {"families.csv", "points.csv"})
+      fs::copy_file(fs::path(outdir) / f, fs::path(csvdir) / f, fs::copy_options::overwrite_existing);
+  }
+  std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
+  std::fprintf(stderr, "families: %zu families; end types %s; mirror check %s\n",
+               s["families"].get<std::size_t>(), s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
+  if (s.contains("paper_family"))
+    std::fprintf(stderr, "paper family (N = 6): %s\n", s["paper_family"].dump().c_str());
+  if (plot) run_plot_script("plot_families.py", outdir, cat.N(), cat.dim());
+  return 0;
+}
+}  // namespace
+
+Command add_families(CLI::App& app) {
+  struct Args {
+    std::string cat, out, csv;
+    bool no_plot = false;
+    int dim = 0;
+  };
+  auto a = std::make_shared<Args>();
+  auto* fam = app.add_subcommand("families",
+                                 "tables and figures of the traced families: the phi-gamma map, tau/P, "
+                                 "protocol-2 panel, fits, pictures");
+  fam->add_option("CATALOGUE", a->cat, "catalogue file")->required();
+  fam->add_option("--out", a->out, "output directory (default results/families/<catalogue name>)");
+  fam->add_option("--csv", a->csv, "also copy families.csv and points.csv into this directory");
+  fam->add_flag("--no-plot", a->no_plot, "tables only");
+  fam->add_option("--dim", a->dim,
+                  "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
+  return {fam, [a] { return cmd_families(a->cat, a->out, a->csv, !a->no_plot, a->dim); }};
+}
+
+}  // namespace jamfam::cli

@@ -1,0 +1,202 @@
+// `jamfam jam`: certified jammed packings by protocol 1, JSON Lines
+// Binds the options to the library's params, validates, makes one library call, prints.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <set>
+
+#include "catalogue_stats.hpp"
+#include "cli.hpp"
+#include "commands.hpp"
+#include "ensemble.hpp"
+#include "family_tables.hpp"
+#include "jamfam/check.hpp"
+#include "jamfam/export.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
+#include "jamfam/parallel.hpp"
+#include "jamfam/protocol.hpp"
+#include "jamfam/stats.hpp"
+#include "theory_tables.hpp"
+#include "trace.hpp"
+
+namespace jamfam::cli {
+namespace {
+struct JamArgs {
+  int n = 0;
+  double gamma = 0.0;
+  long long seed = 0;
+  long long count = 1;
+  std::string out;
+  int threads = 0;
+  std::string finish = "fast";
+  double phi0 = Protocol1Params{}.phi0;
+  double dphi = Protocol1Params{}.dphi0;
+  bool trace = false;
+  bool quiet = false;
+  int dim = 2;
+};
+
+template <int D>
+int cmd_jam_d(const JamArgs& a);
+
+int cmd_jam(const JamArgs& a) {
+  if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
+  return a.dim == 2 ? cmd_jam_d<2>(a) : cmd_jam_d<3>(a);
+}
+
+// Spheres (D = 3): the cell of physics.md sec. 1 with a3 = (0, 0, L), isostatic count
+// 3 N' - 2, rattlers with fewer than 4 contacts; the packing format carries 3-vectors.
+template <int D>
+int cmd_jam_d(const JamArgs& a) {
+  if (a.n < 2 || a.n % 2 != 0)
+    throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
+  if (a.n > 1024)
+    throw ExitError{
+        2, "--n " + std::to_string(a.n) + " is too large: the all-images pair search supports N <= 1024"};
+  if (!std::isfinite(a.gamma) || std::abs(a.gamma) > kMaxAbsGamma)
+    throw ExitError{
+        2,
+        "--gamma must be a finite number with |gamma| <= 1e3 (the lattice has period 1 in gamma: reduce it)"};
+  if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
+  if (a.count < 1 || a.count > 100'000'000)
+    throw ExitError{2, "--count must be in [1, 1e8], got " + std::to_string(a.count)};
+  if (a.seed > std::numeric_limits<long long>::max() - a.count)
+    throw ExitError{2, "--seed + --count overflows the seed range [0, 2^63)"};
+  if (a.threads < 0 || a.threads > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256]"};
+  Protocol1Params p;
+  const bool ipopt = a.finish == "ipopt";
+  if (a.finish == "fast" || ipopt)
+    p.finish = Finish::Fast;
+  else if (a.finish == "bisection")
+    p.finish = Finish::Bisection;
+  else
+    throw ExitError{2, "--finish must be 'fast', 'bisection' or 'ipopt', got '" + a.finish + "'"};
+  p.phi0 = a.phi0;
+  p.dphi0 = a.dphi;
+  p.validate();
+  OnsetFinderParams fp;
+  fp.method = OnsetMethod::Ipopt;
+  fp.protocol = p;
+  nlohmann::json params = to_json(p);
+  if (ipopt)
+    params["ipopt"] = {{"tol", fp.ipopt.tol},
+                       {"max_iterations", fp.ipopt.max_iterations},
+                       {"phi_target", fp.ipopt.phi_target},
+                       {"box", fp.ipopt.box},
+                       {"max_rounds", fp.ipopt.max_rounds},
+                       {"contact_gap", fp.ipopt.contact_gap},
+                       {"mu_init", fp.ipopt.mu_init},
+                       {"bound_push", fp.ipopt.bound_push}};
+  const int threads = a.threads > 0 ? a.threads : default_threads();
+  Output out(a.out);
+  long failed = 0, certified = 0;
+  double cpu_total = 0.0;
+  std::mutex cpu_mu;
+  run_ordered(
+      a.count, threads,
+      [&](long k) -> std::string {
+        const auto seed = static_cast<std::uint64_t>(a.seed + k);
+        const auto t0 = std::chrono::steady_clock::now();
+        Protocol1Result<D> r;
+        if (ipopt) {  // the NLP from the same random start (onset_finder.hpp)
+          auto q = find_onset<D>(a.n, a.gamma, seed, fp);
+          r.certified = q.status == OnsetStatus::Certified;
+          r.failure = q.reason;
+          r.onset = std::move(q.onset);
+          r.phi_fire = q.phi_estimate;
+        } else {
+          r = protocol1<D>(a.n, a.gamma, seed, p);
+        }
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        {
+          std::lock_guard<std::mutex> lock(cpu_mu);
+          cpu_total += ms;
+        }
+        if (!r.certified) return "F" + std::to_string(seed) + "\t" + r.failure;
+        Provenance prov{seed, ipopt ? "nlp-max-phi" : "protocol1",
+                        ipopt                      ? "ipopt+newton"
+                        : p.finish == Finish::Fast ? "fire+fast+newton"
+                                                   : "fire+bisection+newton",
+                        params, JAMFAM_VERSION};
+        Packing<D> pk;
+        try {
+          pk = make_packing(r.onset, prov);
+        } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
+          return "F" + std::to_string(seed) + "\t" + e.what();
+        }
+        pk.extra["protocol_stats"] = {{"minimisations", r.minimisations},
+                                      {"fire_iterations", r.fire_iterations},
+                                      {"newton_iterations", r.newton_first.iterations},
+                                      {"phi_fire", r.phi_fire},
+                                      {"v_per_n_fire", r.v_fire}};
+        if (a.trace) {
+          nlohmann::json steps = nlohmann::json::array();
+          for (const auto& s : r.steps) steps.push_back({s.phi, s.dphi, s.v_per_n, s.l, s.fire_iterations});
+          pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}},
+                                    {"steps", steps}};
+        }
+        char summary[512];
+        std::snprintf(
+            summary, sizeof summary,
+            "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
+            static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
+            static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
+        return "C" + std::string(summary) + "\n" + to_json(pk).dump();
+      },
+      [&](long, const std::string& r) {
+        if (r[0] == 'F') {
+          ++failed;
+          const auto tab = r.find('\t');
+          std::cerr << "seed " << r.substr(1, tab - 1) << ": FAILED: " << r.substr(tab + 1) << '\n';
+          return;
+        }
+        ++certified;
+        const auto nl = r.find('\n');
+        if (!a.quiet) std::cerr << r.substr(1, nl - 1) << '\n';
+        out.line(r.substr(nl + 1));
+      });
+  out.commit();
+  std::fprintf(stderr,
+               "jam%s: N = %d, gamma = %g: %ld/%lld certified, %ld failed; %.2f ms per packing (wall, summed "
+               "over threads)\n",
+               D == 3 ? " (3D)" : "", a.n, a.gamma, certified, a.count, failed,
+               cpu_total / static_cast<double>(a.count));
+  return failed > 0 ? 3 : 0;
+}
+}  // namespace
+
+Command add_jam(CLI::App& app) {
+  auto ja = std::make_shared<JamArgs>();
+  auto* jam = app.add_subcommand(
+      "jam", "certified jammed packings by protocol 1 (compression at fixed gamma), JSON Lines");
+  jam->add_option("--n", ja->n, "number of disks N (even; half small, half large)")->required();
+  jam->add_option("--gamma", ja->gamma, "shear strain gamma of the Lees-Edwards cell (any finite real)")
+      ->required();
+  jam->add_option("--seed", ja->seed, "first seed S (packings from seeds S ... S+K-1)")->required();
+  jam->add_option("--count", ja->count, "number of seeds K")->capture_default_str();
+  jam->add_option("-o,--output", ja->out,
+                  "output file (JSON Lines; written as FILE.part, renamed when done); default stdout");
+  jam->add_option("--dim", ja->dim, "dimension: 2 (disks) or 3 (spheres, the paper's appendix A)")
+      ->capture_default_str();
+  jam->add_option("--threads", ja->threads,
+                  "worker threads (default: all cores); results do not depend on it");
+  jam->add_option(
+         "--finish", ja->finish,
+         "onset finder: 'fast' (FIRE, early Newton), 'bisection' (FIRE to the 1e-16 window) or 'ipopt' "
+         "(max phi as an NLP from the same random start; another packing)")
+      ->capture_default_str();
+  jam->add_option("--phi0", ja->phi0, "packing fraction of the random start (< 0.5)")->capture_default_str();
+  jam->add_option("--dphi", ja->dphi, "initial compression step d phi")->capture_default_str();
+  jam->add_flag("--trace", ja->trace,
+                "add each protocol step (phi, dphi, V/N, l, FIRE iterations) to the record");
+  jam->add_flag("-q,--quiet", ja->quiet, "no per-packing summary on stderr");
+  return {jam, [ja] { return cmd_jam(*ja); }};
+}
+
+}  // namespace jamfam::cli

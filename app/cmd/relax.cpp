@@ -1,0 +1,86 @@
+// `jamfam relax`: plain FIRE minimisation of each record at its own phi and gamma
+// Binds the options to the library's params, validates, makes one library call, prints.
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <set>
+
+#include "catalogue_stats.hpp"
+#include "cli.hpp"
+#include "commands.hpp"
+#include "ensemble.hpp"
+#include "family_tables.hpp"
+#include "jamfam/check.hpp"
+#include "jamfam/export.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
+#include "jamfam/parallel.hpp"
+#include "jamfam/protocol.hpp"
+#include "jamfam/stats.hpp"
+#include "theory_tables.hpp"
+#include "trace.hpp"
+
+namespace jamfam::cli {
+namespace {
+template <int D>
+std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
+  Packing<D> pk = relaxed_packing(configuration_from_json<D>(rec), fp, Protocol1Params{}.skin);
+  if (rec.contains("provenance") && rec["provenance"].is_object() && rec["provenance"].contains("seed") &&
+      rec["provenance"]["seed"].is_number_unsigned())
+    pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
+  return to_json(pk).dump();
+}
+
+int cmd_relax(const std::string& path, const std::string& outpath, int threads, int dim) {
+  const auto recs = read_records(path);
+  require_record_dims(recs, dim, path);
+  FireParams fp;
+  Output out(outpath);
+  long bad = 0;
+  run_ordered(
+      static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
+      [&](long k) -> std::string {
+        const std::string where = path + ":" + std::to_string(k + 1);
+        try {
+          return "R" + (record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp)
+                                                        : relax_record<3>(recs[k], fp));
+        } catch (const FormatError& e) {
+          return "F" + where + ": unreadable record: " + e.what();
+        }
+      },
+      [&](long, const std::string& r) {
+        if (r[0] == 'F') {
+          ++bad;
+          std::cerr << r.substr(1) << '\n';
+        } else {
+          out.line(r.substr(1));
+        }
+      });
+  if (bad > 0)
+    throw ExitError{
+        2, std::to_string(bad) + " record(s) of '" + path + "' could not be read; no output written"};
+  out.commit();
+  return 0;
+}
+}  // namespace
+
+Command add_relax(CLI::App& app) {
+  struct Args {
+    std::string file, out;
+    int threads = 0, dim = 0;
+  };
+  auto a = std::make_shared<Args>();
+  auto* rel = app.add_subcommand(
+      "relax", "FIRE-minimise each configuration at its own phi and gamma (plain energy minimisation)");
+  rel->add_option("FILE", a->file, "JSON Lines packing file")->required();
+  rel->add_option("-o,--output", a->out, "output file (default stdout)");
+  rel->add_option("--threads", a->threads, "worker threads (default: all cores)");
+  rel->add_option("--dim", a->dim, "dimension every record must have: 2 or 3 (default: each record's own)");
+  return {rel, [a] { return cmd_relax(a->file, a->out, a->threads, a->dim); }};
+}
+
+}  // namespace jamfam::cli

@@ -1,0 +1,83 @@
+// `jamfam trace`: every catalogued packing's family phi(gamma) by continuation (resumable)
+// Binds the options to the library's params, validates, makes one library call, prints.
+#include "trace.hpp"
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <set>
+
+#include "catalogue_stats.hpp"
+#include "cli.hpp"
+#include "commands.hpp"
+#include "ensemble.hpp"
+#include "family_tables.hpp"
+#include "jamfam/check.hpp"
+#include "jamfam/export.hpp"
+#include "jamfam/model.hpp"
+#include "jamfam/network_key.hpp"
+#include "jamfam/onset_finder.hpp"
+#include "jamfam/parallel.hpp"
+#include "jamfam/protocol.hpp"
+#include "jamfam/stats.hpp"
+#include "theory_tables.hpp"
+
+namespace jamfam::cli {
+namespace {
+int cmd_trace(const std::string& catalogue, double max_step, bool quiet, int dim) {
+  if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  require_dim(Catalogue::open_read_only(catalogue), dim, catalogue);  // before anything is written
+  Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  TraceParams p;
+  if (max_step > 0) {
+    p.continuation.max_step = max_step;
+    p.continuation.initial_step = std::min(p.continuation.initial_step, max_step);
+  }
+  p.validate();
+  const bool tty = isatty(fileno(stderr)) != 0;
+  double last = -1e9;
+  const auto r = trace_catalogue(cat, p, [&](const TraceProgress& t) {
+    if (quiet) return;
+    const double rate = t.elapsed_s > 0 ? t.families / t.elapsed_s : 0.0;
+    if (tty) {
+      std::fprintf(stderr, "\rtrace: %ld families, %ld/%ld packings on a family, %.0f families/s   ",
+                   t.families, t.seeds_done, t.seeds_total, rate);
+    } else if (t.elapsed_s - last >= 10.0) {
+      last = t.elapsed_s;
+      std::fprintf(stderr, "trace: %ld families, %ld/%ld packings on a family\n", t.families, t.seeds_done,
+                   t.seeds_total);
+    }
+  });
+  if (tty && !quiet) std::fprintf(stderr, "\n");
+  std::fprintf(stderr,
+               "trace: %ld new families (%ld catalogued packings on them, %ld with a failure end or a trace "
+               "error) in %.2f s\n",
+               r.families, r.members, r.failures, r.elapsed_s);
+  return 0;
+}
+}  // namespace
+
+Command add_trace(CLI::App& app) {
+  struct Args {
+    std::string cat;
+    double step = 0.0;
+    bool quiet = false;
+    int dim = 0;
+  };
+  auto a = std::make_shared<Args>();
+  auto* trc = app.add_subcommand(
+      "trace", "trace every catalogued packing's geometrical family phi(gamma) by continuation (resumable)");
+  trc->add_option("CATALOGUE", a->cat, "catalogue file")->required();
+  trc->add_option(
+      "--max-step", a->step,
+      "largest continuation step in gamma (default " + fmt_g(ContinuationParams{}.max_step) + ")");
+  trc->add_flag("-q,--quiet", a->quiet, "no progress");
+  trc->add_option("--dim", a->dim,
+                  "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
+  return {trc, [a] { return cmd_trace(a->cat, a->step, a->quiet, a->dim); }};
+}
+
+}  // namespace jamfam::cli
