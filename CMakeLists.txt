@@ -63,7 +63,6 @@ add_library(jamfam_core
   src/jamfam/catalogue.cpp
   src/jamfam/stats.cpp
   src/jamfam/survival.cpp
-  src/jamfam/parallel.cpp
   src/jamfam/export.cpp
   src/jamfam/onset_ipopt.cpp
   src/jamfam/power_pairs.cpp

@@ -182,15 +182,19 @@ void run_p1(const fs::path& dir, const EnsembleParams& p, const std::string& pro
   Reporter rep(prog, report);
   run_ordered(
       static_cast<long>(todo.size()), p.threads,
-      [&](long k) {
+      [&](long k) -> std::pair<bool, std::string> {  // (certified, CSV row)
         const auto [g, seed] = todo[k];
-        if (p.dim == 3) return p1_row(protocol1<3>(p.N, g, seed, p.protocol.compression), g, seed);
-        return p1_row(protocol1<2>(p.N, g, seed, p.protocol.compression), g, seed);
+        if (p.dim == 3) {
+          const auto r = protocol1<3>(p.N, g, seed, p.protocol.compression);
+          return {r.certified, p1_row(r, g, seed)};
+        }
+        const auto r = protocol1<2>(p.N, g, seed, p.protocol.compression);
+        return {r.certified, p1_row(r, g, seed)};
       },
-      [&](long, const std::string& row) {
-        csv.write(row);
+      [&](long, std::pair<bool, std::string> row) {
+        csv.write(row.second);
         ++prog.done;
-        ++prog.status[row.find(",certified,") != std::string::npos ? "certified" : "failed"];
+        ++prog.status[row.first ? "certified" : "failed"];
         rep.tick();
       });
   rep.tick(true);
@@ -261,17 +265,22 @@ void run_p2(const fs::path& dir, const EnsembleParams& p, const std::string& pro
   Reporter rep(prog, report);
   run_ordered(
       static_cast<long>(todo.size()), p.threads,
-      [&](long k) {
+      [&](long k) -> std::pair<std::vector<Protocol2Status>, std::string> {  // (status per phi, CSV rows)
         const std::uint64_t seed = todo[k];
-        if (p.dim == 3) return p2_block(protocol2_pass<3>(p.N, p.p2_phis, seed, p.protocol), p, seed);
-        return p2_block(protocol2_pass<2>(p.N, p.p2_phis, seed, p.protocol), p, seed);
+        std::vector<Protocol2Status> st;
+        if (p.dim == 3) {
+          const auto pass = protocol2_pass<3>(p.N, p.p2_phis, seed, p.protocol);
+          for (const auto& r : pass.at) st.push_back(r.status);
+          return {st, p2_block(pass, p, seed)};
+        }
+        const auto pass = protocol2_pass<2>(p.N, p.p2_phis, seed, p.protocol);
+        for (const auto& r : pass.at) st.push_back(r.status);
+        return {st, p2_block(pass, p, seed)};
       },
-      [&](long, const std::string& block) {
-        csv.write(block);
+      [&](long, std::pair<std::vector<Protocol2Status>, std::string> block) {
+        csv.write(block.second);
         ++prog.done;
-        std::stringstream ss(block);
-        std::string line;
-        while (std::getline(ss, line)) ++prog.status[split(line).at(2)];
+        for (const auto s : block.first) ++prog.status[to_string(s)];
         rep.tick();
       });
   rep.tick(true);

@@ -27,32 +27,38 @@
 
 namespace jamfam::cli {
 namespace {
+// One record's verdict and the lines that report it.
+struct Verdict {
+  bool ok;
+  std::string text;
+};
+
 int cmd_check(const std::string& path, int threads, int dim) {
   const auto recs = read_records(path);
   require_record_dims(recs, dim, path);
   long bad = 0;
   run_ordered(
       static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
-      [&](long k) -> std::string {
+      [&](long k) -> Verdict {
         const std::string where = path + ":" + std::to_string(k + 1);
         CheckReport rep;
         try {
           rep = record_dim(recs[k], where) == 2 ? check_packing<2>(recs[k]) : check_packing<3>(recs[k]);
         } catch (const FormatError& e) {
-          return "FAIL " + where + ": unreadable record: " + e.what();
+          return {false, "FAIL " + where + ": unreadable record: " + e.what()};
         } catch (const InvalidArgument& e) {
-          return "FAIL " + where + ": " + e.what();
+          return {false, "FAIL " + where + ": " + e.what()};
         }
         char buf[256];
         std::snprintf(buf, sizeof buf, "%s %s: phi_J = %.15f key %s", rep.ok ? "OK  " : "FAIL", where.c_str(),
                       rep.phi, rep.network_key.empty() ? "-" : key_digest(rep.network_key).c_str());
         std::string line = buf;
         for (const auto& pr : rep.problems) line += "\n      " + pr;
-        return line;
+        return {rep.ok, line};
       },
-      [&](long, const std::string& line) {
-        if (line.rfind("FAIL", 0) == 0) ++bad;
-        std::cout << line << '\n';
+      [&](long, Verdict v) {
+        bad += !v.ok;
+        std::cout << v.text << '\n';
       });
   std::cout << "check: " << recs.size() - bad << "/" << recs.size() << " certified and consistent\n";
   return bad > 0 ? 1 : 0;

@@ -44,6 +44,14 @@ struct JamArgs {
 template <int D>
 int cmd_jam_d(const JamArgs& a);
 
+// One seed's outcome, handed from a worker to the printer.
+struct SeedOutcome {
+  std::uint64_t seed;
+  bool certified;
+  std::string text;    // the one-line summary (certified) or the reason (failed)
+  std::string record;  // the JSON record (certified only)
+};
+
 int cmd_jam(const JamArgs& a) {
   if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   return a.dim == 2 ? cmd_jam_d<2>(a) : cmd_jam_d<3>(a);
@@ -99,7 +107,7 @@ int cmd_jam_d(const JamArgs& a) {
   std::mutex cpu_mu;
   run_ordered(
       a.count, threads,
-      [&](long k) -> std::string {
+      [&](long k) -> SeedOutcome {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
         const auto t0 = std::chrono::steady_clock::now();
         Protocol1Result<D> r;
@@ -118,7 +126,7 @@ int cmd_jam_d(const JamArgs& a) {
           std::lock_guard<std::mutex> lock(cpu_mu);
           cpu_total += ms;
         }
-        if (!r.certified) return "F" + std::to_string(seed) + "\t" + r.failure;
+        if (!r.certified) return {seed, false, r.failure, ""};
         Provenance prov{seed, ipopt ? "nlp-max-phi" : "protocol1",
                         ipopt                      ? "ipopt+newton"
                         : p.finish == Finish::Fast ? "fire+fast+newton"
@@ -128,7 +136,7 @@ int cmd_jam_d(const JamArgs& a) {
         try {
           pk = make_packing(r.onset, prov);
         } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
-          return "F" + std::to_string(seed) + "\t" + e.what();
+          return {seed, false, e.what(), ""};
         }
         pk.extra["protocol_stats"] = {{"minimisations", r.minimisations},
                                       {"fire_iterations", r.fire_iterations},
@@ -147,19 +155,17 @@ int cmd_jam_d(const JamArgs& a) {
             "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
             static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
             static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
-        return "C" + std::string(summary) + "\n" + to_json(pk).dump();
+        return {seed, true, summary, to_json(pk).dump()};
       },
-      [&](long, const std::string& r) {
-        if (r[0] == 'F') {
+      [&](long, SeedOutcome r) {
+        if (!r.certified) {
           ++failed;
-          const auto tab = r.find('\t');
-          std::cerr << "seed " << r.substr(1, tab - 1) << ": FAILED: " << r.substr(tab + 1) << '\n';
+          std::cerr << "seed " << r.seed << ": FAILED: " << r.text << '\n';
           return;
         }
         ++certified;
-        const auto nl = r.find('\n');
-        if (!a.quiet) std::cerr << r.substr(1, nl - 1) << '\n';
-        out.line(r.substr(nl + 1));
+        if (!a.quiet) std::cerr << r.text << '\n';
+        out.line(r.record);
       });
   out.commit();
   std::fprintf(stderr,

@@ -35,6 +35,12 @@ std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
   return to_json(pk).dump();
 }
 
+// A relaxed record (ok), or why a record could not be read.
+struct Relaxed {
+  bool ok;
+  std::string text;
+};
+
 int cmd_relax(const std::string& path, const std::string& outpath, int threads, int dim) {
   const auto recs = read_records(path);
   require_record_dims(recs, dim, path);
@@ -43,21 +49,21 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads, 
   long bad = 0;
   run_ordered(
       static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
-      [&](long k) -> std::string {
+      [&](long k) -> Relaxed {
         const std::string where = path + ":" + std::to_string(k + 1);
         try {
-          return "R" + (record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp)
-                                                        : relax_record<3>(recs[k], fp));
+          return {true, record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp)
+                                                        : relax_record<3>(recs[k], fp)};
         } catch (const FormatError& e) {
-          return "F" + where + ": unreadable record: " + e.what();
+          return {false, where + ": unreadable record: " + e.what()};
         }
       },
-      [&](long, const std::string& r) {
-        if (r[0] == 'F') {
+      [&](long, Relaxed r) {
+        if (!r.ok) {
           ++bad;
-          std::cerr << r.substr(1) << '\n';
+          std::cerr << r.text << '\n';
         } else {
-          out.line(r.substr(1));
+          out.line(r.text);
         }
       });
   if (bad > 0)

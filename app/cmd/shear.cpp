@@ -44,6 +44,14 @@ int cmd_shear(const ShearArgs& a) {
   return a.dim == 2 ? cmd_shear_d<2>(a) : cmd_shear_d<3>(a);
 }
 
+// One seed's protocol-2/3 outcome, handed from a worker to the printer.
+struct ShearOutcome {
+  std::uint64_t seed;
+  Protocol2Status status;
+  std::string text;    // gamma_j and phi_J (jammed), or the failure's reason
+  std::string record;  // the JSON record (jammed only)
+};
+
 template <int D>
 int cmd_shear_d(const ShearArgs& a) {
   if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
@@ -65,18 +73,17 @@ int cmd_shear_d(const ShearArgs& a) {
   long jammed = 0, censored = 0, by_compression = 0, failed = 0;
   run_ordered(
       a.count, resolve_threads(a.threads) > 0 ? a.threads : default_threads(),
-      [&](long k) -> std::string {
+      [&](long k) -> ShearOutcome {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
         auto r = protocol2<D>(a.n, a.phi, seed, p);
-        std::string head = std::to_string(seed) + "\t" + to_string(r.status) + "\t";
         if (r.status != Protocol2Status::Jammed)
-          return "S" + head + (r.status == Protocol2Status::Failed ? r.failure : "");
+          return {seed, r.status, r.status == Protocol2Status::Failed ? r.failure : "", ""};
         Packing<D> pk;
         try {
           pk = make_packing(r.onset, Provenance{seed, a.pure ? "protocol3" : "protocol2",
                                                 "fire+shear-bisection+newton", params, JAMFAM_VERSION});
         } catch (const NumericError& e) {
-          return "S" + std::to_string(seed) + "\tfailed\t" + e.what();
+          return {seed, Protocol2Status::Failed, e.what(), ""};
         }
         nlohmann::json l2 = nlohmann::json::array();
         for (const auto& st : r.shear_steps) l2.push_back({st.phi, st.dphi, st.v_per_n, st.l});
@@ -86,24 +93,25 @@ int cmd_shear_d(const ShearArgs& a) {
             {"shear_steps", {{"columns", {"gamma", "dgamma", "v_per_n", "l2"}}, {"steps", l2}}}};
         char buf[200];
         std::snprintf(buf, sizeof buf, "gamma_j = %.12f phi_J = %.15f", r.gamma_j, pk.phi);
-        return "J" + head + buf + "\n" + to_json(pk).dump();
+        return {seed, r.status, buf, to_json(pk).dump()};
       },
-      [&](long, const std::string& r) {
-        const auto nl = r.find('\n');
-        const std::string line = r.substr(1, nl == std::string::npos ? std::string::npos : nl - 1);
-        std::string shown = line;
-        std::replace(shown.begin(), shown.end(), '\t', ' ');
-        std::cerr << "seed " << shown << '\n';
-        if (r[0] == 'J') {
-          ++jammed;
-          out.line(r.substr(nl + 1));
-        } else if (line.find("\tnot-jammed-by-gamma-max") != std::string::npos ||
-                   line.find("\tnot-jammed-before-self-image") != std::string::npos) {
-          ++censored;
-        } else if (line.find("\tjammed-by-compression") != std::string::npos) {
-          ++by_compression;
-        } else {
-          ++failed;
+      [&](long, ShearOutcome r) {
+        std::cerr << "seed " << r.seed << ' ' << to_string(r.status) << ' ' << r.text << '\n';
+        switch (r.status) {
+          case Protocol2Status::Jammed:
+            ++jammed;
+            out.line(r.record);
+            break;
+          case Protocol2Status::Censored:
+          case Protocol2Status::CensoredSelfImage:
+            ++censored;
+            break;
+          case Protocol2Status::JammedByCompression:
+            ++by_compression;
+            break;
+          case Protocol2Status::Failed:
+            ++failed;
+            break;
         }
       });
   out.commit();
