@@ -51,22 +51,22 @@ endif()
 
 # ---- The library ----
 add_library(jamfam_core
-  src/jamfam/cell.cpp
-  src/jamfam/model.cpp
-  src/jamfam/fire.cpp
-  src/jamfam/sparse_lu.cpp
-  src/jamfam/network.cpp
-  src/jamfam/network_key.cpp
-  src/jamfam/protocol.cpp
-  src/jamfam/packing_io.cpp
-  src/jamfam/check.cpp
-  src/jamfam/catalogue.cpp
-  src/jamfam/stats.cpp
-  src/jamfam/survival.cpp
-  src/jamfam/export.cpp
-  src/jamfam/onset_ipopt.cpp
-  src/jamfam/power_pairs.cpp
-  src/jamfam/onset_finder.cpp
+  src/jamfam/geometry/cell.cpp
+  src/jamfam/geometry/model.cpp
+  src/jamfam/solvers/fire.cpp
+  src/jamfam/network/sparse_lu.cpp
+  src/jamfam/network/network.cpp
+  src/jamfam/network/network_key.cpp
+  src/jamfam/protocols/protocol.cpp
+  src/jamfam/storage/packing_io.cpp
+  src/jamfam/storage/check.cpp
+  src/jamfam/storage/catalogue.cpp
+  src/jamfam/statistics/stats.cpp
+  src/jamfam/statistics/survival.cpp
+  src/jamfam/storage/export.cpp
+  src/jamfam/solvers/onset_ipopt.cpp
+  src/jamfam/geometry/power_pairs.cpp
+  src/jamfam/protocols/onset_finder.cpp
 )
 target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(jamfam_core PRIVATE -Wall -Wextra -Wpedantic)
@@ -75,12 +75,17 @@ target_link_libraries(jamfam_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE jamfam_suitesparse jamfam_nauty fmt::fmt SQLite::SQLite3 PkgConfig::IPOPT CGAL::CGAL)
 
-# Protocol drivers over many seeds and catalogue statistics (issue 3).
-add_library(jamfam_enumerate enumerate/enumerate.cpp enumerate/catalogue_stats.cpp enumerate/ensemble.cpp
-  enumerate/theory_tables.cpp)
+# Enumeration: protocol 1 over seeds x gamma into the catalogue, and its statistics (issue 3).
+add_library(jamfam_enumerate enumerate/enumerate.cpp enumerate/catalogue_stats.cpp)
 target_include_directories(jamfam_enumerate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/enumerate)
 target_compile_options(jamfam_enumerate PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(jamfam_enumerate PUBLIC jamfam_core PRIVATE Threads::Threads)
+
+# The paper's theory: protocol 1/2/3 ensembles over seeds (resumable CSV) and the tables (issue 5).
+add_library(jamfam_theory theory/ensemble.cpp theory/theory_tables.cpp)
+target_include_directories(jamfam_theory PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/theory)
+target_compile_options(jamfam_theory PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(jamfam_theory PUBLIC jamfam_core PRIVATE Threads::Threads)
 
 # Continuation of geometrical families (issue 4).
 add_library(jamfam_families families/continuation.cpp families/trace.cpp families/family_tables.cpp)
@@ -93,7 +98,7 @@ add_executable(jamfam app/main.cpp app/cmd/jam.cpp app/cmd/check.cpp app/cmd/rel
   app/cmd/merge.cpp app/cmd/stats.cpp app/cmd/export.cpp app/cmd/trace.cpp app/cmd/families.cpp
   app/cmd/shear.cpp app/cmd/ensemble.cpp app/cmd/theory.cpp)
 target_include_directories(jamfam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
-target_link_libraries(jamfam PRIVATE jamfam_core jamfam_enumerate jamfam_families CLI11::CLI11 fmt::fmt Threads::Threads)
+target_link_libraries(jamfam PRIVATE jamfam_core jamfam_enumerate jamfam_theory jamfam_families CLI11::CLI11 fmt::fmt Threads::Threads)
 target_compile_options(jamfam PRIVATE -Wall -Wextra)
 endif()
 

@@ -19,10 +19,10 @@
 #include <vector>
 
 #include "enumerate.hpp"
-#include "jamfam/catalogue.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/packing.hpp"
-#include "jamfam/stats.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/storage/packing.hpp"
+#include "jamfam/statistics/stats.hpp"
 
 namespace jamfam::cli {
 namespace fs = std::filesystem;

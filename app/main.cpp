@@ -9,7 +9,7 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
-#include "jamfam/errors.hpp"
+#include "jamfam/base/errors.hpp"
 
 using namespace jamfam;
 

@@ -16,9 +16,9 @@
 #include <vector>
 
 #include "continuation.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/protocol.hpp"
 #include "trace.hpp"
 
 using namespace jamfam;

@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "jamfam/fire.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/solvers/fire.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 

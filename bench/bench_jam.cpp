@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "jamfam/network_key.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 

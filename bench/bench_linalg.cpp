@@ -20,10 +20,10 @@
 #include <vector>
 
 #include "bench_args.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network.hpp"
-#include "jamfam/protocol.hpp"
-#include "jamfam/sparse_lu.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network.hpp"
+#include "jamfam/protocols/protocol.hpp"
+#include "jamfam/network/sparse_lu.hpp"
 
 using namespace jamfam;
 

@@ -7,10 +7,10 @@
 #include <cstdio>
 #include <vector>
 
-#include "jamfam/fire.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/power_pairs.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/solvers/fire.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/geometry/power_pairs.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 using clk = std::chrono::steady_clock;

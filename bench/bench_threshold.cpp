@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "bench_args.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "bench_args.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/protocols/protocol.hpp"
 #include "trace.hpp"
 
 using namespace jamfam;

@@ -7,11 +7,11 @@
 #include <map>
 #include <set>
 
-#include "jamfam/errors.hpp"
-#include "jamfam/network.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/packing.hpp"
-#include "jamfam/stats.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/network/network.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/packing.hpp"
+#include "jamfam/statistics/stats.hpp"
 
 namespace jamfam {
 

@@ -1,11 +1,11 @@
 // Statistics of a catalogue (`jamfam stats`): CSV tables into a directory, built from the
-// pure functions of jamfam/stats.hpp. Figures are drawn from these CSVs by
+// pure functions of jamfam/statistics/stats.hpp. Figures are drawn from these CSVs by
 // scripts/plot_stats.py.
 #pragma once
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "jamfam/catalogue.hpp"
+#include "jamfam/storage/catalogue.hpp"
 
 namespace jamfam {
 

@@ -9,9 +9,9 @@
 #include <set>
 #include <thread>
 
-#include "jamfam/errors.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/packing.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/packing.hpp"
 
 namespace jamfam {
 

@@ -8,8 +8,8 @@
 #include <map>
 #include <vector>
 
-#include "jamfam/catalogue.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 namespace jamfam {
 

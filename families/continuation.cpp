@@ -7,11 +7,11 @@
 #include <set>
 #include <tuple>
 
-#include "jamfam/errors.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/protocol.hpp"
-#include "jamfam/sparse_lu.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/protocol.hpp"
+#include "jamfam/network/sparse_lu.hpp"
 
 namespace jamfam {
 

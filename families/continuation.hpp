@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "jamfam/network.hpp"
-#include "jamfam/sparse_lu.hpp"
+#include "jamfam/network/network.hpp"
+#include "jamfam/network/sparse_lu.hpp"
 
 namespace jamfam {
 

@@ -7,9 +7,9 @@
 #include <map>
 #include <sstream>
 
-#include "jamfam/errors.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/packing.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/packing.hpp"
 #include "trace.hpp"
 
 namespace jamfam {

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "jamfam/catalogue.hpp"
+#include "jamfam/storage/catalogue.hpp"
 
 namespace jamfam {
 

@@ -6,8 +6,8 @@
 #include <functional>
 
 #include "continuation.hpp"
-#include "jamfam/catalogue.hpp"
-#include "jamfam/packing.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/storage/packing.hpp"
 
 namespace jamfam {
 

@@ -19,7 +19,7 @@ add_executable(jamfam_tests
   test_golden.cpp
   test_pair_law.cpp
 )
-target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate jamfam_families SQLite::SQLite3 Catch2::Catch2)
+target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate jamfam_theory jamfam_families SQLite::SQLite3 Catch2::Catch2)
 target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)
 target_include_directories(jamfam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 catch_discover_tests(jamfam_tests)

@@ -3,10 +3,10 @@
 #include <functional>
 #include <vector>
 
-#include "jamfam/model.hpp"
-#include "jamfam/network.hpp"
-#include "jamfam/protocol.hpp"
-#include "jamfam/rng.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network.hpp"
+#include "jamfam/protocols/protocol.hpp"
+#include "jamfam/base/rng.hpp"
 
 namespace jamfam::test {
 

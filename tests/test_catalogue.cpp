@@ -7,10 +7,10 @@
 
 #include "enumerate.hpp"
 #include "helpers.hpp"
-#include "jamfam/catalogue.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/packing.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/packing.hpp"
 
 using namespace jamfam;
 namespace fs = std::filesystem;

@@ -3,10 +3,10 @@
 #include <set>
 
 #include "helpers.hpp"
-#include "jamfam/cell.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/power_pairs.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/geometry/cell.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/geometry/power_pairs.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 

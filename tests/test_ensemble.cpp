@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "ensemble.hpp"
-#include "jamfam/errors.hpp"
+#include "jamfam/base/errors.hpp"
 #include "theory_tables.hpp"
 
 using namespace jamfam;

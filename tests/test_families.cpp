@@ -9,9 +9,9 @@
 #include "continuation.hpp"
 #include "enumerate.hpp"
 #include "helpers.hpp"
-#include "jamfam/catalogue.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/packing.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/packing.hpp"
 #include "trace.hpp"
 
 using namespace jamfam;

@@ -2,8 +2,8 @@
 #include <cmath>
 
 #include "helpers.hpp"
-#include "jamfam/fire.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/solvers/fire.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 

@@ -14,7 +14,7 @@
 #include <cstdlib>
 
 #include "helpers.hpp"
-#include "jamfam/network_key.hpp"
+#include "jamfam/network/network_key.hpp"
 
 using namespace jamfam;
 

@@ -3,11 +3,11 @@
 
 #include "continuation.hpp"
 #include "helpers.hpp"
-#include "jamfam/check.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/onset_finder.hpp"
-#include "jamfam/packing.hpp"
+#include "jamfam/storage/check.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/onset_finder.hpp"
+#include "jamfam/storage/packing.hpp"
 
 using namespace jamfam;
 using nlohmann::json;

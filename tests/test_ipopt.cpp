@@ -1,12 +1,12 @@
 #include <catch2/catch.hpp>
 
 #include "helpers.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/onset_finder.hpp"
-#include "jamfam/onset_ipopt.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/onset_finder.hpp"
+#include "jamfam/solvers/onset_ipopt.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 

@@ -2,7 +2,7 @@
 #include <map>
 
 #include "helpers.hpp"
-#include "jamfam/network_key.hpp"
+#include "jamfam/network/network_key.hpp"
 
 using namespace jamfam;
 

@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include "helpers.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/model.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/geometry/model.hpp"
 
 using namespace jamfam;
 using test::energy_of;

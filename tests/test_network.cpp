@@ -3,9 +3,9 @@
 
 #include "continuation.hpp"
 #include "helpers.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network.hpp"
-#include "jamfam/network_key.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network.hpp"
+#include "jamfam/network/network_key.hpp"
 
 using namespace jamfam;
 

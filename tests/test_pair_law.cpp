@@ -1,12 +1,12 @@
 // A second pair law, in the tests only: proves that no pair loop names the harmonic law.
 // Hertzian repulsion V = (eps / 2.5) (1 - r/sigma)^(5/2) for r < sigma, instantiated through
-// jamfam/pair_loops.hpp and checked against finite differences (gradient, Hessian, virial
+// jamfam/geometry/pair_loops.hpp and checked against finite differences (gradient, Hessian, virial
 // stress as -dV/dgamma / L^D, pair forces) like the harmonic law in test_model.cpp.
 #include <catch2/catch.hpp>
 #include <cmath>
 
 #include "helpers.hpp"
-#include "jamfam/pair_loops.hpp"
+#include "jamfam/geometry/pair_loops.hpp"
 
 using namespace jamfam;
 

@@ -2,8 +2,8 @@
 #include <cstring>
 
 #include "helpers.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/network_key.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/network/network_key.hpp"
 
 using namespace jamfam;
 

@@ -2,9 +2,9 @@
 
 #include "continuation.hpp"
 #include "helpers.hpp"
-#include "jamfam/errors.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network_key.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network_key.hpp"
 
 using namespace jamfam;
 

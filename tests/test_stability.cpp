@@ -8,10 +8,10 @@
 
 #include "continuation.hpp"
 #include "helpers.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/onset_ipopt.hpp"
-#include "jamfam/protocol.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/solvers/onset_ipopt.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 

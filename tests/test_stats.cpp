@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "jamfam/rng.hpp"
-#include "jamfam/stats.hpp"
+#include "jamfam/base/rng.hpp"
+#include "jamfam/statistics/stats.hpp"
 
 using namespace jamfam;
 

@@ -1,9 +1,9 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "jamfam/errors.hpp"
-#include "jamfam/rng.hpp"
-#include "jamfam/survival.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/base/rng.hpp"
+#include "jamfam/statistics/survival.hpp"
 
 using namespace jamfam;
 

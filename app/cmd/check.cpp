@@ -1,6 +1,6 @@
 // `jamfam check`: re-derive every record and compare with what it claims
 // Binds the options to the library's params, validates, makes one library call, prints.
-#include "jamfam/check.hpp"
+#include "jamfam/storage/check.hpp"
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -15,13 +15,13 @@
 #include "commands.hpp"
 #include "ensemble.hpp"
 #include "family_tables.hpp"
-#include "jamfam/export.hpp"
-#include "jamfam/model.hpp"
-#include "jamfam/network_key.hpp"
-#include "jamfam/onset_finder.hpp"
-#include "jamfam/parallel.hpp"
-#include "jamfam/protocol.hpp"
-#include "jamfam/stats.hpp"
+#include "jamfam/storage/export.hpp"
+#include "jamfam/geometry/model.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/onset_finder.hpp"
+#include "jamfam/base/parallel.hpp"
+#include "jamfam/protocols/protocol.hpp"
+#include "jamfam/statistics/stats.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
 

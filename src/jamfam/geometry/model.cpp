@@ -1,0 +1,89 @@
+#include "jamfam/geometry/model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "jamfam/base/errors.hpp"
+#include "jamfam/geometry/pair_loops.hpp"
+
+namespace jamfam {
+
+std::vector<double> bidisperse_shat(int N) {
+  if (N < 2 || N % 2 != 0)
+    throw InvalidArgument("N must be even and >= 2 for a 50/50 bidisperse mixture, got N = " +
+                          std::to_string(N));
+  std::vector<double> s(N, 1.0);
+  for (int i = N / 2; i < N; ++i) s[i] = kDiameterRatio;
+  return s;
+}
+
+double unit_ball_volume(int D) { return D == 2 ? std::numbers::pi / 4.0 : std::numbers::pi / 6.0; }
+
+double packing_fraction(int D, const std::vector<double>& shat, double a, double L) {
+  double sum = 0.0;
+  for (double s : shat) sum += std::pow(a * s, D);
+  return unit_ball_volume(D) * sum / std::pow(L, D);
+}
+
+double scale_for_phi(int D, const std::vector<double>& shat, double phi, double L) {
+  const double phi1 = packing_fraction(D, shat, 1.0, L);
+  return std::pow(phi / phi1, 1.0 / D);
+}
+
+template <int D>
+void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const std::vector<double>& shat,
+                        double a_now, double skin_now) {
+  pairs.clear();
+  skin = skin_now;
+  a_built = a_now;
+  x_built = x;
+  shat_max = *std::max_element(shat.begin(), shat.end());
+  auto found =
+      // Cell list above 64 particles (bench_pairs: 1.8x faster at N = 64, 5.7x at 512); kept
+      // to N > 64 so that every result for N <= 64 stays bit-identical with earlier runs.
+      x.size() > 64 ? cell_list_pairs<D>(
+                          cell, x, [&](int p, int q) { return a_now * 0.5 * (shat[p] + shat[q]) + skin_now; },
+                          a_now * shat_max + skin_now)
+                    : all_image_pairs<D>(cell, x, [&](int p, int q) {
+                        return a_now * 0.5 * (shat[p] + shat[q]) + skin_now;
+                      });
+  for (const auto& p : found) {
+    const double s = 0.5 * (shat[p.i] + shat[p.j]);
+    pairs.push_back({p.i, p.j, s, 1.0 / s, cell.lattice(p.n), p.n});
+  }
+}
+
+template <int D>
+bool PairList<D>::stale(const std::vector<Vec<D>>& x, double a) const {
+  if (x.size() != x_built.size()) return true;
+  double d2 = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) d2 = std::max(d2, (x[k] - x_built[k]).squaredNorm());
+  return 2.0 * std::sqrt(d2) + std::max(0.0, a - a_built) * shat_max >= skin;
+}
+
+template <int D>
+StressInvariants<D> stress_invariants(const Mat<D>& sigma) {
+  const Mat<D> sym = 0.5 * (sigma + sigma.transpose());
+  Eigen::SelfAdjointEigenSolver<Mat<D>> es(sym, Eigen::EigenvaluesOnly);
+  const auto& ev = es.eigenvalues();  // ascending
+  return {sym.trace() / D, 0.5 * (ev[D - 1] - ev[0])};
+}
+
+#define JAMFAM_INSTANTIATE(D)                                                                              \
+  template struct PairList<D>;                                                                             \
+  template double energy_gradient<D, HarmonicPair>(const PairList<D>&, const std::vector<Vec<D>>&, double, \
+                                                   std::vector<Vec<D>>*);                                  \
+  template Eigen::SparseMatrix<double> hessian<D, HarmonicPair>(const PairList<D>&,                        \
+                                                                const std::vector<Vec<D>>&, double);       \
+  template Mat<D> virial_stress<D, HarmonicPair>(const Cell<D>&, const PairList<D>&,                       \
+                                                 const std::vector<Vec<D>>&, double);                      \
+  template std::vector<PairForce<D>> pair_forces<D, HarmonicPair>(const PairList<D>&,                      \
+                                                                  const std::vector<Vec<D>>&, double);     \
+  template StressInvariants<D> stress_invariants(const Mat<D>&);
+JAMFAM_INSTANTIATE(2)
+JAMFAM_INSTANTIATE(3)
+#undef JAMFAM_INSTANTIATE
+
+}  // namespace jamfam

@@ -1,0 +1,62 @@
+// Ensembles of protocol-1 and protocol-2 trajectories for the paper's statistics
+// (physics.md sec. 5): many seeds in parallel, deterministic per seed, written as
+// append-only CSV files that a later run resumes (seeds already written are skipped).
+//
+// Files in the run directory (first line "# jamfam.ensemble/1 <params JSON>" with the
+// parameters that file depends on, then a header):
+//  - p1.csv, one row per (gamma, seed): protocol 1 at fixed gamma (P1, C1(phi, gamma)).
+//      gamma,seed,status,phi_j,phi_fire,v_fire,tau_over_p,slope,nc,nprime,rattlers,
+//      minimisations,failure
+//    status: certified | failed; phi_j = the certified onset, or for a failure the FIRE-window
+//    phi (the paper's estimate; NAN if the run had none). slope = Sigma_xy/P = d ln phi/d gamma
+//    of the family at the onset.
+//  - p2.csv, one row per (seed, target phi), rows of a seed written together:
+//      seed,phi,status,gamma_end,shear_steps,l2_sum,l2na_sum,l1_steps,l1_sum,phi_j,tau_over_p,slope,
+//      nc,nprime,failure
+//    status: jammed | jammed-by-compression | not-jammed-by-gamma-max | failed; gamma_end =
+//    gamma_j (jammed), the strain reached (censored), 0 (jammed by compression), and for a
+//    failure the strain where it jammed if it did (V/N jumped over the window), else NAN.
+//    l2_sum = sum over the strain steps of l/d gamma (l2na_sum: of l_nonaffine/d gamma); l1_sum = sum of l/d
+//    phi over the compression steps ending in (phi - l1_window, phi] (l1_steps of them). Distances l in units
+//    of L (physics.md sec. 5).
+//  - p3.csv: the same for protocol 3 (Protocol2Params::deformation = PureShear; strains are
+//    the pure-shear e; status also not-jammed-before-self-image).
+// A kill at any moment loses at most the rows being written: a partial last line or a seed
+// with fewer rows than targets is cut off when the run is resumed.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "jamfam/protocols/protocol.hpp"
+
+namespace jamfam {
+
+struct EnsembleParams {
+  int N = 0;
+  int dim = 2;  // 2: disks; 3: spheres (the paper's appendix A)
+  std::uint64_t seed_lo = 0, seed_hi = 0;  // seeds [seed_lo, seed_hi)
+  std::vector<double> p1_gammas;           // protocol 1 at each (sorted; may be empty)
+  std::vector<double> p2_phis;             // protocol 2 targets (strictly increasing; may be empty)
+  double l1_window = 0.005;                // l1 at phi averages the steps ending in (phi - w, phi]
+  int threads = 1;                         // results do not depend on it
+  Protocol2Params protocol;                // .compression serves protocol 1 too
+  void validate() const;
+};
+nlohmann::json to_json(const EnsembleParams& p);  // everything but threads
+
+struct EnsembleProgress {
+  std::string part;  // "p1" or "p2"
+  long done = 0, total = 0, skipped = 0;
+  std::map<std::string, long> status;  // rows per status
+  double elapsed_s = 0.0;
+};
+
+// Runs what is not yet in dir (created if missing). Throws IoError on file errors and
+// FormatError if dir holds files of another run (other parameters).
+EnsembleProgress run_ensemble(const std::string& dir, const EnsembleParams& p,
+                              const std::function<void(const EnsembleProgress&)>& report);
+
+}  // namespace jamfam
