@@ -10,10 +10,16 @@
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
-#include "jamfam/protocols/protocol.hpp"
 #include "jamfam/network/sparse_lu.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 namespace jamfam {
+
+bool is_failure_end(const std::string& stored) {
+  for (EndType e : {EndType::NewtonFailure, EndType::RankLoss})
+    if (stored == to_string(e)) return true;
+  return false;
+}
 
 std::string to_string(EndType e) {
   switch (e) {
@@ -73,8 +79,7 @@ struct Tracer {
       return;
     }
     cands.clear();
-    for (const auto& q : all_image_pairs<D>(
-             c.cell(), c.x, [&](int i, int j) { return c.a * 0.5 * (c.shat[i] + c.shat[j]) * 1.5; }))
+    for (const auto& q : all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.sigma(i, j) * 1.5; }))
       if (q.i != q.j && !contact_set.count({q.i, q.j, q.n})) cands.push_back({q.i, q.j, q.n});
     cand_gamma = c.gamma;
     cand_age = 0;
@@ -144,14 +149,14 @@ struct Tracer {
       const bool rat = net.rattler[q.i] || net.rattler[q.j];
       if (rat != rattler_pairs) continue;
       const Vec<D> r = c.x[q.j] - c.x[q.i] + cell.lattice(q.n);
-      const double g = r.norm() / (c.a * 0.5 * (c.shat[q.i] + c.shat[q.j])) - 1.0;
+      const double g = r.norm() / c.sigma(q.i, q.j) - 1.0;
       if (g < best.gap) best = {g, q.i, q.j, q.n};
     }
     return best;
   }
   double pair_gap(const Configuration<D>& c, int i, int j, const IVec<D>& n) const {
     const Vec<D> r = c.x[j] - c.x[i] + c.cell().lattice(n);
-    return r.norm() / (c.a * 0.5 * (c.shat[i] + c.shat[j])) - 1.0;
+    return r.norm() / c.sigma(i, j) - 1.0;
   }
   FamilyPoint point(const Configuration<D>& c, const Eigen::VectorXd& t, double min_gap_backbone) {
     FamilyPoint fp{};
@@ -346,7 +351,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
             Vec<D> dh_n = Vec<D>::Zero();
             dh_n[0] = dk.n[1] * at.L;
             const double drdg = r.normalized().dot(dx[dk.j] - dx[dk.i] + dh_n);
-            const double dgap = drdg - 0.5 * (at.shat[dk.i] + at.shat[dk.j]) * da;
+            const double dgap = drdg - pair_shat(at.shat, dk.i, dk.j) * da;
             const int dir = dgap > 0 ? +1 : -1;
             br.links.push_back({network_key(nk, at.shat, at.gamma), dir, k + 1 == plus.contacts.size()});
           }

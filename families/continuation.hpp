@@ -63,6 +63,9 @@ struct ContinuationParams {
 enum class EndType { ForceZero, NewContact, RattlerCage, Period, NewtonFailure, RankLoss };
 std::string to_string(EndType e);
 inline bool is_failure(EndType e) { return e == EndType::NewtonFailure || e == EndType::RankLoss; }
+// An end as stored (to_string of an EndType, or another word such as "trace-error") is a
+// failure end iff it names a failure EndType.
+bool is_failure_end(const std::string& stored);
 
 struct FamilyPoint {
   double gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap;

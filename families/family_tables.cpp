@@ -75,9 +75,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   }
   sum["end_types"] = ends;
   long failed = 0;
-  for (const auto& f : fams)
-    failed += f.end_low == "newton-failure" || f.end_low == "rank-loss" || f.end_high == "newton-failure" ||
-              f.end_high == "rank-loss";
+  for (const auto& f : fams) failed += is_failure_end(f.end_low) || is_failure_end(f.end_high);
   sum["families_with_a_failure_end"] = failed;
   sum["fitted"] = fitted;
   sum["worst_fit_residual"] = worst_fit;

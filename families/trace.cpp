@@ -9,8 +9,8 @@
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
-#include "jamfam/storage/packing.hpp"
 #include "jamfam/statistics/stats.hpp"
+#include "jamfam/storage/packing.hpp"
 
 namespace jamfam {
 
@@ -159,8 +159,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
       f.detail_low = f.detail_high = e.what();
       f.params = "{}";
     }
-    if (f.end_low == "newton-failure" || f.end_low == "rank-loss" || f.end_high == "newton-failure" ||
-        f.end_high == "rank-loss")
+    if (is_failure_end(f.end_low) || is_failure_end(f.end_high))
       ++pr.failures;  // traced, stored with its failure end, and counted as a failure
     f.start_packing_id = r.id;
     f.members.push_back(r.id);

@@ -19,6 +19,10 @@ namespace jamfam {
 
 inline constexpr double kDiameterRatio = 1.4;  // sigma_L / sigma_S (the paper)
 
+// The additive contact distance of a pair in units of a: shat_ij = (shat_i + shat_j) / 2,
+// so sigma_ij = a shat_ij (the one place this rule is written).
+inline double pair_shat(const std::vector<double>& shat, int i, int j) { return 0.5 * (shat[i] + shat[j]); }
+
 // Reduced diameters for N particles: the first N/2 small (1), the rest large (1.4).
 // Throws InvalidArgument for N odd or N < 2 (the 50/50 split is then undefined).
 std::vector<double> bidisperse_shat(int N);

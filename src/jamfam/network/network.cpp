@@ -47,13 +47,12 @@ ContactNetwork<D> read_network(const Configuration<D>& cfg, const ContactParams&
   ContactNetwork<D> net;
   net.N = cfg.N();
   const double t = p.gap_threshold;
-  auto pairs = all_image_pairs<D>(cell, cfg.x, [&](int i, int j) {
-    return cfg.a * 0.5 * (cfg.shat[i] + cfg.shat[j]) * (1.0 + std::max(t, 0.0));
-  });
+  auto pairs = all_image_pairs<D>(cell, cfg.x,
+                                  [&](int i, int j) { return cfg.sigma(i, j) * (1.0 + std::max(t, 0.0)); });
   std::vector<Contact<D>> all;
   for (const auto& pr : pairs) {
     if (pr.i == pr.j) continue;  // a disk touching its own image carries no force balance
-    const double sigma = cfg.a * 0.5 * (cfg.shat[pr.i] + cfg.shat[pr.j]);
+    const double sigma = cfg.sigma(pr.i, pr.j);
     if (pr.r.norm() / sigma - 1.0 < t) all.push_back({pr.i, pr.j, pr.n, 0.0});
   }
   // Recursive rattler removal.
@@ -267,9 +266,8 @@ Mat<D> network_stress(const Configuration<D>& cfg, const ContactNetwork<D>& net)
 template <int D>
 double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& net, double gap_search) {
   const Cell<D> cell = cfg.cell();
-  auto pairs = all_image_pairs<D>(cell, cfg.x, [&](int i, int j) {
-    return cfg.a * 0.5 * (cfg.shat[i] + cfg.shat[j]) * (1.0 + gap_search);
-  });
+  auto pairs =
+      all_image_pairs<D>(cell, cfg.x, [&](int i, int j) { return cfg.sigma(i, j) * (1.0 + gap_search); });
   auto is_contact = [&](const ImagePair<D>& p) {
     for (const auto& c : net.contacts) {
       if (c.i == p.i && c.j == p.j && c.n == p.n) return true;
@@ -284,7 +282,7 @@ double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& 
   double g = gap_search;
   for (const auto& p : pairs) {
     if (is_contact(p)) continue;
-    const double sigma = cfg.a * 0.5 * (cfg.shat[p.i] + cfg.shat[p.j]);
+    const double sigma = cfg.sigma(p.i, p.j);
     g = std::min(g, p.r.norm() / sigma - 1.0);
   }
   return g;

@@ -13,8 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "jamfam/geometry/cell.hpp"
 #include "jamfam/base/params.hpp"
+#include "jamfam/geometry/cell.hpp"
+#include "jamfam/geometry/model.hpp"
 
 namespace jamfam {
 
@@ -29,6 +30,7 @@ struct Configuration {
   std::vector<Vec<D>> x;     // Cartesian positions (need not be wrapped)
   Cell<D> cell() const { return Cell<D>(L, gamma, pure); }
   int N() const { return static_cast<int>(x.size()); }
+  double sigma(int i, int j) const { return a * pair_shat(shat, i, j); }  // contact distance, units of L
 };
 
 template <int D>

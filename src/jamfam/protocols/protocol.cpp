@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "jamfam/base/errors.hpp"
-#include "jamfam/geometry/model.hpp"
 #include "jamfam/base/rng.hpp"
+#include "jamfam/geometry/model.hpp"
 
 namespace jamfam {
 
@@ -103,7 +103,7 @@ bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const 
   FireParams q = fp;
   q.energy_floor = 0.0;  // rattlers must end with no overlap at all
   auto r = fire_minimise<D>(cfg.x, fn, q, small_diameter(cfg));
-  if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) return false;
+  if (is_failure(r.status)) return false;
   for (int k = 0; k < net.N; ++k)
     if (net.rattler[k]) cfg.x[k] = r.x[k];
   return r.energy == 0.0;
@@ -135,7 +135,7 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
     res.fire_iterations += r.iterations;
     cfg.x = std::move(r.x);
     res.v_fire = r.energy / N;
-    if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) {
+    if (is_failure(r.status)) {
       res.failure = "FIRE " + to_string(r.status) + " at phi = " + std::to_string(phi);
       return false;
     }
@@ -307,7 +307,7 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
   // Relax at the current cell and a: returns V/N, or NAN on a FIRE failure.
   auto relax_at = [&](Configuration<D>& c) -> double {
     const auto r = relax(c, q.fire, q.skin);
-    if (r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite) return NAN;
+    if (is_failure(r.status)) return NAN;
     return r.energy / N;
   };
   double v = relax_at(cfg);
@@ -403,9 +403,7 @@ Protocol2Pass<D> protocol2_pass(int N, const std::vector<double>& phis, std::uin
   Protocol2Pass<D> pass;
   pass.at.resize(phis.size());
   Configuration<D> cfg = random_configuration<D>(N, 0.0, q.phi0, seed);
-  auto failed = [](const FireResult<D>& r) {
-    return r.status == FireStatus::MaxIterations || r.status == FireStatus::NonFinite;
-  };
+  auto failed = [](const FireResult<D>& r) { return is_failure(r.status); };
   auto fail_from = [&](std::size_t k, const std::string& why) {
     for (; k < phis.size(); ++k) pass.at[k].failure = why;
     return pass;

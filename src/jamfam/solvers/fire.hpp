@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "jamfam/geometry/cell.hpp"
 #include "jamfam/base/params.hpp"
+#include "jamfam/geometry/cell.hpp"
 
 namespace jamfam {
 
@@ -72,6 +72,8 @@ struct FireParams {
 
 enum class FireStatus { Converged, EnergyFloor, MaxIterations, NonFinite };
 std::string to_string(FireStatus s);
+// A minimisation that did not reach a minimum (the cap, or non-finite numbers).
+inline bool is_failure(FireStatus s) { return s == FireStatus::MaxIterations || s == FireStatus::NonFinite; }
 
 template <int D>
 struct FireState {

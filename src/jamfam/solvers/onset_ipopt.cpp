@@ -199,12 +199,12 @@ class PackingNlp : public Ipopt::TNLP {
 template <int D>
 std::vector<Cand<D>> candidates(const Configuration<D>& c, double a_cut, double factor, double extra) {
   const Cell<D> cell = c.cell();
-  auto rc = [&](int i, int j) { return factor * a_cut * 0.5 * (c.shat[i] + c.shat[j]) + extra; };
+  auto rc = [&](int i, int j) { return factor * a_cut * pair_shat(c.shat, i, j) + extra; };
   const double rmax = rc(0, 0) + rc(c.N() - 1, c.N() - 1);  // bounds every rc (bins may be larger)
   const auto pairs = c.N() > 64 ? cell_list_pairs<D>(cell, c.x, rc, rmax) : all_image_pairs<D>(cell, c.x, rc);
   std::vector<Cand<D>> out;
   out.reserve(pairs.size());
-  for (const auto& p : pairs) out.push_back({p.i, p.j, p.n, 0.5 * (c.shat[p.i] + c.shat[p.j])});
+  for (const auto& p : pairs) out.push_back({p.i, p.j, p.n, pair_shat(c.shat, p.i, p.j)});
   return out;
 }
 
