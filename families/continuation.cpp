@@ -70,16 +70,15 @@ struct Tracer {
       contact_set.insert({ct.j, ct.i, m});
     }
   }
-  // Candidates for the gap events: every non-contact image pair within 1.5 sigma. A pair
-  // outside had a gap > 0.5 sigma; it cannot close before gamma moves by 0.05 (images shift
-  // by <= 0.05 L ~ 0.3 sigma at N = 32) or 200 steps pass, when the list is rebuilt.
+  // Candidates for the gap events (ContinuationParams::candidate_*: why they suffice).
   void refresh_candidates(const Configuration<D>& c, bool force) {
-    if (!force && std::abs(c.gamma - cand_gamma) < 0.05 && cand_age < 200) {
+    if (!force && std::abs(c.gamma - cand_gamma) < p.candidate_gamma && cand_age < p.candidate_steps) {
       ++cand_age;
       return;
     }
     cands.clear();
-    for (const auto& q : all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.sigma(i, j) * 1.5; }))
+    for (const auto& q :
+         all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.sigma(i, j) * p.candidate_reach; }))
       if (q.i != q.j && !contact_set.count({q.i, q.j, q.n})) cands.push_back({q.i, q.j, q.n});
     cand_gamma = c.gamma;
     cand_age = 0;
@@ -92,7 +91,7 @@ struct Tracer {
       if (lu.analyse(J) != LuStatus::Ok) return false;
       analysed = true;
     }
-    return lu.factorise(J) == LuStatus::Ok && lu.rcond() > 1e-15;
+    return lu.factorise(J) == LuStatus::Ok && lu.rcond() > p.rcond_min;
   }
   // Tangent du/dgamma from J t = -dg/dgamma at the factorised point.
   bool tangent(const Configuration<D>& c, Eigen::VectorXd& t) {
@@ -121,12 +120,15 @@ struct Tracer {
       const Eigen::VectorXd g = sys.residual(cell, c.x, c.a);
       const double rn = g.cwiseAbs().maxCoeff();
       if (!std::isfinite(rn)) return false;
-      if (rn <= p.newton_tol && (rn <= 1e-15 || rn >= 0.5 * prev)) return factor(c);  // polished to round-off
+      if (rn <= p.newton_tol && (rn <= p.round_off || rn >= 0.5 * prev))
+        return factor(c);  // polished to round-off
       if (it == p.newton_max) return false;
       if (it > 0 && rn > 0.5 * prev && !newton) newton = true;  // chord too slow: Newton from here
       if (newton && !factor(c)) return false;
       Eigen::VectorXd du;
-      if (lu.solve(g, du) != LuStatus::Ok || !du.allFinite() || du.cwiseAbs().maxCoeff() > 0.05) return false;
+      if (lu.solve(g, du) != LuStatus::Ok || !du.allFinite() ||
+          du.cwiseAbs().maxCoeff() > p.corrector_max_update)
+        return false;
       u -= du;
       sys.unpack(u, c.x, c.a);
       prev = rn;
@@ -225,8 +227,10 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     Configuration<D> c;
     // Until the bracket is below event_tol and the event function is zero to round-off
     // (a slope of d gap / d gamma ~ 10 would otherwise leave gaps of 1e-11).
-    for (int it = 0; it < 200 && (std::abs(hi - lo) > p.event_tol || std::abs(flo) > 1e-13); ++it) {
-      if (std::abs(hi - lo) < 1e-15) break;
+    for (int it = 0;
+         it < p.event_max_iterations && (std::abs(hi - lo) > p.event_tol || std::abs(flo) > p.event_zero);
+         ++it) {
+      if (std::abs(hi - lo) < p.round_off) break;  // the bracket is at round-off in gamma
       double m = hi - fhi * (hi - lo) / (fhi - flo);
       if (!(m > std::min(lo, hi) && m < std::max(lo, hi))) m = 0.5 * (lo + hi);
       if (!solve_at(m, c)) return false;
@@ -243,7 +247,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       }
     }
     // Located only if the bracket and the event function are both resolved.
-    if (std::abs(hi - lo) > p.event_tol && std::abs(flo) > 1e-13) return false;
+    if (std::abs(hi - lo) > p.event_tol && std::abs(flo) > p.event_zero) return false;
     // The end is the last point on the valid side (fn >= 0 to round-off).
     if (!solve_at(lo, at)) return false;
     tr.self_stress(at);
@@ -251,7 +255,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
   };
 
   for (long step = 0;; ++step) {
-    if (std::abs(cur.gamma - g_start) >= p.gamma_span - 1e-15)
+    if (std::abs(cur.gamma - g_start) >= p.gamma_span - p.round_off)
       return finish(EndType::Period, cur, "traced one full gamma_span");
     const auto step_t0 = std::chrono::steady_clock::now();
     double g_next = cur.gamma + direction * h;
@@ -276,8 +280,10 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
       // A roomy margin first (1e-6: the rattler then stays clear for many steps), the exact
       // criterion (1e-9) only if the cage is that tight.
       Configuration<D> moved = nxt;
-      bool placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-6);
-      if (!placed) moved = nxt, placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-9);
+      bool placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin);
+      if (!placed)
+        moved = nxt,
+        placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight);
       if (placed) {
         nxt.x = moved.x;
         tr.refresh_candidates(nxt, true);
@@ -318,9 +324,10 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
             [&](const Configuration<D>& c) { return tr.min_gap(c, false).gap; }, at);
         if (!gap_located) located_all = false;
         if (gap_located &&
-            // A force that vanishes where the new contact forms (to 1e-11) is the same event:
-            // the contact swap at a hyperstatic point; it is classified NewContact.
-            (end_cfg.x.empty() || std::abs(at.gamma - cur.gamma) < std::abs(best_g - cur.gamma) + 1e-11)) {
+            // A force that vanishes where the new contact forms (to event_coincide) is the same
+            // event: the contact swap at a hyperstatic point; it is classified NewContact.
+            (end_cfg.x.empty() ||
+             std::abs(at.gamma - cur.gamma) < std::abs(best_g - cur.gamma) + p.event_coincide)) {
           best_g = at.gamma, type = EndType::NewContact, end_cfg = at;
           const auto nc = tr.min_gap(at, false);  // the pair that closes
           detail = "new contact (" + std::to_string(nc.i) + "," + std::to_string(nc.j) + ")";
@@ -334,13 +341,14 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
             ContactSystem<D> sk(nk, at.shat);
             SparseLU luk;
             const auto Jk = sk.jacobian(at.cell(), at.x, at.a);
-            if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok || luk.rcond() < 1e-14)
+            if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok ||
+                luk.rcond() < p.link_rcond_min)
               continue;
             Eigen::VectorXd b = Eigen::VectorXd::Zero(sk.n_unknowns()), fk, tk;
             b[sk.n_unknowns() - 1] = -D * at.cell().volume() / at.a;
             // Forces non-negative to round-off: at a contact swap (a force vanishing where
             // the new contact forms) the continuing network starts with one zero force.
-            if (luk.solve(b, fk, true) != LuStatus::Ok || !(fk.minCoeff() > -1e-10)) continue;
+            if (luk.solve(b, fk, true) != LuStatus::Ok || !(fk.minCoeff() > p.link_force_min)) continue;
             if (luk.solve(-sk.dg_dgamma(at.cell(), at.x), tk) != LuStatus::Ok) continue;
             // d gap_k / d gamma of the dropped pair along N_k's tangent.
             const auto& dk = plus.contacts[k];
@@ -371,7 +379,8 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
             return;
           }
           Configuration<D> moved = c;
-          const bool fits = settle_rattlers(moved, net, FireParams{}, 0.15);
+          const bool fits =
+              settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight);
           if (fits)
             lo = m, ok = moved;
           else
@@ -391,8 +400,10 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         tr.refresh_candidates(end_cfg, true);
         if (tr.min_gap(end_cfg, true).gap < 0) {
           Configuration<D> moved = end_cfg;
-          bool placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-6);
-          if (!placed) moved = end_cfg, placed = settle_rattlers(moved, net, FireParams{}, 0.15, 1e-9);
+          bool placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin);
+          if (!placed)
+            moved = end_cfg,
+            placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight);
           if (placed)
             end_cfg.x = moved.x;
           else
@@ -432,7 +443,7 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     if (br.steps % p.store_stride == 0) br.stored.push_back({cur.gamma, cur.a, cur.x});
     // Step control: quick convergence -> longer steps.
     if (its <= 2)
-      h = std::min(h * 1.5, p.max_step);
+      h = std::min(h * p.step_grow, p.max_step);
     else if (its >= 5)
       h = std::max(h * 0.5, p.min_step);
   }

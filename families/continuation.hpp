@@ -21,6 +21,7 @@
 
 #include "jamfam/network/network.hpp"
 #include "jamfam/network/sparse_lu.hpp"
+#include "jamfam/solvers/fire.hpp"
 
 namespace jamfam {
 
@@ -36,6 +37,42 @@ struct ContinuationParams {
   int store_stride = 10;          // keep positions every k accepted points (and at the ends)
   double force_floor = 0.0;       // ForceZero when a contact force (P = 1) crosses this
   LuBackend lu = LuBackend::Klu;  // measured faster than UMFPACK per step (bench_families)
+  // Step control: after an easy step the next may be this much longer (up to max_step).
+  double step_grow = 1.5;
+  // Corrector: a chord/Newton update larger than this (units of L) is a failed step (the
+  // predictor is ~h^2 away; a jump of 0.05 L ~ 0.3 sigma at N = 32 means another branch).
+  double corrector_max_update = 0.05;
+  // A point counts as polished to round-off once max |g| is below this (units of L).
+  double round_off = 1e-15;
+  // A factorisation is usable when its reciprocal condition number exceeds this (below it
+  // the contact Jacobian is numerically singular: RankLoss).
+  double rcond_min = 1e-15;
+  // Events: root finding stops after event_max_iterations or when the event function is
+  // zero to event_zero (a slope d gap / d gamma ~ 10 would otherwise leave gaps of 1e-11).
+  int event_max_iterations = 200;
+  double event_zero = 1e-13;
+  // A force zero and a gap closing within event_coincide in gamma are one event (a contact
+  // swap at a hyperstatic point, classified NewContact): 10 event_tol.
+  double event_coincide = 1e-11;
+  // Gap events watch every non-contact image pair within candidate_reach sigma; a pair
+  // outside has a gap > 0.5 sigma and cannot close before gamma moves by candidate_gamma
+  // (images shift by <= 0.05 L ~ 0.3 sigma at N = 32) or candidate_steps steps pass, when
+  // the list is rebuilt.
+  double candidate_reach = 1.5;
+  double candidate_gamma = 0.05;
+  int candidate_steps = 200;
+  // Links at a new-contact end: a sub-network continues if its factorisation has rcond
+  // above link_rcond_min and every force is >= link_force_min (zero at a contact swap,
+  // to the force accuracy ~1e-13 times a margin).
+  double link_rcond_min = 1e-14;
+  double link_force_min = -1e-10;
+  // Rattlers are re-placed (FIRE with rattler_fire and skin rattler_skin, backbone frozen)
+  // with a roomy margin first (rattler_margin: it then stays clear for many steps), and with
+  // the exact criterion (rattler_margin_tight, settle_rattlers' own) only if the cage is tight.
+  FireParams rattler_fire;
+  double rattler_skin = 0.15;
+  double rattler_margin = 1e-6;
+  double rattler_margin_tight = 1e-9;
 
   static constexpr const char* kName = "ContinuationParams";
   template <class S, class V>
@@ -51,6 +88,22 @@ struct ContinuationParams {
     v.num("force_floor", s.force_floor, finite());
     v.choice(
         "lu", s.lu, [](LuBackend b) { return to_string(b); }, lu_backend_from_string);
+    v.num("step_grow", s.step_grow, gt(1));
+    v.num("corrector_max_update", s.corrector_max_update, gt(0));
+    v.num("round_off", s.round_off, ge(0));
+    v.num("rcond_min", s.rcond_min, ge(0));
+    v.integer("event_max_iterations", s.event_max_iterations, ge(1));
+    v.num("event_zero", s.event_zero, gt(0));
+    v.num("event_coincide", s.event_coincide, ge(0));
+    v.num("candidate_reach", s.candidate_reach, gt(1));
+    v.num("candidate_gamma", s.candidate_gamma, gt(0));
+    v.integer("candidate_steps", s.candidate_steps, ge(1));
+    v.num("link_rcond_min", s.link_rcond_min, ge(0));
+    v.num("link_force_min", s.link_force_min, closed(-1e-3, 0));
+    v.nested("rattler_fire", s.rattler_fire);
+    v.num("rattler_skin", s.rattler_skin, open(0, 1));
+    v.num("rattler_margin", s.rattler_margin, gt(0));
+    v.num("rattler_margin_tight", s.rattler_margin_tight, gt(0));
   }
   void relations(const Require& need) const {
     need(initial_step >= min_step && max_step >= initial_step,
