@@ -13,14 +13,14 @@
 #include "commands.hpp"
 #include "ensemble.hpp"
 #include "family_tables.hpp"
-#include "jamfam/storage/check.hpp"
-#include "jamfam/storage/export.hpp"
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/onset_finder.hpp"
-#include "jamfam/base/parallel.hpp"
 #include "jamfam/protocols/protocol.hpp"
 #include "jamfam/statistics/stats.hpp"
+#include "jamfam/storage/check.hpp"
+#include "jamfam/storage/export.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
 
@@ -91,15 +91,7 @@ int cmd_jam_d(const JamArgs& a) {
   fp.method = OnsetMethod::Ipopt;
   fp.protocol = p;
   nlohmann::json params = to_json(p);
-  if (ipopt)
-    params["ipopt"] = {{"tol", fp.ipopt.tol},
-                       {"max_iterations", fp.ipopt.max_iterations},
-                       {"phi_target", fp.ipopt.phi_target},
-                       {"box", fp.ipopt.box},
-                       {"max_rounds", fp.ipopt.max_rounds},
-                       {"contact_gap", fp.ipopt.contact_gap},
-                       {"mu_init", fp.ipopt.mu_init},
-                       {"bound_push", fp.ipopt.bound_push}};
+  if (ipopt) params["ipopt"] = params_to_json(fp.ipopt);
   const int threads = a.threads > 0 ? a.threads : default_threads();
   Output out(a.out);
   long failed = 0, certified = 0;

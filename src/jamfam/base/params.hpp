@@ -1,6 +1,6 @@
 // Self-describing parameters. Each *Params struct lists its fields once,
 //
-//   template <class Self, class V> static void fields(Self& s, V& v) {
+//   template <class Self, class V> static void fields(Self& s, V&& v) {
 //     v.num("dt_start", s.dt_start, gt(0.0));          // a number with its bound
 //     v.integer("n_delay", s.n_delay, ge(0));          // an integer with its bound
 //     v.choice("finish", s.finish, to_string, parse);  // an enum as its name

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "jamfam/solvers/fire.hpp"
 #include "jamfam/network/network.hpp"
+#include "jamfam/solvers/fire.hpp"
 
 namespace jamfam {
 
@@ -197,7 +197,7 @@ struct Protocol2Params {
     v.choice(
         "deformation", s.deformation, [](Deformation d) { return to_string(d); }, deformation_from_string);
     v.num("dgamma", s.dgamma, open_closed(0, 0.01));
-    v.num("gamma_max", s.gamma_max, open_closed(0, 1e3));
+    v.num("gamma_max", s.gamma_max, open_closed(0, kMaxAbsGamma));
     v.num("dgamma_min", s.dgamma_min, gt(0));
   }
   void relations(const Require& need) const { need(dgamma_min < dgamma, "need 0 < dgamma_min < dgamma"); }
