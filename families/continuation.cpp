@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <set>
 #include <tuple>
 
@@ -41,114 +42,93 @@ std::string to_string(EndType e) {
 
 namespace {
 
+// A solution of the family's contact system g(x, a; gamma) = 0: the configuration, its
+// self-stress f (P = 1) and, at accepted points and ends, the tangent t = du/dgamma. `id`
+// names it for the factorisation (each solution the corrector returns gets a new one).
 template <int D>
-struct Tracer {
-  const ContinuationParams& p;
-  ContactNetwork<D> net;
-  ContactSystem<D> sys;
-  Configuration<D> cfg;  // current accepted point (x, a, gamma)
-  SparseLU lu;
-  bool analysed = false;
-  Eigen::VectorXd f;  // self-stress at the factorised point (P = 1)
-  long newton_its = 0;
+struct Point {
+  Configuration<D> c;
+  Eigen::VectorXd f, t;
+  long id = -1;
+};
 
-  std::set<std::tuple<int, int, IVec<D>>> contact_set;  // both orientations
-  struct Cand {
-    int i, j;
-    IVec<D> n;
-  };
-  std::vector<Cand> cands;  // non-contact pairs within 1.5 sigma when built
-  double cand_gamma = NAN;
-  long cand_age = 0;
-
-  Tracer(const Configuration<D>& c, const ContactNetwork<D>& n, const ContinuationParams& pp)
-      : p(pp), net(n), sys(n, c.shat), cfg(c), lu(pp.lu) {
-    for (const auto& ct : n.contacts) {
-      contact_set.insert({ct.i, ct.j, ct.n});
-      IVec<D> m;
-      for (int k = 0; k < D; ++k) m[k] = -ct.n[k];
-      contact_set.insert({ct.j, ct.i, m});
+// The numeric LU of the contact Jacobian J and the solution it belongs to. One LU object
+// serves the branch: KLU's refactorisation keeps the pivot order of the first factorisation,
+// so every J is factorised with the same pivots (reproducible round-off) on one symbolic
+// analysis. Whoever needs J at a solution asks for it (at()); it is refactorised only when it
+// belongs elsewhere, so nothing is restored by hand after a search.
+template <int D>
+class Factorisation {
+ public:
+  Factorisation(const ContactSystem<D>& sys, const ContinuationParams& p) : sys_(sys), p_(p), lu_(p.lu) {}
+  // Factorise J at c and record it as belonging to solution `id` (-1: an iterate). False if
+  // J is numerically singular (rcond <= rcond_min).
+  bool factorise(const Configuration<D>& c, long id) {
+    const auto J = sys_.jacobian(c.cell(), c.x, c.a);
+    id_ = kNowhere;
+    if (!analysed_) {
+      if (lu_.analyse(J) != LuStatus::Ok) return false;
+      analysed_ = true;
     }
+    if (lu_.factorise(J) != LuStatus::Ok || !(lu_.rcond() > p_.rcond_min)) return false;
+    id_ = id;
+    return true;
   }
-  // Candidates for the gap events (ContinuationParams::candidate_*: why they suffice).
-  void refresh_candidates(const Configuration<D>& c, bool force) {
-    if (!force && std::abs(c.gamma - cand_gamma) < p.candidate_gamma && cand_age < p.candidate_steps) {
-      ++cand_age;
-      return;
-    }
-    cands.clear();
-    for (const auto& q :
-         all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.sigma(i, j) * p.candidate_reach; }))
-      if (q.i != q.j && !contact_set.count({q.i, q.j, q.n})) cands.push_back({q.i, q.j, q.n});
-    cand_gamma = c.gamma;
-    cand_age = 0;
+  bool at(const Point<D>& pt) { return (id_ == pt.id && pt.id >= 0) || factorise(pt.c, pt.id); }
+  bool factorised() const { return id_ != kNowhere; }
+  // Solves J u = b (transpose: J^T u = b) with the current factorisation.
+  bool solve(const Eigen::VectorXd& b, Eigen::VectorXd& u, bool transpose = false) const {
+    return lu_.solve(b, u, transpose) == LuStatus::Ok && u.allFinite();
   }
 
-  // Factorise J at (x, a, gamma). Returns false if singular.
-  bool factor(const Configuration<D>& c) {
-    const auto J = sys.jacobian(c.cell(), c.x, c.a);
-    if (!analysed) {
-      if (lu.analyse(J) != LuStatus::Ok) return false;
-      analysed = true;
-    }
-    return lu.factorise(J) == LuStatus::Ok && lu.rcond() > p.rcond_min;
-  }
-  // Tangent du/dgamma from J t = -dg/dgamma at the factorised point.
-  bool tangent(const Configuration<D>& c, Eigen::VectorXd& t) {
-    const Eigen::VectorXd rhs = -sys.dg_dgamma(c.cell(), c.x);
-    return lu.solve(rhs, t) == LuStatus::Ok && t.allFinite();
-  }
-  bool self_stress(const Configuration<D>& c) {
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(sys.n_unknowns());
-    b[sys.n_unknowns() - 1] = -D * c.cell().volume() / c.a;
-    return lu.solve(b, f, true) == LuStatus::Ok && f.allFinite();
-  }
-  // Corrector at gamma from the predictor u: chord iterations with the factorisation left
-  // by the last call (at the previous accepted point: steps are small, so it converges
-  // linearly and fast), refactorising only if the residual stops halving; on success c holds
-  // the solution and J is factorised there (for the tangent and the self-stress). One
-  // factorisation per step instead of one per iteration.
-  bool correct(double gamma, Eigen::VectorXd u, Configuration<D>& c) {
-    c = cfg;
-    c.gamma = gamma;
-    sys.unpack(u, c.x, c.a);
-    const Cell<D> cell = c.cell();
-    double prev = INFINITY;
-    bool newton = !analysed;
-    if (newton && !factor(c)) return false;
-    for (int it = 0; it <= p.newton_max; ++it) {
-      const Eigen::VectorXd g = sys.residual(cell, c.x, c.a);
-      const double rn = g.cwiseAbs().maxCoeff();
-      if (!std::isfinite(rn)) return false;
-      if (rn <= p.newton_tol && (rn <= p.round_off || rn >= 0.5 * prev))
-        return factor(c);  // polished to round-off
-      if (it == p.newton_max) return false;
-      if (it > 0 && rn > 0.5 * prev && !newton) newton = true;  // chord too slow: Newton from here
-      if (newton && !factor(c)) return false;
-      Eigen::VectorXd du;
-      if (lu.solve(g, du) != LuStatus::Ok || !du.allFinite() ||
-          du.cwiseAbs().maxCoeff() > p.corrector_max_update)
-        return false;
-      u -= du;
-      sys.unpack(u, c.x, c.a);
-      prev = rn;
-      ++newton_its;
-    }
-    return false;
-  }
-  // Gaps r/sigma - 1 of every non-contact image pair within 0.5 sigma; `rattler_only`
-  // selects pairs with a rattler, else backbone-backbone pairs.
+ private:
+  static constexpr long kNowhere = -2;
+  const ContactSystem<D>& sys_;
+  const ContinuationParams& p_;
+  SparseLU lu_;
+  bool analysed_ = false;
+  long id_ = kNowhere;
+};
+
+// Gaps r/sigma - 1 of the non-contact image pairs, for the gap events. Watches every pair
+// within candidate_reach sigma, rebuilt as ContinuationParams::candidate_* says (why that
+// suffices is written there).
+template <int D>
+class GapWatch {
+ public:
   struct Gap {
     double gap;
     int i, j;
     IVec<D> n;
   };
+  GapWatch(const ContactNetwork<D>& net, const ContinuationParams& p) : net_(net), p_(p) {
+    for (const auto& ct : net.contacts) {
+      contacts_.insert({ct.i, ct.j, ct.n});
+      IVec<D> m;
+      for (int k = 0; k < D; ++k) m[k] = -ct.n[k];
+      contacts_.insert({ct.j, ct.i, m});
+    }
+  }
+  void refresh(const Configuration<D>& c, bool force) {
+    if (!force && std::abs(c.gamma - built_gamma_) < p_.candidate_gamma && age_ < p_.candidate_steps) {
+      ++age_;
+      return;
+    }
+    cands_.clear();
+    for (const auto& q :
+         all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.sigma(i, j) * p_.candidate_reach; }))
+      if (q.i != q.j && !contacts_.count({q.i, q.j, q.n})) cands_.push_back({q.i, q.j, q.n});
+    built_gamma_ = c.gamma;
+    age_ = 0;
+  }
+  // The smallest gap below 0.5 (else {0.5, -1, -1}) among pairs with a rattler
+  // (rattler_pairs) or among backbone-backbone pairs.
   Gap min_gap(const Configuration<D>& c, bool rattler_pairs) {
-    refresh_candidates(c, false);
+    refresh(c, false);
     Gap best{0.5, -1, -1, {}};
     const Cell<D> cell = c.cell();
-    for (const auto& q : cands) {
-      const bool rat = net.rattler[q.i] || net.rattler[q.j];
+    for (const auto& q : cands_) {
+      const bool rat = net_.rattler[q.i] || net_.rattler[q.j];
       if (rat != rattler_pairs) continue;
       const Vec<D> r = c.x[q.j] - c.x[q.i] + cell.lattice(q.n);
       const double g = r.norm() / c.sigma(q.i, q.j) - 1.0;
@@ -156,86 +136,168 @@ struct Tracer {
     }
     return best;
   }
-  double pair_gap(const Configuration<D>& c, int i, int j, const IVec<D>& n) const {
-    const Vec<D> r = c.x[j] - c.x[i] + c.cell().lattice(n);
-    return r.norm() / c.sigma(i, j) - 1.0;
+
+ private:
+  struct Cand {
+    int i, j;
+    IVec<D> n;
+  };
+  const ContactNetwork<D>& net_;
+  const ContinuationParams& p_;
+  std::set<std::tuple<int, int, IVec<D>>> contacts_;  // both orientations
+  std::vector<Cand> cands_;
+  double built_gamma_ = NAN;
+  long age_ = 0;
+};
+
+// Step control: the next |d gamma|, halved after a failed step, longer after an easy one.
+struct StepControl {
+  const ContinuationParams& p;
+  double h;
+  explicit StepControl(const ContinuationParams& pp) : p(pp), h(pp.initial_step) {}
+  // Halve; false if the step would fall below min_step (the caller then fails).
+  bool halve_or_fail() {
+    if (h * 0.5 < p.min_step) return false;
+    h *= 0.5;
+    return true;
   }
-  FamilyPoint point(const Configuration<D>& c, const Eigen::VectorXd& t, double min_gap_backbone) {
+  // After an accepted step that took `its` corrector iterations.
+  void accepted(long its) {
+    if (its <= 2)
+      h = std::min(h * p.step_grow, p.max_step);
+    else if (its >= 5)
+      h = std::max(h * 0.5, p.min_step);
+  }
+};
+
+// An end located by an event: its type, the point, and what happened there.
+template <int D>
+struct EventHit {
+  EndType type;
+  Point<D> at;
+  std::string detail;
+};
+
+template <int D>
+class Tracer {
+ public:
+  Tracer(const ContactNetwork<D>& n, const std::vector<double>& shat, const ContinuationParams& pp)
+      : p(pp), net(n), sys(n, shat), fac(sys, pp), watch(net, pp) {}
+
+  const ContinuationParams& p;
+  const ContactNetwork<D> net;
+  const ContactSystem<D> sys;
+  Factorisation<D> fac;
+  GapWatch<D> watch;
+  long newton_its = 0;
+
+  enum class Solve { Ok, NoSolution, Singular };
+
+  // Predictor: the point on the tangent of `from` at gamma.
+  Eigen::VectorXd predict(const Point<D>& from, double gamma) const {
+    return sys.pack(from.c.x, from.c.a) + (gamma - from.c.gamma) * from.t;
+  }
+  // Corrector at gamma from the predictor u (rattlers and the cell copied from `like`):
+  // chord iterations with the factorisation as it stands (the latest solution of this
+  // search: steps are small, so the chord converges linearly and fast), Newton from the
+  // iterate where the residual stops halving. A converged point is polished to round-off,
+  // J is factorised there and its self-stress solved: one factorisation per step, not one
+  // per iteration. NoSolution: no convergence in corrector.max_iterations, a jump larger
+  // than corrector.max_step, or a singular J; Singular: the self-stress solve failed.
+  Solve correct(double gamma, Eigen::VectorXd u, const Configuration<D>& like, Point<D>& out) {
+    const NewtonParams& np = p.corrector;
+    out = Point<D>{like, {}, {}, -1};
+    out.c.gamma = gamma;
+    sys.unpack(u, out.c.x, out.c.a);
+    const Cell<D> cell = out.c.cell();
+    double prev = INFINITY;
+    bool newton = !fac.factorised();
+    if (newton && !fac.factorise(out.c, -1)) return Solve::NoSolution;
+    for (int it = 0; it <= np.max_iterations; ++it) {
+      const Eigen::VectorXd g = sys.residual(cell, out.c.x, out.c.a);
+      const double rn = g.cwiseAbs().maxCoeff();
+      if (!std::isfinite(rn)) return Solve::NoSolution;
+      if (rn <= np.residual_tol && (rn <= p.round_off || rn >= 0.5 * prev)) return finish_solution(out);
+      if (it == np.max_iterations) return Solve::NoSolution;
+      if (it > 0 && rn > 0.5 * prev && !newton) newton = true;  // chord too slow: Newton from here
+      if (newton && !fac.factorise(out.c, -1)) return Solve::NoSolution;
+      Eigen::VectorXd du;
+      if (!fac.solve(g, du) || du.cwiseAbs().maxCoeff() > np.max_step) return Solve::NoSolution;
+      u -= du;
+      sys.unpack(u, out.c.x, out.c.a);
+      prev = rn;
+      ++newton_its;
+    }
+    return Solve::NoSolution;
+  }
+  // The family at gamma, predicted from the accepted point `cur`, the chord starting from
+  // the factorisation at `chord_from` (cur, or the latest solution of a search).
+  Solve solve_at(const Point<D>& cur, const Point<D>& chord_from, double gamma, Point<D>& out) {
+    if (!fac.at(chord_from)) return Solve::NoSolution;
+    return correct(gamma, predict(cur, gamma), cur.c, out);
+  }
+  // Tangent t = du/dgamma from J t = -dg/dgamma (J factorised at pt).
+  bool tangent(Point<D>& pt) { return fac.at(pt) && fac.solve(-sys.dg_dgamma(pt.c.cell(), pt.c.x), pt.t); }
+  // Re-places the rattlers of c inside their cages with the backbone frozen: a roomy margin
+  // first (the rattler then stays clear for many steps), the exact criterion only if the
+  // cage is that tight. False if they do not fit.
+  bool place_rattlers(Configuration<D>& c) const {
+    Configuration<D> moved = c;
+    bool placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin);
+    if (!placed)
+      moved = c, placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight);
+    if (placed) c.x = moved.x;
+    return placed;
+  }
+  FamilyPoint family_point(const Point<D>& pt, double min_gap_backbone) const {
+    const Configuration<D>& c = pt.c;
     FamilyPoint fp{};
     fp.gamma = c.gamma;
     fp.phi = packing_fraction(D, c.shat, c.a, c.L);
-    fp.dphi_dgamma = D * fp.phi * t[t.size() - 1] / c.a;
+    fp.dphi_dgamma = D * fp.phi * pt.t[pt.t.size() - 1] / c.a;
     ContactNetwork<D> withf = net;
-    for (std::size_t k = 0; k < withf.contacts.size(); ++k) withf.contacts[k].force = f[k];
+    for (std::size_t k = 0; k < withf.contacts.size(); ++k) withf.contacts[k].force = pt.f[k];
     const Mat<D> S = network_stress(c, withf);
     const auto inv = stress_invariants<D>(S);
     fp.sxy_over_p = S(0, 1) / inv.pressure;
     fp.tau_over_p = inv.tau / inv.pressure;
-    fp.min_force = f.minCoeff();
+    fp.min_force = pt.f.minCoeff();
     fp.min_gap = min_gap_backbone;
     return fp;
   }
-};
 
-}  // namespace
-
-template <int D>
-Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& net, int direction,
-                       const ContinuationParams& p) {
-  p.validate();
-  if (direction != 1 && direction != -1) throw InvalidArgument("trace_branch: direction must be +1 or -1");
-  Tracer<D> tr(start, net, p);
-  Branch<D> br;
-  br.direction = direction;
-  if (tr.sys.n_unknowns() == 0 || tr.sys.n_unknowns() != tr.sys.n_equations())
-    throw InvalidArgument("trace_branch: the network is not isostatic");
-  auto finish = [&](EndType e, const Configuration<D>& c, std::string detail) {
-    br.end = e;
-    br.end_gamma = c.gamma;
-    br.end_phi = packing_fraction(D, c.shat, c.a, c.L);
-    br.end_cfg = c;
-    br.end_detail = std::move(detail);
-    br.newton_iterations = tr.newton_its;
-    br.stored.push_back({c.gamma, c.a, c.x});
-    return br;
+  // Events (physics.md sec. 4), as BifurcationKit's: a continuous event has an event
+  // function, > 0 on the family, whose zero is the end, located by the Illinois method; a
+  // discrete event is a yes/no condition, located by bisection.
+  struct ContinuousEvent {
+    EndType type;
+    std::function<double(const Point<D>&)> value;
   };
-  // The start point.
-  Configuration<D> cur = start;
-  {
-    Eigen::VectorXd u = tr.sys.pack(cur.x, cur.a);
-    if (!tr.correct(cur.gamma, u, cur)) return finish(EndType::NewtonFailure, cur, "start is not a solution");
+  ContinuousEvent force_zero() {
+    // The smallest force (continuous; another contact may cross before the one that is
+    // smallest at the far end of the step).
+    return {EndType::ForceZero, [this](const Point<D>& pt) { return pt.f.minCoeff() - p.force_floor; }};
   }
-  Eigen::VectorXd t;
-  if (!tr.tangent(cur, t) || !tr.self_stress(cur))
-    return finish(EndType::RankLoss, cur, "singular at the start");
-  tr.cfg = cur;
-  tr.refresh_candidates(cur, true);
-  br.points.push_back(tr.point(cur, t, tr.min_gap(cur, false).gap));
-  br.stored.push_back({cur.gamma, cur.a, cur.x});
-  const double g_start = start.gamma;
-  double h = p.initial_step;
-
-  // Evaluate the family at gamma from the accepted point (cur, t): Newton from the predictor.
-  auto solve_at = [&](double gamma, Configuration<D>& out) {
-    const Eigen::VectorXd u0 = tr.sys.pack(cur.x, cur.a);
-    return tr.correct(gamma, u0 + (gamma - cur.gamma) * t, out);
-  };
-  // Root of fn(solution at gamma) on [lo, hi] with fn(lo) > 0 >= fn(hi) (Illinois).
-  auto locate = [&](double lo, double flo, double hi, double fhi,
-                    const std::function<double(const Configuration<D>&)>& fn, Configuration<D>& at) -> bool {
+  ContinuousEvent new_contact() {
+    return {EndType::NewContact, [this](const Point<D>& pt) { return watch.min_gap(pt.c, false).gap; }};
+  }
+  // The root of ev between the accepted point cur (value v_cur > 0) and gamma_hi (value
+  // v_hi <= 0): the last point on the valid side (value >= 0 to round-off), located to
+  // event_tol in gamma or event_zero in value; nullopt if it was not.
+  std::optional<Point<D>> locate(const ContinuousEvent& ev, const Point<D>& cur, double v_cur,
+                                 double gamma_hi, double v_hi) {
+    double lo = cur.c.gamma, flo = v_cur, hi = gamma_hi, fhi = v_hi;
     int side = 0;
-    Configuration<D> c;
-    // Until the bracket is below event_tol and the event function is zero to round-off
-    // (a slope of d gap / d gamma ~ 10 would otherwise leave gaps of 1e-11).
+    Point<D> last = cur, c;
     for (int it = 0;
          it < p.event_max_iterations && (std::abs(hi - lo) > p.event_tol || std::abs(flo) > p.event_zero);
          ++it) {
       if (std::abs(hi - lo) < p.round_off) break;  // the bracket is at round-off in gamma
       double m = hi - fhi * (hi - lo) / (fhi - flo);
       if (!(m > std::min(lo, hi) && m < std::max(lo, hi))) m = 0.5 * (lo + hi);
-      if (!solve_at(m, c)) return false;
-      tr.self_stress(c);
-      const double fm = fn(c);
+      if (solve_at(cur, last, m, c) != Solve::Ok) return std::nullopt;
+      last = c;
+      const double fm = ev.value(c);
       if (fm > 0) {
         lo = m, flo = fm;
         if (side == -1) fhi *= 0.5;
@@ -246,206 +308,221 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         side = +1;
       }
     }
-    // Located only if the bracket and the event function are both resolved.
-    if (std::abs(hi - lo) > p.event_tol && std::abs(flo) > p.event_zero) return false;
-    // The end is the last point on the valid side (fn >= 0 to round-off).
-    if (!solve_at(lo, at)) return false;
-    tr.self_stress(at);
-    return true;
-  };
+    if (std::abs(hi - lo) > p.event_tol && std::abs(flo) > p.event_zero) return std::nullopt;
+    Point<D> at;
+    if (solve_at(cur, last, lo, at) != Solve::Ok) return std::nullopt;
+    return at;
+  }
+  // RattlerCage, a discrete event ("the rattlers can be placed", exact margin): the last
+  // point in [cur, gamma_hi] where they can, to event_tol, with the rattlers placed there.
+  std::optional<Point<D>> locate_cage(const Point<D>& cur, double gamma_hi) {
+    double lo = cur.c.gamma, hi = gamma_hi;
+    Point<D> ok = cur, last = cur, c;
+    while (std::abs(hi - lo) > p.event_tol) {
+      const double m = 0.5 * (lo + hi);
+      if (solve_at(cur, last, m, c) != Solve::Ok) return std::nullopt;
+      last = c;
+      if (settle_rattlers(c.c, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight))
+        lo = m, ok = c;
+      else
+        hi = m;
+    }
+    return ok;
+  }
 
-  for (long step = 0;; ++step) {
-    if (std::abs(cur.gamma - g_start) >= p.gamma_span - p.round_off)
-      return finish(EndType::Period, cur, "traced one full gamma_span");
+  // The first end between the accepted point cur (its family point fp_cur) and the trial
+  // point nxt that crossed: every crossed event located, the nearest taken (a force zero
+  // and a gap closing within event_coincide are one event, a contact swap at a hyperstatic
+  // point, classified NewContact), and the rattlers placed at the end (if they no longer
+  // fit, a cage closed first, and that is the end). nullopt if an event search failed.
+  std::optional<EventHit<D>> first_end(const Point<D>& cur, const FamilyPoint& fp_cur, const Point<D>& nxt,
+                                       double nxt_gap, bool crossed_force, bool crossed_gap,
+                                       bool crossed_cage) {
+    std::optional<EventHit<D>> best;
+    const auto dist = [&](const Point<D>& pt) { return std::abs(pt.c.gamma - cur.c.gamma); };
+    if (crossed_force) {
+      const auto ev = force_zero();
+      auto at = locate(ev, cur, fp_cur.min_force - p.force_floor, nxt.c.gamma, ev.value(nxt));
+      if (!at) return std::nullopt;
+      const auto cz = static_cast<std::size_t>(std::min_element(at->f.data(), at->f.data() + at->f.size()) -
+                                               at->f.data());
+      const auto& cc = net.contacts[cz];
+      best = EventHit<D>{EndType::ForceZero, std::move(*at),
+                         "contact (" + std::to_string(cc.i) + "," + std::to_string(cc.j) + ") force -> 0"};
+    }
+    if (crossed_gap) {
+      auto at = locate(new_contact(), cur, fp_cur.min_gap, nxt.c.gamma, nxt_gap);
+      if (!at) return std::nullopt;
+      if (!best || dist(*at) < dist(best->at) + p.event_coincide) {
+        const auto nc = watch.min_gap(at->c, false);  // the pair that closes
+        best = EventHit<D>{EndType::NewContact, std::move(*at),
+                           "new contact (" + std::to_string(nc.i) + "," + std::to_string(nc.j) + ")"};
+      }
+    }
+    const auto cage_before = [&](double gamma_hi) {
+      auto ok = locate_cage(cur, gamma_hi);
+      if (!ok) return false;
+      if (!best || dist(*ok) < dist(best->at))
+        best = EventHit<D>{EndType::RattlerCage, *ok, "a rattler's cage closed"};
+      return true;
+    };
+    if (crossed_cage && !cage_before(nxt.c.gamma)) return std::nullopt;
+    // A force or gap end is located with the rattlers where they were at cur, and the
+    // backbone has moved since: place them as at every accepted point.
+    if (best && best->type != EndType::RattlerCage) {
+      watch.refresh(best->at.c, true);
+      if (watch.min_gap(best->at.c, true).gap < 0 && !place_rattlers(best->at.c) &&
+          !cage_before(best->at.c.gamma))
+        return std::nullopt;
+    }
+    return best;
+  }
+
+  // The networks that go on from a new-contact end at `at` (the pair nc closing): the
+  // hyperstatic network minus one contact, kept if its J is regular (rcond above
+  // link_rcond_min) and every force is >= link_force_min (at a contact swap the continuing
+  // network starts with one zero force), with the direction in which the dropped pair opens.
+  std::vector<FamilyLink> links_at(const Configuration<D>& at) {
+    const auto nc = watch.min_gap(at, false);
+    ContactNetwork<D> plus = net;
+    plus.contacts.push_back({nc.i, nc.j, nc.n, 0.0});
+    std::vector<FamilyLink> links;
+    const Cell<D> cell = at.cell();
+    for (std::size_t k = 0; k < plus.contacts.size(); ++k) {
+      ContactNetwork<D> nk = plus;
+      nk.contacts.erase(nk.contacts.begin() + static_cast<long>(k));
+      ContactSystem<D> sk(nk, at.shat);
+      SparseLU luk;
+      const auto Jk = sk.jacobian(cell, at.x, at.a);
+      if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok ||
+          luk.rcond() < p.link_rcond_min)
+        continue;
+      Eigen::VectorXd fk, tk;
+      if (luk.solve(sk.self_stress_rhs(cell, at.a), fk, true) != LuStatus::Ok ||
+          !(fk.minCoeff() > p.link_force_min))
+        continue;
+      if (luk.solve(-sk.dg_dgamma(cell, at.x), tk) != LuStatus::Ok) continue;
+      // d gap_k / d gamma of the dropped pair along N_k's tangent.
+      const auto& dk = plus.contacts[k];
+      std::vector<Vec<D>> dx(at.N(), Vec<D>::Zero());
+      double da = 0.0;
+      sk.unpack(tk, dx, da);
+      const Vec<D> r = at.x[dk.j] - at.x[dk.i] + cell.lattice(dk.n);
+      Vec<D> dh_n = Vec<D>::Zero();
+      dh_n[0] = dk.n[1] * cell.dshift_dgamma();
+      const double drdg = r.normalized().dot(dx[dk.j] - dx[dk.i] + dh_n);
+      const double dgap = drdg - pair_shat(at.shat, dk.i, dk.j) * da;
+      links.push_back(
+          {network_key(nk, at.shat, at.gamma), dgap > 0 ? +1 : -1, k + 1 == plus.contacts.size()});
+    }
+    return links;
+  }
+
+  long next_id = 0;
+
+ private:
+  Solve finish_solution(Point<D>& out) {
+    out.id = next_id++;
+    if (!fac.factorise(out.c, out.id)) return Solve::NoSolution;
+    return fac.solve(sys.self_stress_rhs(out.c.cell(), out.c.a), out.f, true) ? Solve::Ok : Solve::Singular;
+  }
+};
+
+}  // namespace
+
+template <int D>
+Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& net, int direction,
+                       const ContinuationParams& p) {
+  p.validate();
+  if (direction != 1 && direction != -1) throw InvalidArgument("trace_branch: direction must be +1 or -1");
+  Tracer<D> tr(net, start.shat, p);
+  if (tr.sys.n_unknowns() == 0 || tr.sys.n_unknowns() != tr.sys.n_equations())
+    throw InvalidArgument("trace_branch: the network is not isostatic");
+  Branch<D> br;
+  br.direction = direction;
+  const auto finish = [&](EndType e, const Configuration<D>& c, std::string detail) {
+    br.end = e;
+    br.end_gamma = c.gamma;
+    br.end_phi = packing_fraction(D, c.shat, c.a, c.L);
+    br.end_cfg = c;
+    br.end_detail = std::move(detail);
+    br.newton_iterations = tr.newton_its;
+    br.stored.push_back({c.gamma, c.a, c.x});
+    return br;
+  };
+  // The start point, polished by the corrector.
+  Point<D> cur;
+  switch (tr.correct(start.gamma, tr.sys.pack(start.x, start.a), start, cur)) {
+    case Tracer<D>::Solve::NoSolution:
+      return finish(EndType::NewtonFailure, start, "start is not a solution");
+    case Tracer<D>::Solve::Singular:
+      return finish(EndType::RankLoss, cur.c, "singular at the start");
+    case Tracer<D>::Solve::Ok:
+      if (!tr.tangent(cur)) return finish(EndType::RankLoss, cur.c, "singular at the start");
+  }
+  tr.watch.refresh(cur.c, true);
+  br.points.push_back(tr.family_point(cur, tr.watch.min_gap(cur.c, false).gap));
+  br.stored.push_back({cur.c.gamma, cur.c.a, cur.c.x});
+  const double g_start = start.gamma;
+  StepControl step(p);
+
+  for (;;) {
+    if (std::abs(cur.c.gamma - g_start) >= p.gamma_span - p.round_off)
+      return finish(EndType::Period, cur.c, "traced one full gamma_span");
     const auto step_t0 = std::chrono::steady_clock::now();
-    double g_next = cur.gamma + direction * h;
+    double g_next = cur.c.gamma + direction * step.h;
     if (std::abs(g_next - g_start) > p.gamma_span) g_next = g_start + direction * p.gamma_span;
-    Configuration<D> nxt;
+    Point<D> nxt;
     const long its0 = tr.newton_its;
-    if (!solve_at(g_next, nxt)) {
+    const auto solved = tr.solve_at(cur, cur, g_next, nxt);
+    if (solved == Tracer<D>::Solve::NoSolution) {
       ++br.rejected;
-      h *= 0.5;
-      // Re-factorise at cur (correct() left the LU at the failed iterate).
-      tr.factor(cur);
-      if (h < p.min_step) return finish(EndType::NewtonFailure, cur, "corrector failed with step < min_step");
+      if (!step.halve_or_fail())
+        return finish(EndType::NewtonFailure, cur.c, "corrector failed with step < min_step");
       continue;
     }
+    if (solved == Tracer<D>::Solve::Singular)
+      return finish(EndType::RankLoss, nxt.c, "self-stress solve failed");
     const long its = tr.newton_its - its0;
-    if (!tr.self_stress(nxt)) return finish(EndType::RankLoss, nxt, "self-stress solve failed");
-    // Events between cur and nxt.
-    const double fmin = tr.f.minCoeff();
-    const auto gb = tr.min_gap(nxt, false);
-    auto rgap = tr.min_gap(nxt, true);
-    if (rgap.gap < 0) {  // a rattler is overlapped: let it find room in its (changed) cage
-      // A roomy margin first (1e-6: the rattler then stays clear for many steps), the exact
-      // criterion (1e-9) only if the cage is that tight.
-      Configuration<D> moved = nxt;
-      bool placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin);
-      if (!placed)
-        moved = nxt,
-        placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight);
-      if (placed) {
-        nxt.x = moved.x;
-        tr.refresh_candidates(nxt, true);
-        rgap = tr.min_gap(nxt, true);
-      }
+    // Did the step cross an end? A rattler overlapped at nxt first gets a chance to find
+    // room in its (changed) cage.
+    const auto gb = tr.watch.min_gap(nxt.c, false);
+    bool cage_closed = tr.watch.min_gap(nxt.c, true).gap < 0;
+    if (cage_closed && tr.place_rattlers(nxt.c)) {
+      tr.watch.refresh(nxt.c, true);
+      cage_closed = tr.watch.min_gap(nxt.c, true).gap < 0;
     }
-    const bool ev_force = fmin <= p.force_floor, ev_gap = gb.gap <= 0.0, ev_rat = rgap.gap < 0.0;
-    if (ev_force || ev_gap || ev_rat) {
-      // Re-factorise at cur for the predictor tangent (solve_at uses t at cur).
-      tr.factor(cur);
-      Configuration<D> at;
-      double best_g = g_next;
-      EndType type = EndType::ForceZero;
-      std::string detail;
-      Configuration<D> end_cfg;
-      bool located_all = true;
-      if (ev_force) {
-        // The event function is the smallest force (continuous; another contact may cross
-        // before the one that is smallest at the far end of the step).
-        const double fmin0 = br.points.back().min_force;
-        if (locate(
-                cur.gamma, fmin0 - p.force_floor, g_next, fmin - p.force_floor,
-                [&](const Configuration<D>&) { return tr.f.minCoeff() - p.force_floor; }, at)) {
-          const int cz =
-              static_cast<int>(std::min_element(tr.f.data(), tr.f.data() + tr.f.size()) - tr.f.data());
-          const auto& cc = net.contacts[cz];
-          best_g = at.gamma, type = EndType::ForceZero, end_cfg = at;
-          detail = "contact (" + std::to_string(cc.i) + "," + std::to_string(cc.j) + ") force -> 0";
-        } else {
-          located_all = false;
-        }
-        tr.factor(cur);
-      }
-      if (ev_gap) {
-        const double g0 = br.points.back().min_gap;
-        const bool gap_located = locate(
-            cur.gamma, g0, g_next, gb.gap,
-            [&](const Configuration<D>& c) { return tr.min_gap(c, false).gap; }, at);
-        if (!gap_located) located_all = false;
-        if (gap_located &&
-            // A force that vanishes where the new contact forms (to event_coincide) is the same
-            // event: the contact swap at a hyperstatic point; it is classified NewContact.
-            (end_cfg.x.empty() ||
-             std::abs(at.gamma - cur.gamma) < std::abs(best_g - cur.gamma) + p.event_coincide)) {
-          best_g = at.gamma, type = EndType::NewContact, end_cfg = at;
-          const auto nc = tr.min_gap(at, false);  // the pair that closes
-          detail = "new contact (" + std::to_string(nc.i) + "," + std::to_string(nc.j) + ")";
-          // Links: which networks go on from the hyperstatic point.
-          ContactNetwork<D> plus = net;
-          plus.contacts.push_back({nc.i, nc.j, nc.n, 0.0});
-          br.links.clear();
-          for (std::size_t k = 0; k < plus.contacts.size(); ++k) {
-            ContactNetwork<D> nk = plus;
-            nk.contacts.erase(nk.contacts.begin() + static_cast<long>(k));
-            ContactSystem<D> sk(nk, at.shat);
-            SparseLU luk;
-            const auto Jk = sk.jacobian(at.cell(), at.x, at.a);
-            if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok ||
-                luk.rcond() < p.link_rcond_min)
-              continue;
-            Eigen::VectorXd b = Eigen::VectorXd::Zero(sk.n_unknowns()), fk, tk;
-            b[sk.n_unknowns() - 1] = -D * at.cell().volume() / at.a;
-            // Forces non-negative to round-off: at a contact swap (a force vanishing where
-            // the new contact forms) the continuing network starts with one zero force.
-            if (luk.solve(b, fk, true) != LuStatus::Ok || !(fk.minCoeff() > p.link_force_min)) continue;
-            if (luk.solve(-sk.dg_dgamma(at.cell(), at.x), tk) != LuStatus::Ok) continue;
-            // d gap_k / d gamma of the dropped pair along N_k's tangent.
-            const auto& dk = plus.contacts[k];
-            std::vector<Vec<D>> dx(at.N(), Vec<D>::Zero());
-            double da = 0.0;
-            sk.unpack(tk, dx, da);
-            const Vec<D> r = at.x[dk.j] - at.x[dk.i] + at.cell().lattice(dk.n);
-            Vec<D> dh_n = Vec<D>::Zero();
-            dh_n[0] = dk.n[1] * at.L;
-            const double drdg = r.normalized().dot(dx[dk.j] - dx[dk.i] + dh_n);
-            const double dgap = drdg - pair_shat(at.shat, dk.i, dk.j) * da;
-            const int dir = dgap > 0 ? +1 : -1;
-            br.links.push_back({network_key(nk, at.shat, at.gamma), dir, k + 1 == plus.contacts.size()});
-          }
-        }
-        tr.factor(cur);
-      }
-      // Bisection on "the rattlers can be placed" (a yes/no event) on [cur.gamma, hi]; the
-      // cage end replaces a later end.
-      auto cage_end = [&](double hi) {
-        double lo = cur.gamma;
-        Configuration<D> ok = cur;
-        while (std::abs(hi - lo) > p.event_tol) {
-          const double m = 0.5 * (lo + hi);
-          Configuration<D> c;
-          if (!solve_at(m, c)) {
-            located_all = false;  // handled below like a failed event search
-            return;
-          }
-          Configuration<D> moved = c;
-          const bool fits =
-              settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight);
-          if (fits)
-            lo = m, ok = moved;
-          else
-            hi = m;
-        }
-        if (end_cfg.x.empty() || std::abs(lo - cur.gamma) < std::abs(best_g - cur.gamma)) {
-          type = EndType::RattlerCage, end_cfg = ok, best_g = lo;
-          detail = "a rattler's cage closed";
-          br.links.clear();
-        }
-      };
-      if (ev_rat) cage_end(g_next);
-      // A force or gap end is located with the rattlers where they were at cur, and the
-      // backbone has moved since: place them at the end as at every accepted point. If they
-      // no longer fit, a cage closed first, and that is the end.
-      if (located_all && !end_cfg.x.empty() && type != EndType::RattlerCage) {
-        tr.refresh_candidates(end_cfg, true);
-        if (tr.min_gap(end_cfg, true).gap < 0) {
-          Configuration<D> moved = end_cfg;
-          bool placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin);
-          if (!placed)
-            moved = end_cfg,
-            placed = settle_rattlers(moved, net, p.rattler_fire, p.rattler_skin, p.rattler_margin_tight);
-          if (placed)
-            end_cfg.x = moved.x;
-          else
-            cage_end(best_g);
-        }
-      }
-      // An event whose search failed may have come first. The corrector failing inside the
-      // bracket usually means the step jumped (to another solution, or across a sharp turn
-      // of a nearly singular family): retry with a shorter step; fail only below min_step.
-      if (end_cfg.x.empty() || !located_all) {
-        br.links.clear();  // links of a new contact found in this (rejected) step
-        if (h * 0.5 >= p.min_step) {
+    const bool crossed_force = nxt.f.minCoeff() <= p.force_floor, crossed_gap = gb.gap <= 0.0;
+    if (crossed_force || crossed_gap || cage_closed) {
+      auto hit = tr.first_end(cur, br.points.back(), nxt, gb.gap, crossed_force, crossed_gap, cage_closed);
+      // An event search failing usually means the step jumped (to another solution, or
+      // across a sharp turn of a nearly singular family): retry with a shorter step.
+      if (!hit) {
+        if (step.halve_or_fail()) {
           ++br.rejected;
-          h *= 0.5;
-          tr.factor(cur);
           continue;
         }
-        return finish(EndType::NewtonFailure, cur, "an event could not be located to event_tol");
+        return finish(EndType::NewtonFailure, cur.c, "an event could not be located to event_tol");
       }
-      if (type != EndType::NewContact) br.links.clear();
-      tr.factor(end_cfg);
-      Eigen::VectorXd te;
-      tr.tangent(end_cfg, te);
-      tr.self_stress(end_cfg);
-      tr.cfg = end_cfg;
-      br.points.push_back(tr.point(end_cfg, te, tr.min_gap(end_cfg, false).gap));
+      if (hit->type == EndType::NewContact) br.links = tr.links_at(hit->at.c);
+      // The end point, re-derived exactly there: J, tangent and self-stress.
+      Point<D>& end = hit->at;
+      end.id = tr.next_id++;
+      tr.fac.factorise(end.c, end.id);
+      tr.tangent(end);
+      tr.fac.solve(tr.sys.self_stress_rhs(end.c.cell(), end.c.a), end.f, true);
+      br.points.push_back(tr.family_point(end, tr.watch.min_gap(end.c, false).gap));
       ++br.steps;
-      return finish(type, end_cfg, detail);
+      return finish(hit->type, end.c, hit->detail);
     }
     // Accept.
-    cur = nxt;
-    tr.cfg = cur;
-    if (!tr.tangent(cur, t)) return finish(EndType::RankLoss, cur, "tangent solve failed");
-    br.points.push_back(tr.point(cur, t, gb.gap));
+    cur = std::move(nxt);
+    if (!tr.tangent(cur)) return finish(EndType::RankLoss, cur.c, "tangent solve failed");
+    br.points.push_back(tr.family_point(cur, gb.gap));
     ++br.steps;
     br.step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - step_t0).count();
-    if (br.steps % p.store_stride == 0) br.stored.push_back({cur.gamma, cur.a, cur.x});
-    // Step control: quick convergence -> longer steps.
-    if (its <= 2)
-      h = std::min(h * p.step_grow, p.max_step);
-    else if (its >= 5)
-      h = std::max(h * 0.5, p.min_step);
+    if (br.steps % p.store_stride == 0) br.stored.push_back({cur.c.gamma, cur.c.a, cur.c.x});
+    step.accepted(its);
   }
 }
 

@@ -30,8 +30,11 @@ struct ContinuationParams {
   double min_step = 1e-10;     // below this a failing corrector is a NewtonFailure
   double max_step =
       1e-2;  // N = 6 families span ~0.05-0.5 in gamma; cubic Hermite between points is then good to ~3e-9
-  double newton_tol = 1e-13;      // max |g_c| at every accepted point (as NewtonParams)
-  int newton_max = 8;             // corrector iterations before the step is halved
+  // Corrector: every accepted point satisfies max |g_c| <= residual_tol (the onsets'
+  // Newton tolerance); after max_iterations chord/Newton iterations the step is halved; an
+  // update larger than max_step (units of L) is a failed step (the predictor is ~h^2 away;
+  // a jump of 0.05 L ~ 0.3 sigma at N = 32 means another branch).
+  NewtonParams corrector{1e-13, 8, 0.05};
   double event_tol = 1e-12;       // |delta gamma| of a located end
   double gamma_span = 1.0;        // trace at most this far from the start (one period)
   int store_stride = 10;          // keep positions every k accepted points (and at the ends)
@@ -39,9 +42,6 @@ struct ContinuationParams {
   LuBackend lu = LuBackend::Klu;  // measured faster than UMFPACK per step (bench_families)
   // Step control: after an easy step the next may be this much longer (up to max_step).
   double step_grow = 1.5;
-  // Corrector: a chord/Newton update larger than this (units of L) is a failed step (the
-  // predictor is ~h^2 away; a jump of 0.05 L ~ 0.3 sigma at N = 32 means another branch).
-  double corrector_max_update = 0.05;
   // A point counts as polished to round-off once max |g| is below this (units of L).
   double round_off = 1e-15;
   // A factorisation is usable when its reciprocal condition number exceeds this (below it
@@ -80,8 +80,7 @@ struct ContinuationParams {
     v.num("initial_step", s.initial_step, gt(0));
     v.num("min_step", s.min_step, gt(0));
     v.num("max_step", s.max_step, open_closed(0, 0.25));
-    v.num("newton_tol", s.newton_tol, gt(0));
-    v.integer("newton_max", s.newton_max, ge(2));
+    v.nested("corrector", s.corrector);
     v.num("event_tol", s.event_tol, gt(0));
     v.num("gamma_span", s.gamma_span, open_closed(0, 10));
     v.integer("store_stride", s.store_stride, ge(1));
@@ -89,7 +88,6 @@ struct ContinuationParams {
     v.choice(
         "lu", s.lu, [](LuBackend b) { return to_string(b); }, lu_backend_from_string);
     v.num("step_grow", s.step_grow, gt(1));
-    v.num("corrector_max_update", s.corrector_max_update, gt(0));
     v.num("round_off", s.round_off, ge(0));
     v.num("rcond_min", s.rcond_min, ge(0));
     v.integer("event_max_iterations", s.event_max_iterations, ge(1));
@@ -109,6 +107,7 @@ struct ContinuationParams {
     need(initial_step >= min_step && max_step >= initial_step,
          "need 0 < min_step <= initial_step <= max_step");
     need(event_tol < min_step * 1e3, "event_tol must be > 0 (and not coarser than the steps)");
+    need(corrector.max_iterations >= 2, "corrector.max_iterations must be >= 2 (a chord step and its check)");
   }
   void validate() const { params_validate(*this); }
 };
@@ -154,7 +153,7 @@ struct Branch {
 };
 
 // Follow the family of `net` from the exact onset `start` (certified, rattlers placed) in
-// direction +1 or -1 until an end. The start must satisfy g = 0 to newton_tol.
+// direction +1 or -1 until an end. The start must satisfy g = 0 to corrector.residual_tol.
 template <int D>
 Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& net, int direction,
                        const ContinuationParams& p);

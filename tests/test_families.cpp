@@ -295,7 +295,7 @@ TEMPLATE_TEST_CASE_SIG("a corrector that cannot converge is reported as a failur
                        "[families]", ((int D), D), 2, 3) {
   const auto on = onsets<D>(kSmallN<D>, 0.2, 2).front();
   ContinuationParams p;
-  p.newton_tol = 1e-18;         // below round-off: never met
+  p.corrector.residual_tol = 1e-18;        // below round-off: never met
   p.min_step = p.initial_step;  // the first failure is final
   const auto br = trace_branch(on.cfg, on.net, +1, p);
   REQUIRE(is_failure(br.end));

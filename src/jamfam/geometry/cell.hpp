@@ -49,6 +49,9 @@ class Cell {
 
   // Lattice translation n1 a1 + n2 a2 (+ n3 a3) = h n.
   Vec<D> lattice(const IVec<D>& n) const;
+  // The strain rate of the images: d(h n)/d gamma = n2 dshift_dgamma() e_x (a2 slides along
+  // x by Ly = L/(1 + e) per unit gamma; L in the Lees-Edwards cell).
+  double dshift_dgamma() const { return h_(1, 1); }
   Vec<D> to_affine(const Vec<D>& x) const { return h_inv_ * x; }
   Vec<D> to_cartesian(const Vec<D>& s) const { return h_ * s; }
 

@@ -143,9 +143,16 @@ Eigen::VectorXd ContactSystem<D>::dg_dgamma(const Cell<D>& cell, const std::vect
   for (std::size_t c = 0; c < net_.contacts.size(); ++c) {
     const auto& ct = net_.contacts[c];
     const Vec<D> r = x[ct.j] - x[ct.i] + cell.lattice(ct.n);
-    d[c] = r[0] / r.norm() * ct.n[1] * cell.L();
+    d[c] = r[0] / r.norm() * ct.n[1] * cell.dshift_dgamma();
   }
   return d;
+}
+
+template <int D>
+Eigen::VectorXd ContactSystem<D>::self_stress_rhs(const Cell<D>& cell, double a) const {
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(n_unknowns_);
+  b[n_unknowns_ - 1] = -D * cell.volume() / a;
+  return b;
 }
 
 template <int D>
@@ -244,8 +251,7 @@ bool solve_self_stress(const Configuration<D>& cfg, ContactNetwork<D>& net) {
   const auto J = sys.jacobian(cell, cfg.x, cfg.a);
   SparseLU lu;
   if (lu.analyse(J) != LuStatus::Ok || lu.factorise(J) != LuStatus::Ok) return false;
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(sys.n_unknowns());
-  b[sys.n_unknowns() - 1] = -D * cell.volume() / cfg.a;
+  const Eigen::VectorXd b = sys.self_stress_rhs(cell, cfg.a);
   Eigen::VectorXd f;
   if (lu.solve(b, f, /*transpose=*/true) != LuStatus::Ok || !f.allFinite()) return false;
   for (std::size_t c = 0; c < net.contacts.size(); ++c) net.contacts[c].force = f[c];

@@ -91,6 +91,9 @@ class ContactSystem {
   // dg/dgamma at fixed Cartesian x: r_c depends on gamma only through h(gamma) n, so
   // dg_c/dgamma = n_c . (dh/dgamma n) = n_c,x n_2 L.
   Eigen::VectorXd dg_dgamma(const Cell<D>& cell, const std::vector<Vec<D>>& x) const;
+  // Right-hand side of the self-stress equations J^T f = b: b = (0, ..., 0, -D L^D / a), i.e.
+  // force balance on every unknown and P = 1 (the a-row of J^T f is -sum_c shat_c f_c).
+  Eigen::VectorXd self_stress_rhs(const Cell<D>& cell, double a) const;
   // dg/dx over ALL backbone coordinates (Nc x D N'): its rank must be D N' - D.
   Eigen::SparseMatrix<double> rigidity_matrix(const Cell<D>& cell, const std::vector<Vec<D>>& x) const;
   const ContactNetwork<D>& network() const { return net_; }
