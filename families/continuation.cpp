@@ -249,6 +249,14 @@ class Tracer {
     if (placed) c.x = moved.x;
     return placed;
   }
+  // Whether a rattler overlaps at the trial point pt after it got a chance to find room in
+  // its (changed) cage (place_rattlers).
+  bool cage_closed(Point<D>& pt) {
+    if (!(watch.min_gap(pt.c, true).gap < 0)) return false;
+    if (!place_rattlers(pt.c)) return true;
+    watch.refresh(pt.c, true);
+    return watch.min_gap(pt.c, true).gap < 0;
+  }
   FamilyPoint family_point(const Point<D>& pt, double min_gap_backbone) const {
     const Configuration<D>& c = pt.c;
     FamilyPoint fp{};
@@ -418,9 +426,17 @@ class Tracer {
     return links;
   }
 
-  long next_id = 0;
+  // An end point re-derived exactly where it is (rattlers placed): J, tangent, self-stress.
+  void rederive(Point<D>& end) {
+    end.id = next_id++;
+    fac.factorise(end.c, end.id);
+    tangent(end);
+    fac.solve(sys.self_stress_rhs(end.c.cell(), end.c.a), end.f, true);
+  }
 
  private:
+  long next_id = 0;
+
   Solve finish_solution(Point<D>& out) {
     out.id = next_id++;
     if (!fac.factorise(out.c, out.id)) return Solve::NoSolution;
@@ -452,14 +468,11 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
   };
   // The start point, polished by the corrector.
   Point<D> cur;
-  switch (tr.correct(start.gamma, tr.sys.pack(start.x, start.a), start, cur)) {
-    case Tracer<D>::Solve::NoSolution:
-      return finish(EndType::NewtonFailure, start, "start is not a solution");
-    case Tracer<D>::Solve::Singular:
-      return finish(EndType::RankLoss, cur.c, "singular at the start");
-    case Tracer<D>::Solve::Ok:
-      if (!tr.tangent(cur)) return finish(EndType::RankLoss, cur.c, "singular at the start");
-  }
+  const auto s0 = tr.correct(start.gamma, tr.sys.pack(start.x, start.a), start, cur);
+  if (s0 == Tracer<D>::Solve::NoSolution)
+    return finish(EndType::NewtonFailure, start, "start is not a solution");
+  if (s0 == Tracer<D>::Solve::Singular || !tr.tangent(cur))
+    return finish(EndType::RankLoss, cur.c, "singular at the start");
   tr.watch.refresh(cur.c, true);
   br.points.push_back(tr.family_point(cur, tr.watch.min_gap(cur.c, false).gap));
   br.stored.push_back({cur.c.gamma, cur.c.a, cur.c.x});
@@ -484,14 +497,9 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
     if (solved == Tracer<D>::Solve::Singular)
       return finish(EndType::RankLoss, nxt.c, "self-stress solve failed");
     const long its = tr.newton_its - its0;
-    // Did the step cross an end? A rattler overlapped at nxt first gets a chance to find
-    // room in its (changed) cage.
+    // Did the step cross an end?
     const auto gb = tr.watch.min_gap(nxt.c, false);
-    bool cage_closed = tr.watch.min_gap(nxt.c, true).gap < 0;
-    if (cage_closed && tr.place_rattlers(nxt.c)) {
-      tr.watch.refresh(nxt.c, true);
-      cage_closed = tr.watch.min_gap(nxt.c, true).gap < 0;
-    }
+    const bool cage_closed = tr.cage_closed(nxt);
     const bool crossed_force = nxt.f.minCoeff() <= p.force_floor, crossed_gap = gb.gap <= 0.0;
     if (crossed_force || crossed_gap || cage_closed) {
       auto hit = tr.first_end(cur, br.points.back(), nxt, gb.gap, crossed_force, crossed_gap, cage_closed);
@@ -505,12 +513,8 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         return finish(EndType::NewtonFailure, cur.c, "an event could not be located to event_tol");
       }
       if (hit->type == EndType::NewContact) br.links = tr.links_at(hit->at.c);
-      // The end point, re-derived exactly there: J, tangent and self-stress.
       Point<D>& end = hit->at;
-      end.id = tr.next_id++;
-      tr.fac.factorise(end.c, end.id);
-      tr.tangent(end);
-      tr.fac.solve(tr.sys.self_stress_rhs(end.c.cell(), end.c.a), end.f, true);
+      tr.rederive(end);
       br.points.push_back(tr.family_point(end, tr.watch.min_gap(end.c, false).gap));
       ++br.steps;
       return finish(hit->type, end.c, hit->detail);
