@@ -64,6 +64,7 @@ add_library(jamfam_core
   src/jamfam/statistics/stats.cpp
   src/jamfam/statistics/survival.cpp
   src/jamfam/storage/export.cpp
+  src/jamfam/storage/jobs.cpp
   src/jamfam/solvers/onset_ipopt.cpp
   src/jamfam/geometry/power_pairs.cpp
   src/jamfam/protocols/onset_finder.cpp

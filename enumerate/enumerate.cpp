@@ -11,6 +11,7 @@
 
 #include "jamfam/base/errors.hpp"
 #include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/jobs.hpp"
 #include "jamfam/storage/packing.hpp"
 
 namespace jamfam {
@@ -44,22 +45,13 @@ SeedResult run_seed_d(int N, double gamma, std::uint64_t seed, const Protocol1Pa
   SeedResult r;
   r.gamma = gamma;
   r.seed = seed;
-  auto res = protocol1<D>(N, gamma, seed, p);
-  r.certified = res.certified;
-  if (!res.certified) {
-    r.failure = res.failure;
+  auto res = jam_seed<D>(N, gamma, seed, fire_finder(p), params_json);
+  r.certified = res.status == OnsetStatus::Certified;
+  if (!r.certified) {
+    r.failure = res.reason;
     return r;
   }
-  Provenance prov{seed, "protocol1", p.finish == Finish::Fast ? "fire+fast+newton" : "fire+bisection+newton",
-                  params_json, JAMFAM_VERSION};
-  Packing<D> pk;
-  try {
-    pk = make_packing(res.onset, prov);
-  } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
-    r.certified = false;
-    r.failure = e.what();
-    return r;
-  }
+  const Packing<D>& pk = res.packing;
   r.network_key = pk.network_key;
   r.phi = pk.phi;
   r.tau_over_p = pk.tau_over_p;
@@ -100,7 +92,7 @@ EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
     }
   }
   sum.progress.total = static_cast<long>(work.size());
-  const nlohmann::json params_json = to_json(p.protocol);
+  const nlohmann::json params_json = jam_provenance_params(fire_finder(p.protocol));
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 

@@ -14,14 +14,14 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "family_tables.hpp"
-#include "jamfam/storage/check.hpp"
-#include "jamfam/storage/export.hpp"
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/onset_finder.hpp"
-#include "jamfam/base/parallel.hpp"
 #include "jamfam/protocols/protocol.hpp"
 #include "jamfam/statistics/stats.hpp"
+#include "jamfam/storage/check.hpp"
+#include "jamfam/storage/export.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
 
@@ -37,8 +37,7 @@ struct EnsembleArgs {
 };
 
 int cmd_ensemble(const EnsembleArgs& a) {
-  if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
-  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  validate_particle_count(a.n);
   if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   EnsembleParams p;
   p.N = a.n;

@@ -13,14 +13,14 @@
 #include "commands.hpp"
 #include "ensemble.hpp"
 #include "family_tables.hpp"
-#include "jamfam/storage/check.hpp"
-#include "jamfam/storage/export.hpp"
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/onset_finder.hpp"
-#include "jamfam/base/parallel.hpp"
 #include "jamfam/protocols/protocol.hpp"
 #include "jamfam/statistics/stats.hpp"
+#include "jamfam/storage/check.hpp"
+#include "jamfam/storage/export.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
 
@@ -36,8 +36,7 @@ struct EnumArgs {
 
 int cmd_enumerate(const EnumArgs& a) {
   EnumerateParams p;
-  if (a.n < 2 || a.n % 2) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
-  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  validate_particle_count(a.n);
   p.N = a.n;
   p.gammas = parse_gammas(a.gamma);
   std::tie(p.seed_lo, p.seed_hi) = parse_seed_range(a.seeds);

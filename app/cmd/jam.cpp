@@ -1,28 +1,19 @@
 // `jamfam jam`: certified jammed packings by protocol 1, JSON Lines
 // Binds the options to the library's params, validates, makes one library call, prints.
 #include <CLI/CLI.hpp>
-#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
-#include <set>
 
-#include "catalogue_stats.hpp"
 #include "cli.hpp"
 #include "commands.hpp"
-#include "ensemble.hpp"
-#include "family_tables.hpp"
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/onset_finder.hpp"
 #include "jamfam/protocols/protocol.hpp"
-#include "jamfam/statistics/stats.hpp"
-#include "jamfam/storage/check.hpp"
-#include "jamfam/storage/export.hpp"
-#include "theory_tables.hpp"
-#include "trace.hpp"
+#include "jamfam/storage/jobs.hpp"
 
 namespace jamfam::cli {
 namespace {
@@ -57,15 +48,8 @@ int cmd_jam(const JamArgs& a) {
   return a.dim == 2 ? cmd_jam_d<2>(a) : cmd_jam_d<3>(a);
 }
 
-// Spheres (D = 3): the cell of physics.md sec. 1 with a3 = (0, 0, L), isostatic count
-// 3 N' - 2, rattlers with fewer than 4 contacts; the packing format carries 3-vectors.
-template <int D>
-int cmd_jam_d(const JamArgs& a) {
-  if (a.n < 2 || a.n % 2 != 0)
-    throw ExitError{2, "--n must be even and >= 2 (50/50 bidisperse), got " + std::to_string(a.n)};
-  if (a.n > 1024)
-    throw ExitError{
-        2, "--n " + std::to_string(a.n) + " is too large: the all-images pair search supports N <= 1024"};
+OnsetFinderParams jam_params(const JamArgs& a) {
+  validate_particle_count(a.n);
   if (!std::isfinite(a.gamma) || std::abs(a.gamma) > kMaxAbsGamma)
     throw ExitError{
         2,
@@ -76,22 +60,49 @@ int cmd_jam_d(const JamArgs& a) {
   if (a.seed > std::numeric_limits<long long>::max() - a.count)
     throw ExitError{2, "--seed + --count overflows the seed range [0, 2^63)"};
   if (a.threads < 0 || a.threads > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256]"};
-  Protocol1Params p;
-  const bool ipopt = a.finish == "ipopt";
-  if (a.finish == "fast" || ipopt)
-    p.finish = Finish::Fast;
-  else if (a.finish == "bisection")
-    p.finish = Finish::Bisection;
-  else
-    throw ExitError{2, "--finish must be 'fast', 'bisection' or 'ipopt', got '" + a.finish + "'"};
-  p.phi0 = a.phi0;
-  p.dphi0 = a.dphi;
-  p.validate();
   OnsetFinderParams fp;
-  fp.method = OnsetMethod::Ipopt;
-  fp.protocol = p;
-  nlohmann::json params = to_json(p);
-  if (ipopt) params["ipopt"] = params_to_json(fp.ipopt);
+  if (a.finish == "ipopt")
+    fp.method = OnsetMethod::Ipopt;
+  else if (a.finish == "bisection")
+    fp.method = OnsetMethod::FireBisection, fp.protocol.finish = Finish::Bisection;
+  else if (a.finish != "fast")
+    throw ExitError{2, "--finish must be 'fast', 'bisection' or 'ipopt', got '" + a.finish + "'"};
+  fp.protocol.phi0 = a.phi0;
+  fp.protocol.dphi0 = a.dphi;
+  fp.validate();
+  return fp;
+}
+
+// The record and one-line summary of a certified seed (protocol counters, optional trajectory).
+template <int D>
+SeedOutcome jam_outcome(std::uint64_t seed, JamOutcome<D> r, bool trace, double ms) {
+  if (r.status != OnsetStatus::Certified) return {seed, false, r.reason, ""};
+  Packing<D>& pk = r.packing;
+  pk.extra["protocol_stats"] = {{"minimisations", r.run.minimisations},
+                                {"fire_iterations", r.run.fire_iterations},
+                                {"newton_iterations", r.run.newton_iterations},
+                                {"phi_fire", r.run.phi_estimate},
+                                {"v_per_n_fire", r.run.v_estimate}};
+  if (trace) {
+    nlohmann::json steps = nlohmann::json::array();
+    for (const auto& s : r.run.steps) steps.push_back({s.phi, s.dphi, s.v_per_n, s.l, s.fire_iterations});
+    pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}},
+                              {"steps", steps}};
+  }
+  char summary[512];
+  std::snprintf(summary, sizeof summary,
+                "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
+                static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
+                static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
+  return {seed, true, summary, to_json(pk).dump()};
+}
+
+// Spheres (D = 3): the cell of physics.md sec. 1 with a3 = (0, 0, L), isostatic count
+// 3 N' - 2, rattlers with fewer than 4 contacts; the packing format carries 3-vectors.
+template <int D>
+int cmd_jam_d(const JamArgs& a) {
+  const OnsetFinderParams fp = jam_params(a);
+  const nlohmann::json params = jam_provenance_params(fp);
   const int threads = a.threads > 0 ? a.threads : default_threads();
   Output out(a.out);
   long failed = 0, certified = 0;
@@ -102,52 +113,14 @@ int cmd_jam_d(const JamArgs& a) {
       [&](long k) -> SeedOutcome {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
         const auto t0 = std::chrono::steady_clock::now();
-        Protocol1Result<D> r;
-        if (ipopt) {  // the NLP from the same random start (onset_finder.hpp)
-          auto q = find_onset<D>(a.n, a.gamma, seed, fp);
-          r.certified = q.status == OnsetStatus::Certified;
-          r.failure = q.reason;
-          r.onset = std::move(q.onset);
-          r.phi_fire = q.phi_estimate;
-        } else {
-          r = protocol1<D>(a.n, a.gamma, seed, p);
-        }
+        auto r = jam_seed<D>(a.n, a.gamma, seed, fp, params);
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         {
           std::lock_guard<std::mutex> lock(cpu_mu);
           cpu_total += ms;
         }
-        if (!r.certified) return {seed, false, r.failure, ""};
-        Provenance prov{seed, ipopt ? "nlp-max-phi" : "protocol1",
-                        ipopt                      ? "ipopt+newton"
-                        : p.finish == Finish::Fast ? "fire+fast+newton"
-                                                   : "fire+bisection+newton",
-                        params, JAMFAM_VERSION};
-        Packing<D> pk;
-        try {
-          pk = make_packing(r.onset, prov);
-        } catch (const NumericError& e) {  // e.g. a crystal whose key cannot be computed
-          return {seed, false, e.what(), ""};
-        }
-        pk.extra["protocol_stats"] = {{"minimisations", r.minimisations},
-                                      {"fire_iterations", r.fire_iterations},
-                                      {"newton_iterations", r.newton_first.iterations},
-                                      {"phi_fire", r.phi_fire},
-                                      {"v_per_n_fire", r.v_fire}};
-        if (a.trace) {
-          nlohmann::json steps = nlohmann::json::array();
-          for (const auto& s : r.steps) steps.push_back({s.phi, s.dphi, s.v_per_n, s.l, s.fire_iterations});
-          pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}},
-                                    {"steps", steps}};
-        }
-        char summary[512];
-        std::snprintf(
-            summary, sizeof summary,
-            "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
-            static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
-            static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
-        return {seed, true, summary, to_json(pk).dump()};
+        return jam_outcome<D>(seed, std::move(r), a.trace, ms);
       },
       [&](long, SeedOutcome r) {
         if (!r.certified) {

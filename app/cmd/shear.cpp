@@ -1,28 +1,17 @@
 // `jamfam shear`: protocol 2 (simple shear) or 3 (pure shear) at fixed phi until the packing jams
 // Binds the options to the library's params, validates, makes one library call, prints.
 #include <CLI/CLI.hpp>
-#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
-#include <set>
 
-#include "catalogue_stats.hpp"
 #include "cli.hpp"
 #include "commands.hpp"
-#include "ensemble.hpp"
-#include "family_tables.hpp"
-#include "jamfam/storage/check.hpp"
-#include "jamfam/storage/export.hpp"
-#include "jamfam/geometry/model.hpp"
-#include "jamfam/network/network_key.hpp"
-#include "jamfam/protocols/onset_finder.hpp"
 #include "jamfam/base/parallel.hpp"
+#include "jamfam/geometry/model.hpp"
 #include "jamfam/protocols/protocol.hpp"
-#include "jamfam/statistics/stats.hpp"
-#include "theory_tables.hpp"
-#include "trace.hpp"
+#include "jamfam/storage/jobs.hpp"
 
 namespace jamfam::cli {
 namespace {
@@ -45,7 +34,7 @@ int cmd_shear(const ShearArgs& a) {
 }
 
 // One seed's protocol-2/3 outcome, handed from a worker to the printer.
-struct ShearOutcome {
+struct SeedLine {
   std::uint64_t seed;
   Protocol2Status status;
   std::string text;    // gamma_j and phi_J (jammed), or the failure's reason
@@ -54,8 +43,7 @@ struct ShearOutcome {
 
 template <int D>
 int cmd_shear_d(const ShearArgs& a) {
-  if (a.n < 2 || a.n % 2 != 0) throw ExitError{2, "--n must be even and >= 2, got " + std::to_string(a.n)};
-  if (a.n > 1024) throw ExitError{2, "--n " + std::to_string(a.n) + " is too large (N <= 1024)"};
+  validate_particle_count(a.n);
   if (!std::isfinite(a.phi)) throw ExitError{2, "--phi must be a finite number"};
   if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
   if (a.count < 1 || a.count > 100'000'000) throw ExitError{2, "--count must be in [1, 1e8]"};
@@ -73,29 +61,15 @@ int cmd_shear_d(const ShearArgs& a) {
   long jammed = 0, censored = 0, by_compression = 0, failed = 0;
   run_ordered(
       a.count, resolve_threads(a.threads) > 0 ? a.threads : default_threads(),
-      [&](long k) -> ShearOutcome {
+      [&](long k) -> SeedLine {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
-        auto r = protocol2<D>(a.n, a.phi, seed, p);
-        if (r.status != Protocol2Status::Jammed)
-          return {seed, r.status, r.status == Protocol2Status::Failed ? r.failure : "", ""};
-        Packing<D> pk;
-        try {
-          pk = make_packing(r.onset, Provenance{seed, a.pure ? "protocol3" : "protocol2",
-                                                "fire+shear-bisection+newton", params, JAMFAM_VERSION});
-        } catch (const NumericError& e) {
-          return {seed, Protocol2Status::Failed, e.what(), ""};
-        }
-        nlohmann::json l2 = nlohmann::json::array();
-        for (const auto& st : r.shear_steps) l2.push_back({st.phi, st.dphi, st.v_per_n, st.l});
-        pk.extra["protocol2"] = {
-            {"phi_target", a.phi},
-            {"gamma_j", r.gamma_j},
-            {"shear_steps", {{"columns", {"gamma", "dgamma", "v_per_n", "l2"}}, {"steps", l2}}}};
+        auto r = shear_seed<D>(a.n, a.phi, seed, p, params);
+        if (r.status != Protocol2Status::Jammed) return {seed, r.status, r.reason, ""};
         char buf[200];
-        std::snprintf(buf, sizeof buf, "gamma_j = %.12f phi_J = %.15f", r.gamma_j, pk.phi);
-        return {seed, r.status, buf, to_json(pk).dump()};
+        std::snprintf(buf, sizeof buf, "gamma_j = %.12f phi_J = %.15f", r.run.gamma_j, r.packing.phi);
+        return {seed, r.status, buf, to_json(r.packing).dump()};
       },
-      [&](long, ShearOutcome r) {
+      [&](long, SeedLine r) {
         std::cerr << "seed " << r.seed << ' ' << to_string(r.status) << ' ' << r.text << '\n';
         switch (r.status) {
           case Protocol2Status::Jammed:

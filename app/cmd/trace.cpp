@@ -15,14 +15,14 @@
 #include "commands.hpp"
 #include "ensemble.hpp"
 #include "family_tables.hpp"
-#include "jamfam/storage/check.hpp"
-#include "jamfam/storage/export.hpp"
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/onset_finder.hpp"
-#include "jamfam/base/parallel.hpp"
 #include "jamfam/protocols/protocol.hpp"
 #include "jamfam/statistics/stats.hpp"
+#include "jamfam/storage/check.hpp"
+#include "jamfam/storage/export.hpp"
 #include "theory_tables.hpp"
 
 namespace jamfam::cli {

@@ -10,10 +10,18 @@
 
 namespace jamfam {
 
-std::vector<double> bidisperse_shat(int N) {
+void validate_particle_count(int N) {
   if (N < 2 || N % 2 != 0)
     throw InvalidArgument("N must be even and >= 2 for a 50/50 bidisperse mixture, got N = " +
                           std::to_string(N));
+  if (N > kMaxParticles)
+    throw InvalidArgument(
+        "N = " + std::to_string(N) +
+        " is too large: the all-images pair search supports N <= " + std::to_string(kMaxParticles));
+}
+
+std::vector<double> bidisperse_shat(int N) {
+  validate_particle_count(N);
   std::vector<double> s(N, 1.0);
   for (int i = N / 2; i < N; ++i) s[i] = kDiameterRatio;
   return s;

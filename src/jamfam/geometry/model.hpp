@@ -25,6 +25,10 @@ inline double pair_shat(const std::vector<double>& shat, int i, int j) { return 
 
 // Reduced diameters for N particles: the first N/2 small (1), the rest large (1.4).
 // Throws InvalidArgument for N odd or N < 2 (the 50/50 split is then undefined).
+// N is a valid particle count: even and >= 2 (50/50 bidisperse) and <= kMaxParticles.
+// Throws InvalidArgument naming N otherwise.
+inline constexpr int kMaxParticles = 1024;  // the all-images pair search (cell.hpp) is O(N^2)
+void validate_particle_count(int N);
 std::vector<double> bidisperse_shat(int N);
 
 // Volume of a D-ball of unit diameter (pi/4 in 2D, pi/6 in 3D).

@@ -23,6 +23,13 @@ OnsetMethod onset_method_from_string(const std::string& s) {
   throw InvalidArgument("onset method must be 'fast', 'bisection' or 'ipopt', got '" + s + "'");
 }
 
+OnsetFinderParams fire_finder(const Protocol1Params& p) {
+  OnsetFinderParams f;
+  f.method = p.finish == Finish::Bisection ? OnsetMethod::FireBisection : OnsetMethod::FireNewton;
+  f.protocol = p;
+  return f;
+}
+
 template <int D>
 OnsetFinderResult<D> find_onset(int N, double gamma, std::uint64_t seed, const OnsetFinderParams& p) {
   p.validate();
@@ -36,6 +43,11 @@ OnsetFinderResult<D> find_onset(int N, double gamma, std::uint64_t seed, const O
     res.onset = std::move(r.onset);
     res.phi_estimate = r.phi_fire;
     res.iterations = r.fire_iterations;
+    res.steps = std::move(r.steps);
+    res.minimisations = r.minimisations;
+    res.fire_iterations = r.fire_iterations;
+    res.newton_iterations = r.newton_first.iterations;
+    res.v_estimate = r.v_fire;
     return res;
   }
   if (!std::isfinite(gamma) || std::abs(gamma) > kMaxAbsGamma)

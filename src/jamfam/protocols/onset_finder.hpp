@@ -8,9 +8,10 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
-#include "jamfam/solvers/onset_ipopt.hpp"
 #include "jamfam/protocols/protocol.hpp"
+#include "jamfam/solvers/onset_ipopt.hpp"
 
 namespace jamfam {
 
@@ -44,7 +45,18 @@ struct OnsetFinderResult {
   Onset<D> onset;             // the certified exact onset
   double phi_estimate = NAN;  // the method's own phi before Newton (FIRE packing; Ipopt optimum)
   long iterations = 0;        // FIRE iterations, or Ipopt iterations
+  // The FIRE methods' protocol-1 run (zero / empty for Ipopt): its steps, the number of
+  // energy minimisations, FIRE iterations, Newton iterations from the FIRE packing handed to
+  // Newton, and that packing's V/N.
+  std::vector<StepRecord> steps;
+  long minimisations = 0, fire_iterations = 0;
+  int newton_iterations = 0;
+  double v_estimate = NAN;
 };
+
+// The finder for protocol 1 as its params say (Finish::Fast -> FireNewton, Bisection ->
+// FireBisection).
+OnsetFinderParams fire_finder(const Protocol1Params& p);
 
 template <int D>
 OnsetFinderResult<D> find_onset(int N, double gamma, std::uint64_t seed, const OnsetFinderParams& p);
