@@ -152,7 +152,11 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   }
 
   // Mirror symmetry about gamma = 1/2: the mirror of each family (gamma -> -gamma mod 1, same
-  // phi, mirrored network) must be a traced family.
+  // phi, mirrored network) must be a traced family. A candidate matches if its phi at the
+  // mirrored gamma is within kMirrorPhiTol = 1e-6: loose enough for any interpolation error
+  // (<= 3e-10, trace.hpp), far below the ~1e-3 between distinct families of one key; the
+  // table reports the actual |d phi| (abs_dphi).
+  constexpr double kMirrorPhiTol = 1e-6;
   const auto rows = cat.packings();
   std::map<long, const PackingRow*> pk;
   for (const auto& r : rows) pk[r.id] = &r;
@@ -171,7 +175,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
     if (kt != by_key.end())
       for (const auto* h : kt->second) {
         const double ph = family_phi_at(*h, gp);
-        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < 1e-6)
+        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < kMirrorPhiTol)
           mid = h->id, dphi = std::abs(ph - it->second->phi);
       }
     if (mid >= 0) ++matched, worst = std::max(worst, dphi);

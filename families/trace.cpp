@@ -108,7 +108,7 @@ double family_phi_at(const FamilyRecord& f, double gamma) {
   for (long k = static_cast<long>(std::floor(f.gamma_min - gamma)) - 1;
        k <= static_cast<long>(std::ceil(f.gamma_max - gamma)) + 1; ++k) {
     const double g = gamma + static_cast<double>(k);
-    if (g < f.gamma_min - 1e-12 || g > f.gamma_max + 1e-12) continue;
+    if (g < f.gamma_min - kGammaRoundOff || g > f.gamma_max + kGammaRoundOff) continue;
     auto it = std::lower_bound(P.begin(), P.end(), g,
                                [](const FamilyPointRow& q, double v) { return q.gamma < v; });
     if (it == P.end()) --it;

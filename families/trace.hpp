@@ -11,6 +11,10 @@
 
 namespace jamfam {
 
+// A gamma reduced modulo 1 (gamma + k) is exact to ~1e-16 |k|; an end located to event_tol
+// = 1e-12 is inside the family's range if within this of it.
+inline constexpr double kGammaRoundOff = 1e-12;
+
 struct TraceParams {
   ContinuationParams continuation;
   // A catalogued packing with the family's key is on the family when its phi_J agrees with

@@ -204,7 +204,7 @@ NewtonResult<D> newton_onset(const Configuration<D>& cfg, const ContactNetwork<D
       // Polish: one more step after reaching the tolerance takes a quadratically converging
       // iterate from just below 1e-13 to round-off (~1e-16), so phi_J is reproducible to
       // ~1e-15 rather than to ~kappa * 1e-13. Kept only if it lowers the residual.
-      if (polished || rn <= 1e-15) {
+      if (polished || rn <= kResidualRoundOff) {
         res.status = NewtonStatus::Converged;
         if (polished && rn > best_rn) {
           res.x = best_x, res.a = best_a;

@@ -58,6 +58,9 @@ struct ContactParams {
 // a non-contact pair counts as separated. Positions are exact to ~1e-15 L after Newton, so
 // anything within 1e-11 is a contact, not a coincidence.
 inline constexpr double kTouchTol = 1e-11;
+// A contact residual |g_c| below this is round-off: |r_c| ~ 0.1-1 L carries ~1e-16 of
+// error, so 1e-15 leaves a 10x margin (Newton stops polishing there).
+inline constexpr double kResidualRoundOff = 1e-15;
 
 template <int D>
 struct ContactNetwork {

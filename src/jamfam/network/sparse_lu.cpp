@@ -83,7 +83,7 @@ LuStatus SparseLU::factorise(const Eigen::SparseMatrix<double>& A) {
     if (impl_->knum)
       ok = klu_refactor(M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), impl_->ksym, impl_->knum,
                         &impl_->klu) &&
-           klu_rcond(impl_->ksym, impl_->knum, &impl_->klu) && impl_->klu.rcond > 1e-12;
+           klu_rcond(impl_->ksym, impl_->knum, &impl_->klu) && impl_->klu.rcond > kKluRefactorRcondMin;
     if (!ok) {
       if (impl_->knum) klu_free_numeric(&impl_->knum, &impl_->klu);
       impl_->knum = klu_factor(M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), impl_->ksym, &impl_->klu);

@@ -17,6 +17,11 @@ enum class LuBackend { Umfpack, Klu };
 std::string to_string(LuBackend b);                      // "umfpack" | "klu"
 LuBackend lu_backend_from_string(const std::string& s);  // InvalidArgument otherwise
 
+// KLU refactorises with the pivot order of its first factorisation while the reciprocal
+// condition estimate stays above this; below it the old pivots may be unstable, and it
+// factorises afresh (partial pivoting). 1e-12 keeps ~4 digits of a 1e-16 solve.
+inline constexpr double kKluRefactorRcondMin = 1e-12;
+
 class SparseLU {
  public:
   explicit SparseLU(LuBackend backend = LuBackend::Umfpack);

@@ -318,7 +318,7 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
   }
   for (;;) {
     const double s = strain_of(cfg, def);
-    if (s - s0 >= p.gamma_max - 1e-15) {
+    if (s - s0 >= p.gamma_max - kStrainRoundOff) {
       res.status = Protocol2Status::Censored;
       return res;
     }

@@ -27,6 +27,10 @@ enum class Finish { Bisection, Fast };
 std::string to_string(Finish f);
 Finish finish_from_string(const std::string& s);  // "bisection" | "fast"; InvalidArgument otherwise
 
+// Strains accumulated over ~1e3 steps of 1e-3 carry ~1e-16 of round-off each: a strain
+// within this of a cap has reached it (no extra step of size 1e-16).
+inline constexpr double kStrainRoundOff = 1e-15;
+
 struct Protocol1Params {
   double phi0 = 0.4;     // initial packing fraction of the random start (paper: < 0.5)
   double dphi0 = 1e-3;   // initial compression step (the O'Hern group's usual choice)
