@@ -65,6 +65,7 @@ add_library(jamfam_core
   src/jamfam/statistics/survival.cpp
   src/jamfam/storage/export.cpp
   src/jamfam/storage/jobs.cpp
+  src/jamfam/base/output_file.cpp
   src/jamfam/solvers/onset_ipopt.cpp
   src/jamfam/geometry/power_pairs.cpp
   src/jamfam/protocols/onset_finder.cpp

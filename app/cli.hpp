@@ -12,6 +12,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -19,10 +20,11 @@
 #include <vector>
 
 #include "enumerate.hpp"
-#include "jamfam/storage/catalogue.hpp"
 #include "jamfam/base/errors.hpp"
-#include "jamfam/storage/packing.hpp"
+#include "jamfam/base/output_file.hpp"
 #include "jamfam/statistics/stats.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/storage/packing.hpp"
 
 namespace jamfam::cli {
 namespace fs = std::filesystem;
@@ -32,37 +34,33 @@ struct ExitError {
   std::string message;
 };
 
-// Output to FILE goes to FILE.part, flushed line by line, renamed to FILE only when the run
-// completes: an interrupted run never leaves a file that looks complete.
+// Output to FILE (-o FILE) follows the output policy of base/output_file.hpp: written to a
+// temporary file next to FILE, flushed line by line, renamed to FILE only when the run
+// completes (an interrupted run never leaves a file that looks complete); devices, FIFOs and
+// directories are refused. No -o, or -o -, is standard output; a write error there is exit 4.
 class Output {
  public:
-  explicit Output(const std::string& path) : path_(path) {
-    if (path_.empty() || path_ == "-") return;
-    const fs::path p(path_);
-    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-    if (!fs::is_directory(dir))
-      throw ExitError{4, "output directory '" + dir.string() + "' does not exist (for -o " + path_ + ")"};
-    part_ = path_ + ".part";
-    file_.open(part_, std::ios::out | std::ios::trunc);
-    if (!file_) throw ExitError{4, "cannot open '" + part_ + "' for writing"};
+  explicit Output(const std::string& path) {
+    if (path.empty() || path == "-") return;
+    file_ = std::make_unique<OutputFile>(path);
   }
   void line(const std::string& s) {
-    std::ostream& os = part_.empty() ? std::cout : file_;
+    std::ostream& os = file_ ? file_->out() : std::cout;
     os << s << '\n';
     os.flush();
-    if (!os) throw ExitError{4, "write failed on '" + (part_.empty() ? "stdout" : part_) + "'"};
+    if (!os)
+      throw ExitError{4, "write failed on " +
+                             (file_ ? "'" + file_->target().string() + "'" : std::string("standard output"))};
   }
   void commit() {
-    if (part_.empty()) return;
-    file_.close();
-    std::error_code ec;
-    fs::rename(part_, path_, ec);
-    if (ec) throw ExitError{4, "cannot rename '" + part_ + "' to '" + path_ + "': " + ec.message()};
+    if (file_)
+      file_->commit();
+    else if (!std::cout.flush())
+      throw ExitError{4, "write failed on standard output"};
   }
 
  private:
-  std::string path_, part_;
-  std::ofstream file_;
+  std::unique_ptr<OutputFile> file_;
 };
 
 inline std::vector<nlohmann::json> read_records(const std::string& path) {

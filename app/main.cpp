@@ -4,6 +4,7 @@
 //   2 bad input (arguments, file contents); 3 `jam`: some seeds did not give a certified
 //   packing (each is reported on stderr); 4 I/O error; 5 internal numeric failure.
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <iostream>
 #include <vector>
 
@@ -29,7 +30,14 @@ int main(int argc, char** argv) {
   }
   try {
     for (const auto& c : commands)
-      if (*c.sub) return c.run();
+      if (*c.sub) {
+        const int rc = c.run();
+        // What went to standard output must have arrived (e.g. `check ... > /dev/full`).
+        std::cout.flush();
+        if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
+          throw cli::ExitError{4, "write failed on standard output"};
+        return rc;
+      }
   } catch (const cli::ExitError& e) {
     std::cerr << "jamfam: error: " << e.message << '\n';
     return e.code;

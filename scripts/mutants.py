@@ -96,6 +96,8 @@ MUTANTS = [
      [T, "Newton from a relabelled*"], "the relabelled input is another configuration"),
     ("wrong-threshold", [("src/jamfam/network/network.cpp", "if (!(cert.min_gap > certp.gap_tol))", "if (false)")],
      [T, "certificate: a separated contact*"], "an overlapping rattler passes the certificate"),
+    ("emit-unjoined", [("src/jamfam/base/parallel.hpp", "        for (auto& t : pool) t.join();\n        throw;\n", "        throw;\n")],
+     [T, "run_ordered rethrows*"], "an exception from emit leaves joinable threads (std::terminate)"),
 ]
 
 

@@ -18,6 +18,7 @@ add_executable(jamfam_tests
   test_stability.cpp
   test_golden.cpp
   test_pair_law.cpp
+  test_parallel.cpp
 )
 target_link_libraries(jamfam_tests PRIVATE jamfam_core jamfam_enumerate jamfam_theory jamfam_families SQLite::SQLite3 Catch2::Catch2)
 target_compile_options(jamfam_tests PRIVATE -Wall -Wextra)
@@ -25,3 +26,4 @@ target_include_directories(jamfam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 catch_discover_tests(jamfam_tests)
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:jamfam>)
 add_test(NAME cli_enumerate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_enumerate_test.sh $<TARGET_FILE:jamfam>)
+add_test(NAME cli_faults COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_fault_test.sh $<TARGET_FILE:jamfam>)

@@ -78,11 +78,11 @@ grep -q 'pbc="T T T"' "$T/x8.xyz" || { echo "FAIL: 3D xyz without pbc T T T"; fa
 cmp -s "$T/i1.jsonl" "$T/i2.jsonl" || { echo "FAIL: ipopt output depends on --threads"; fail=1; }
 "$J" check "$T/i1.jsonl" >/dev/null || { echo "FAIL: check rejects ipopt output"; fail=1; }
 
-# A good run: certified by check, no .part left, identical for 1 and 2 threads.
+# A good run: certified by check, no temporary file left, identical for 1 and 2 threads.
 "$J" jam --n 6 --gamma 0.3 --seed 10 --count 6 --threads 1 -q -o "$T/a.jsonl" 2>/dev/null || { echo "FAIL: jam"; fail=1; }
 "$J" jam --n 6 --gamma 0.3 --seed 10 --count 6 --threads 2 -q -o "$T/b.jsonl" 2>/dev/null || { echo "FAIL: jam threads"; fail=1; }
 cmp -s "$T/a.jsonl" "$T/b.jsonl" || { echo "FAIL: output depends on --threads"; fail=1; }
-[ ! -e "$T/a.jsonl.part" ] || { echo "FAIL: .part left behind"; fail=1; }
+! ls -A "$T" | grep -q "^\." || { echo "FAIL: temporary file left behind: $(ls -A "$T")"; fail=1; }
 "$J" check "$T/a.jsonl" >/dev/null || { echo "FAIL: check rejects jam output"; fail=1; }
 [ "$(wc -l < "$T/a.jsonl")" -eq 6 ] || { echo "FAIL: expected 6 records"; fail=1; }
 

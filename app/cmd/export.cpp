@@ -30,6 +30,7 @@ namespace {
 int cmd_export(const std::string& catalogue, const std::string& format, const std::string& gamma_s,
                const std::string& key, const std::string& outpath, int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
+  refuse_same_file(outpath, {catalogue});
   if (format != "jsonl" && format != "csv" && format != "xyz")
     throw ExitError{2, "--format must be jsonl, csv or xyz, got '" + format + "'"};
   const Catalogue cat = Catalogue::open_read_only(catalogue);

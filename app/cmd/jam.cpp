@@ -152,7 +152,8 @@ Command add_jam(CLI::App& app) {
   jam->add_option("--seed", ja->seed, "first seed S (packings from seeds S ... S+K-1)")->required();
   jam->add_option("--count", ja->count, "number of seeds K")->capture_default_str();
   jam->add_option("-o,--output", ja->out,
-                  "output file (JSON Lines; written as FILE.part, renamed when done); default stdout");
+                  "output file (JSON Lines; written to a temporary file next to it, renamed when done; - or "
+                  "none: stdout)");
   jam->add_option("--dim", ja->dim, "dimension: 2 (disks) or 3 (spheres, the paper's appendix A)")
       ->capture_default_str();
   jam->add_option("--threads", ja->threads,

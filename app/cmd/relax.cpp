@@ -42,6 +42,7 @@ struct Relaxed {
 };
 
 int cmd_relax(const std::string& path, const std::string& outpath, int threads, int dim) {
+  refuse_same_file(outpath, {path});
   const auto recs = read_records(path);
   require_record_dims(recs, dim, path);
   FireParams fp;

@@ -19,7 +19,8 @@ namespace jamfam {
 // calling thread in order of k (so output does not depend on the thread count) as soon as
 // results are ready. Results are typed values (never text to be parsed back). Work is handed
 // out in chunks so memory stays bounded whatever the count. An exception from work stops the
-// run and is rethrown after the threads join; failing to start a thread throws IoError.
+// run and is rethrown after the threads join, and so is one from emit (the workers finish
+// their current item and stop); failing to start a thread throws IoError.
 template <class Work, class Emit>
 void run_ordered(long count, int threads, Work&& work, Emit&& emit) {
   using T = std::decay_t<std::invoke_result_t<Work&, long>>;
@@ -66,7 +67,13 @@ void run_ordered(long count, int threads, Work&& work, Emit&& emit) {
       T r = std::move(*done[k]);
       done[k].reset();
       lock.unlock();
-      emit(base + k, std::move(r));
+      try {
+        emit(base + k, std::move(r));
+      } catch (...) {  // e.g. a write error: stop the workers, join them, then report it
+        next = n;
+        for (auto& t : pool) t.join();
+        throw;
+      }
     }
     for (auto& t : pool) t.join();
     if (error) std::rethrow_exception(error);

@@ -1,0 +1,78 @@
+#include "jamfam/base/output_file.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <system_error>
+
+#include "jamfam/base/errors.hpp"
+
+namespace jamfam {
+namespace fs = std::filesystem;
+
+namespace {
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+}  // namespace
+
+OutputFile::OutputFile(const fs::path& target) : target_(target) {
+  if (target.empty()) throw IoError("output path is empty");
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(target, ec))) {
+    target_ = fs::weakly_canonical(target, ec);  // the file the link names (kept as a link)
+    if (ec) throw IoError("cannot resolve the symlink " + quoted(target) + ": " + ec.message());
+  }
+  const auto st = fs::status(target_, ec);
+  if (fs::exists(st) && !fs::is_regular_file(st))
+    throw IoError("refusing to replace " + quoted(target_) + ": it exists and is not a regular file");
+  const fs::path dir = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir, ec))
+    throw IoError("output directory " + quoted(dir) + " does not exist (for " + quoted(target) + ")");
+  std::string tmpl = (dir / ("." + target_.filename().string() + ".XXXXXX")).string();
+  const int fd = ::mkstemp(tmpl.data());
+  if (fd < 0) throw IoError("cannot create a temporary file in " + quoted(dir) + ": " + std::strerror(errno));
+  ::close(fd);
+  temp_ = tmpl;
+  // mkstemp makes it 0600; a result file is as readable as any other the user creates.
+  fs::permissions(
+      temp_, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read,
+      ec);
+  file_.open(temp_, std::ios::out | std::ios::trunc | std::ios::binary);
+  if (!file_) {
+    fs::remove(temp_, ec);
+    throw IoError("cannot open " + quoted(temp_) + " for writing");
+  }
+}
+
+OutputFile::~OutputFile() {
+  if (committed_) return;
+  file_.close();
+  std::error_code ec;
+  fs::remove(temp_, ec);
+}
+
+void OutputFile::check() const {
+  if (!file_) throw IoError("write failed on " + quoted(target_) + " (disk full?)");
+}
+
+void OutputFile::commit() {
+  file_.flush();
+  check();
+  file_.close();
+  if (file_.fail()) throw IoError("closing " + quoted(target_) + " failed (disk full?)");
+  std::error_code ec;
+  fs::rename(temp_, target_, ec);
+  if (ec) throw IoError("cannot rename " + quoted(temp_) + " to " + quoted(target_) + ": " + ec.message());
+  committed_ = true;
+}
+
+void refuse_same_file(const fs::path& output, const std::vector<fs::path>& inputs) {
+  std::error_code ec;
+  if (!fs::exists(output, ec)) return;
+  for (const auto& in : inputs)
+    if (fs::exists(in, ec) && fs::equivalent(output, in, ec))
+      throw InvalidArgument("the output " + quoted(output) + " is the input " + quoted(in) +
+                            ": writing it would destroy what is read");
+}
+
+}  // namespace jamfam

@@ -1,0 +1,43 @@
+// The output policy (issue 14): every file jamfam writes is written all or nothing.
+//
+// OutputFile writes to a temporary file in the target's directory (".NAME.XXXXXX"); commit()
+// flushes, checks that every write and the close succeeded, and renames it over the target,
+// so a reader sees either the old file or the complete new one. Without commit() (an error,
+// an exception) the temporary is removed; only a kill -9 can leave one behind, never a
+// half-written target. Refused with IoError naming the path: a target that exists and is
+// not a regular file (device, FIFO, socket, directory: replacing /dev/null or a FIFO is never
+// what was meant), and a directory that does not exist. A symlink as target is followed:
+// the regular file it names is replaced and the link kept (the user pointed the link there).
+#pragma once
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace jamfam {
+
+class OutputFile {
+ public:
+  explicit OutputFile(const std::filesystem::path& target);
+  ~OutputFile();
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  std::ostream& out() { return file_; }
+  // Throws IoError if a write has failed so far (for long outputs: fail early).
+  void check() const;
+  // Flush, close, rename over the target. Throws IoError (the temporary is then removed).
+  void commit();
+  const std::filesystem::path& target() const { return target_; }
+
+ private:
+  std::filesystem::path target_, temp_;
+  std::ofstream file_;
+  bool committed_ = false;
+};
+
+// Throws InvalidArgument if `output` is the same file as one of `inputs` (a command would
+// otherwise overwrite what it reads). Paths that do not exist are never the same file.
+void refuse_same_file(const std::filesystem::path& output, const std::vector<std::filesystem::path>& inputs);
+
+}  // namespace jamfam

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Fault script (issue 14): output policy cases. Each line reproduces a case the issue lists
+# and pins how jamfam must behave; a case that needs something this machine lacks is skipped
+# with a printed reason.
+set -u
+J="$1"
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail=0
+expect() {  # expect CODE "pattern" args...   (stderr must match the pattern)
+  local want="$1" pat="$2"; shift 2
+  local out rc
+  out=$("$J" "$@" 2>&1 >/dev/null); rc=$?
+  if [ $rc -ne "$want" ] || ! grep -qi -- "$pat" <<<"$out"; then
+    echo "FAIL: jamfam $* -> rc=$rc, stderr: $out (wanted exit $want and /$pat/)"; fail=1
+  fi
+}
+no_leftovers() {  # no temporary (hidden) file left in $T
+  if ls -A "$T" | grep -q '^\.'; then echo "FAIL: leftover after $1: $(ls -A "$T")"; fail=1; fi
+}
+"$J" jam --n 6 --gamma 0.1 --seed 0 --count 3 -q -o "$T/a.jsonl" 2>/dev/null || { echo "FAIL: jam"; fail=1; }
+
+# Write errors on standard output are exit 4, not an abort (134) and not 0.
+if [ -w /dev/full ]; then
+  for cmd in "jam --n 6 --gamma 0.1 --seed 0 -q" "check $T/a.jsonl" "relax $T/a.jsonl" \
+             "shear --n 6 --phi 0.7 --seed 0 --count 6"; do
+    # shellcheck disable=SC2086
+    "$J" $cmd > /dev/full 2>"$T/err.txt"; rc=$?
+    [ $rc -eq 4 ] && grep -qi "write failed" "$T/err.txt" || { echo "FAIL: $cmd > /dev/full -> rc=$rc: $(cat "$T/err.txt")"; fail=1; }
+  done
+  rm -f "$T/err.txt"
+else
+  echo "skipped: /dev/full is not writable here (stdout write-error cases)"
+fi
+
+# -o never replaces what is not a regular file; the device or FIFO is left as it was.
+# (A device node of our own, never /dev/null: a regression must not break the machine.)
+if mknod "$T/mynull" c 1 3 2>/dev/null; then
+  expect 4 "not a regular file" jam --n 6 --gamma 0.1 --seed 0 -q -o "$T/mynull"
+  [ -c "$T/mynull" ] || { echo "FAIL: the device node was replaced by a file"; fail=1; }
+  rm -f "$T/mynull"
+else
+  echo "skipped: mknod not permitted here (device as -o)"
+fi
+mkfifo "$T/fifo"
+expect 4 "not a regular file" jam --n 6 --gamma 0.1 --seed 0 -q -o "$T/fifo"
+expect 4 "not a regular file" relax "$T/a.jsonl" -o "$T/fifo"
+[ -p "$T/fifo" ] || { echo "FAIL: the FIFO was replaced"; fail=1; }
+rm -f "$T/fifo"
+mkdir "$T/dir"
+expect 4 "not a regular file" jam --n 6 --gamma 0.1 --seed 0 -q -o "$T/dir"
+rmdir "$T/dir"
+expect 4 "does not exist" jam --n 6 --gamma 0.1 --seed 0 -q -o "$T/missing/a.jsonl"
+no_leftovers "refused outputs"
+
+# An output that is its own input is refused before anything is written.
+cp "$T/a.jsonl" "$T/keep.jsonl"
+expect 2 "is the input" relax "$T/a.jsonl" -o "$T/a.jsonl"
+cmp -s "$T/a.jsonl" "$T/keep.jsonl" || { echo "FAIL: relax overwrote its input"; fail=1; }
+ln -s a.jsonl "$T/alias.jsonl"
+expect 2 "is the input" relax "$T/alias.jsonl" -o "$T/a.jsonl"
+
+# A symlink as -o is followed: the file it names is replaced, the link stays a link.
+"$J" jam --n 6 --gamma 0.2 --seed 1 -q -o "$T/alias.jsonl" 2>/dev/null || { echo "FAIL: jam -o symlink"; fail=1; }
+[ -L "$T/alias.jsonl" ] || { echo "FAIL: the symlink was replaced by a file"; fail=1; }
+[ "$(wc -l < "$T/a.jsonl")" -eq 1 ] || { echo "FAIL: the symlink's target was not written"; fail=1; }
+no_leftovers "symlink output"
+
+# -o - is standard output.
+[ "$("$J" jam --n 6 --gamma 0.1 --seed 0 -q -o - 2>/dev/null | wc -l)" -eq 1 ] || { echo "FAIL: -o - is not stdout"; fail=1; }
+[ ! -e "$T/-" ] && [ ! -e ./- ] || { echo "FAIL: -o - made a file named '-'"; fail=1; }
+
+[ $fail -eq 0 ] && echo "fault script: all cases hold"
+exit $fail
