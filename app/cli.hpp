@@ -78,12 +78,17 @@ inline int record_dim(const nlohmann::json& j, const std::string& where) {
   return d;
 }
 
+// --threads: omitted (kAllCores) means every core; a given value must be in [1, 256] (0 is
+// refused, not read as "all": one rule for every command).
 inline constexpr int kMaxThreads = 256;
+inline constexpr int kAllCores = -1;
+inline int default_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
 inline int resolve_threads(int t) {
-  if (t < 0 || t > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256], got " + std::to_string(t)};
+  if (t == kAllCores) return default_threads();
+  if (t < 1 || t > kMaxThreads)
+    throw ExitError{2, "--threads must be in [1, 256] (omit it for all cores), got " + std::to_string(t)};
   return t;
 }
-inline int default_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
 
 // --dim on check and relax: 0 (not given) takes each record's own dim; a given one must be
 // every record's (a mixed or mistaken file is refused before any work).
@@ -126,7 +131,9 @@ inline std::vector<double> parse_number_list(const std::string& spec, const std:
       throw ExitError{2, opt + ": '" + t + "' is not a number in [" + fmt_g(lo) + ", " + fmt_g(hi) + "]"};
     return v;
   };
-  auto canon = [](double v) { return std::round(v * 1e12) / 1e12; };
+  // Rounded to 1e-12 so that 0.1 and 0.1000000000000001 are one gamma; + 0.0 stores -0 as 0
+  // (a record's text must not depend on how the value was typed).
+  auto canon = [](double v) { return std::round(v * 1e12) / 1e12 + 0.0; };
   while (std::getline(ss, item, ',')) {
     if (item.empty()) throw ExitError{2, opt + ": empty item in '" + spec + "'"};
     const auto c1 = item.find(':');

@@ -28,6 +28,16 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
+  // An option given an empty value ("--gamma ''") is bad input, never a silent 0.
+  for (const auto& c : commands)
+    if (*c.sub)
+      for (const CLI::Option* opt : c.sub->get_options())
+        if (opt->get_type_size() > 0)
+          for (const auto& r : opt->results())
+            if (r.empty()) {
+              std::cerr << "jamfam: error: option " << opt->get_name() << " was given an empty value\n";
+              return 2;
+            }
   try {
     for (const auto& c : commands)
       if (*c.sub) {

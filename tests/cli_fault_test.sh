@@ -70,5 +70,16 @@ no_leftovers "symlink output"
 [ "$("$J" jam --n 6 --gamma 0.1 --seed 0 -q -o - 2>/dev/null | wc -l)" -eq 1 ] || { echo "FAIL: -o - is not stdout"; fail=1; }
 [ ! -e "$T/-" ] && [ ! -e ./- ] || { echo "FAIL: -o - made a file named '-'"; fail=1; }
 
+# Input bounds: one --threads rule (omit for all cores; 0 refused), empty values refused,
+# -0 stored as 0, the largest seed 2^63 - 1 usable.
+expect 2 "threads must be in" jam --n 6 --gamma 0.1 --seed 0 --threads 0
+expect 2 "threads must be in" enumerate --n 6 --gamma 0.1 --seeds 0:2 -c "$T/c.sqlite" --threads 0
+expect 2 "empty value" jam --n 6 --gamma "" --seed 0
+expect 2 "empty value" enumerate --n 6 --gamma 0.1 --seeds 0:2 -c ""
+"$J" jam --n 6 --gamma -0 --seed 0 -q 2>/dev/null | grep -q '"gamma":0.0,' || { echo "FAIL: --gamma -0 not stored as 0"; fail=1; }
+"$J" jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 1 -q >/dev/null 2>&1
+rc=$?; [ $rc -eq 0 ] || [ $rc -eq 3 ] || { echo "FAIL: the largest seed is refused (rc=$rc)"; fail=1; }
+expect 2 "overflows" jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 2
+
 [ $fail -eq 0 ] && echo "fault script: all cases hold"
 exit $fail

@@ -38,7 +38,7 @@ int cmd_check(const std::string& path, int threads, int dim) {
   require_record_dims(recs, dim, path);
   long bad = 0;
   run_ordered(
-      static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
+      static_cast<long>(recs.size()), resolve_threads(threads),
       [&](long k) -> Verdict {
         const std::string where = path + ":" + std::to_string(k + 1);
         CheckReport rep;
@@ -68,7 +68,7 @@ int cmd_check(const std::string& path, int threads, int dim) {
 Command add_check(CLI::App& app) {
   struct Args {
     std::string file;
-    int threads = 0, dim = 0;
+    int threads = kAllCores, dim = 0;
   };
   auto a = std::make_shared<Args>();
   auto* check = app.add_subcommand("check",

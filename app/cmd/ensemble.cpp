@@ -31,7 +31,7 @@ struct EnsembleArgs {
   int n = 0;
   std::string seeds, gamma, phi, out;
   double dgamma = 1e-3, gamma_max = 2.0;
-  int threads = 0;
+  int threads = kAllCores;
   bool quiet = false, pure = false;
   int dim = 2;
 };
@@ -61,7 +61,7 @@ int cmd_ensemble(const EnsembleArgs& a) {
     if (p.p2_phis.empty()) throw ExitError{2, "--pure needs --phi (the packing fractions to shear)"};
     p.protocol.deformation = Deformation::PureShear;
   }
-  p.threads = resolve_threads(a.threads) > 0 ? a.threads : default_threads();
+  p.threads = resolve_threads(a.threads);
   const auto t0 = std::chrono::steady_clock::now();
   auto report = [&](const EnsembleProgress& pr) {
     if (a.quiet) return;

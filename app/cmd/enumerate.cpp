@@ -29,7 +29,7 @@ namespace {
 struct EnumArgs {
   int n = 0;
   std::string gamma, seeds, catalogue, shard = "1/1", finish = "fast";
-  int threads = 0;
+  int threads = kAllCores;
   bool quiet = false;
   int dim = 2;
 };
@@ -52,7 +52,7 @@ int cmd_enumerate(const EnumArgs& a) {
   }
   if (p.shards < 1 || p.shard < 1 || p.shard > p.shards)
     throw ExitError{2, "--shard k/K needs 1 <= k <= K, got '" + a.shard + "'"};
-  p.threads = resolve_threads(a.threads) > 0 ? a.threads : default_threads();
+  p.threads = resolve_threads(a.threads);
   if (a.finish == "fast")
     p.protocol.finish = Finish::Fast;
   else if (a.finish == "bisection")

@@ -23,7 +23,7 @@ struct JamArgs {
   long long seed = 0;
   long long count = 1;
   std::string out;
-  int threads = 0;
+  int threads = kAllCores;
   std::string finish = "fast";
   double phi0 = Protocol1Params{}.phi0;
   double dphi = Protocol1Params{}.dphi0;
@@ -33,7 +33,7 @@ struct JamArgs {
 };
 
 template <int D>
-int cmd_jam_d(const JamArgs& a);
+int cmd_jam_d(JamArgs& a);
 
 // One seed's outcome, handed from a worker to the printer.
 struct SeedOutcome {
@@ -43,12 +43,13 @@ struct SeedOutcome {
   std::string record;  // the JSON record (certified only)
 };
 
-int cmd_jam(const JamArgs& a) {
+int cmd_jam(JamArgs a) {
   if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   return a.dim == 2 ? cmd_jam_d<2>(a) : cmd_jam_d<3>(a);
 }
 
-OnsetFinderParams jam_params(const JamArgs& a) {
+OnsetFinderParams jam_params(JamArgs& a) {
+  a.gamma += 0.0;  // -0 is stored as 0 (the record's text must not depend on how it was typed)
   validate_particle_count(a.n);
   if (!std::isfinite(a.gamma) || std::abs(a.gamma) > kMaxAbsGamma)
     throw ExitError{
@@ -57,9 +58,8 @@ OnsetFinderParams jam_params(const JamArgs& a) {
   if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
   if (a.count < 1 || a.count > 100'000'000)
     throw ExitError{2, "--count must be in [1, 1e8], got " + std::to_string(a.count)};
-  if (a.seed > std::numeric_limits<long long>::max() - a.count)
+  if (a.seed > std::numeric_limits<long long>::max() - (a.count - 1))  // the last seed is S + K - 1
     throw ExitError{2, "--seed + --count overflows the seed range [0, 2^63)"};
-  if (a.threads < 0 || a.threads > kMaxThreads) throw ExitError{2, "--threads must be in [1, 256]"};
   OnsetFinderParams fp;
   if (a.finish == "ipopt")
     fp.method = OnsetMethod::Ipopt;
@@ -100,10 +100,10 @@ SeedOutcome jam_outcome(std::uint64_t seed, JamOutcome<D> r, bool trace, double 
 // Spheres (D = 3): the cell of physics.md sec. 1 with a3 = (0, 0, L), isostatic count
 // 3 N' - 2, rattlers with fewer than 4 contacts; the packing format carries 3-vectors.
 template <int D>
-int cmd_jam_d(const JamArgs& a) {
+int cmd_jam_d(JamArgs& a) {
   const OnsetFinderParams fp = jam_params(a);
   const nlohmann::json params = jam_provenance_params(fp);
-  const int threads = a.threads > 0 ? a.threads : default_threads();
+  const int threads = resolve_threads(a.threads);
   Output out(a.out);
   long failed = 0, certified = 0;
   double cpu_total = 0.0;

@@ -49,7 +49,7 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads, 
   Output out(outpath);
   long bad = 0;
   run_ordered(
-      static_cast<long>(recs.size()), resolve_threads(threads) > 0 ? threads : default_threads(),
+      static_cast<long>(recs.size()), resolve_threads(threads),
       [&](long k) -> Relaxed {
         const std::string where = path + ":" + std::to_string(k + 1);
         try {
@@ -78,7 +78,7 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads, 
 Command add_relax(CLI::App& app) {
   struct Args {
     std::string file, out;
-    int threads = 0, dim = 0;
+    int threads = kAllCores, dim = 0;
   };
   auto a = std::make_shared<Args>();
   auto* rel = app.add_subcommand(

@@ -19,7 +19,7 @@ struct ShearArgs {
   int n = 0;
   double phi = 0.0, dgamma = 1e-3, gamma_max = 2.0;
   long long seed = 0, count = 1;
-  int threads = 0;
+  int threads = kAllCores;
   std::string out;
   bool pure = false;
   int dim = 2;
@@ -47,7 +47,7 @@ int cmd_shear_d(const ShearArgs& a) {
   if (!std::isfinite(a.phi)) throw ExitError{2, "--phi must be a finite number"};
   if (a.seed < 0) throw ExitError{2, "--seed must be >= 0, got " + std::to_string(a.seed)};
   if (a.count < 1 || a.count > 100'000'000) throw ExitError{2, "--count must be in [1, 1e8]"};
-  if (a.seed > std::numeric_limits<long long>::max() - a.count)
+  if (a.seed > std::numeric_limits<long long>::max() - (a.count - 1))  // the last seed is S + K - 1
     throw ExitError{2, "--seed + --count overflows"};
   Protocol2Params p;
   p.dgamma = a.dgamma;
@@ -60,7 +60,7 @@ int cmd_shear_d(const ShearArgs& a) {
   Output out(a.out);
   long jammed = 0, censored = 0, by_compression = 0, failed = 0;
   run_ordered(
-      a.count, resolve_threads(a.threads) > 0 ? a.threads : default_threads(),
+      a.count, resolve_threads(a.threads),
       [&](long k) -> SeedLine {
         const auto seed = static_cast<std::uint64_t>(a.seed + k);
         auto r = shear_seed<D>(a.n, a.phi, seed, p, params);
