@@ -15,23 +15,6 @@
 
 namespace jamfam {
 
-void EnumerateParams::validate() const {
-  if (dim != 2 && dim != 3)
-    throw InvalidArgument("enumerate: dim must be 2 or 3, got " + std::to_string(dim));
-  if (N < 2 || N % 2) throw InvalidArgument("enumerate: N must be even and >= 2, got " + std::to_string(N));
-  if (gammas.empty()) throw InvalidArgument("enumerate: no gamma values");
-  for (double g : gammas)
-    if (!std::isfinite(g) || std::abs(g) > kMaxAbsGamma)
-      throw InvalidArgument("enumerate: gamma must be finite with |gamma| <= 1e3");
-  if (seed_hi <= seed_lo) throw InvalidArgument("enumerate: empty seed range");
-  if (shards < 1 || shard < 1 || shard > shards)
-    throw InvalidArgument("enumerate: shard must be k/K with 1 <= k <= K, got " + std::to_string(shard) +
-                          "/" + std::to_string(shards));
-  if (threads < 1) throw InvalidArgument("enumerate: threads must be >= 1");
-  if (batch < 1) throw InvalidArgument("enumerate: batch must be >= 1");
-  protocol.validate();
-}
-
 std::pair<std::uint64_t, std::uint64_t> EnumerateParams::shard_range() const {
   const std::uint64_t n = seed_hi - seed_lo;
   const auto k = static_cast<std::uint64_t>(shard - 1), K = static_cast<std::uint64_t>(shards);

@@ -6,10 +6,12 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <string>
 #include <vector>
 
-#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/base/params.hpp"
 #include "jamfam/protocols/protocol.hpp"
+#include "jamfam/storage/catalogue.hpp"
 
 namespace jamfam {
 
@@ -22,7 +24,29 @@ struct EnumerateParams {
   int threads = 1;
   int batch = 512;  // results per insert transaction (also flushed every second)
   Protocol1Params protocol;
-  void validate() const;
+
+  static constexpr const char* kName = "EnumerateParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.integer("N", s.N, ge(2));
+    v.integer("dim", s.dim, closed(2, 3));
+    v.list("gammas", s.gammas, closed(-kMaxAbsGamma, kMaxAbsGamma));
+    v.integer("seed_lo", s.seed_lo, ge(0));
+    v.integer("seed_hi", s.seed_hi, ge(0));
+    v.integer("shard", s.shard, ge(1));
+    v.integer("shards", s.shards, ge(1));
+    v.integer("threads", s.threads, ge(1));
+    v.integer("batch", s.batch, ge(1));
+    v.nested("protocol", s.protocol);
+  }
+  void relations(const Require& need) const {
+    need(N % 2 == 0, "N must be even and >= 2, got " + std::to_string(N));
+    need(!gammas.empty(), "no gamma values");
+    need(seed_hi > seed_lo, "empty seed range");
+    need(shard <= shards,
+         "shard must be k/K with 1 <= k <= K, got " + std::to_string(shard) + "/" + std::to_string(shards));
+  }
+  void validate() const { params_validate(*this); }
   // The seeds [lo, hi) of this shard: the k-th of K contiguous blocks.
   std::pair<std::uint64_t, std::uint64_t> shard_range() const;
 };

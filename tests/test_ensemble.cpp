@@ -127,3 +127,31 @@ TEST_CASE("ensembles of spheres (D = 3): one row per (gamma, seed) and per (seed
   REQUIRE_THROWS_WITH(write_theory_tables({d2.string(), d.string()}, out.string(), TheoryParams{}),
                       Catch::Contains("dim = 3"));
 }
+
+TEST_CASE("the guard line of every ensemble file is frozen: old run directories stay resumable",
+          "[ensemble]") {
+  // Made by jamfam 0.1.0 before EnsembleParams had a field list (the guard lines of its p1.csv,
+  // p2.csv, p3.csv). If this fails on purpose (a new parameter the files depend on), existing
+  // run directories (results/theory/runs) can no longer be resumed: say so in the change.
+  const std::string p1 =
+      R"P1({"cert":{"force_tol":1e-10,"gap_tol":1e-11,"residual_tol":1e-13},"contact":{"gap_threshold":-1e-13},"dphi0":0.001,"dphi_min":1e-14,"fast_v_max":1e-10,"finish":"fast","fire":{"alpha_start":0.1,"dt_max":0.5,"dt_min":0.01,"dt_start":0.5,"energy_floor":1e-20,"f_alpha":0.99,"f_dec":0.5,"f_inc":1.1,"f_tol":1e-14,"f_tol_rel":1e-06,"k_tol":1e-30,"k_tol_rel":1e-12,"max_iterations":2000000,"n_delay":5,"time_unit":"sqrt(m sigma_S^2 / eps)","variant":"FIRE 2.0 (Guenole 2020), semi-implicit Euler, half step back"},"max_minimisations":5000,"newton":{"max_iterations":30,"max_step":0.05,"residual_tol":1e-13},"phi0":0.4,"phi_max":0.95,"skin":0.15,"v_high":2e-16,"v_low":1e-16})P1";
+  const std::string tag = "# jamfam.ensemble/1 ";
+  EnsembleParams p;
+  p.N = 6, p.seed_lo = 0, p.seed_hi = 6;
+  p.p1_gammas = {0.0, 0.1};
+  p.p2_phis = {0.7, 0.75, 0.8};
+  p.protocol.gamma_max = 0.2;
+  p.threads = 3;  // not in the files: results do not depend on it
+  REQUIRE(tag + ensemble_file_params(p, EnsembleFile::P1).dump() ==
+          tag + R"({"N":6,"dim":2,"p1_gammas":[0.0,0.1],"protocol1":)" + p1 + R"(,"seeds":[0,6]})");
+  REQUIRE(tag + ensemble_file_params(p, EnsembleFile::P2).dump() ==
+          tag + R"({"N":6,"dim":2,"l1_window":0.005,"p2_phis":[0.7,0.75,0.8],"protocol1":)" + p1 +
+              R"(,"protocol2":{"dgamma":0.001,"dgamma_min":1e-14,"gamma_max":0.2},"seeds":[0,6]})");
+  p.seed_hi = 4, p.p2_phis = {0.72, 0.78}, p.protocol.gamma_max = 0.3;
+  p.protocol.deformation = Deformation::PureShear;
+  REQUIRE(
+      tag + ensemble_file_params(p, EnsembleFile::P2).dump() ==
+      tag + R"({"N":6,"dim":2,"l1_window":0.005,"p2_phis":[0.72,0.78],"protocol1":)" + p1 +
+          R"(,"protocol2":{"deformation":"pure-shear","dgamma":0.001,"dgamma_min":1e-14,"gamma_max":0.3},)" +
+          R"("seeds":[0,4]})");
+}

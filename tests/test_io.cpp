@@ -2,12 +2,15 @@
 #include <sstream>
 
 #include "continuation.hpp"
+#include "ensemble.hpp"
+#include "enumerate.hpp"
 #include "helpers.hpp"
-#include "jamfam/storage/check.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/onset_finder.hpp"
+#include "jamfam/storage/check.hpp"
 #include "jamfam/storage/packing.hpp"
+#include "theory_tables.hpp"
 
 using namespace jamfam;
 using nlohmann::json;
@@ -309,4 +312,151 @@ TEST_CASE("Params describe themselves: JSON round trip, bounds named, unknown fi
   json out_of_range = j;
   out_of_range["dgamma"] = 0.5;
   REQUIRE_THROWS_AS(params_from_json(q, out_of_range), FormatError);
+}
+
+TEST_CASE("EnumerateParams, EnsembleParams, TheoryParams: every field round-trips, bad values are named",
+          "[params]") {
+  // Through JSON text (as read from a file), with a value other than the default in every field:
+  // a field missing from a field list keeps its default here and fails its REQUIRE.
+  auto through_text = [](const auto& p) {
+    std::remove_cvref_t<decltype(p)> q;
+    params_from_json(q, json::parse(params_to_json(p).dump()));
+    REQUIRE(params_to_json(q) == params_to_json(p));
+    return q;
+  };
+  EnumerateParams e;
+  e.N = 16, e.dim = 3, e.gammas = {-0.5, 0.1, 0.3};
+  e.seed_lo = 5, e.seed_hi = (std::uint64_t{1} << 63) + 7;  // beyond int64: an unsigned 64-bit seed
+  e.shard = 2, e.shards = 3, e.threads = 4, e.batch = 64;
+  e.protocol.finish = Finish::Bisection, e.protocol.fire.n_delay = 9;
+  e.validate();
+  const json je = params_to_json(e);
+  REQUIRE(je.size() == 10);
+  REQUIRE(je["gammas"] == json::array({-0.5, 0.1, 0.3}));
+  const EnumerateParams e2 = through_text(e);
+  REQUIRE(e2.N == 16);
+  REQUIRE(e2.dim == 3);
+  REQUIRE(e2.gammas == e.gammas);
+  REQUIRE(e2.seed_lo == 5);
+  REQUIRE(e2.seed_hi == e.seed_hi);
+  REQUIRE((e2.shard == 2 && e2.shards == 3 && e2.threads == 4 && e2.batch == 64));
+  REQUIRE(e2.protocol.finish == Finish::Bisection);
+  REQUIRE(e2.protocol.fire.n_delay == 9);
+
+  EnsembleParams n;
+  n.N = 32, n.dim = 3, n.seed_lo = 10, n.seed_hi = 20, n.p1_gammas = {0.0, 0.25}, n.p2_phis = {0.6, 0.65};
+  n.l1_window = 0.01, n.threads = 3;
+  n.protocol.dgamma = 5e-4, n.protocol.deformation = Deformation::PureShear,
+  n.protocol.compression.phi0 = 0.3;
+  n.validate();
+  REQUIRE(params_to_json(n).size() == 9);
+  const EnsembleParams n2 = through_text(n);
+  REQUIRE((n2.N == 32 && n2.dim == 3 && n2.seed_lo == 10 && n2.seed_hi == 20 && n2.threads == 3));
+  REQUIRE(n2.p1_gammas == n.p1_gammas);
+  REQUIRE(n2.p2_phis == n.p2_phis);
+  REQUIRE(n2.l1_window == 0.01);
+  REQUIRE(n2.protocol.dgamma == 5e-4);
+  REQUIRE(n2.protocol.deformation == Deformation::PureShear);
+  REQUIRE(n2.protocol.compression.phi0 == 0.3);
+
+  TheoryParams t;
+  t.hazard_width = 0.01, t.hist_bin = 0.002, t.min_sheared = 30, t.min_events = 12, t.c1_phis = {0.8};
+  t.validate();
+  REQUIRE(params_to_json(t).size() == 5);
+  const TheoryParams t2 = through_text(t);
+  REQUIRE((t2.hazard_width == 0.01 && t2.hist_bin == 0.002 && t2.min_sheared == 30 && t2.min_events == 12));
+  REQUIRE(t2.c1_phis == t.c1_phis);
+
+  // Validation: each kind of bad value (integer, list element, number, nested, relation) is an
+  // InvalidArgument naming the struct and the field.
+  auto bad = [](auto p, auto&& spoil, const std::string& what) {
+    spoil(p);
+    REQUIRE_THROWS_AS(p.validate(), InvalidArgument);
+    REQUIRE_THROWS_WITH(p.validate(), Catch::Contains(what));
+  };
+  bad(
+      e, [](EnumerateParams& p) { p.N = 1; }, "EnumerateParams: N must be >= 2, got 1");
+  bad(
+      e, [](EnumerateParams& p) { p.N = 7; }, "EnumerateParams: N must be even and >= 2, got 7");
+  bad(
+      e, [](EnumerateParams& p) { p.dim = 4; }, "EnumerateParams: dim must be in [2, 3], got 4");
+  bad(
+      e,
+      [](EnumerateParams& p) {
+        p.gammas = {0.1, 2e3};
+      },
+      "gammas[1] must be in [-1000, 1000], got 2000");
+  bad(
+      e, [](EnumerateParams& p) { p.gammas = {NAN}; }, "gammas[0] must be");
+  bad(
+      e, [](EnumerateParams& p) { p.gammas.clear(); }, "EnumerateParams: no gamma values");
+  bad(
+      e, [](EnumerateParams& p) { p.seed_hi = p.seed_lo; }, "EnumerateParams: empty seed range");
+  bad(
+      e, [](EnumerateParams& p) { p.shard = 4; }, "shard must be k/K with 1 <= k <= K, got 4/3");
+  bad(
+      e, [](EnumerateParams& p) { p.threads = 0; }, "threads must be >= 1, got 0");
+  bad(
+      e, [](EnumerateParams& p) { p.batch = 0; }, "batch must be >= 1, got 0");
+  bad(
+      e, [](EnumerateParams& p) { p.protocol.phi0 = 0.5; }, "protocol.phi0 must be in (0, 0.5), got 0.5");
+  bad(
+      n, [](EnsembleParams& p) { p.N = 9; }, "EnsembleParams: N must be even");
+  bad(
+      n, [](EnsembleParams& p) { p.seed_hi = 3; }, "EnsembleParams: empty seed range");
+  bad(
+      n, [](EnsembleParams& p) { p.p1_gammas = {INFINITY}; }, "p1_gammas[0] must be");
+  bad(
+      n,
+      [](EnsembleParams& p) {
+        p.p2_phis = {0.6, 1.0};
+      },
+      "p2_phis[1] must be in (0, 1), got 1");
+  bad(
+      n, [](EnsembleParams& p) { p.p2_phis = {0.2}; }, "phi must be in (phi0, 1), got 0.2");
+  bad(
+      n,
+      [](EnsembleParams& p) {
+        p.p2_phis = {0.65, 0.6};
+      },
+      "phi values must be strictly increasing");
+  bad(
+      n, [](EnsembleParams& p) { p.p1_gammas.clear(), p.p2_phis.clear(); }, "nothing to run");
+  bad(
+      n, [](EnsembleParams& p) { p.l1_window = 0.2; }, "l1_window must be in (0, 0.1), got 0.2");
+  bad(
+      n, [](EnsembleParams& p) { p.threads = 0; }, "threads must be >= 1");
+  bad(
+      n, [](EnsembleParams& p) { p.protocol.dgamma = 0.5; }, "protocol.dgamma must be in (0, 0.01]");
+  bad(
+      t, [](TheoryParams& p) { p.hazard_width = 0; },
+      "TheoryParams: hazard_width must be in (0, 0.1), got 0");
+  bad(
+      t, [](TheoryParams& p) { p.hist_bin = 0.1; }, "hist_bin must be in (0, 0.1), got 0.1");
+  bad(
+      t, [](TheoryParams& p) { p.min_sheared = 1; }, "min_sheared must be >= 2, got 1");
+  bad(
+      t, [](TheoryParams& p) { p.min_events = 1; }, "min_events must be >= 2, got 1");
+  bad(
+      t,
+      [](TheoryParams& p) {
+        p.c1_phis = {0.8, NAN};
+      },
+      "c1_phis[1] must be finite");
+
+  // Reading: a negative or oversized integer, a list that is not one, an unknown field: a
+  // FormatError naming the field.
+  auto refused = [](auto p, json j, const std::string& what) {
+    REQUIRE_THROWS_AS(params_from_json(p, j), FormatError);
+    REQUIRE_THROWS_WITH(params_from_json(p, j), Catch::Contains(what));
+  };
+  refused(e, {{"seed_lo", -1}}, "EnumerateParams.seed_lo: integer -1 out of range");
+  refused(e, json::parse(R"({"seed_hi": 18446744073709551616})"), "seed_hi");  // 2^64: not an integer
+  refused(e, {{"N", std::int64_t{1} << 40}}, "EnumerateParams.N: integer 1099511627776 out of range");
+  refused(e, {{"gammas", 0.1}}, "EnumerateParams.gammas: not a list of numbers");
+  refused(n, {{"p2_phis", json::array({0.6, "0.7"})}}, "EnsembleParams.p2_phis: not a list of numbers");
+  refused(n, {{"p2_phis", json::array({0.6, 1.5})}}, "p2_phis[1] must be in (0, 1)");
+  refused(n, {{"protocol", {{"dgamma", "small"}}}}, "EnsembleParams.protocol.dgamma: not a number");
+  refused(t, {{"c1_phi", json::array({0.8})}}, "TheoryParams: unknown field 'c1_phi'");
+  refused(t, {{"min_events", 2.5}}, "TheoryParams.min_events: not an integer");
 }

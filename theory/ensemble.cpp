@@ -8,49 +8,29 @@
 #include <sstream>
 
 #include "jamfam/base/errors.hpp"
-#include "jamfam/geometry/model.hpp"
 #include "jamfam/base/parallel.hpp"
+#include "jamfam/geometry/model.hpp"
 
 namespace fs = std::filesystem;
 
 namespace jamfam {
 
-void EnsembleParams::validate() const {
-  if (dim != 2 && dim != 3)
-    throw InvalidArgument("EnsembleParams: dim must be 2 or 3, got " + std::to_string(dim));
-  if (N < 2 || N % 2 != 0)
-    throw InvalidArgument("EnsembleParams: N must be even and >= 2, got " + std::to_string(N));
-  if (seed_hi <= seed_lo) throw InvalidArgument("EnsembleParams: empty seed range");
-  if (threads < 1) throw InvalidArgument("EnsembleParams: threads must be >= 1");
-  if (p1_gammas.empty() && p2_phis.empty())
-    throw InvalidArgument("EnsembleParams: nothing to run (no gamma, no phi)");
-  for (double g : p1_gammas)
-    if (!std::isfinite(g) || std::abs(g) > kMaxAbsGamma)
-      throw InvalidArgument("EnsembleParams: gamma must be finite with |gamma| <= 1e3, got " +
-                            std::to_string(g));
-  for (std::size_t k = 0; k < p2_phis.size(); ++k) {
-    if (!(p2_phis[k] > protocol.compression.phi0 && p2_phis[k] < 1.0))
-      throw InvalidArgument("EnsembleParams: phi must be in (phi0, 1), got " + std::to_string(p2_phis[k]));
-    if (k > 0 && !(p2_phis[k] > p2_phis[k - 1]))
-      throw InvalidArgument("EnsembleParams: phi values must be strictly increasing");
+nlohmann::json ensemble_file_params(const EnsembleParams& p, EnsembleFile file) {
+  nlohmann::json j = {{"N", p.N},
+                      {"dim", p.dim},
+                      {"seeds", {p.seed_lo, p.seed_hi}},
+                      {"protocol1", params_to_json(p.protocol.compression)}};
+  if (file == EnsembleFile::P1) {
+    j["p1_gammas"] = p.p1_gammas;
+    return j;
   }
-  if (!(l1_window > 0 && l1_window < 0.1))
-    throw InvalidArgument("EnsembleParams: l1_window must be in (0, 0.1)");
-  protocol.validate();
-}
-
-nlohmann::json to_json(const EnsembleParams& p) {
-  return {{"N", p.N},
-          {"dim", p.dim},
-          {"seeds", {p.seed_lo, p.seed_hi}},
-          {"p1_gammas", p.p1_gammas},
-          {"p2_phis", p.p2_phis},
-          {"l1_window", p.l1_window},
-          {"protocol1", to_json(p.protocol.compression)},
-          {"protocol2",
-           {{"dgamma", p.protocol.dgamma},
-            {"gamma_max", p.protocol.gamma_max},
-            {"dgamma_min", p.protocol.dgamma_min}}}};
+  j["p2_phis"] = p.p2_phis;
+  j["l1_window"] = p.l1_window;
+  j["protocol2"] = {{"dgamma", p.protocol.dgamma},
+                    {"gamma_max", p.protocol.gamma_max},
+                    {"dgamma_min", p.protocol.dgamma_min}};
+  if (p.protocol.deformation == Deformation::PureShear) j["protocol2"]["deformation"] = "pure-shear";
+  return j;
 }
 
 namespace {
@@ -296,19 +276,9 @@ EnsembleProgress run_ensemble(const std::string& dir, const EnsembleParams& p,
   if (!fs::is_directory(dir)) throw IoError("cannot create the ensemble directory '" + dir + "'");
   // Each file carries only the parameters it depends on, so one directory can hold the
   // protocol-1 and protocol-2 runs of one N made by separate commands.
-  const auto all = to_json(p);
   EnsembleProgress prog;
-  if (!p.p1_gammas.empty()) {
-    auto j = all;
-    j.erase("p2_phis"), j.erase("l1_window"), j.erase("protocol2");
-    run_p1(dir, p, j.dump(), prog, report);
-  }
-  if (!p.p2_phis.empty()) {
-    auto j = all;
-    j.erase("p1_gammas");
-    if (p.protocol.deformation == Deformation::PureShear) j["protocol2"]["deformation"] = "pure-shear";
-    run_p2(dir, p, j.dump(), prog, report);
-  }
+  if (!p.p1_gammas.empty()) run_p1(dir, p, ensemble_file_params(p, EnsembleFile::P1).dump(), prog, report);
+  if (!p.p2_phis.empty()) run_p2(dir, p, ensemble_file_params(p, EnsembleFile::P2).dump(), prog, report);
   return prog;
 }
 

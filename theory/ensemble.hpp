@@ -30,22 +30,58 @@
 #include <string>
 #include <vector>
 
+#include "jamfam/base/params.hpp"
 #include "jamfam/protocols/protocol.hpp"
 
 namespace jamfam {
 
 struct EnsembleParams {
   int N = 0;
-  int dim = 2;  // 2: disks; 3: spheres (the paper's appendix A)
+  int dim = 2;                             // 2: disks; 3: spheres (the paper's appendix A)
   std::uint64_t seed_lo = 0, seed_hi = 0;  // seeds [seed_lo, seed_hi)
   std::vector<double> p1_gammas;           // protocol 1 at each (sorted; may be empty)
   std::vector<double> p2_phis;             // protocol 2 targets (strictly increasing; may be empty)
   double l1_window = 0.005;                // l1 at phi averages the steps ending in (phi - w, phi]
   int threads = 1;                         // results do not depend on it
   Protocol2Params protocol;                // .compression serves protocol 1 too
-  void validate() const;
+
+  static constexpr const char* kName = "EnsembleParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.integer("N", s.N, ge(2));
+    v.integer("dim", s.dim, closed(2, 3));
+    v.integer("seed_lo", s.seed_lo, ge(0));
+    v.integer("seed_hi", s.seed_hi, ge(0));
+    v.list("p1_gammas", s.p1_gammas, closed(-kMaxAbsGamma, kMaxAbsGamma));
+    v.list("p2_phis", s.p2_phis, open(0, 1));
+    v.num("l1_window", s.l1_window, open(0, 0.1));
+    v.integer("threads", s.threads, ge(1));
+    v.nested("protocol", s.protocol);
+  }
+  void relations(const Require& need) const {
+    need(N % 2 == 0, "N must be even and >= 2, got " + std::to_string(N));
+    need(seed_hi > seed_lo, "empty seed range");
+    need(!p1_gammas.empty() || !p2_phis.empty(), "nothing to run (no gamma, no phi)");
+    for (std::size_t k = 0; k < p2_phis.size(); ++k) {
+      need(p2_phis[k] > protocol.compression.phi0,
+           "phi must be in (phi0, 1), got " + std::to_string(p2_phis[k]));
+      need(k == 0 || p2_phis[k] > p2_phis[k - 1], "phi values must be strictly increasing");
+    }
+  }
+  void validate() const { params_validate(*this); }
 };
-nlohmann::json to_json(const EnsembleParams& p);  // everything but threads
+
+// The files of a run directory and the parameters each depends on: its first line is
+// "# jamfam.ensemble/1 " + ensemble_file_params(p, file).dump(), and a resumed run refuses a
+// file whose line differs. This is a file format, not params_to_json(p): existing run
+// directories must stay resumable, so its shape is frozen (tests/test_ensemble.cpp pins it):
+//  - p1.csv: N, dim, seeds [seed_lo, seed_hi], p1_gammas, protocol1 (the Protocol1Params of
+//    protocol.compression, as params_to_json);
+//  - p2.csv, p3.csv: N, dim, seeds, p2_phis, l1_window, protocol1, protocol2 {dgamma,
+//    gamma_max, dgamma_min, and deformation "pure-shear" for p3.csv only}.
+// threads is in neither (results do not depend on it).
+enum class EnsembleFile { P1, P2 };  // P2: p2.csv or p3.csv by protocol.deformation
+nlohmann::json ensemble_file_params(const EnsembleParams& p, EnsembleFile file);
 
 struct EnsembleProgress {
   std::string part;  // "p1" or "p2"

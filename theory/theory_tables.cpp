@@ -17,13 +17,6 @@ namespace fs = std::filesystem;
 
 namespace jamfam {
 
-void TheoryParams::validate() const {
-  if (!(hazard_width > 0 && hazard_width < 0.1))
-    throw InvalidArgument("TheoryParams: hazard_width in (0, 0.1)");
-  if (!(hist_bin > 0 && hist_bin < 0.1)) throw InvalidArgument("TheoryParams: hist_bin in (0, 0.1)");
-  if (min_sheared < 2 || min_events < 2) throw InvalidArgument("TheoryParams: min_sheared, min_events >= 2");
-}
-
 namespace {
 
 struct P1Row {

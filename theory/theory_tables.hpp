@@ -27,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "jamfam/base/params.hpp"
+
 namespace jamfam {
 
 struct TheoryParams {
@@ -35,7 +37,17 @@ struct TheoryParams {
   long min_sheared = 20;        // a (N, phi) enters the fits with at least this many sheared runs
   long min_events = 10;         // ... and this many jamming events
   std::vector<double> c1_phis{0.815, 0.824, 0.832};  // Fig. 1b packing fractions
-  void validate() const;
+
+  static constexpr const char* kName = "TheoryParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.num("hazard_width", s.hazard_width, open(0, 0.1));
+    v.num("hist_bin", s.hist_bin, open(0, 0.1));
+    v.integer("min_sheared", s.min_sheared, ge(2));
+    v.integer("min_events", s.min_events, ge(2));
+    v.list("c1_phis", s.c1_phis, finite());  // C1 at any phi is defined (0 or 1 outside the data)
+  }
+  void validate() const { params_validate(*this); }
 };
 
 // Reads every run directory (each holding p1.csv, p2.csv and/or p3.csv of one N; two directories

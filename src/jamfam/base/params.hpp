@@ -3,6 +3,8 @@
 //   template <class Self, class V> static void fields(Self& s, V&& v) {
 //     v.num("dt_start", s.dt_start, gt(0.0));          // a number with its bound
 //     v.integer("n_delay", s.n_delay, ge(0));          // an integer with its bound
+//     v.integer("seed_lo", s.seed_lo, ge(0));          //   (any integer type: int, long, uint64_t)
+//     v.list("gammas", s.gammas, closed(-1e3, 1e3));   // a std::vector<double>, each element bounded
 //     v.choice("finish", s.finish, to_string, parse);  // an enum as its name
 //     v.nested("fire", s.fire);                        // another Params
 //     v.note("time_unit", "sqrt(m sigma_S^2 / eps)");  // a constant written to JSON only
@@ -11,16 +13,21 @@
 // and, where fields constrain each other, `void relations(const Require& need) const`.
 // From that one list come params_validate (every bound, finite numbers, then relations;
 // InvalidArgument naming the struct and the field), params_to_json (every field, nested
-// ones as objects: what outputs record as provenance) and params_from_json (the inverse;
-// a missing field keeps its default, an unknown field, a wrong type or a bad value is a
-// FormatError naming it), so provenance round-trips: from_json(to_json(p)) == p.
+// ones as objects, lists as arrays: what outputs record as provenance) and params_from_json
+// (the inverse; a missing field keeps its default, an unknown field, a wrong type, an
+// integer out of its type's range (a negative seed) or a bad value is a FormatError naming
+// it), so provenance round-trips: from_json(to_json(p)) == p. A list element out of bound is
+// named with its index ("gammas[2] must be ..."); integer bounds are checked in double, exact
+// below 2^53.
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "jamfam/base/errors.hpp"
@@ -86,6 +93,12 @@ struct Validator {
   void integer(const char* name, I v, Bound b) const {
     if (!b.contains(static_cast<double>(v))) fail(name, "must be " + b.describe() + ", got " + str(v));
   }
+  void list(const char* name, const std::vector<double>& v, Bound b) const {
+    for (std::size_t k = 0; k < v.size(); ++k)
+      if (!std::isfinite(v[k]) || !b.contains(v[k]))
+        fail(std::string(name) + "[" + std::to_string(k) + "]",
+             "must be " + b.describe() + ", got " + str(v[k]));
+  }
   template <class E, class ToS, class Parse>
   void choice(const char*, const E&, ToS, Parse) const {}
   template <class P>
@@ -100,6 +113,7 @@ struct Writer {
   void integer(const char* name, I v, Bound) const {
     j[name] = v;
   }
+  void list(const char* name, const std::vector<double>& v, Bound) const { j[name] = v; }
   template <class E, class ToS, class Parse>
   void choice(const char* name, const E& e, ToS to_s, Parse) const {
     j[name] = to_s(e);
@@ -129,7 +143,21 @@ struct Reader {
   void integer(const char* name, I& v, Bound) const {
     if (auto* e = get(name)) {
       if (!e->is_number_integer()) fail(name, "not an integer");
+      const bool fits = e->is_number_unsigned() ? std::in_range<I>(e->get<std::uint64_t>())
+                                                : std::in_range<I>(e->get<std::int64_t>());
+      if (!fits) fail(name, "integer " + e->dump() + " out of range");
       v = e->get<I>();
+    }
+  }
+  void list(const char* name, std::vector<double>& v, Bound) const {
+    if (auto* e = get(name)) {
+      if (!e->is_array()) fail(name, "not a list of numbers");
+      std::vector<double> out;
+      for (const auto& x : *e) {
+        if (!x.is_number()) fail(name, "not a list of numbers");
+        out.push_back(x.get<double>());
+      }
+      v = std::move(out);
     }
   }
   template <class E, class ToS, class Parse>
@@ -156,6 +184,7 @@ struct KeyLister {
   void integer(const char* n, I, Bound) const {
     keys.push_back(n);
   }
+  void list(const char* n, const std::vector<double>&, Bound) const { keys.push_back(n); }
   template <class E, class ToS, class Parse>
   void choice(const char* n, const E&, ToS, Parse) const {
     keys.push_back(n);
