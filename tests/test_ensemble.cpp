@@ -1,9 +1,13 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
+#include <vector>
 
 #include "ensemble.hpp"
+#include "ensemble_schema.hpp"
 #include "jamfam/base/errors.hpp"
 #include "theory_tables.hpp"
 
@@ -26,6 +30,37 @@ EnsembleParams small(int threads) {
   p.protocol.gamma_max = 0.05;
   p.threads = threads;
   return p;
+}
+std::vector<std::string> fields(const std::string& line) {  // every field, empty ones too
+  std::vector<std::string> f(1);
+  for (char c : line)
+    if (c == ',')
+      f.emplace_back();
+    else
+      f.back().push_back(c);
+  return f;
+}
+std::string join(const std::vector<std::string>& f) {
+  std::string s;
+  for (std::size_t k = 0; k < f.size(); ++k) s += (k ? "," : "") + f[k];
+  return s;
+}
+// Rewrites an ensemble CSV with its columns in the order `order` (names; the provenance line kept).
+void rewrite_columns(const fs::path& file, const std::vector<std::string>& order) {
+  std::stringstream in(slurp(file));
+  std::string prov, head, line, out;
+  std::getline(in, prov), std::getline(in, head);
+  const auto names = fields(head);
+  std::vector<std::size_t> from;
+  for (const auto& o : order) from.push_back(std::find(names.begin(), names.end(), o) - names.begin());
+  out = prov + "\n" + join(order) + "\n";
+  while (std::getline(in, line)) {
+    const auto f = fields(line);
+    std::vector<std::string> g;
+    for (auto k : from) g.push_back(f.at(k));
+    out += join(g) + "\n";
+  }
+  std::ofstream(file, std::ios::binary) << out;
 }
 fs::path scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("jamfam_test_ensemble_" + name);
@@ -128,7 +163,7 @@ TEST_CASE("ensembles of spheres (D = 3): one row per (gamma, seed) and per (seed
                       Catch::Contains("dim = 3"));
 }
 
-TEST_CASE("the guard line of every ensemble file is frozen: old run directories stay resumable",
+TEST_CASE("the first two lines of every ensemble file are frozen: old run directories stay resumable",
           "[ensemble]") {
   // Made by jamfam 0.1.0 before EnsembleParams had a field list (the guard lines of its p1.csv,
   // p2.csv, p3.csv). If this fails on purpose (a new parameter the files depend on), existing
@@ -154,4 +189,45 @@ TEST_CASE("the guard line of every ensemble file is frozen: old run directories 
       tag + R"({"N":6,"dim":2,"l1_window":0.005,"p2_phis":[0.72,0.78],"protocol1":)" + p1 +
           R"(,"protocol2":{"deformation":"pure-shear","dgamma":0.001,"dgamma_min":1e-14,"gamma_max":0.3},)" +
           R"("seeds":[0,4]})");
+  REQUIRE(
+      csv_header(kP1Columns) ==
+      "gamma,seed,status,phi_j,phi_fire,v_fire,tau_over_p,slope,nc,nprime,rattlers,minimisations,failure");
+  REQUIRE(csv_header(kP2Columns) ==
+          "seed,phi,status,gamma_end,shear_steps,l2_sum,l2na_sum,l1_steps,l1_sum,phi_j,tau_over_p,slope,nc,"
+          "nprime,failure");
+}
+
+TEST_CASE(
+    "theory reads the ensemble columns by name: the same tables from reordered columns; a missing "
+    "column is named",
+    "[ensemble][bad-input]") {
+  const auto d = scratch("cols"), out1 = scratch("cols_out1"), out2 = scratch("cols_out2");
+  const auto p = small(2);
+  run_ensemble(d.string(), p, {});
+  // The files' head is the guard and the schema's header.
+  for (const auto& [f, file, cols] : {std::tuple{"p1.csv", EnsembleFile::P1, csv_header(kP1Columns)},
+                                      std::tuple{"p2.csv", EnsembleFile::P2, csv_header(kP2Columns)}}) {
+    std::stringstream in(slurp(d / f));
+    std::string l1, l2;
+    std::getline(in, l1), std::getline(in, l2);
+    REQUIRE(l1 == "# jamfam.ensemble/1 " + ensemble_file_params(p, file).dump());
+    REQUIRE(l2 == cols);
+  }
+  const auto s1 = write_theory_tables({d.string()}, out1.string(), TheoryParams{});
+  // The columns in reverse order: every reader must find its column by its name.
+  std::vector<std::string> r1(kP1Columns.rbegin(), kP1Columns.rend()),
+      r2(kP2Columns.rbegin(), kP2Columns.rend());
+  rewrite_columns(d / "p1.csv", r1);
+  rewrite_columns(d / "p2.csv", r2);
+  const auto s2 = write_theory_tables({d.string()}, out2.string(), TheoryParams{});
+  REQUIRE(s2.dump() == s1.dump());  // (NAN entries: compared as written)
+  for (const char* t : {"shear.csv", "km.csv", "c1.csv", "c2.csv", "p1_summary.csv", "p1_hist.csv"})
+    REQUIRE(slurp(out2 / t) == slurp(out1 / t));
+  REQUIRE(s1["per_N"]["8"]["p1"]["runs"].get<long>() > 0);  // the tables are not empty
+  // A column missing from a file: FormatError naming the file and the column.
+  r1.erase(std::find(r1.begin(), r1.end(), "phi_j"));
+  rewrite_columns(d / "p1.csv", r1);
+  REQUIRE_THROWS_AS(write_theory_tables({d.string()}, out2.string(), TheoryParams{}), FormatError);
+  REQUIRE_THROWS_WITH(write_theory_tables({d.string()}, out2.string(), TheoryParams{}),
+                      Catch::Contains("p1.csv' has no column 'phi_j'"));
 }

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "ensemble_schema.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
@@ -129,28 +130,27 @@ template <int D>
 std::string p1_row(const Protocol1Result<D>& r, double g, std::uint64_t seed) {
   const bool ok = r.certified;
   const double phi = ok ? r.onset.phi : r.phi_fire;
-  std::string row = num(g) + "," + std::to_string(seed) + "," + (ok ? "certified" : "failed") + "," +
-                    num(phi) + "," + num(r.phi_fire) + "," + num(r.v_fire) + ",";
-  if (ok)
-    row += num(r.onset.tau_over_p) + "," + num(r.onset.stress(0, 1)) + "," +
-           std::to_string(r.onset.net.contacts.size()) + "," + std::to_string(r.onset.net.n_backbone()) +
-           "," + std::to_string(r.onset.net.N - r.onset.net.n_backbone()) + ",";
-  else
-    row += "nan,nan,0,0,0,";
-  row += std::to_string(r.minimisations) + "," + clean(r.failure) + "\n";
-  return row;
+  std::string tau = "nan", slope = "nan", nc = "0", nprime = "0", rattlers = "0";
+  if (ok) {
+    tau = num(r.onset.tau_over_p), slope = num(r.onset.stress(0, 1));
+    nc = std::to_string(r.onset.net.contacts.size()), nprime = std::to_string(r.onset.net.n_backbone());
+    rattlers = std::to_string(r.onset.net.N - r.onset.net.n_backbone());
+  }
+  return csv_row(kP1Columns, num(g), std::to_string(seed), ok ? "certified" : "failed", num(phi),
+                 num(r.phi_fire), num(r.v_fire), tau, slope, nc, nprime, rattlers,
+                 std::to_string(r.minimisations), clean(r.failure));
 }
 
 void run_p1(const fs::path& dir, const EnsembleParams& p, const std::string& prov, EnsembleProgress& prog,
             const std::function<void(const EnsembleProgress&)>& report) {
-  AppendCsv csv(
-      dir / "p1.csv", prov,
-      "gamma,seed,status,phi_j,phi_fire,v_fire,tau_over_p,slope,nc,nprime,rattlers,minimisations,failure");
+  // The file's header is the schema's (AppendCsv checks it), so its columns are the schema's.
+  AppendCsv csv(dir / "p1.csv", prov, csv_header(kP1Columns));
+  constexpr std::size_t kGamma = column_of(kP1Columns, "gamma"), kSeed = column_of(kP1Columns, "seed");
   std::set<std::pair<std::string, std::uint64_t>> done;
   for (const auto& r : csv.rows()) {
     const auto f = split(r);
     if (f.size() < 3) throw FormatError("p1.csv: malformed row '" + r + "'");
-    done.insert({f[0], std::stoull(f[1])});
+    done.insert({f[kGamma], std::stoull(f[kSeed])});
   }
   const std::uint64_t S = p.seed_hi - p.seed_lo;
   std::vector<std::pair<double, std::uint64_t>> todo;
@@ -199,35 +199,32 @@ std::string p2_block(const Protocol2Pass<D>& pass, const EnsembleParams& p, std:
     if (r.status == Protocol2Status::JammedByCompression) g_end = 0.0;
     if (r.status == Protocol2Status::Censored || r.status == Protocol2Status::CensoredSelfImage)
       g_end = r.shear_steps.empty() ? 0.0 : r.shear_steps.back().phi + r.shear_steps.back().dphi;
-    block += std::to_string(seed) + "," + num(phi) + "," + to_string(r.status) + "," + num(g_end) + "," +
-             std::to_string(r.shear_steps.size()) + "," + num(l2) + "," + num(l2na) + "," +
-             std::to_string(n1) + "," + num(l1) + ",";
-    if (r.status == Protocol2Status::Jammed)
-      block += num(r.onset.phi) + "," + num(r.onset.tau_over_p) + "," + num(r.onset.stress(0, 1)) + "," +
-               std::to_string(r.onset.net.contacts.size()) + "," + std::to_string(r.onset.net.n_backbone()) +
-               ",";
-    else
-      block += "nan,nan,nan,0,0,";
-    block += clean(r.failure) + "\n";
+    std::string phi_j = "nan", tau = "nan", slope = "nan", nc = "0", nprime = "0";
+    if (r.status == Protocol2Status::Jammed) {
+      phi_j = num(r.onset.phi), tau = num(r.onset.tau_over_p), slope = num(r.onset.stress(0, 1));
+      nc = std::to_string(r.onset.net.contacts.size()), nprime = std::to_string(r.onset.net.n_backbone());
+    }
+    block += csv_row(kP2Columns, std::to_string(seed), num(phi), to_string(r.status), num(g_end),
+                     std::to_string(r.shear_steps.size()), num(l2), num(l2na), std::to_string(n1), num(l1),
+                     phi_j, tau, slope, nc, nprime, clean(r.failure));
   }
   return block;
 }
 
 void run_p2(const fs::path& dir, const EnsembleParams& p, const std::string& prov, EnsembleProgress& prog,
             const std::function<void(const EnsembleProgress&)>& report) {
-  const std::string header =
-      "seed,phi,status,gamma_end,shear_steps,l2_sum,l2na_sum,l1_steps,l1_sum,phi_j,tau_over_p,slope,nc,"
-      "nprime,failure";
+  const std::string header = csv_header(kP2Columns);
   const std::string file = p.protocol.deformation == Deformation::PureShear ? "p3.csv" : "p2.csv";
-  AppendCsv csv(dir / file, prov, header);
+  AppendCsv csv(dir / file, prov, header);  // its columns are the schema's (the header is checked)
+  constexpr std::size_t kSeed = column_of(kP2Columns, "seed");
   // Complete seeds have one row per target; a seed cut short by a kill is the last one.
   std::map<std::uint64_t, std::size_t> count;
   std::size_t last_start = 0;
   std::uint64_t last_seed = ~0ull;
   for (std::size_t k = 0; k < csv.rows().size(); ++k) {
     const auto f = split(csv.rows()[k]);
-    if (f.empty()) throw FormatError(file + ": empty row");
-    const auto seed = std::stoull(f[0]);
+    if (f.size() <= kSeed) throw FormatError(file + ": empty row");
+    const auto seed = std::stoull(f[kSeed]);
     if (seed != last_seed) last_seed = seed, last_start = k;
     ++count[seed];
   }

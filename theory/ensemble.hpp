@@ -3,7 +3,8 @@
 // append-only CSV files that a later run resumes (seeds already written are skipped).
 //
 // Files in the run directory (first line "# jamfam.ensemble/1 <params JSON>" with the
-// parameters that file depends on, then a header):
+// parameters that file depends on, ensemble_file_params; then a header, the column names
+// defined once in ensemble_schema.hpp):
 //  - p1.csv, one row per (gamma, seed): protocol 1 at fixed gamma (P1, C1(phi, gamma)).
 //      gamma,seed,status,phi_j,phi_fire,v_fire,tau_over_p,slope,nc,nprime,rattlers,
 //      minimisations,failure

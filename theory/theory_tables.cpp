@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "ensemble_schema.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/statistics/stats.hpp"
 #include "jamfam/statistics/survival.hpp"
@@ -57,8 +58,14 @@ double dnum(const std::string& s, const std::string& where) {
   return v;
 }
 
-// Rows of an ensemble CSV (after the provenance line and the header); N from the provenance.
-std::vector<std::vector<std::string>> read_csv(const fs::path& path, int& N, int& dim, std::size_t ncols) {
+// An ensemble CSV (ensemble_schema.hpp): its columns as its header line names them, and its
+// rows (after the provenance line and the header), each with one field per column; N and dim
+// from the provenance.
+struct CsvTable {
+  CsvColumns cols;
+  std::vector<std::vector<std::string>> rows;
+};
+CsvTable read_csv(const fs::path& path, int& N, int& dim) {
   std::ifstream in(path);
   if (!in) throw IoError("cannot read '" + path.string() + "'");
   std::string line;
@@ -74,15 +81,15 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& path, int& N, int
   if (dim != 0 && dim != d) throw FormatError("'" + path.string() + "': dim differs from its sibling file");
   dim = d;
   std::getline(in, line);  // header
-  std::vector<std::vector<std::string>> rows;
+  CsvTable t{CsvColumns(path.string(), split(line)), {}};
   while (std::getline(in, line)) {
     auto f = split(line);
-    if (f.size() != ncols)
+    if (f.size() != t.cols.size())
       throw FormatError("'" + path.string() + "': row with " + std::to_string(f.size()) +
-                        " fields, expected " + std::to_string(ncols));
-    rows.push_back(std::move(f));
+                        " fields, expected " + std::to_string(t.cols.size()));
+    t.rows.push_back(std::move(f));
   }
-  return rows;
+  return t;
 }
 
 Run read_run(const std::string& dir) {
@@ -90,15 +97,35 @@ Run read_run(const std::string& dir) {
   const fs::path d(dir), f1 = d / "p1.csv", f2 = d / "p2.csv", f3 = d / "p3.csv";
   if (!fs::exists(f1) && !fs::exists(f2) && !fs::exists(f3))
     throw InvalidArgument("run directory '" + dir + "' has none of p1.csv, p2.csv, p3.csv");
-  if (fs::exists(f1))
-    for (const auto& f : read_csv(f1, r.N, r.dim, 13))
-      r.p1.push_back({dnum(f[0], "p1.csv gamma"), dnum(f[3], "p1.csv phi_j"), f[2] == "certified"});
+  // Each column by its name in the schema (checked at compile time), found in the file's header.
+  if (fs::exists(f1)) {
+    const auto t = read_csv(f1, r.N, r.dim);
+    auto at = [&](std::size_t k) { return t.cols.index(kP1Columns[k]); };
+    const std::size_t gamma = at(column_of(kP1Columns, "gamma")), phi_j = at(column_of(kP1Columns, "phi_j")),
+                      status = at(column_of(kP1Columns, "status"));
+    for (const auto& f : t.rows)
+      r.p1.push_back(
+          {dnum(f[gamma], "p1.csv gamma"), dnum(f[phi_j], "p1.csv phi_j"), f[status] == "certified"});
+  }
   for (const auto& [file, rows] : {std::pair{f2, &r.p2}, std::pair{f3, &r.p3}})
-    if (fs::exists(file))
-      for (const auto& f : read_csv(file, r.N, r.dim, 15))
-        rows->push_back({std::stoull(f[0]), dnum(f[1], "phi"), dnum(f[3], "gamma_end"), dnum(f[5], "l2_sum"),
-                         dnum(f[6], "l2na_sum"), dnum(f[8], "l1_sum"), dnum(f[11], "slope"), std::stol(f[4]),
-                         std::stol(f[7]), f[2]});
+    if (fs::exists(file)) {
+      const auto t = read_csv(file, r.N, r.dim);
+      auto at = [&](std::size_t k) { return t.cols.index(kP2Columns[k]); };
+      const std::size_t seed = at(column_of(kP2Columns, "seed")), phi = at(column_of(kP2Columns, "phi")),
+                        status = at(column_of(kP2Columns, "status")),
+                        gamma_end = at(column_of(kP2Columns, "gamma_end")),
+                        shear_steps = at(column_of(kP2Columns, "shear_steps")),
+                        l2_sum = at(column_of(kP2Columns, "l2_sum")),
+                        l2na_sum = at(column_of(kP2Columns, "l2na_sum")),
+                        l1_steps = at(column_of(kP2Columns, "l1_steps")),
+                        l1_sum = at(column_of(kP2Columns, "l1_sum")),
+                        slope = at(column_of(kP2Columns, "slope"));
+      for (const auto& f : t.rows)
+        rows->push_back({std::stoull(f[seed]), dnum(f[phi], "phi"), dnum(f[gamma_end], "gamma_end"),
+                         dnum(f[l2_sum], "l2_sum"), dnum(f[l2na_sum], "l2na_sum"), dnum(f[l1_sum], "l1_sum"),
+                         dnum(f[slope], "slope"), std::stol(f[shear_steps]), std::stol(f[l1_steps]),
+                         f[status]});
+    }
   return r;
 }
 
