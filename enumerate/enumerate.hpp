@@ -40,7 +40,9 @@ struct EnumerateParams {
     v.nested("protocol", s.protocol);
   }
   void relations(const Require& need) const {
-    need(N % 2 == 0, "N must be even and >= 2, got " + std::to_string(N));
+    need(is_valid_particle_count(N), "N must be even, >= 2 and <= " + std::to_string(kMaxParticles) +
+                                         " (50/50 bidisperse; the all-images pair search), got " +
+                                         std::to_string(N));
     need(!gammas.empty(), "no gamma values");
     need(seed_hi > seed_lo, "empty seed range");
     need(shard <= shards,

@@ -11,6 +11,7 @@
 #include "jamfam/base/errors.hpp"
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
+#include "jamfam/protocols/onset_finder.hpp"
 
 namespace fs = std::filesystem;
 
@@ -127,9 +128,9 @@ class Reporter {
 };
 
 template <int D>
-std::string p1_row(const Protocol1Result<D>& r, double g, std::uint64_t seed) {
-  const bool ok = r.certified;
-  const double phi = ok ? r.onset.phi : r.phi_fire;
+std::string p1_row(const OnsetFinderResult<D>& r, double g, std::uint64_t seed) {
+  const bool ok = r.status == OnsetStatus::Certified;
+  const double phi = ok ? r.onset.phi : r.phi_estimate;
   std::string tau = "nan", slope = "nan", nc = "0", nprime = "0", rattlers = "0";
   if (ok) {
     tau = num(r.onset.tau_over_p), slope = num(r.onset.stress(0, 1));
@@ -137,8 +138,8 @@ std::string p1_row(const Protocol1Result<D>& r, double g, std::uint64_t seed) {
     rattlers = std::to_string(r.onset.net.N - r.onset.net.n_backbone());
   }
   return csv_row(kP1Columns, num(g), std::to_string(seed), ok ? "certified" : "failed", num(phi),
-                 num(r.phi_fire), num(r.v_fire), tau, slope, nc, nprime, rattlers,
-                 std::to_string(r.minimisations), clean(r.failure));
+                 num(r.phi_estimate), num(r.v_estimate), tau, slope, nc, nprime, rattlers,
+                 std::to_string(r.minimisations), clean(r.reason));
 }
 
 void run_p1(const fs::path& dir, const EnsembleParams& p, const std::string& prov, EnsembleProgress& prog,
@@ -160,16 +161,17 @@ void run_p1(const fs::path& dir, const EnsembleParams& p, const std::string& pro
   prog = EnsembleProgress{"p1", 0, static_cast<long>(todo.size()), static_cast<long>(done.size()), {}, 0.0};
   csv.open_append();
   Reporter rep(prog, report);
+  const OnsetFinderParams finder = fire_finder(p.protocol.compression);
   run_ordered(
       static_cast<long>(todo.size()), p.threads,
       [&](long k) -> std::pair<bool, std::string> {  // (certified, CSV row)
         const auto [g, seed] = todo[k];
         if (p.dim == 3) {
-          const auto r = protocol1<3>(p.N, g, seed, p.protocol.compression);
-          return {r.certified, p1_row(r, g, seed)};
+          const auto r = find_onset<3>(p.N, g, seed, finder);
+          return {r.status == OnsetStatus::Certified, p1_row(r, g, seed)};
         }
-        const auto r = protocol1<2>(p.N, g, seed, p.protocol.compression);
-        return {r.certified, p1_row(r, g, seed)};
+        const auto r = find_onset<2>(p.N, g, seed, finder);
+        return {r.status == OnsetStatus::Certified, p1_row(r, g, seed)};
       },
       [&](long, std::pair<bool, std::string> row) {
         csv.write(row.second);

@@ -60,7 +60,9 @@ struct EnsembleParams {
     v.nested("protocol", s.protocol);
   }
   void relations(const Require& need) const {
-    need(N % 2 == 0, "N must be even and >= 2, got " + std::to_string(N));
+    need(is_valid_particle_count(N), "N must be even, >= 2 and <= " + std::to_string(kMaxParticles) +
+                                         " (50/50 bidisperse; the all-images pair search), got " +
+                                         std::to_string(N));
     need(seed_hi > seed_lo, "empty seed range");
     need(!p1_gammas.empty() || !p2_phis.empty(), "nothing to run (no gamma, no phi)");
     for (std::size_t k = 0; k < p2_phis.size(); ++k) {

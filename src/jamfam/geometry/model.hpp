@@ -28,6 +28,7 @@ inline double pair_shat(const std::vector<double>& shat, int i, int j) { return 
 // N is a valid particle count: even and >= 2 (50/50 bidisperse) and <= kMaxParticles.
 // Throws InvalidArgument naming N otherwise.
 inline constexpr int kMaxParticles = 1024;  // the all-images pair search (cell.hpp) is O(N^2)
+inline bool is_valid_particle_count(int N) { return N >= 2 && N % 2 == 0 && N <= kMaxParticles; }
 void validate_particle_count(int N);
 std::vector<double> bidisperse_shat(int N);
 
