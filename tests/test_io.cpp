@@ -377,7 +377,11 @@ TEST_CASE("EnumerateParams, EnsembleParams, TheoryParams: every field round-trip
   bad(
       e, [](EnumerateParams& p) { p.N = 1; }, "EnumerateParams: N must be >= 2, got 1");
   bad(
-      e, [](EnumerateParams& p) { p.N = 7; }, "EnumerateParams: N must be even and >= 2, got 7");
+      e, [](EnumerateParams& p) { p.N = 7; },
+      "EnumerateParams: N must be even, >= 2 and <= 1024 (50/50 bidisperse; the all-images pair search), got "
+      "7");
+  bad(
+      e, [](EnumerateParams& p) { p.N = 2048; }, "EnumerateParams: N must be even, >= 2 and <= 1024");
   bad(
       e, [](EnumerateParams& p) { p.dim = 4; }, "EnumerateParams: dim must be in [2, 3], got 4");
   bad(
