@@ -61,6 +61,7 @@ add_library(jamfam_core
   src/jamfam/storage/packing_io.cpp
   src/jamfam/storage/check.cpp
   src/jamfam/storage/catalogue.cpp
+  src/jamfam/storage/sql.cpp
   src/jamfam/statistics/stats.cpp
   src/jamfam/statistics/survival.cpp
   src/jamfam/storage/export.cpp
@@ -88,7 +89,8 @@ target_compile_options(jamfam_theory PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(jamfam_theory PUBLIC jamfam_core PRIVATE Threads::Threads)
 
 # Continuation of geometrical families (issue 4).
-add_library(jamfam_families families/continuation.cpp families/trace.cpp families/family_tables.cpp)
+add_library(jamfam_families families/continuation.cpp families/trace.cpp families/family_store.cpp
+  families/family_tables.cpp)
 target_include_directories(jamfam_families PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/families)
 target_compile_options(jamfam_families PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(jamfam_families PUBLIC jamfam_core PRIVATE jamfam_suitesparse)

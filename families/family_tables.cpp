@@ -7,6 +7,7 @@
 #include <map>
 #include <sstream>
 
+#include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/storage/packing.hpp"
@@ -29,7 +30,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   const fs::path d(dir);
-  auto fams = cat.families(true);
+  auto fams = read_families(cat, true);
   std::erase_if(fams,
                 [](const FamilyRecord& f) { return f.end_low == "trace-error" || f.points.size() < 2; });
   nlohmann::json sum;

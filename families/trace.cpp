@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 
+#include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
@@ -135,7 +136,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   const auto rows = cat.packings();
   std::map<std::string, std::vector<const PackingRow*>> by_key;
   for (const auto& r : rows) by_key[r.network_key].push_back(&r);
-  const auto mv = cat.family_members();
+  const auto mv = family_members(cat);
   std::set<long> members(mv.begin(), mv.end());
   TraceProgress pr;
   pr.seeds_total = static_cast<long>(rows.size());
@@ -168,7 +169,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
       const double phi = family_phi_at(f, q->gamma);
       if (std::isfinite(phi) && std::abs(phi - q->phi) <= p.member_tol) f.members.push_back(q->id);
     }
-    cat.add_family(f);
+    add_family(cat, f);
     for (long m : f.members) members.insert(m);
     ++pr.families;
     pr.members += static_cast<long>(f.members.size());

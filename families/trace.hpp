@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "continuation.hpp"
+#include "family_record.hpp"
 #include "jamfam/storage/catalogue.hpp"
 #include "jamfam/storage/packing.hpp"
 

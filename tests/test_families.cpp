@@ -8,9 +8,10 @@
 
 #include "continuation.hpp"
 #include "enumerate.hpp"
+#include "family_store.hpp"
 #include "helpers.hpp"
-#include "jamfam/storage/catalogue.hpp"
 #include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/catalogue.hpp"
 #include "jamfam/storage/packing.hpp"
 #include "trace.hpp"
 
@@ -221,12 +222,12 @@ TEMPLATE_TEST_CASE_SIG(
     REQUIRE(first.families > 0);
     // Packings at 0.3 and 0.32 with the same key on one curve are one family.
     REQUIRE(first.families < static_cast<long>(cat.packings().size()));
-    REQUIRE(static_cast<long>(cat.family_members().size()) == static_cast<long>(cat.packings().size()));
+    REQUIRE(static_cast<long>(family_members(cat).size()) == static_cast<long>(cat.packings().size()));
     const auto again = trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
     REQUIRE(again.families == 0);
     int fitted = 0;
     std::vector<double> ratios;  // fit_max_residual / phi span
-    for (const auto& f : cat.families()) {
+    for (const auto& f : read_families(cat)) {
       REQUIRE(f.points.size() >= 2);
       REQUIRE(f.gamma_min <= f.gamma_max);
       fitted += f.fit_ok;
@@ -279,7 +280,7 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
   {
     auto cat = Catalogue::open(path, 2, 6, false);
     REQUIRE(cat.packings().size() == 1);
-    REQUIRE(cat.families().empty());
+    REQUIRE(read_families(cat).empty());
   }
   REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
   sqlite3_stmt* st = nullptr;
@@ -300,4 +301,62 @@ TEMPLATE_TEST_CASE_SIG("a corrector that cannot converge is reported as a failur
   const auto br = trace_branch(on.cfg, on.net, +1, p);
   REQUIRE(is_failure(br.end));
   REQUIRE(br.end == EndType::NewtonFailure);
+}
+
+TEST_CASE("a FamilyRecord round-trips through the catalogue's family tables, field for field",
+          "[catalogue][families]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_famrec_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "c.sqlite").string();
+  FamilyRecord f;
+  f.network_key = "k;test";
+  f.start_packing_id = 7;
+  f.gamma_min = 0.1, f.gamma_max = 0.4, f.phi_min = 0.6, f.phi_max = 0.7;
+  f.end_low = "force-zero", f.end_high = "new-contact", f.detail_low = "contact 3",
+  f.detail_high = "pair (1, 2)";
+  f.fit_ok = true;
+  f.A = 0.8, f.gamma0 = 0.25, f.phi0 = 0.68, f.fit_rms = 1e-5, f.fit_max_residual = 3e-5;
+  f.sigma_A = 0.01, f.sigma_gamma0 = NAN, f.sigma_phi0 = 2e-6;  // NAN is stored as NULL, read back as NAN
+  f.params = R"({"max_step":0.01})", f.end_low_record = "{}", f.end_high_record = R"({"N":6})";
+  f.points = {{0.1, 0.6, 0.5, 0.01, 0.02, 1e-3, 1e-4}, {0.4, 0.7, -0.5, 0.03, 0.04, 2e-3, 2e-4}};
+  f.links = {{"low", 0.1, "k;other", -1, false}, {"high", 0.4, "k;test", 1, true}};
+  f.members = {7, 9};
+  f.snapshots = {{0.1, R"({"gamma":0.1})"}, {0.4, R"({"gamma":0.4})"}};
+  {
+    auto cat = Catalogue::open(path, 2, 6, true);
+    f.id = add_family(cat, f);
+  }
+  const auto cat = Catalogue::open_read_only(path);
+  const auto all = read_families(cat);
+  REQUIRE(all.size() == 1);
+  const FamilyRecord& g = all[0];
+  REQUIRE(g.id == f.id);
+  REQUIRE((g.network_key == f.network_key && g.start_packing_id == 7));
+  REQUIRE((g.gamma_min == 0.1 && g.gamma_max == 0.4 && g.phi_min == 0.6 && g.phi_max == 0.7));
+  REQUIRE((g.end_low == f.end_low && g.end_high == f.end_high));
+  REQUIRE((g.detail_low == f.detail_low && g.detail_high == f.detail_high));
+  REQUIRE(g.fit_ok);
+  REQUIRE(
+      (g.A == 0.8 && g.gamma0 == 0.25 && g.phi0 == 0.68 && g.fit_rms == 1e-5 && g.fit_max_residual == 3e-5));
+  REQUIRE((g.sigma_A == 0.01 && std::isnan(g.sigma_gamma0) && g.sigma_phi0 == 2e-6));
+  REQUIRE((g.params == f.params && g.end_low_record == f.end_low_record &&
+           g.end_high_record == f.end_high_record));
+  REQUIRE(g.points.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto &a = f.points[k], &b = g.points[k];
+    REQUIRE((a.gamma == b.gamma && a.phi == b.phi && a.dphi_dgamma == b.dphi_dgamma &&
+             a.sxy_over_p == b.sxy_over_p && a.tau_over_p == b.tau_over_p && a.min_force == b.min_force &&
+             a.min_gap == b.min_gap));
+  }
+  REQUIRE(g.links.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto &a = f.links[k], &b = g.links[k];
+    REQUIRE((a.side == b.side && a.gamma == b.gamma && a.network_key == b.network_key &&
+             a.direction == b.direction && a.is_self == b.is_self));
+  }
+  REQUIRE(g.members == f.members);
+  REQUIRE(g.snapshots == f.snapshots);
+  REQUIRE(family_members(cat) == std::vector<long>{7, 9});
+  REQUIRE(read_families(cat, false)[0].points.empty());  // the rows alone
+  fs::remove_all(dir);
 }

@@ -6,6 +6,8 @@
 // pairs already present, so it ends with exactly the catalogue an uninterrupted run gives.
 // Deduplication at fixed gamma: same network key and |phi_J difference| <= kSamePhi is one
 // packing; same key with phi_J further apart is kept as two rows, both flagged.
+// The schema also holds the family tables (version 2): their rows are the families' own
+// (families/family_store.hpp).
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -13,6 +15,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+struct sqlite3;
 
 namespace jamfam {
 
@@ -49,35 +53,6 @@ struct FailureRow {
   double gamma;
   std::uint64_t seed;
   std::string reason;
-};
-
-// A traced family (families/): plain rows for storage.
-struct FamilyPointRow {
-  double gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap;
-};
-struct FamilyLinkRow {
-  std::string side;  // "low" or "high"
-  double gamma;
-  std::string network_key;
-  int direction;
-  bool is_self;
-};
-struct FamilyRecord {
-  long id = 0;
-  std::string network_key;
-  long start_packing_id = 0;
-  double gamma_min = 0, gamma_max = 0, phi_min = 0, phi_max = 0;
-  std::string end_low, end_high, detail_low, detail_high;
-  bool fit_ok = false;
-  double A = NAN, gamma0 = NAN, phi0 = NAN, fit_rms = NAN, fit_max_residual = NAN;
-  double sigma_A = NAN, sigma_gamma0 = NAN, sigma_phi0 = NAN;
-  std::string params;                           // ContinuationParams as JSON
-  std::string end_low_record, end_high_record;  // jamfam.packing/1 records at the ends
-  std::vector<FamilyPointRow> points;           // sorted by gamma
-  std::vector<FamilyLinkRow> links;
-  std::vector<long> members;  // catalogued packings on this family
-  // Positions at a coarse stride along the curve: JSON {gamma, a, positions}, by gamma.
-  std::vector<std::pair<double, std::string>> snapshots;
 };
 
 class Catalogue {
@@ -120,11 +95,9 @@ class Catalogue {
   // insert(), so merging shards equals one run over the union of their seeds.
   void merge_from(const Catalogue& other);
 
-  // Families (schema 2). add_family stores one family with its points, links and member
-  // packings in one transaction.
-  long add_family(const FamilyRecord& f);
-  std::vector<FamilyRecord> families(bool with_points = true) const;
-  std::vector<long> family_members() const;  // packing ids already on a family
+  // The database, for the rows of tables another layer owns (the families' tables, of the
+  // catalogue's schema 2: families/family_store.hpp) through jamfam/storage/sql.hpp.
+  sqlite3* sql() const;
 
   // A canonical text dump of packings, hits and failures (not runs), for comparisons.
   std::string canonical_dump() const;

@@ -1,0 +1,136 @@
+#include "family_store.hpp"
+
+#include <cmath>
+#include <map>
+
+#include "jamfam/storage/sql.hpp"
+
+namespace jamfam {
+
+long add_family(Catalogue& cat, const FamilyRecord& f) {
+  sqlite3* db = cat.sql();
+  long id = 0;
+  sql_transaction(db, [&] {
+    SqlStatement s(
+        db,
+        "INSERT INTO families(network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, "
+        "end_low, "
+        "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, "
+        "sigma_A, "
+        "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record) "
+        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+    s.bind(1, f.network_key)
+        .bind(2, static_cast<long long>(f.start_packing_id))
+        .bind(3, f.gamma_min)
+        .bind(4, f.gamma_max);
+    s.bind(5, f.phi_min)
+        .bind(6, f.phi_max)
+        .bind(7, f.end_low)
+        .bind(8, f.end_high)
+        .bind(9, f.detail_low)
+        .bind(10, f.detail_high);
+    s.bind(11, static_cast<long long>(f.fit_ok ? 1 : 0));
+    const double vals[8] = {f.A,       f.gamma0,       f.phi0,      f.fit_rms, f.fit_max_residual,
+                            f.sigma_A, f.sigma_gamma0, f.sigma_phi0};
+    for (int k = 0; k < 8; ++k) {
+      if (std::isfinite(vals[k]))
+        s.bind(12 + k, vals[k]);
+      else
+        s.bind_null(12 + k);
+    }
+    s.bind(20, f.params).bind(21, f.end_low_record).bind(22, f.end_high_record);
+    s.step();
+    id = static_cast<long>(sql_last_insert_rowid(db));
+    SqlStatement pt(db, "INSERT INTO family_points VALUES (?,?,?,?,?,?,?,?,?)");
+    for (std::size_t k = 0; k < f.points.size(); ++k) {
+      const auto& q = f.points[k];
+      pt.bind(1, static_cast<long long>(id))
+          .bind(2, static_cast<long long>(k))
+          .bind(3, q.gamma)
+          .bind(4, q.phi);
+      pt.bind(5, q.dphi_dgamma)
+          .bind(6, q.sxy_over_p)
+          .bind(7, q.tau_over_p)
+          .bind(8, q.min_force)
+          .bind(9, q.min_gap);
+      pt.step();
+      pt.reset();
+    }
+    SqlStatement ln(db, "INSERT INTO family_links VALUES (?,?,?,?,?,?)");
+    for (const auto& l : f.links) {
+      ln.bind(1, static_cast<long long>(id)).bind(2, l.side).bind(3, l.gamma).bind(4, l.network_key);
+      ln.bind(5, static_cast<long long>(l.direction)).bind(6, static_cast<long long>(l.is_self ? 1 : 0));
+      ln.step();
+      ln.reset();
+    }
+    SqlStatement sn(db, "INSERT INTO family_snapshots VALUES (?, ?, ?)");
+    for (const auto& [g, js] : f.snapshots) {
+      sn.bind(1, static_cast<long long>(id)).bind(2, g).bind(3, js);
+      sn.step();
+      sn.reset();
+    }
+    SqlStatement mb(db, "INSERT OR IGNORE INTO family_members VALUES (?, ?)");
+    for (long m : f.members) {
+      mb.bind(1, static_cast<long long>(m)).bind(2, static_cast<long long>(id));
+      mb.step();
+      mb.reset();
+    }
+  });
+  return id;
+}
+
+std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) {
+  sqlite3* db = cat.sql();
+  std::vector<FamilyRecord> out;
+  SqlStatement s(
+      db,
+      "SELECT family_id, network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
+      "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
+      "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record FROM families ORDER BY family_id");
+  auto opt = [&](int c) { return s.null(c) ? NAN : s.d(c); };
+  while (s.step()) {
+    FamilyRecord f;
+    f.id = static_cast<long>(s.i(0));
+    f.network_key = s.s(1);
+    f.start_packing_id = static_cast<long>(s.i(2));
+    f.gamma_min = s.d(3), f.gamma_max = s.d(4), f.phi_min = s.d(5), f.phi_max = s.d(6);
+    f.end_low = s.s(7), f.end_high = s.s(8), f.detail_low = s.s(9), f.detail_high = s.s(10);
+    f.fit_ok = s.i(11) != 0;
+    f.A = opt(12), f.gamma0 = opt(13), f.phi0 = opt(14), f.fit_rms = opt(15), f.fit_max_residual = opt(16);
+    f.sigma_A = opt(17), f.sigma_gamma0 = opt(18), f.sigma_phi0 = opt(19);
+    f.params = s.s(20), f.end_low_record = s.s(21), f.end_high_record = s.s(22);
+    out.push_back(std::move(f));
+  }
+  if (with_points) {
+    std::map<long, FamilyRecord*> by;
+    for (auto& f : out) by[f.id] = &f;
+    SqlStatement p(
+        db,
+        "SELECT family_id, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM "
+        "family_points ORDER BY family_id, k");
+    while (p.step())
+      by[static_cast<long>(p.i(0))]->points.push_back(
+          {p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
+    SqlStatement l(
+        db,
+        "SELECT family_id, side, gamma, network_key, direction, is_self FROM family_links ORDER BY "
+        "rowid");
+    while (l.step())
+      by[static_cast<long>(l.i(0))]->links.push_back(
+          {l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0});
+    SqlStatement sn(db, "SELECT family_id, gamma, snapshot FROM family_snapshots ORDER BY family_id, gamma");
+    while (sn.step()) by[static_cast<long>(sn.i(0))]->snapshots.emplace_back(sn.d(1), sn.s(2));
+    SqlStatement m(db, "SELECT packing_id, family_id FROM family_members ORDER BY packing_id");
+    while (m.step()) by[static_cast<long>(m.i(1))]->members.push_back(static_cast<long>(m.i(0)));
+  }
+  return out;
+}
+
+std::vector<long> family_members(const Catalogue& cat) {
+  std::vector<long> out;
+  SqlStatement s(cat.sql(), "SELECT packing_id FROM family_members ORDER BY packing_id");
+  while (s.step()) out.push_back(static_cast<long>(s.i(0)));
+  return out;
+}
+
+}  // namespace jamfam

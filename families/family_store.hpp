@@ -1,0 +1,22 @@
+// The families of a catalogue: FamilyRecords in its family tables (families, family_points,
+// family_links, family_members, family_snapshots; docs/families.md), written by
+// `jamfam trace` and read by `jamfam families`. The tables belong to the catalogue's schema
+// (version 2; created, checked and migrated by Catalogue::open); the rows are written and read
+// here through the catalogue's SQLite access (jamfam/storage/sql.hpp).
+#pragma once
+#include <vector>
+
+#include "family_record.hpp"
+#include "jamfam/storage/catalogue.hpp"
+
+namespace jamfam {
+
+// Stores one family with its points, links, snapshots and member packings in one
+// transaction (a killed trace keeps every family stored before it); returns its id.
+long add_family(Catalogue& cat, const FamilyRecord& f);
+// Every family, by id; with_points: also its points, links, snapshots and members.
+std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points = true);
+// The packing ids already on a family.
+std::vector<long> family_members(const Catalogue& cat);
+
+}  // namespace jamfam

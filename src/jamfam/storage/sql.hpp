@@ -1,0 +1,49 @@
+// The catalogue's SQLite access, small and public so that the tables another layer owns
+// (the families: families/family_store.cpp) are read and written on a catalogue's database
+// (Catalogue::sql()) the way the catalogue does its own: a prepared statement, plain
+// execution, and a write transaction. The schema of every table, its version and its
+// migration stay the catalogue's (catalogue.cpp, docs/catalogue.md); sqlite3.h is not needed
+// to use this header.
+#pragma once
+#include <functional>
+#include <string>
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace jamfam {
+
+// A prepared statement: bind (parameters from 1), step (true: a row is ready), reset (and
+// clear the bindings); the getters read the current row (columns from 0). An SQL error when
+// preparing is a FormatError, a failed step or bind an IoError.
+class SqlStatement {
+ public:
+  SqlStatement(sqlite3* db, const char* sql);
+  ~SqlStatement();
+  SqlStatement(const SqlStatement&) = delete;
+  SqlStatement& operator=(const SqlStatement&) = delete;
+  SqlStatement& bind(int k, double v);
+  SqlStatement& bind(int k, long long v);
+  SqlStatement& bind(int k, const std::string& v);
+  SqlStatement& bind_null(int k);
+  bool step();
+  void reset();
+  double d(int c) const;
+  long long i(int c) const;
+  std::string s(int c) const;  // "" for NULL
+  bool null(int c) const;
+
+ private:
+  SqlStatement& check(int rc);
+  sqlite3* db_;
+  sqlite3_stmt* st_ = nullptr;
+};
+
+// Runs sql (one or more statements, no results); IoError on failure.
+void sql_exec(sqlite3* db, const char* sql);
+// body() between BEGIN IMMEDIATE and COMMIT; any exception rolls back and is rethrown.
+void sql_transaction(sqlite3* db, const std::function<void()>& body);
+// The rowid of the last INSERT on db.
+long long sql_last_insert_rowid(sqlite3* db);
+
+}  // namespace jamfam
