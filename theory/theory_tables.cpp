@@ -192,10 +192,7 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   const fs::path out(outdir);
   nlohmann::json summary;
   summary["dim"] = runs.empty() ? 2 : runs.begin()->second.dim;
-  summary["params"] = {{"hazard_width", p.hazard_width},
-                       {"hist_bin", p.hist_bin},
-                       {"min_sheared", p.min_sheared},
-                       {"min_events", p.min_events}};
+  summary["params"] = params_to_json(p);  // every field (c1_phis included)
 
   // ---- protocol 1: P1, its width and peak, C1(phi, gamma) ----
   Table t_p1(out / "p1_summary.csv", "N,gamma,runs,certified,mean,sigma_mean,sd,sigma_sd");

@@ -66,17 +66,14 @@ int cmd_enumerate(const EnumArgs& a) {
   if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   p.dim = a.dim;
   Catalogue cat = Catalogue::open(a.catalogue, a.dim, p.N, true);
-  nlohmann::json gl = p.gammas;
   const auto [lo, hi] = p.shard_range();
-  const long run = cat.begin_run({{"command", "enumerate"},
-                                  {"N", p.N},
-                                  {"gammas", gl},
-                                  {"seeds", {p.seed_lo, p.seed_hi}},
-                                  {"shard", a.shard},
-                                  {"shard_seeds", {lo, hi}},
-                                  {"threads", p.threads},
-                                  {"protocol", to_json(p.protocol)},
-                                  {"version", JAMFAM_VERSION}});
+  // The run's full params (EnumerateParams' field list: N, dim, gammas, seeds, shard, threads,
+  // batch, protocol) and the seeds this shard does.
+  nlohmann::json info = params_to_json(p);
+  info["command"] = "enumerate";
+  info["shard_seeds"] = {lo, hi};
+  info["version"] = JAMFAM_VERSION;
+  const long run = cat.begin_run(info);
   Progress prog(a.quiet);
   const auto sum = enumerate(cat, p, [&](const EnumerateProgress& e) { prog(e); });
   cat.end_run(run, {{"done", sum.progress.done},
