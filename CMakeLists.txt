@@ -54,6 +54,7 @@ add_library(jamfam_core
   src/jamfam/geometry/cell.cpp
   src/jamfam/geometry/model.cpp
   src/jamfam/solvers/fire.cpp
+  src/jamfam/solvers/settle.cpp
   src/jamfam/network/sparse_lu.cpp
   src/jamfam/network/network.cpp
   src/jamfam/network/network_key.cpp

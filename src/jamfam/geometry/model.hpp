@@ -18,6 +18,13 @@
 namespace jamfam {
 
 inline constexpr double kDiameterRatio = 1.4;  // sigma_L / sigma_S (the paper)
+// Two reduced diameters (or affine coordinates, or strains summed to an integer) read back
+// from a record agree when within this: they are written with 17 digits and read back bit
+// for bit, so 1e-12 only absorbs the arithmetic (wrapping, gamma + gamma') done on them.
+inline constexpr double kRecordTol = 1e-12;
+// Pair-list skin in small diameters (a list stays valid until a particle moves skin / 2):
+// measured flat in cost between 0.1 and 0.2 (bench_pairs).
+inline constexpr double kPairListSkin = 0.15;
 
 // The additive contact distance of a pair in units of a: shat_ij = (shat_i + shat_j) / 2,
 // so sigma_ij = a shat_ij (the one place this rule is written).

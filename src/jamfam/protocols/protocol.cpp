@@ -46,10 +46,6 @@ struct Energy {
     return energy_gradient(pl, x, cfg.a, grad);
   }
 };
-template <int D>
-double small_diameter(const Configuration<D>& cfg) {
-  return cfg.a * *std::min_element(cfg.shat.begin(), cfg.shat.end());
-}
 }  // namespace
 
 template <int D>
@@ -78,36 +74,6 @@ template double config_distance<2>(const std::vector<Vec<2>>&, const std::vector
 template double config_distance<3>(const std::vector<Vec<3>>&, const std::vector<Vec<3>>&, double);
 template double config_distance<2>(const std::vector<Vec<2>>&, const std::vector<Vec<2>>&, const Mat<2>&);
 template double config_distance<3>(const std::vector<Vec<3>>&, const std::vector<Vec<3>>&, const Mat<3>&);
-
-template <int D>
-bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp, double skin,
-                     double margin) {
-  if (net.n_backbone() == net.N) return true;
-  // Inflate the diameters by margin (default 1e-9) so settled rattlers keep a gap above kTouchTol.
-  const double a_settle = cfg.a * (1.0 + margin);
-  const Cell<D> cell = cfg.cell();
-  PairList<D> pl;
-  auto rebuild = [&](const std::vector<Vec<D>>& x) {
-    pl.build(cell, x, cfg.shat, a_settle, skin * small_diameter(cfg));
-    // Only pairs with a rattler move; backbone-backbone pairs are exact.
-    std::erase_if(pl.pairs, [&](const ListedPair<D>& q) { return !net.rattler[q.i] && !net.rattler[q.j]; });
-  };
-  rebuild(cfg.x);
-  EnergyFn<D> fn = [&](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) {
-    if (pl.stale(x, a_settle)) rebuild(x);
-    const double v = energy_gradient(pl, x, a_settle, g);
-    for (int k = 0; k < net.N; ++k)
-      if (!net.rattler[k]) (*g)[k].setZero();  // the backbone is held at the exact onset
-    return v;
-  };
-  FireParams q = fp;
-  q.energy_floor = 0.0;  // rattlers must end with no overlap at all
-  auto r = fire_minimise<D>(cfg.x, fn, q, small_diameter(cfg));
-  if (is_failure(r.status)) return false;
-  for (int k = 0; k < net.N; ++k)
-    if (net.rattler[k]) cfg.x[k] = r.x[k];
-  return r.energy == 0.0;
-}
 
 template <int D>
 FireResult<D> relax(Configuration<D>& cfg, const FireParams& fp, double skin) {
@@ -151,14 +117,13 @@ Protocol1Result<D> protocol1_from(Configuration<D> cfg, const Protocol1Params& p
       // Rattlers were not moved by Newton; let them find a place in their cage with the
       // backbone frozen, then re-derive everything from the exact configuration alone with
       // the touch tolerance: exactly what `jamfam check` will do with the written record.
-      Configuration<D> exact = res.onset.cfg;
-      if (!settle_rattlers(exact, res.onset.net, p.fire, p.skin)) {
+      auto settled = settled_onset(res.onset, p.fire, p.skin, p.newton, p.cert, report_gamma);
+      if (!settled) {
         res.certified = false;
         res.failure = "not certified: a rattler does not fit in its cage at the onset";
         return false;
       }
-      if (std::isfinite(report_gamma)) exact.gamma = report_gamma;  // same lattice, user's basis
-      res.onset = exact_onset(exact, ContactParams{p.cert.gap_tol}, p.newton, p.cert);
+      res.onset = std::move(*settled);
     }
     res.certified = res.onset.cert.certified;
     res.failure = res.certified ? "" : "not certified: " + res.onset.cert.reason;
@@ -214,13 +179,11 @@ Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Prot
   return protocol1_from(random_configuration<D>(N, gamma_r, p.phi0, seed), p, gamma);
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                           \
-  template Configuration<D> random_configuration(int, double, double, std::uint64_t, double);           \
-  template Protocol1Result<D> protocol1(int, double, std::uint64_t, const Protocol1Params&);            \
-  template Protocol1Result<D> protocol1_from(Configuration<D>, const Protocol1Params&, double);         \
-  template FireResult<D> relax(Configuration<D>&, const FireParams&, double);                           \
-  template bool settle_rattlers(Configuration<D>&, const ContactNetwork<D>&, const FireParams&, double, \
-                                double);
+#define JAMFAM_INSTANTIATE(D)                                                                   \
+  template Configuration<D> random_configuration(int, double, double, std::uint64_t, double);   \
+  template Protocol1Result<D> protocol1(int, double, std::uint64_t, const Protocol1Params&);    \
+  template Protocol1Result<D> protocol1_from(Configuration<D>, const Protocol1Params&, double); \
+  template FireResult<D> relax(Configuration<D>&, const FireParams&, double);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)
 #undef JAMFAM_INSTANTIATE
@@ -377,10 +340,9 @@ Protocol2Result<D> protocol2_shear(Configuration<D> cfg, const Protocol2Params& 
   // certificate re-derived from the exact configuration as `jamfam check` would).
   auto on = exact_onset(cfg, q.contact, q.newton, q.cert);
   if (on.newton.status == NewtonStatus::Converged) {
-    Configuration<D> exact = on.cfg;
-    if (!settle_rattlers(exact, on.net, q.fire, q.skin))
-      return res.failure = "a rattler does not fit in its cage at the onset", res;
-    on = exact_onset(exact, ContactParams{q.cert.gap_tol}, q.newton, q.cert);
+    auto settled = settled_onset(on, q.fire, q.skin, q.newton, q.cert);
+    if (!settled) return res.failure = "a rattler does not fit in its cage at the onset", res;
+    on = std::move(*settled);
   }
   res.onset = on;
   res.gamma_j = strain_of(cfg, def);

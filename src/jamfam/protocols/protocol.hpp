@@ -20,6 +20,7 @@
 
 #include "jamfam/network/network.hpp"
 #include "jamfam/solvers/fire.hpp"
+#include "jamfam/solvers/settle.hpp"
 
 namespace jamfam {
 
@@ -39,7 +40,7 @@ struct Protocol1Params {
   double dphi_min = 1e-14;  // the bisection fails (reported) below this step
   double phi_max = 0.95;    // give up if no onset below this phi (2D: no disk packing is denser)
   long max_minimisations = 5000;
-  double skin = 0.15;  // pair-list skin, in small diameters (measured: 0.1-0.2 is flat)
+  double skin = kPairListSkin;  // pair-list skin, in small diameters (model.hpp)
   Finish finish = Finish::Fast;
   double fast_v_max = 1e-10;  // Fast: try Newton at jammed minima with V/N below this
   FireParams fire;
@@ -127,12 +128,6 @@ Protocol1Result<D> protocol1(int N, double gamma, std::uint64_t seed, const Prot
 template <int D>
 Protocol1Result<D> protocol1_from(Configuration<D> start, const Protocol1Params& p,
                                   double report_gamma = NAN);
-
-// Move the rattlers of cfg (FIRE, backbone frozen) until no pair involving a rattler
-// overlaps at diameters a (1 + margin). Returns false if that minimum has V > 0.
-template <int D>
-bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const FireParams& fp, double skin,
-                     double margin = 1e-9);
 
 // FIRE-minimise cfg in place at its own a and gamma (the pair list is rebuilt as needed).
 template <int D>

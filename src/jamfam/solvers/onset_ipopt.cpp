@@ -12,7 +12,7 @@
 
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
-#include "jamfam/protocols/protocol.hpp"
+#include "jamfam/solvers/settle.hpp"
 
 namespace jamfam {
 
@@ -307,14 +307,15 @@ IpoptOnsetResult<D> ipopt_onset(const Configuration<D>& start, const IpoptOnsetP
   // Newton on the network the NLP found, then the certificate as for every other method.
   res.onset = exact_onset(cfg, ContactParams{p.contact_gap}, np, cp);
   if (res.onset.newton.status == NewtonStatus::Converged) {
-    // Rattlers may touch their cages at the optimum: place them with a margin, as protocol 1 does.
-    Configuration<D> exact = res.onset.cfg;
-    if (!settle_rattlers(exact, res.onset.net, FireParams{}, 0.15)) {
+    // Rattlers may touch their cages at the optimum: place them with a margin, as protocol 1
+    // does (FIRE defaults, the default pair-list skin).
+    auto settled = settled_onset(res.onset, FireParams{}, kPairListSkin, np, cp);
+    if (!settled) {
       res.status = IpoptOnsetStatus::NotCertified;
       res.reason = "a rattler does not fit in its cage at the onset";
       return res;
     }
-    res.onset = exact_onset(exact, ContactParams{cp.gap_tol}, np, cp);
+    res.onset = std::move(*settled);
   }
   if (!res.onset.cert.certified) {
     res.status = IpoptOnsetStatus::NotCertified;

@@ -54,7 +54,7 @@ CheckReport check_packing_with(const nlohmann::json& record, const RederiveParam
     const int N = cfg.N();
     bool mixture = N % 2 == 0;
     for (int k = 0; k < N && mixture; ++k)
-      mixture = std::abs(cfg.shat[k] - (k < N / 2 ? 1.0 : kDiameterRatio)) <= 1e-12;
+      mixture = std::abs(cfg.shat[k] - (k < N / 2 ? 1.0 : kDiameterRatio)) <= kRecordTol;
     if (!mixture) problem("diameters are not the 50/50 mixture with ratio 1.4 (first N/2 small)");
   }
   const double phi = packing_fraction(D, cfg.shat, cfg.a, cfg.L);

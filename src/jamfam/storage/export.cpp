@@ -22,7 +22,7 @@ std::string frame(const nlohmann::json& record) {
      << "\" gamma=" << g << " phi=" << record.value("phi", 0.0)
      << " key=" << key_digest(record.value("network_key", std::string())) << '\n';
   for (int k = 0; k < c.N(); ++k)
-    os << (c.shat[k] > 1.0 + 1e-12 ? 'L' : 'S') << ' ' << c.x[k][0] << ' ' << c.x[k][1] << ' '
+    os << (c.shat[k] > 1.0 + kRecordTol ? 'L' : 'S') << ' ' << c.x[k][0] << ' ' << c.x[k][1] << ' '
        << (D == 3 ? c.x[k][D - 1] : 0.0) << ' ' << c.a * c.shat[k] << '\n';
   return os.str();
 }

@@ -182,7 +182,7 @@ Configuration<D> configuration_from_json_impl(const json& j) {
     }
     const Vec<D> s = cell.to_affine(cfg.x[k]);
     for (int d = 0; d < D; ++d)
-      if (s[d] < -1e-12 || s[d] >= 1.0 + 1e-12)
+      if (s[d] < -kRecordTol || s[d] >= 1.0 + kRecordTol)
         throw FormatError(ctx + ": positions[" + std::to_string(k) +
                           "] is outside the cell (affine coordinate " + std::to_string(s[d]) + ")");
   }
