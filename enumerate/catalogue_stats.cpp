@@ -8,17 +8,18 @@
 #include <set>
 
 #include "jamfam/base/errors.hpp"
+#include "jamfam/base/output_file.hpp"
 #include "jamfam/network/network.hpp"
 #include "jamfam/network/network_key.hpp"
-#include "jamfam/storage/packing.hpp"
 #include "jamfam/statistics/stats.hpp"
+#include "jamfam/storage/packing.hpp"
 
 namespace jamfam {
 
 namespace {
-std::ofstream open_csv(const std::filesystem::path& p, const std::string& header) {
-  std::ofstream f(p);
-  if (!f) throw IoError("cannot write '" + p.string() + "'");
+// A table of the set (the output policy: all renamed together at the end), 17 digits.
+std::ostream& open_csv(OutputSet& files, const std::filesystem::path& p, const std::string& header) {
+  std::ostream& f = files.open(p);
   f.precision(17);
   f << header << '\n';
   return f;
@@ -37,17 +38,18 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   std::map<double, std::vector<const PackingRow*>> by_gamma;
   for (const auto& p : packings) by_gamma[p.gamma].push_back(&p);
 
+  OutputSet files;
   nlohmann::json summary;
   summary["N"] = cat.N();
   summary["catalogue"] = cat.path();
 
   // Per gamma: saturation, coverage.
-  auto sat = open_csv(d / "saturation.csv", "gamma,seeds_tried,distinct");
-  auto comp = open_csv(d / "completeness.csv",
-                       "gamma,seeds,certified,failed,distinct,f1,f2,chao1,good_turing_coverage");
-  auto hitf = open_csv(d / "hits.csv",
-                       "gamma,packing_id,key_digest,phi,hits,first_seed,sxy_over_p,tau_over_p,flagged");
-  auto pts = open_csv(d / "points.csv", "gamma,phi,hits,sxy_over_p,tau_over_p");
+  auto& sat = open_csv(files, d / "saturation.csv", "gamma,seeds_tried,distinct");
+  auto& comp = open_csv(files, d / "completeness.csv",
+                        "gamma,seeds,certified,failed,distinct,f1,f2,chao1,good_turing_coverage");
+  auto& hitf = open_csv(files, d / "hits.csv",
+                        "gamma,packing_id,key_digest,phi,hits,first_seed,sxy_over_p,tau_over_p,flagged");
+  auto& pts = open_csv(files, d / "points.csv", "gamma,phi,hits,sxy_over_p,tau_over_p");
   nlohmann::json per_gamma = nlohmann::json::array();
   double phi_lo = 1.0, phi_hi = 0.0;
   for (const auto& p : packings) phi_lo = std::min(phi_lo, p.phi), phi_hi = std::max(phi_hi, p.phi);
@@ -91,7 +93,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   int nb = opt.phi_bins > 0 ? opt.phi_bins : std::clamp(static_cast<int>(total_distinct / (5L * G)), 2, 40);
   if (!(phi_hi > phi_lo)) phi_lo -= 1e-3, phi_hi += 1e-3;
   const double lo = phi_lo, hi = phi_hi + 1e-12 * (phi_hi - phi_lo + 1.0);
-  auto ph = open_csv(d / "phi_hist.csv", "gamma,phi_lo,phi_hi,seeds,distinct");
+  auto& ph = open_csv(files, d / "phi_hist.csv", "gamma,phi_lo,phi_hi,seeds,distinct");
   std::vector<std::vector<double>> table;
   for (double g : gammas) {
     std::vector<double> phis_hits, phis_distinct;
@@ -106,7 +108,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
     table.emplace_back(hd.begin(), hd.end());
   }
   // Is the density of distinct packings over phi the same at every gamma?
-  auto gi = open_csv(d / "gamma_independence.csv", "test,gamma,statistic,dof,p_value,note");
+  auto& gi = open_csv(files, d / "gamma_independence.csv", "test,gamma,statistic,dof,p_value,note");
   // Pool sparse phi bins so every expected count is >= 5 on average (chi-square validity).
   const auto pooled = merge_sparse_columns(table, 5.0 * static_cast<double>(table.size()));
   const int nb_used = pooled.empty() ? 0 : static_cast<int>(pooled.front().size());
@@ -127,9 +129,9 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
       {"chi2", chi.stat}, {"dof", chi.dof}, {"p", chi.p}, {"phi_bins", nb_used}, {"ks_vs_rest", ks_rows}};
 
   // Mirror check: packings at gamma and at its partner -gamma (mod 1) must correspond.
-  auto mir = open_csv(d / "mirror.csv",
-                      "gamma,gamma_partner,distinct,distinct_partner,matched,only_here,max_abs_dphi");
-  auto mun = open_csv(d / "mirror_unmatched.csv", "gamma,gamma_partner,packing_id,phi,hits");
+  auto& mir = open_csv(files, d / "mirror.csv",
+                       "gamma,gamma_partner,distinct,distinct_partner,matched,only_here,max_abs_dphi");
+  auto& mun = open_csv(files, d / "mirror_unmatched.csv", "gamma,gamma_partner,packing_id,phi,hits");
   nlohmann::json mrows = nlohmann::json::array();
   double worst = 0.0;
   long unmatched = 0;
@@ -167,6 +169,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
                      {"max_abs_dphi", maxd}});
   }
   summary["mirror"] = {{"pairs", mrows}, {"max_abs_dphi", worst}, {"unmatched", unmatched}};
+  files.commit();
   return summary;
 }
 

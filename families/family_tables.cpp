@@ -9,6 +9,7 @@
 
 #include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
+#include "jamfam/base/output_file.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/storage/packing.hpp"
 #include "trace.hpp"
@@ -16,9 +17,9 @@
 namespace jamfam {
 
 namespace {
-std::ofstream csv(const std::filesystem::path& p, const std::string& header) {
-  std::ofstream f(p);
-  if (!f) throw IoError("cannot write '" + p.string() + "'");
+// A table of the set (the output policy: all renamed together at the end), 17 digits.
+std::ostream& csv(OutputSet& files, const std::filesystem::path& p, const std::string& header) {
+  std::ostream& f = files.open(p);
   f.precision(17);
   f << header << '\n';
   return f;
@@ -27,6 +28,7 @@ double frac(double g) { return g - std::floor(g); }
 }  // namespace
 
 nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir) {
+  OutputSet files;
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   const fs::path d(dir);
@@ -36,12 +38,14 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   nlohmann::json sum;
   sum["families"] = fams.size();
   std::map<std::string, long> ends;
-  auto ft =
-      csv(d / "families.csv",
+  auto& ft =
+      csv(files, d / "families.csv",
           "family_id,network_key,gamma_min,gamma_max,phi_min,phi_max,end_low,end_high,A,gamma0,phi0,fit_rms,"
           "fit_max_residual,sigma_A,sigma_gamma0,sigma_phi0,n_points,members,key_digest");
-  auto pt = csv(d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
-  auto lk = csv(d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id");
+  auto& pt =
+      csv(files, d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
+  auto& lk =
+      csv(files, d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id");
   std::map<std::string, std::vector<const FamilyRecord*>> by_key;
   for (const auto& f : fams) by_key[f.network_key].push_back(&f);
   double worst_fit = 0.0;
@@ -114,7 +118,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   // with a negative slope (phi_J(gamma) decreasing through phi).
   double plo = INFINITY, phi_hi = -INFINITY;
   for (const auto& f : fams) plo = std::min(plo, f.phi_min), phi_hi = std::max(phi_hi, f.phi_max);
-  auto p2 = csv(d / "protocol2.csv", "phi,gamma_first,family_id");
+  auto& p2 = csv(files, d / "protocol2.csv", "phi,gamma_first,family_id");
   const int nphi = 60;
   for (int k = 0; k <= nphi && plo < phi_hi; ++k) {
     const double phi = plo + (phi_hi - plo) * k / nphi;
@@ -132,7 +136,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   }
 
   // Coverage: the fraction of gamma in [0, 1) where some family passes through each phi bin.
-  auto cv = csv(d / "coverage.csv", "phi_lo,phi_hi,gamma_fraction_covered,families");
+  auto& cv = csv(files, d / "coverage.csv", "phi_lo,phi_hi,gamma_fraction_covered,families");
   const int nb = 20, ng = 2000;
   for (int b = 0; b < nb && plo < phi_hi; ++b) {
     const double lo = plo + (phi_hi - plo) * b / nb, hi = plo + (phi_hi - plo) * (b + 1) / nb;
@@ -161,7 +165,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   const auto rows = cat.packings();
   std::map<long, const PackingRow*> pk;
   for (const auto& r : rows) pk[r.id] = &r;
-  auto mf = csv(d / "mirror.csv", "family_id,gamma_mid,mirror_family_id,abs_dphi");
+  auto& mf = csv(files, d / "mirror.csv", "family_id,gamma_mid,mirror_family_id,abs_dphi");
   long matched = 0, tested = 0;
   double worst = 0.0;
   for (const auto& f : fams) {
@@ -191,7 +195,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   for (const auto& f : fams) longest.push_back(&f);
   std::sort(longest.begin(), longest.end(),
             [](auto* a, auto* b) { return a->gamma_max - a->gamma_min > b->gamma_max - b->gamma_min; });
-  std::ofstream pics(d / "pictures.jsonl");
+  std::ostream& pics = files.open(d / "pictures.jsonl");
   for (std::size_t k = 0; k < std::min<std::size_t>(4, longest.size()); ++k) {
     auto it = pk.find(longest[k]->start_packing_id);
     if (it == pk.end()) continue;
@@ -199,6 +203,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
     j["family_id"] = longest[k]->id;
     pics << j.dump() << '\n';
   }
+  files.commit();
   return sum;
 }
 

@@ -70,6 +70,26 @@ no_leftovers "symlink output"
 [ "$("$J" jam --n 6 --gamma 0.1 --seed 0 -q -o - 2>/dev/null | wc -l)" -eq 1 ] || { echo "FAIL: -o - is not stdout"; fail=1; }
 [ ! -e "$T/-" ] && [ ! -e ./- ] || { echo "FAIL: -o - made a file named '-'"; fail=1; }
 
+# A full disk: every writer exits 4 naming the file and leaves no partial or temporary file
+# (a 64 KiB tmpfs filled to ~2 KiB; needs mount permission, else skipped).
+mkdir "$T/small"
+if mount -t tmpfs -o size=64k tmpfs "$T/small" 2>/dev/null; then
+  trap 'umount "$T/small" 2>/dev/null; rm -rf "$T"' EXIT
+  "$J" enumerate --n 6 --gamma 0.1,0.2 --seeds 0:100 -c "$T/c.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate"; fail=1; }
+  "$J" trace "$T/c.sqlite" -q 2>/dev/null || { echo "FAIL: trace"; fail=1; }
+  "$J" ensemble --n 6 --seeds 0:10 --gamma 0 --out "$T/ens" 2>/dev/null || { echo "FAIL: ensemble"; fail=1; }
+  dd if=/dev/zero of="$T/small/fill" bs=1k count=62 2>/dev/null
+  expect 4 "write failed\|disk full\|No space" jam --n 6 --gamma 0.1 --seed 0 --count 40 -q -o "$T/small/a.jsonl"
+  expect 4 "write failed\|disk full\|No space" stats "$T/c.sqlite" --out "$T/small/s" --no-plot
+  expect 4 "write failed\|disk full\|No space" families "$T/c.sqlite" --out "$T/small/f" --no-plot
+  expect 4 "write failed\|disk full\|No space" theory "$T/ens" --out "$T/small/t" --no-plot
+  left=$(find "$T/small" -type f ! -name fill)
+  [ -z "$left" ] || { echo "FAIL: a full disk left files behind: $left"; fail=1; }
+  umount "$T/small"
+else
+  echo "skipped: cannot mount a tmpfs here (full-disk cases)"
+fi
+
 # Input bounds: one --threads rule (omit for all cores; 0 refused), empty values refused,
 # -0 stored as 0, the largest seed 2^63 - 1 usable.
 expect 2 "threads must be in" jam --n 6 --gamma 0.1 --seed 0 --threads 0

@@ -16,6 +16,8 @@
 
 namespace fs = std::filesystem;
 
+#include "jamfam/base/output_file.hpp"
+
 namespace jamfam {
 
 namespace {
@@ -137,10 +139,11 @@ std::string g(double v) {
 }
 nlohmann::json jnum(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
+// A table of the theory's output set (the output policy: all renamed together at the end).
 class Table {
  public:
-  Table(const fs::path& path, const std::string& header) : out_(path), path_(path) {
-    if (!out_) throw IoError("cannot write '" + path.string() + "'");
+  Table(OutputSet& files, const fs::path& path, const std::string& header)
+      : out_(files.open(path)), path_(path) {
     out_ << header << '\n';
   }
   Table& row(const std::vector<double>& v) {
@@ -151,7 +154,7 @@ class Table {
   }
 
  private:
-  std::ofstream out_;
+  std::ostream& out_;
   fs::path path_;
 };
 
@@ -190,14 +193,15 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   fs::create_directories(outdir, ec);
   if (!fs::is_directory(outdir)) throw IoError("cannot create '" + outdir + "'");
   const fs::path out(outdir);
+  OutputSet files;
   nlohmann::json summary;
   summary["dim"] = runs.empty() ? 2 : runs.begin()->second.dim;
   summary["params"] = params_to_json(p);  // every field (c1_phis included)
 
   // ---- protocol 1: P1, its width and peak, C1(phi, gamma) ----
-  Table t_p1(out / "p1_summary.csv", "N,gamma,runs,certified,mean,sigma_mean,sd,sigma_sd");
-  Table t_hist(out / "p1_hist.csv", "N,phi,density,count");
-  Table t_c1(out / "c1.csv", "N,gamma,phi,c1,sigma");
+  Table t_p1(files, out / "p1_summary.csv", "N,gamma,runs,certified,mean,sigma_mean,sd,sigma_sd");
+  Table t_hist(files, out / "p1_hist.csv", "N,phi,density,count");
+  Table t_c1(files, out / "c1.csv", "N,gamma,phi,c1,sigma");
   std::map<int, std::vector<double>> phij0;  // gamma = 0 onsets per N
   std::map<int, MeanSd> ms0;
   for (const auto& [N, r] : runs) {
@@ -288,7 +292,7 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   }
   // Appendix C: pure against simple shear at the same (N, phi). The paper left unjammed
   // (censored) pure-shear runs out of the mean ("naive"); the censored MLE keeps them.
-  Table t_pure(out / "pure_shear.csv",
+  Table t_pure(files, out / "pure_shear.csv",
                "N,phi,sheared,events,censored,self_image,rate,sigma_rate,gamma_j,sigma_gamma_j,naive_mean,"
                "simple_gamma_j,simple_sigma_gamma_j,simple_naive_mean");
   for (const auto& s : pure) {
@@ -383,12 +387,12 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
                       {"beta_chi2_per_dof", jnum(all4.beta.chi2_per_dof)}};
 
   // ---- tables of the protocol-2 points, KM curves, C2 ----
-  Table t_sh(out / "shear.csv",
+  Table t_sh(files, out / "shear.csv",
              "N,phi,seeds,m1,sigma_m1,sheared,events,uncertified_events,censored,failed,rate,sigma_rate,"
              "gamma_j,sigma_gamma_j,gof_chi2,gof_dof,gof_p,l1,sigma_l1,l2,sigma_l2,alpha,sigma_alpha,h1,"
              "sigma_h1,negative_slope_fraction,gamma_j_pred,usable,l2_nonaffine,gamma_j_pred_global");
-  Table t_km(out / "km.csv", "N,phi,gamma,m2_over_m1,sigma,at_risk");
-  Table t_c2(out / "c2.csv", "N,phi,gamma,c2");
+  Table t_km(files, out / "km.csv", "N,phi,gamma,m2_over_m1,sigma,at_risk");
+  Table t_c2(files, out / "c2.csv", "N,phi,gamma,c2");
   for (const auto& s : pts) {
     const double pred = C_N[s.N] / (s.h1.h * s.l1);  // the per-N constant
     t_sh.row({double(s.N),
@@ -436,7 +440,8 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   }
 
   // ---- Fig. 4b: P1 predicted from protocol 2 ----
-  Table t_pred(out / "p1_prediction.csv", "N,phi,h1_pred,m1_pred,p1_pred,p1_measured,sigma_p1_measured");
+  Table t_pred(files, out / "p1_prediction.csv",
+               "N,phi,h1_pred,m1_pred,p1_pred,p1_measured,sigma_p1_measured");
   for (const auto& [N, r] : runs) {
     std::vector<const ShearPoint*> v;
     for (const auto& s : pts)
@@ -511,9 +516,8 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
     if (ms0.count(N) && std::isfinite(phi_half)) j["shear_window"] = ms0[N].mean - phi_half;
   }
   for (auto& [N, j] : per_n) summary["per_N"][std::to_string(N)] = j;
-  std::ofstream js(out / "summary.json");
-  js << summary.dump(2) << '\n';
-  if (!js) throw IoError("cannot write summary.json in '" + outdir + "'");
+  files.open(out / "summary.json") << summary.dump(2) << '\n';
+  files.commit();
   return summary;
 }
 

@@ -40,7 +40,11 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
     for (const char* f : {"families.csv", "points.csv"})
       fs::copy_file(fs::path(outdir) / f, fs::path(csvdir) / f, fs::copy_options::overwrite_existing);
   }
-  std::ofstream(fs::path(outdir) / "summary.json") << s.dump(2) << '\n';
+  {
+    OutputFile js(fs::path(outdir) / "summary.json");
+    js.out() << s.dump(2) << '\n';
+    js.commit();
+  }
   std::fprintf(stderr, "families: %zu families; end types %s; mirror check %s\n",
                s["families"].get<std::size_t>(), s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
   if (s.contains("paper_family"))

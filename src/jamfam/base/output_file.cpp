@@ -12,7 +12,13 @@ namespace jamfam {
 namespace fs = std::filesystem;
 
 namespace {
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+// Built by appending: GCC 12's -Wrestrict misfires on "'" + std::string + "'".
+std::string quoted(const fs::path& p) {
+  std::string s(1, '\'');
+  s += p.string();
+  s += '\'';
+  return s;
+}
 }  // namespace
 
 OutputFile::OutputFile(const fs::path& target) : target_(target) {
@@ -28,7 +34,10 @@ OutputFile::OutputFile(const fs::path& target) : target_(target) {
   const fs::path dir = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
   if (!fs::is_directory(dir, ec))
     throw IoError("output directory " + quoted(dir) + " does not exist (for " + quoted(target) + ")");
-  std::string tmpl = (dir / ("." + target_.filename().string() + ".XXXXXX")).string();
+  std::string name(1, '.');  // appended, not "." + ...: GCC 12's -Wrestrict misfires there
+  name += target_.filename().string();
+  name += ".XXXXXX";
+  std::string tmpl = (dir / name).string();
   const int fd = ::mkstemp(tmpl.data());
   if (fd < 0) throw IoError("cannot create a temporary file in " + quoted(dir) + ": " + std::strerror(errno));
   ::close(fd);
@@ -64,6 +73,16 @@ void OutputFile::commit() {
   fs::rename(temp_, target_, ec);
   if (ec) throw IoError("cannot rename " + quoted(temp_) + " to " + quoted(target_) + ": " + ec.message());
   committed_ = true;
+}
+
+std::ostream& OutputSet::open(const fs::path& target) {
+  files_.push_back(std::make_unique<OutputFile>(target));
+  return files_.back()->out();
+}
+
+void OutputSet::commit() {
+  for (const auto& f : files_) f->check();
+  for (const auto& f : files_) f->commit();
 }
 
 void refuse_same_file(const fs::path& output, const std::vector<fs::path>& inputs) {

@@ -11,6 +11,7 @@
 #pragma once
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,19 @@ class OutputFile {
   std::filesystem::path target_, temp_;
   std::ofstream file_;
   bool committed_ = false;
+};
+
+// Several files a command writes together (its tables): each under the output policy above,
+// and all renamed by commit() only once every one was written, so a failure (disk full, an
+// exception) leaves none of them half-written. open() returns the file's stream (valid until
+// the set is destroyed).
+class OutputSet {
+ public:
+  std::ostream& open(const std::filesystem::path& target);
+  void commit();
+
+ private:
+  std::vector<std::unique_ptr<OutputFile>> files_;
 };
 
 // Throws InvalidArgument if `output` is the same file as one of `inputs` (a command would
