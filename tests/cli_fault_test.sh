@@ -19,6 +19,9 @@ no_leftovers() {  # no temporary (hidden) file left in $T
   if ls -A "$T" | grep -q '^\.'; then echo "FAIL: leftover after $1: $(ls -A "$T")"; fail=1; fi
 }
 "$J" jam --n 6 --gamma 0.1 --seed 0 --count 3 -q -o "$T/a.jsonl" 2>/dev/null || { echo "FAIL: jam"; fail=1; }
+"$J" enumerate --n 6 --gamma 0.1,0.2 --seeds 0:100 -c "$T/c.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate"; fail=1; }
+"$J" trace "$T/c.sqlite" -q 2>/dev/null || { echo "FAIL: trace"; fail=1; }
+"$J" ensemble --n 6 --seeds 0:10 --gamma 0 --out "$T/ens" 2>/dev/null || { echo "FAIL: ensemble"; fail=1; }
 
 # Write errors on standard output are exit 4, not an abort (134) and not 0.
 if [ -w /dev/full ]; then
@@ -75,9 +78,6 @@ no_leftovers "symlink output"
 mkdir "$T/small"
 if mount -t tmpfs -o size=64k tmpfs "$T/small" 2>/dev/null; then
   trap 'umount "$T/small" 2>/dev/null; rm -rf "$T"' EXIT
-  "$J" enumerate --n 6 --gamma 0.1,0.2 --seeds 0:100 -c "$T/c.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate"; fail=1; }
-  "$J" trace "$T/c.sqlite" -q 2>/dev/null || { echo "FAIL: trace"; fail=1; }
-  "$J" ensemble --n 6 --seeds 0:10 --gamma 0 --out "$T/ens" 2>/dev/null || { echo "FAIL: ensemble"; fail=1; }
   dd if=/dev/zero of="$T/small/fill" bs=1k count=62 2>/dev/null
   expect 4 "write failed\|disk full\|No space" jam --n 6 --gamma 0.1 --seed 0 --count 40 -q -o "$T/small/a.jsonl"
   expect 4 "write failed\|disk full\|No space" stats "$T/c.sqlite" --out "$T/small/s" --no-plot
@@ -100,6 +100,10 @@ expect 2 "empty value" enumerate --n 6 --gamma 0.1 --seeds 0:2 -c ""
 "$J" jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 1 -q >/dev/null 2>&1
 rc=$?; [ $rc -eq 0 ] || [ $rc -eq 3 ] || { echo "FAIL: the largest seed is refused (rc=$rc)"; fail=1; }
 expect 2 "overflows" jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 2
+
+# Options that were silently ignored or clamped are refused.
+for v in nan 0 -0.01 inf; do expect 2 "max-step" trace "$T/c.sqlite" --max-step "$v"; done
+for v in 0 -1 1000000; do expect 2 "phi-bins" stats "$T/c.sqlite" --out "$T/st" --no-plot --phi-bins "$v"; done
 
 [ $fail -eq 0 ] && echo "fault script: all cases hold"
 exit $fail

@@ -73,8 +73,14 @@ Command add_stats(CLI::App& app) {
   st->add_option("--out", a->out, "output directory (default results/stats/<catalogue name>)");
   st->add_option("--dim", a->dim, "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
   st->add_flag("--no-plot", a->no_plot, "tables only (figures need /usr/bin/python3 with matplotlib)");
-  st->add_option("--phi-bins", a->bins, "number of phi_J bins (default: about 5 packings per bin and gamma)");
-  return {st, [a] { return cmd_stats(a->cat, a->out, a->bins, !a->no_plot, a->dim); }};
+  auto* bins =
+      st->add_option("--phi-bins", a->bins,
+                     "number of phi_J bins, 1 ... 10000 (default: about 5 packings per bin and gamma)");
+  return {st, [a, bins] {
+            if (bins->count() > 0 && !(a->bins >= 1 && a->bins <= 10000))
+              throw ExitError{2, "--phi-bins must be in [1, 10000], got " + std::to_string(a->bins)};
+            return cmd_stats(a->cat, a->out, bins->count() > 0 ? a->bins : 0, !a->no_plot, a->dim);
+          }};
 }
 
 }  // namespace jamfam::cli

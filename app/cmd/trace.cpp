@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 
 #include "catalogue_stats.hpp"
@@ -27,14 +28,16 @@
 
 namespace jamfam::cli {
 namespace {
-int cmd_trace(const std::string& catalogue, double max_step, bool quiet, int dim) {
+int cmd_trace(const std::string& catalogue, std::optional<double> max_step, bool quiet, int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   require_dim(Catalogue::open_read_only(catalogue), dim, catalogue);  // before anything is written
   Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
   TraceParams p;
-  if (max_step > 0) {
-    p.continuation.max_step = max_step;
-    p.continuation.initial_step = std::min(p.continuation.initial_step, max_step);
+  if (max_step) {  // given: ContinuationParams' own bound (finite, in (0, 0.25]) decides
+    if (!(std::isfinite(*max_step) && *max_step > 0 && *max_step <= 0.25))
+      throw ExitError{2, "--max-step must be a finite number in (0, 0.25], got " + fmt_g(*max_step)};
+    p.continuation.max_step = *max_step;
+    p.continuation.initial_step = std::min(p.continuation.initial_step, *max_step);
   }
   p.validate();
   const bool tty = isatty(fileno(stderr)) != 0;
@@ -71,13 +74,16 @@ Command add_trace(CLI::App& app) {
   auto* trc = app.add_subcommand(
       "trace", "trace every catalogued packing's geometrical family phi(gamma) by continuation (resumable)");
   trc->add_option("CATALOGUE", a->cat, "catalogue file")->required();
-  trc->add_option(
-      "--max-step", a->step,
-      "largest continuation step in gamma (default " + fmt_g(ContinuationParams{}.max_step) + ")");
+  auto* step = trc->add_option("--max-step", a->step,
+                               "largest continuation step in gamma, in (0, 0.25] (default " +
+                                   fmt_g(ContinuationParams{}.max_step) + ")");
   trc->add_flag("-q,--quiet", a->quiet, "no progress");
   trc->add_option("--dim", a->dim,
                   "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
-  return {trc, [a] { return cmd_trace(a->cat, a->step, a->quiet, a->dim); }};
+  return {trc, [a, step] {
+            return cmd_trace(a->cat, step->count() > 0 ? std::optional<double>(a->step) : std::nullopt,
+                             a->quiet, a->dim);
+          }};
 }
 
 }  // namespace jamfam::cli
