@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/base/params.hpp"
 #include "jamfam/protocols/protocol.hpp"
 #include "jamfam/storage/catalogue.hpp"
@@ -45,6 +46,10 @@ struct EnumerateParams {
                                          std::to_string(N));
     need(!gammas.empty(), "no gamma values");
     need(seed_hi > seed_lo, "empty seed range");
+    need(
+        static_cast<double>(seed_hi - seed_lo) / shards * static_cast<double>(gammas.size()) <= kMaxRunItems,
+        "seeds x gamma values of one run (shard) must be <= 1e7; split the job with --shard k/K or into seed "
+        "ranges");
     need(shard <= shards,
          "shard must be k/K with 1 <= k <= K, got " + std::to_string(shard) + "/" + std::to_string(shards));
   }

@@ -101,6 +101,12 @@ expect 2 "empty value" enumerate --n 6 --gamma 0.1 --seeds 0:2 -c ""
 rc=$?; [ $rc -eq 0 ] || [ $rc -eq 3 ] || { echo "FAIL: the largest seed is refused (rc=$rc)"; fail=1; }
 expect 2 "overflows" jam --n 6 --gamma 0.1 --seed 9223372036854775807 --count 2
 
+# Seed ranges that would exhaust memory are refused at once (they died of bad_alloc, or grew
+# ~60 MB/s writing nothing).
+expect 2 "must be <= 1e7" enumerate --n 6 --gamma 0.1 --seeds 0:100000000000 -c "$T/big.sqlite"
+expect 2 "must be <= 1e7" ensemble --n 6 --seeds 0:9223372036854775807 --gamma 0 --out "$T/bigens"
+[ ! -e "$T/big.sqlite" ] || { echo "FAIL: a refused enumerate created its catalogue"; fail=1; }
+
 # Options that were silently ignored or clamped are refused.
 for v in nan 0 -0.01 inf; do expect 2 "max-step" trace "$T/c.sqlite" --max-step "$v"; done
 for v in 0 -1 1000000; do expect 2 "phi-bins" stats "$T/c.sqlite" --out "$T/st" --no-plot --phi-bins "$v"; done

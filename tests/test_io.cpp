@@ -326,7 +326,8 @@ TEST_CASE("EnumerateParams, EnsembleParams, TheoryParams: every field round-trip
   };
   EnumerateParams e;
   e.N = 16, e.dim = 3, e.gammas = {-0.5, 0.1, 0.3};
-  e.seed_lo = 5, e.seed_hi = (std::uint64_t{1} << 63) + 7;  // beyond int64: an unsigned 64-bit seed
+  // Beyond int64: unsigned 64-bit seeds (a short range: one run lists at most kMaxRunItems).
+  e.seed_lo = (std::uint64_t{1} << 63) + 5, e.seed_hi = (std::uint64_t{1} << 63) + 7;
   e.shard = 2, e.shards = 3, e.threads = 4, e.batch = 64;
   e.protocol.finish = Finish::Bisection, e.protocol.fire.n_delay = 9;
   e.validate();
@@ -337,7 +338,7 @@ TEST_CASE("EnumerateParams, EnsembleParams, TheoryParams: every field round-trip
   REQUIRE(e2.N == 16);
   REQUIRE(e2.dim == 3);
   REQUIRE(e2.gammas == e.gammas);
-  REQUIRE(e2.seed_lo == 5);
+  REQUIRE(e2.seed_lo == e.seed_lo);
   REQUIRE(e2.seed_hi == e.seed_hi);
   REQUIRE((e2.shard == 2 && e2.shards == 3 && e2.threads == 4 && e2.batch == 64));
   REQUIRE(e2.protocol.finish == Finish::Bisection);
@@ -382,6 +383,8 @@ TEST_CASE("EnumerateParams, EnsembleParams, TheoryParams: every field round-trip
       "7");
   bad(
       e, [](EnumerateParams& p) { p.N = 2048; }, "EnumerateParams: N must be even, >= 2 and <= 1024");
+  bad(
+      e, [](EnumerateParams& p) { p.seed_lo = 0, p.seed_hi = 100'000'000'000; }, "must be <= 1e7");
   bad(
       e, [](EnumerateParams& p) { p.dim = 4; }, "EnumerateParams: dim must be in [2, 3], got 4");
   bad(

@@ -25,12 +25,14 @@
 // A kill at any moment loses at most the rows being written: a partial last line or a seed
 // with fewer rows than targets is cut off when the run is resumed.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/base/params.hpp"
 #include "jamfam/protocols/protocol.hpp"
 
@@ -64,6 +66,10 @@ struct EnsembleParams {
                                          " (50/50 bidisperse; the all-images pair search), got " +
                                          std::to_string(N));
     need(seed_hi > seed_lo, "empty seed range");
+    need(static_cast<double>(seed_hi - seed_lo) *
+                 static_cast<double>(std::max<std::size_t>(p1_gammas.size(), 1)) <=
+             kMaxRunItems,
+         "seeds x gamma values of one run must be <= 1e7; split the seed range into consecutive runs");
     need(!p1_gammas.empty() || !p2_phis.empty(), "nothing to run (no gamma, no phi)");
     for (std::size_t k = 0; k < p2_phis.size(); ++k) {
       need(p2_phis[k] > protocol.compression.phi0,

@@ -15,6 +15,11 @@
 
 namespace jamfam {
 
+// The most work items ((gamma, seed) pairs) one run of enumerate or ensemble lists in memory:
+// 1e7 (~160 MB at 16 bytes each) covers 1e5 seeds x 100 gamma values; larger jobs are split
+// into shards (--shard k/K) or consecutive seed ranges, which resume and merge exactly.
+inline constexpr double kMaxRunItems = 1e7;
+
 // Run work(k) -> T for k in [0, count) on `threads` threads; emit(k, T&&) is called on the
 // calling thread in order of k (so output does not depend on the thread count) as soon as
 // results are ready. Results are typed values (never text to be parsed back). Work is handed
