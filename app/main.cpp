@@ -2,9 +2,11 @@
 // and turns the library's typed errors into messages and exit codes:
 //   0 success; 1 `check` found a packing that is not certified or disagrees with its record;
 //   2 bad input (arguments, file contents); 3 `jam`: some seeds did not give a certified
-//   packing (each is reported on stderr); 4 I/O error; 5 internal numeric failure.
+//   packing (each is reported on stderr); 4 I/O error (filesystem errors included); 5 internal
+//   numeric failure (docs/errors.md).
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <vector>
 
@@ -58,6 +60,9 @@ int main(int argc, char** argv) {
     std::cerr << "jamfam: bad input: " << e.what() << '\n';
     return 2;
   } catch (const IoError& e) {
+    std::cerr << "jamfam: I/O error: " << e.what() << '\n';
+    return 4;
+  } catch (const std::filesystem::filesystem_error& e) {  // e.g. --out names an existing file
     std::cerr << "jamfam: I/O error: " << e.what() << '\n';
     return 4;
   } catch (const NumericError& e) {

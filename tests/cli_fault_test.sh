@@ -107,6 +107,11 @@ expect 2 "must be <= 1e7" enumerate --n 6 --gamma 0.1 --seeds 0:100000000000 -c 
 expect 2 "must be <= 1e7" ensemble --n 6 --seeds 0:9223372036854775807 --gamma 0 --out "$T/bigens"
 [ ! -e "$T/big.sqlite" ] || { echo "FAIL: a refused enumerate created its catalogue"; fail=1; }
 
+# An output directory that is an existing file is an I/O error (exit 4), not "internal" (5).
+touch "$T/plainfile"
+expect 4 "I/O error" stats "$T/c.sqlite" --out "$T/plainfile" --no-plot
+expect 4 "I/O error" families "$T/c.sqlite" --out "$T/plainfile" --no-plot
+
 # Options that were silently ignored or clamped are refused.
 for v in nan 0 -0.01 inf; do expect 2 "max-step" trace "$T/c.sqlite" --max-step "$v"; done
 for v in 0 -1 1000000; do expect 2 "phi-bins" stats "$T/c.sqlite" --out "$T/st" --no-plot --phi-bins "$v"; done
