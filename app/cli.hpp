@@ -52,11 +52,9 @@ class Output {
       throw ExitError{4, "write failed on " +
                              (file_ ? "'" + file_->target().string() + "'" : std::string("standard output"))};
   }
+  // Standard output needs nothing here: line() checks every line and main() the final flush.
   void commit() {
-    if (file_)
-      file_->commit();
-    else if (!std::cout.flush())
-      throw ExitError{4, "write failed on standard output"};
+    if (file_) file_->commit();
   }
 
  private:

@@ -33,7 +33,7 @@ struct JamArgs {
 };
 
 template <int D>
-int cmd_jam_d(JamArgs& a);
+int cmd_jam_d(const JamArgs& a);
 
 // One seed's outcome, handed from a worker to the printer.
 struct SeedOutcome {
@@ -44,12 +44,12 @@ struct SeedOutcome {
 };
 
 int cmd_jam(JamArgs a) {
+  a.gamma += 0.0;  // -0 is stored as 0 (the record's text must not depend on how it was typed)
   if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   return a.dim == 2 ? cmd_jam_d<2>(a) : cmd_jam_d<3>(a);
 }
 
-OnsetFinderParams jam_params(JamArgs& a) {
-  a.gamma += 0.0;  // -0 is stored as 0 (the record's text must not depend on how it was typed)
+OnsetFinderParams jam_params(const JamArgs& a) {
   validate_particle_count(a.n);
   if (!std::isfinite(a.gamma) || std::abs(a.gamma) > kMaxAbsGamma)
     throw ExitError{
@@ -73,13 +73,14 @@ OnsetFinderParams jam_params(JamArgs& a) {
   return fp;
 }
 
-// The record and one-line summary of a certified seed (protocol counters, optional trajectory).
+// The record and one-line summary of a certified seed (protocol counters, optional trajectory;
+// `fire`: the finder was a FIRE method, whose iterations are FIRE iterations).
 template <int D>
-SeedOutcome jam_outcome(std::uint64_t seed, JamOutcome<D> r, bool trace, double ms) {
+SeedOutcome jam_outcome(std::uint64_t seed, JamOutcome<D> r, bool fire, bool trace, double ms) {
   if (r.status != OnsetStatus::Certified) return {seed, false, r.reason, ""};
   Packing<D>& pk = r.packing;
   pk.extra["protocol_stats"] = {{"minimisations", r.run.minimisations},
-                                {"fire_iterations", r.run.fire_iterations},
+                                {"fire_iterations", fire ? r.run.iterations : 0L},
                                 {"newton_iterations", r.run.newton_iterations},
                                 {"phi_fire", r.run.phi_estimate},
                                 {"v_per_n_fire", r.run.v_estimate}};
@@ -100,7 +101,7 @@ SeedOutcome jam_outcome(std::uint64_t seed, JamOutcome<D> r, bool trace, double 
 // Spheres (D = 3): the cell of physics.md sec. 1 with a3 = (0, 0, L), isostatic count
 // 3 N' - 2, rattlers with fewer than 4 contacts; the packing format carries 3-vectors.
 template <int D>
-int cmd_jam_d(JamArgs& a) {
+int cmd_jam_d(const JamArgs& a) {
   const OnsetFinderParams fp = jam_params(a);
   const nlohmann::json params = jam_provenance_params(fp);
   const int threads = resolve_threads(a.threads);
@@ -120,7 +121,7 @@ int cmd_jam_d(JamArgs& a) {
           std::lock_guard<std::mutex> lock(cpu_mu);
           cpu_total += ms;
         }
-        return jam_outcome<D>(seed, std::move(r), a.trace, ms);
+        return jam_outcome<D>(seed, std::move(r), fp.method != OnsetMethod::Ipopt, a.trace, ms);
       },
       [&](long, SeedOutcome r) {
         if (!r.certified) {

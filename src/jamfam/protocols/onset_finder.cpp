@@ -45,7 +45,6 @@ OnsetFinderResult<D> find_onset(int N, double gamma, std::uint64_t seed, const O
     res.iterations = r.fire_iterations;
     res.steps = std::move(r.steps);
     res.minimisations = r.minimisations;
-    res.fire_iterations = r.fire_iterations;
     res.newton_iterations = r.newton_first.iterations;
     res.v_estimate = r.v_fire;
     return res;

@@ -46,10 +46,10 @@ struct OnsetFinderResult {
   double phi_estimate = NAN;  // the method's own phi before Newton (FIRE packing; Ipopt optimum)
   long iterations = 0;        // FIRE iterations, or Ipopt iterations
   // The FIRE methods' protocol-1 run (zero / empty for Ipopt): its steps, the number of
-  // energy minimisations, FIRE iterations, Newton iterations from the FIRE packing handed to
-  // Newton, and that packing's V/N.
+  // energy minimisations, Newton iterations from the FIRE packing handed to Newton, and that
+  // packing's V/N.
   std::vector<StepRecord> steps;
-  long minimisations = 0, fire_iterations = 0;
+  long minimisations = 0;
   int newton_iterations = 0;
   double v_estimate = NAN;
 };
