@@ -51,25 +51,25 @@ int main(int argc, char** argv) {
         return rc;
       }
   } catch (const cli::ExitError& e) {
-    std::cerr << "jamfam: error: " << e.message << '\n';
+    std::cerr << "jamfam: error: " << bounded_message(e.message) << '\n';
     return e.code;
   } catch (const InvalidArgument& e) {
-    std::cerr << "jamfam: invalid argument: " << e.what() << '\n';
+    std::cerr << "jamfam: invalid argument: " << bounded_message(e.what()) << '\n';
     return 2;
   } catch (const FormatError& e) {
-    std::cerr << "jamfam: bad input: " << e.what() << '\n';
+    std::cerr << "jamfam: bad input: " << bounded_message(e.what()) << '\n';
     return 2;
   } catch (const IoError& e) {
-    std::cerr << "jamfam: I/O error: " << e.what() << '\n';
+    std::cerr << "jamfam: I/O error: " << bounded_message(e.what()) << '\n';
     return 4;
   } catch (const std::filesystem::filesystem_error& e) {  // e.g. --out names an existing file
-    std::cerr << "jamfam: I/O error: " << e.what() << '\n';
+    std::cerr << "jamfam: I/O error: " << bounded_message(e.what()) << '\n';
     return 4;
   } catch (const NumericError& e) {
-    std::cerr << "jamfam: numeric failure: " << e.what() << '\n';
+    std::cerr << "jamfam: numeric failure: " << bounded_message(e.what()) << '\n';
     return 5;
   } catch (const std::exception& e) {
-    std::cerr << "jamfam: internal error: " << e.what() << '\n';
+    std::cerr << "jamfam: internal error: " << bounded_message(e.what()) << '\n';
     return 5;
   }
   return 0;

@@ -144,7 +144,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
     long matched = 0, only = 0;
     double maxd = 0.0;
     for (const auto* p : by_gamma[g]) {
-      const std::string mk = mirrored_key(p->record, *partner);
+      const std::string mk = mirrored_key(stored_record(*p, cat.path()), *partner);
       bool ok = false;
       auto it = there.find(mk);
       if (it != there.end())

@@ -22,6 +22,28 @@ std::pair<std::uint64_t, std::uint64_t> EnumerateParams::shard_range() const {
   return {seed_lo + n / K * k + std::min(k, n % K), seed_lo + n / K * (k + 1) + std::min(k + 1, n % K)};
 }
 
+void require_same_protocol(const Catalogue& cat, const EnumerateParams& p) {
+  const nlohmann::json now = params_to_json(p.protocol);
+  for (const auto& run : cat.runs()) {
+    const auto& info = run["info"];
+    if (!info.is_object() || info.value("command", "") != "enumerate" || !info.contains("protocol")) continue;
+    const nlohmann::json& was = info["protocol"];
+    if (was == now) continue;
+    // The first differing field, as a JSON pointer (e.g. /finish, /fire/f_tol).
+    const nlohmann::json d = nlohmann::json::diff(was, now);
+    const std::string field = d.empty() ? std::string("?") : d[0].value("path", std::string("?"));
+    const nlohmann::json old_v = was.contains(nlohmann::json::json_pointer(field))
+                                     ? was[nlohmann::json::json_pointer(field)]
+                                     : nlohmann::json("(absent)");
+    const nlohmann::json new_v = now.contains(nlohmann::json::json_pointer(field))
+                                     ? now[nlohmann::json::json_pointer(field)]
+                                     : nlohmann::json("(absent)");
+    throw InvalidArgument("catalogue '" + cat.path() + "' was enumerated with other protocol params (run " +
+                          run["run_id"].dump() + ": protocol" + field + " = " + old_v.dump() + ", now " +
+                          new_v.dump() + "); use another catalogue for another protocol");
+  }
+}
+
 template <int D>
 SeedResult run_seed_d(int N, double gamma, std::uint64_t seed, const Protocol1Params& p,
                       const nlohmann::json& params_json) {

@@ -69,6 +69,12 @@ struct EnumerateSummary {
   long batches = 0;
 };
 
+// Refuses (InvalidArgument naming the first field that differs) to add to a catalogue whose
+// earlier enumerate runs used other protocol params (p.protocol: finish, FIRE, Newton,
+// certificate, ...): one catalogue holds one protocol's basins, as one ensemble directory does.
+// Seeds, gammas, shards, threads and batch may differ between runs.
+void require_same_protocol(const Catalogue& cat, const EnumerateParams& p);
+
 // Runs the work not yet in the catalogue. `report` is called from the calling thread
 // after each batch (and at the end).
 EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,

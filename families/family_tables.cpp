@@ -172,7 +172,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
     auto it = pk.find(f.start_packing_id);
     if (it == pk.end()) continue;
     const double g = it->second->gamma, gp = frac(-g);
-    const std::string mk = mirrored_key(it->second->record, gp);
+    const std::string mk = mirrored_key(stored_record(*it->second, cat.path()), gp);
     ++tested;
     long mid = -1;
     double dphi = NAN;
@@ -199,7 +199,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   for (std::size_t k = 0; k < std::min<std::size_t>(4, longest.size()); ++k) {
     auto it = pk.find(longest[k]->start_packing_id);
     if (it == pk.end()) continue;
-    auto j = nlohmann::json::parse(it->second->record);
+    auto j = stored_record(*it->second, cat.path());
     j["family_id"] = longest[k]->id;
     pics << j.dump() << '\n';
   }

@@ -144,8 +144,8 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   for (const auto& r : rows) {
     if (members.count(r.id)) continue;
     FamilyRecord f;
+    const auto j = stored_record(r, cat.path());  // a damaged catalogue stops the trace (IoError)
     try {
-      const auto j = nlohmann::json::parse(r.record);
       const RederiveParams rp = rederive_params(j);
       f = dim == 2 ? trace_family<2>(configuration_from_json<2>(j), p.continuation, rp)
                    : trace_family<3>(configuration_from_json<3>(j), p.continuation, rp);

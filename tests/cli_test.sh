@@ -8,10 +8,10 @@ trap 'rm -rf "$T"' EXIT
 fail=0
 # Exit codes (README): 1 check found a bad packing, 2 bad input, 3 some seeds failed,
 # 4 I/O error, 5 internal numeric failure. Each refusal below pins its code.
-expect_fail() {  # expect_fail CODE "pattern" args...
+expect_fail() {  # expect_fail CODE "pattern" args... (pattern in stdout or stderr)
   local want="$1" pat="$2"; shift 2
   local out rc
-  out=$("$J" "$@" 2>&1 >/dev/null); rc=$?
+  out=$("$J" "$@" 2>&1); rc=$?  # check reports on stdout, the others on stderr
   if [ $rc -ne "$want" ] || ! grep -qi -- "$pat" <<<"$out"; then
     echo "FAIL: jamfam $* -> rc=$rc, stderr: $out (wanted exit $want and /$pat/)"; fail=1
   fi
@@ -28,8 +28,8 @@ expect_fail 2 "count"       jam --n 6 --gamma 0.1 --seed 0 --count 0
 expect_fail 4 "directory"   jam --n 6 --gamma 0.1 --seed 0 -o "$T/no/such/dir/out.jsonl"
 expect_fail 2 "finish"      jam --n 6 --gamma 0.1 --seed 0 --finish maybe
 expect_fail 4 "cannot open" check "$T/missing.jsonl"
-: > "$T/empty.jsonl";          expect_fail 2 "empty"      check "$T/empty.jsonl"
-echo "not json" > "$T/text.jsonl"; expect_fail 2 "not valid JSON" check "$T/text.jsonl"
+: > "$T/empty.jsonl";          expect_fail 1 "empty"      check "$T/empty.jsonl"
+echo "not json" > "$T/text.jsonl"; expect_fail 1 "not valid JSON" check "$T/text.jsonl"
 expect_fail 2 "directory"   check "$T"
 expect_fail 2 "--gamma (protocol 1), --phi"  ensemble --n 8 --seeds 0:4 --out "$T/e"
 expect_fail 2 "--phi"       ensemble --n 8 --seeds 0:4 --phi 1.5 --out "$T/e"
@@ -55,7 +55,7 @@ expect_fail 2 "--dim"       shear --dim 1 --n 8 --phi 0.5 --seed 0
 "$J" enumerate --dim 3 --n 16 --gamma 0 --seeds 0:6 -c "$T/c3.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate --dim 3"; fail=1; }
 expect_fail 2 "dim = 3"     enumerate --n 16 --gamma 0 --seeds 0:2 -c "$T/c3.sqlite" -q
 "$J" check "$T/s3.jsonl" --dim 3 >/dev/null || { echo "FAIL: check --dim 3 on 3D records"; fail=1; }
-expect_fail 2 "dim = 3"     check "$T/s3.jsonl" --dim 2
+expect_fail 1 "dim = 3"     check "$T/s3.jsonl" --dim 2
 expect_fail 2 "dim = 3"     relax "$T/s3.jsonl" --dim 2
 expect_fail 2 "--dim"       check "$T/s3.jsonl" --dim 5
 # Trace, families, stats and export read a sphere catalogue; a --dim that disagrees is refused.
@@ -87,7 +87,7 @@ cmp -s "$T/a.jsonl" "$T/b.jsonl" || { echo "FAIL: output depends on --threads"; 
 [ "$(wc -l < "$T/a.jsonl")" -eq 6 ] || { echo "FAIL: expected 6 records"; fail=1; }
 
 # Truncated file: check names the line; a tampered phi fails with exit 1.
-head -c 500 "$T/a.jsonl" > "$T/cut.jsonl"; expect_fail 2 "cut.jsonl:1" check "$T/cut.jsonl"
+head -c 500 "$T/a.jsonl" > "$T/cut.jsonl"; expect_fail 1 "cut.jsonl:1" check "$T/cut.jsonl"
 sed '2s/"phi":0\./"phi":0.1/' "$T/a.jsonl" > "$T/tampered.jsonl"
 "$J" check "$T/tampered.jsonl" >/dev/null 2>&1; rc=$?
 [ $rc -eq 1 ] || { echo "FAIL: tampered phi: rc=$rc, wanted 1"; fail=1; }

@@ -187,7 +187,7 @@ TEMPLATE_TEST_CASE_SIG("mirrored_key is the key protocol 1 finds from the mirror
     CAPTURE(seed);
     REQUIRE(std::abs(b.onset.phi - a.onset.phi) < 1e-12);
     const Provenance prov{seed, "protocol1", "test", {}, JAMFAM_VERSION};
-    const std::string rec = to_json(make_packing(a.onset, prov)).dump();
+    const json rec = to_json(make_packing(a.onset, prov));
     const std::string kb = network_key(b.onset.net, b.onset.cfg.shat, -gamma);
     REQUIRE(mirrored_key(rec, -gamma) == kb);
     REQUIRE_THROWS_AS(mirrored_key(rec, gamma + 0.1), InvalidArgument);

@@ -56,7 +56,9 @@ double dnum(const std::string& s, const std::string& where) {
   } catch (...) {
     used = 0;
   }
-  if (used != s.size()) throw FormatError(where + ": '" + s + "' is not a number");
+  if (used != s.size()) throw FormatError(where + ": '" + bounded_message(s, 80) + "' is not a number");
+  // The ensemble writes "nan" for what a failed seed lacks; inf is never written.
+  if (std::isinf(v)) throw FormatError(where + ": '" + s + "' is not a finite number");
   return v;
 }
 
@@ -75,8 +77,15 @@ CsvTable read_csv(const fs::path& path, int& N, int& dim) {
   const std::string tag = "# jamfam.ensemble/1 ";
   if (line.compare(0, tag.size(), tag) != 0)
     throw FormatError("'" + path.string() + "' is not an ensemble file (first line)");
-  const auto prov = nlohmann::json::parse(line.substr(tag.size()));
-  const int n = prov.at("N").get<int>();
+  nlohmann::json prov;
+  int n = 0;
+  try {
+    prov = nlohmann::json::parse(line.substr(tag.size()));
+    n = prov.at("N").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    throw FormatError("'" + path.string() + "': the provenance line is not valid (" +
+                      bounded_message(e.what(), 200) + ")");
+  }
   if (N != 0 && N != n) throw FormatError("'" + path.string() + "': N differs from its sibling file");
   N = n;
   const int d = prov.value("dim", 2);
@@ -207,8 +216,13 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   for (const auto& [N, r] : runs) {
     std::map<double, std::vector<double>> by_gamma;
     std::map<double, long> cert;
+    long without_phi = 0;  // failed seeds ("nan"): left out of P1, and counted in the summary
     for (const auto& q : r.p1)
-      if (std::isfinite(q.phi_j)) by_gamma[q.gamma].push_back(q.phi_j), cert[q.gamma] += q.certified;
+      if (std::isfinite(q.phi_j))
+        by_gamma[q.gamma].push_back(q.phi_j), cert[q.gamma] += q.certified;
+      else
+        ++without_phi;
+    summary["p1_rows_without_phi"][std::to_string(N)] = without_phi;
     std::set<double> c1_phis(p.c1_phis.begin(), p.c1_phis.end());
     for (const auto& q : r.p2) c1_phis.insert(q.phi);
     for (auto& [gam, v] : by_gamma) {

@@ -3,11 +3,17 @@
 #include "jamfam/storage/check.hpp"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <random>
 #include <set>
 
 #include "catalogue_stats.hpp"
@@ -33,35 +39,133 @@ struct Verdict {
   std::string text;
 };
 
-int cmd_check(const std::string& path, int threads, int dim) {
-  const auto recs = read_records(path);
-  require_record_dims(recs, dim, path);
+// Re-derives one record (`where` names it in the report); `expect` is what the catalogue row
+// says of it (key and phi), when checking a catalogue.
+Verdict check_one(const nlohmann::json& rec, const std::string& where, int dim,
+                  const PackingRow* expect = nullptr) {
+  CheckReport rep;
+  try {
+    const int d = record_dim(rec, where);
+    if (dim != 0 && d != dim)
+      return {false, "FAIL " + where + ": the record has dim = " + std::to_string(d) + ", but --dim " +
+                         std::to_string(dim) + " was given"};
+    rep = d == 2 ? check_packing<2>(rec) : check_packing<3>(rec);
+  } catch (const FormatError& e) {
+    return {false, "FAIL " + where + ": unreadable record: " + e.what()};
+  } catch (const InvalidArgument& e) {
+    return {false, "FAIL " + where + ": " + e.what()};
+  }
+  if (expect && rep.network_key != expect->network_key) {
+    rep.ok = false;
+    rep.problems.push_back("the re-derived network key is not the catalogue row's");
+  }
+  if (expect && !(std::abs(rep.phi - expect->phi) <= CheckTolerances{}.phi)) {
+    rep.ok = false;
+    rep.problems.push_back("the re-derived phi_J is not the catalogue row's");
+  }
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%s %s: phi_J = %.15f key %s", rep.ok ? "OK  " : "FAIL", where.c_str(),
+                rep.phi, rep.network_key.empty() ? "-" : key_digest(rep.network_key).c_str());
+  std::string line = buf;
+  for (const auto& pr : rep.problems) line += "\n      " + pr;
+  return {rep.ok, line};
+}
+
+bool is_sqlite_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[16] = {};
+  in.read(head, sizeof head);
+  return in.gcount() == 16 && std::memcmp(head, "SQLite format 3\0", 16) == 0;
+}
+
+// A JSON Lines file: every non-empty line is a record to certify. Whatever is wrong with a
+// line (not JSON, not a record, not certified, inconsistent) is a FAIL line and exit 1.
+int check_records(const std::string& path, int threads, int dim) {
+  if (fs::is_directory(path)) throw ExitError{2, "'" + path + "' is a directory, not a packing file"};
+  std::ifstream in(path);
+  if (!in) throw ExitError{4, "cannot open '" + path + "' for reading"};
+  std::vector<std::pair<long, std::string>> lines;  // (line number, text)
+  std::string text;
+  for (long n = 1; std::getline(in, text); ++n)
+    if (text.find_first_not_of(" \t\r") != std::string::npos) lines.emplace_back(n, std::move(text));
+  if (in.bad()) throw ExitError{4, "read error on '" + path + "'"};
+  if (lines.empty()) {
+    std::cout << "FAIL " << path
+              << ": empty file (no packing records)\ncheck: 0/0 certified and consistent\n";
+    return 1;
+  }
   long bad = 0;
   run_ordered(
-      static_cast<long>(recs.size()), resolve_threads(threads),
+      static_cast<long>(lines.size()), resolve_threads(threads),
       [&](long k) -> Verdict {
-        const std::string where = path + ":" + std::to_string(k + 1);
-        CheckReport rep;
+        const std::string where = path + ":" + std::to_string(lines[k].first);
+        nlohmann::json rec;
         try {
-          rep = record_dim(recs[k], where) == 2 ? check_packing<2>(recs[k]) : check_packing<3>(recs[k]);
+          rec = parse_record_text(lines[k].second, where);
         } catch (const FormatError& e) {
-          return {false, "FAIL " + where + ": unreadable record: " + e.what()};
-        } catch (const InvalidArgument& e) {
-          return {false, "FAIL " + where + ": " + e.what()};
+          return {false, "FAIL " + bounded_message(e.what())};
         }
-        char buf[256];
-        std::snprintf(buf, sizeof buf, "%s %s: phi_J = %.15f key %s", rep.ok ? "OK  " : "FAIL", where.c_str(),
-                      rep.phi, rep.network_key.empty() ? "-" : key_digest(rep.network_key).c_str());
-        std::string line = buf;
-        for (const auto& pr : rep.problems) line += "\n      " + pr;
-        return {rep.ok, line};
+        return check_one(rec, where, dim);
       },
       [&](long, Verdict v) {
         bad += !v.ok;
         std::cout << v.text << '\n';
       });
-  std::cout << "check: " << recs.size() - bad << "/" << recs.size() << " certified and consistent\n";
+  std::cout << "check: " << static_cast<long>(lines.size()) - bad << "/" << lines.size()
+            << " certified and consistent\n";
   return bad > 0 ? 1 : 0;
+}
+
+// A catalogue: SQLite's integrity check and the catalogue's invariants, then every record
+// (or `sample` of them, drawn with sample_seed) re-derived and compared with its row.
+int check_catalogue(const std::string& path, int threads, int dim, long sample, std::uint64_t sample_seed) {
+  std::optional<Catalogue> opened;
+  std::vector<std::string> problems;
+  try {  // a damaged file is a failed verification (exit 1), not an I/O error
+    opened.emplace(Catalogue::open_read_only(path));
+    require_dim(*opened, dim, path);
+    problems = opened->integrity_problems();
+  } catch (const CorruptError& e) {
+    problems.push_back(e.what());
+  }
+  for (const auto& pr : problems) std::cout << "FAIL " << path << ": " << pr << '\n';
+  std::cout << "check: " << path << ": integrity " << (problems.empty() ? "ok" : "FAILED") << '\n';
+  if (!problems.empty()) return 1;
+  const Catalogue& cat = *opened;
+  auto rows = cat.packings();
+  const std::size_t all = rows.size();
+  if (sample > 0 && static_cast<std::size_t>(sample) < rows.size()) {
+    std::mt19937_64 rng(sample_seed);
+    std::shuffle(rows.begin(), rows.end(), rng);
+    rows.resize(static_cast<std::size_t>(sample));
+    std::sort(rows.begin(), rows.end(), [](const PackingRow& a, const PackingRow& b) { return a.id < b.id; });
+  }
+  long bad = 0;
+  run_ordered(
+      static_cast<long>(rows.size()), resolve_threads(threads),
+      [&](long k) -> Verdict {
+        const std::string where = path + ": packing " + std::to_string(rows[k].id);
+        return check_one(stored_record(rows[k], path), where, 0, &rows[k]);
+      },
+      [&](long, Verdict v) {
+        bad += !v.ok;
+        std::cout << v.text << '\n';
+      });
+  std::cout << "check: " << static_cast<long>(rows.size()) - bad << "/" << rows.size()
+            << " re-derived packings certified and consistent with their rows (" << all
+            << " in the catalogue)\n";
+  return bad > 0 ? 1 : 0;
+}
+
+int cmd_check(const std::string& path, int threads, int dim, long sample, std::uint64_t sample_seed) {
+  if (dim != 0 && dim != 2 && dim != 3)
+    throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(dim)};
+  if (sample < 0)
+    throw ExitError{2, "--sample must be >= 1 (omit it for every record), got " + std::to_string(sample)};
+  if (!fs::exists(path)) throw ExitError{4, "cannot open '" + path + "' for reading (it does not exist)"};
+  if (is_sqlite_file(path)) return check_catalogue(path, threads, dim, sample, sample_seed);
+  if (sample > 0) throw ExitError{2, "--sample applies to a catalogue; '" + path + "' is a JSON Lines file"};
+  return check_records(path, threads, dim);
 }
 }  // namespace
 
@@ -69,15 +173,22 @@ Command add_check(CLI::App& app) {
   struct Args {
     std::string file;
     int threads = kAllCores, dim = 0;
+    long sample = 0;
+    std::uint64_t sample_seed = 0;
   };
   auto a = std::make_shared<Args>();
-  auto* check = app.add_subcommand("check",
-                                   "re-derive each packing from gamma, diameters and positions; exit 1 "
-                                   "unless all are certified and consistent");
-  check->add_option("FILE", a->file, "JSON Lines packing file")->required();
+  auto* check = app.add_subcommand(
+      "check",
+      "re-derive each packing of a JSON Lines file or a catalogue from gamma, diameters and positions; "
+      "exit 1 unless all are certified and consistent (a catalogue: SQLite's integrity check first)");
+  check->add_option("FILE", a->file, "JSON Lines packing file, or a catalogue (SQLite)")->required();
   check->add_option("--threads", a->threads, "worker threads (default: all cores)");
   check->add_option("--dim", a->dim, "dimension every record must have: 2 or 3 (default: each record's own)");
-  return {check, [a] { return cmd_check(a->file, a->threads, a->dim); }};
+  check->add_option("--sample", a->sample,
+                    "catalogue only: re-derive K packings drawn at random (default: all; the integrity "
+                    "check always covers every row)");
+  check->add_option("--sample-seed", a->sample_seed, "seed of the --sample draw")->capture_default_str();
+  return {check, [a] { return cmd_check(a->file, a->threads, a->dim, a->sample, a->sample_seed); }};
 }
 
 }  // namespace jamfam::cli

@@ -66,6 +66,7 @@ int cmd_enumerate(const EnumArgs& a) {
   if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   p.dim = a.dim;
   Catalogue cat = Catalogue::open(a.catalogue, a.dim, p.N, true);
+  require_same_protocol(cat, p);
   const auto [lo, hi] = p.shard_range();
   // The run's full params (EnumerateParams' field list: N, dim, gammas, seeds, shard, threads,
   // batch, protocol) and the seeds this shard does.

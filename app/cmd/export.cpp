@@ -47,6 +47,7 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
     out.line("gamma,packing_id,key_digest,phi,hits,first_seed,tau_over_p,sxy_over_p,flagged,network_key");
   for (const auto& p : rows) {
     if (format == "jsonl") {
+      stored_record(p, catalogue);  // a damaged row is an error, never an invalid line written
       out.line(p.record);
     } else if (format == "csv") {
       char buf[256];
@@ -56,7 +57,7 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
                     p.flagged ? 1 : 0);
       out.line(buf + ("\"" + p.network_key + "\""));  // keys contain commas: quoted
     } else {
-      std::string frame = extxyz_frame(nlohmann::json::parse(p.record));
+      std::string frame = extxyz_frame(stored_record(p, catalogue));
       frame.pop_back();  // Output::line adds the newline
       out.line(frame);
     }

@@ -45,6 +45,9 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
     js.out() << s.dump(2) << '\n';
     js.commit();
   }
+  if (s["families"].get<std::size_t>() == 0)
+    std::fprintf(stderr, "families: '%s' holds no traced families: run `jamfam trace %s` first\n",
+                 catalogue.c_str(), catalogue.c_str());
   std::fprintf(stderr, "families: %zu families; end types %s; mirror check %s\n",
                s["families"].get<std::size_t>(), s["end_types"].dump().c_str(), s["mirror"].dump().c_str());
   if (s.contains("paper_family"))

@@ -1,9 +1,14 @@
 // `jamfam merge`: combine catalogues (shards) exactly
 // Binds the options to the library's params, validates, makes one library call, prints.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -26,6 +31,41 @@
 
 namespace jamfam::cli {
 namespace {
+// A new catalogue built under a temporary name next to its target and published by
+// publish(): a merge killed or failed part-way leaves no catalogue that looks complete.
+class NewCatalogueFile {
+ public:
+  explicit NewCatalogueFile(const fs::path& target) : target_(target), temp_(make_temp_beside(target)) {}
+  ~NewCatalogueFile() {
+    if (published_) return;
+    std::error_code ec;
+    for (const char* ext : {"", "-wal", "-shm", "-journal"}) fs::remove(temp_.string() + ext, ec);
+  }
+  NewCatalogueFile(const NewCatalogueFile&) = delete;
+  NewCatalogueFile& operator=(const NewCatalogueFile&) = delete;
+  const fs::path& temp() const { return temp_; }
+  // After the catalogue on temp() is closed: link it as the target (never replacing a file
+  // another process made meanwhile), then drop the temporary name.
+  void publish() {
+    if (::link(temp_.c_str(), target_.c_str()) != 0)
+      throw IoError("cannot create '" + target_.string() + "': " + std::strerror(errno));
+    published_ = true;
+    ::unlink(temp_.c_str());
+  }
+
+ private:
+  fs::path target_, temp_;
+  bool published_ = false;
+};
+
+void report_merge(std::size_t inputs, const std::string& out) {
+  const Catalogue dst = Catalogue::open_read_only(out);
+  std::fprintf(stderr, "merge: %zu catalogues into '%s': %zu packings, %zu hits, %zu failures\n", inputs,
+               out.c_str(), dst.packings().size(), dst.hits().size(), dst.failures().size());
+}
+
+// All or nothing: an existing output takes every input in one transaction; a new one is built
+// under a temporary name and published whole. Idempotent: merging an input again adds nothing.
 int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
   if (inputs.empty()) throw ExitError{2, "merge: no input catalogues"};
   std::vector<Catalogue> in;
@@ -35,15 +75,31 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
   }
   for (const auto& c : in)
     if (c.N() != in.front().N() || c.dim() != in.front().dim())
-      throw ExitError{2, "merge: '" + c.path() + "' is for N = " + std::to_string(c.N()) + " but '" +
-                             in.front().path() + "' is for N = " + std::to_string(in.front().N())};
+      throw ExitError{2, "merge: '" + c.path() + "' holds dim = " + std::to_string(c.dim()) +
+                             ", N = " + std::to_string(c.N()) + " packings but '" + in.front().path() +
+                             "' holds dim = " + std::to_string(in.front().dim()) +
+                             ", N = " + std::to_string(in.front().N())};
   for (const auto& f : inputs)
     if (fs::exists(out) && fs::equivalent(f, out))
       throw ExitError{2, "merge: output '" + out + "' is also an input"};
-  Catalogue dst = Catalogue::open(out, in.front().dim(), in.front().N(), true);
-  for (const auto& c : in) dst.merge_from(c);
-  std::fprintf(stderr, "merge: %zu catalogues into '%s': %zu packings, %zu hits, %zu failures\n", in.size(),
-               out.c_str(), dst.packings().size(), dst.hits().size(), dst.failures().size());
+  std::vector<const Catalogue*> srcs;
+  for (const auto& c : in) srcs.push_back(&c);
+  if (fs::exists(out)) {
+    if (!fs::is_regular_file(out)) throw ExitError{4, "merge: output '" + out + "' is not a regular file"};
+    Catalogue dst = Catalogue::open(out, in.front().dim(), in.front().N(), false);
+    dst.merge_from(srcs);
+  } else {
+    const fs::path target(out);
+    if (target.has_parent_path() && !fs::is_directory(target.parent_path()))
+      throw ExitError{4, "merge: output directory '" + target.parent_path().string() + "' does not exist"};
+    NewCatalogueFile file(target);
+    {
+      Catalogue dst = Catalogue::open(file.temp().string(), in.front().dim(), in.front().N(), true);
+      dst.merge_from(srcs);
+    }  // closed: SQLite folds its journal into the file
+    file.publish();
+  }
+  report_merge(in.size(), out);
   return 0;
 }
 }  // namespace
@@ -57,7 +113,10 @@ Command add_merge(CLI::App& app) {
   auto* mg = app.add_subcommand(
       "merge", "combine catalogues (shards) exactly: the same as one run over all their seeds");
   mg->add_option("INPUTS", a->in, "catalogue files")->required();
-  mg->add_option("-o,--output", a->out, "output catalogue (created if missing)")->required();
+  mg->add_option("-o,--output", a->out,
+                 "output catalogue (created if missing; merging into an existing one is one transaction, and "
+                 "merging an input twice adds nothing)")
+      ->required();
   return {mg, [a] { return cmd_merge(a->in, a->out); }};
 }
 

@@ -27,10 +27,22 @@
 namespace jamfam::cli {
 namespace {
 int cmd_theory(const std::vector<std::string>& dirs, std::string outdir, bool plot) {
-  for (const auto& d : dirs)
-    if (!fs::is_directory(d)) throw ExitError{4, "run directory '" + d + "' does not exist"};
+  for (const auto& d : dirs) {
+    if (!fs::exists(d)) throw ExitError{4, "run directory '" + d + "' does not exist"};
+    if (!fs::is_directory(d))
+      throw ExitError{2,
+                      "'" + d + "' is a file: theory takes ensemble run directories (the --out of ensemble)"};
+    for (const char* f : {"p1.csv", "p2.csv"})
+      if (fs::is_directory(fs::path(d) / f))
+        throw ExitError{2, "'" + (fs::path(d) / f).string() + "' is a directory, not an ensemble table"};
+  }
   if (outdir.empty()) outdir = "results/theory";
   const auto s = write_theory_tables(dirs, outdir, TheoryParams{});
+  for (const auto& [N, k] : s["p1_rows_without_phi"].items())
+    if (k.get<long>() > 0)
+      std::fprintf(stderr,
+                   "theory: N = %s: %ld protocol-1 rows without phi_J (failed seeds) left out of P1\n",
+                   N.c_str(), k.get<long>());
   std::fprintf(stderr, "theory: %zu run directories -> %s (lambda = %s, beta = %s)\n", dirs.size(),
                outdir.c_str(), s["p1"]["lambda"].dump().c_str(), s["fig4a"]["beta"].dump().c_str());
   if (plot) run_plot_script("plot_theory.py", outdir, 0, 0);

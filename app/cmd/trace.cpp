@@ -30,8 +30,8 @@ namespace jamfam::cli {
 namespace {
 int cmd_trace(const std::string& catalogue, std::optional<double> max_step, bool quiet, int dim) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
-  require_dim(Catalogue::open_read_only(catalogue), dim, catalogue);  // before anything is written
-  Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
+  // Everything is validated before the catalogue is opened for writing: a refused run leaves
+  // the file as it was (not even switched to WAL).
   TraceParams p;
   if (max_step) {  // given: ContinuationParams' own bound (finite, in (0, 0.25]) decides
     if (!(std::isfinite(*max_step) && *max_step > 0 && *max_step <= 0.25))
@@ -40,6 +40,8 @@ int cmd_trace(const std::string& catalogue, std::optional<double> max_step, bool
     p.continuation.initial_step = std::min(p.continuation.initial_step, *max_step);
   }
   p.validate();
+  require_dim(Catalogue::open_read_only(catalogue), dim, catalogue);
+  Catalogue cat = Catalogue::open(catalogue, 0, 0, false);
   const bool tty = isatty(fileno(stderr)) != 0;
   double last = -1e9;
   const auto r = trace_catalogue(cat, p, [&](const TraceProgress& t) {

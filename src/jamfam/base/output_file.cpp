@@ -21,6 +21,23 @@ std::string quoted(const fs::path& p) {
 }
 }  // namespace
 
+fs::path make_temp_beside(const fs::path& target) {
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::string name(1, '.');  // appended, not "." + ...: GCC 12's -Wrestrict misfires there
+  name += target.filename().string();
+  name += ".XXXXXX";
+  std::string tmpl = (dir / name).string();
+  const int fd = ::mkstemp(tmpl.data());
+  if (fd < 0) throw IoError("cannot create a temporary file in " + quoted(dir) + ": " + std::strerror(errno));
+  ::close(fd);
+  // mkstemp makes it 0600; a result file is as readable as any other the user creates.
+  std::error_code ec;
+  fs::permissions(
+      tmpl, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read,
+      ec);
+  return tmpl;
+}
+
 OutputFile::OutputFile(const fs::path& target) : target_(target) {
   if (target.empty()) throw IoError("output path is empty");
   std::error_code ec;
@@ -34,18 +51,7 @@ OutputFile::OutputFile(const fs::path& target) : target_(target) {
   const fs::path dir = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
   if (!fs::is_directory(dir, ec))
     throw IoError("output directory " + quoted(dir) + " does not exist (for " + quoted(target) + ")");
-  std::string name(1, '.');  // appended, not "." + ...: GCC 12's -Wrestrict misfires there
-  name += target_.filename().string();
-  name += ".XXXXXX";
-  std::string tmpl = (dir / name).string();
-  const int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) throw IoError("cannot create a temporary file in " + quoted(dir) + ": " + std::strerror(errno));
-  ::close(fd);
-  temp_ = tmpl;
-  // mkstemp makes it 0600; a result file is as readable as any other the user creates.
-  fs::permissions(
-      temp_, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read,
-      ec);
+  temp_ = make_temp_beside(target_);
   file_.open(temp_, std::ios::out | std::ios::trunc | std::ios::binary);
   if (!file_) {
     fs::remove(temp_, ec);

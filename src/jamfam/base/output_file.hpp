@@ -17,6 +17,10 @@
 
 namespace jamfam {
 
+// A new empty file ".NAME.XXXXXX" next to target (mode 0644), for a result built under a
+// temporary name and then renamed or linked into place. IoError naming the directory.
+std::filesystem::path make_temp_beside(const std::filesystem::path& target);
+
 class OutputFile {
  public:
   explicit OutputFile(const std::filesystem::path& target);

@@ -1,10 +1,13 @@
 #include "jamfam/storage/catalogue.hpp"
 
 #include <sqlite3.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <map>
@@ -14,6 +17,8 @@
 #include "jamfam/storage/sql.hpp"
 
 namespace jamfam {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -117,77 +122,140 @@ Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) 
   return open_impl(path, dim, N, create, false);
 }
 
+namespace {
+
+// Reads the meta table into `meta`; returns SQLite's result code (SQLITE_OK or the error).
+int read_meta(sqlite3* db, std::map<std::string, std::string>& meta) {
+  sqlite3_stmt* st = nullptr;
+  int rc = sqlite3_prepare_v2(db, "SELECT key, value FROM meta", -1, &st, nullptr);
+  if (rc != SQLITE_OK) return rc;
+  while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    const auto* k = sqlite3_column_text(st, 0);
+    const auto* v = sqlite3_column_text(st, 1);
+    meta[k ? reinterpret_cast<const char*>(k) : ""] = v ? reinterpret_cast<const char*>(v) : "";
+  }
+  sqlite3_finalize(st);
+  return rc == SQLITE_DONE ? SQLITE_OK : rc;
+}
+
+// "file:PATH?immutable=1" with PATH percent-escaped (URI syntax: '%', '?' and '#' are special).
+std::string immutable_uri(const std::string& path) {
+  std::string u = "file:";
+  for (const char ch : fs::absolute(path).string()) {
+    if (ch == '%' || ch == '?' || ch == '#') {
+      char buf[4];
+      std::snprintf(buf, sizeof buf, "%%%02X", static_cast<unsigned char>(ch));
+      u += buf;
+    } else {
+      u += ch;
+    }
+  }
+  return u + "?immutable=1";
+}
+
+// Writes the schema into an empty database, once: BEGIN IMMEDIATE serialises concurrent
+// creators (the second waits on the busy timeout, then finds the schema there and leaves it).
+// A database that already has tables is left alone (validation then judges it).
+void create_schema_once(sqlite3* db, int dim, int N) {
+  exec(db, "BEGIN IMMEDIATE");
+  try {
+    Stmt q(db, "SELECT COUNT(*) FROM sqlite_master");
+    q.step();
+    if (q.i(0) == 0) {
+      exec(db, kSchema);
+      exec(db, kFamilySchema);
+      Stmt m(db, "INSERT INTO meta(key, value) VALUES (?, ?)");
+      for (const auto& [k, v] : std::vector<std::pair<std::string, std::string>>{
+               {"format", "jamfam.catalogue"},
+               {"schema_version", std::to_string(kCatalogueSchema)},
+               {"dim", std::to_string(dim)},
+               {"N", std::to_string(N)},
+               {"created", now_utc()},
+               {"created_by", std::string("jamfam ") + JAMFAM_VERSION}}) {
+        m.bind(1, k).bind(2, v);
+        m.step();
+        m.reset();
+      }
+    }
+    exec(db, "COMMIT");
+  } catch (...) {
+    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+}  // namespace
+
 Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool create, bool read_only) {
-  namespace fs = std::filesystem;
   const bool exists = fs::exists(path);
   if (!exists && !create) throw IoError("catalogue '" + path + "' does not exist");
   if (exists && fs::is_directory(path)) throw FormatError("catalogue '" + path + "' is a directory");
+  if (create && (dim != 2 && dim != 3)) throw InvalidArgument("catalogue: dim must be 2 or 3 to create one");
+  if (create && N < 2) throw InvalidArgument("catalogue: N must be >= 2 to create one");
+  if (!read_only) {
+    // A writer needs the file and its directory (SQLite's -wal and -shm files live there).
+    const fs::path dir = fs::absolute(path).parent_path();
+    if (exists && ::access(path.c_str(), W_OK) != 0)
+      throw IoError("catalogue '" + path + "' cannot be written: " + std::strerror(errno));
+    if (::access(dir.c_str(), W_OK) != 0)
+      throw IoError("catalogue '" + path + "': its directory '" + dir.string() +
+                    "' cannot be written (SQLite keeps its journal there): " + std::strerror(errno));
+  }
   auto impl = std::make_unique<Impl>();
   const int flags =
-      (read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | (exists ? 0 : SQLITE_OPEN_CREATE)) |
+      (read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | (create ? SQLITE_OPEN_CREATE : 0)) |
       SQLITE_OPEN_NOMUTEX;
   if (sqlite3_open_v2(path.c_str(), &impl->db, flags, nullptr) != SQLITE_OK)
     throw IoError("cannot open catalogue '" + path + "': " + sqlite3_errmsg(impl->db));
   sqlite3_busy_timeout(impl->db, 10000);
+  if (create) create_schema_once(impl->db, dim, N);
+  // Validate before touching anything: an SQLite file with our meta table and version.
+  std::map<std::string, std::string> meta;
+  int rc = read_meta(impl->db, meta);
+  if (read_only && ((rc & 0xff) == SQLITE_CANTOPEN || (rc & 0xff) == SQLITE_READONLY)) {
+    // Read-only media: a WAL-mode file cannot be read without creating its -shm file next to
+    // it. Nobody can write there either, so the file is read as immutable (no locks, no -shm).
+    sqlite3_close(impl->db);
+    impl->db = nullptr;
+    if (sqlite3_open_v2(immutable_uri(path).c_str(), &impl->db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI,
+                        nullptr) != SQLITE_OK)
+      throw IoError("cannot open catalogue '" + path + "': " + sqlite3_errmsg(impl->db));
+    meta.clear();
+    rc = read_meta(impl->db, meta);
+  }
   sqlite3* db = impl->db;
-  if (exists) {
-    // Validate before touching anything: an SQLite file with our meta table and version.
-    std::map<std::string, std::string> meta;
-    try {
-      Stmt q(db, "SELECT key, value FROM meta");
-      while (q.step()) meta[q.s(0)] = q.s(1);
-    } catch (const std::exception&) {
-      throw FormatError("'" + path +
-                        "' is not a jamfam catalogue (not an SQLite database, or no meta table)");
-    }
-    if (meta["format"] != "jamfam.catalogue")
-      throw FormatError("'" + path + "' is not a jamfam catalogue (meta.format missing)");
-    int version = std::atoi(meta["schema_version"].c_str());
-    if (meta["schema_version"] != std::to_string(version)) version = -1;
-    if (version > kCatalogueSchema)
-      throw FormatError("catalogue '" + path + "' has schema version " + std::to_string(version) +
-                        ", newer than this jamfam (" + std::to_string(kCatalogueSchema) +
-                        "): upgrade jamfam");
-    if (version != kCatalogueSchema && version != 1)
-      throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] +
-                        "'");
-    const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
-    if (dim != 0 && fdim != dim)
-      throw FormatError("catalogue '" + path + "' holds dim = " + std::to_string(fdim) +
-                        " packings, not dim = " + std::to_string(dim));
-    if (N != 0 && fN != N)
-      throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) +
-                        ", not N = " + std::to_string(N));
-    Catalogue c(std::move(impl), path, fdim, fN);
-    if (read_only) return c;
-    if (c.has_legacy_3d_keys())
-      throw FormatError("catalogue '" + path +
-                        "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept "
-                        "apart); enumerate into a new catalogue");
-    exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
-    if (version == 1) migrate_v1_to_v2(db);
-    return c;
-  }
-  if (dim != 2 && dim != 3) throw InvalidArgument("catalogue: dim must be 2 or 3 to create one");
-  if (N < 2) throw InvalidArgument("catalogue: N must be >= 2 to create one");
+  if ((rc & 0xff) == SQLITE_CORRUPT) sql_fail(db, rc, false);
+  if ((rc & 0xff) == SQLITE_CANTOPEN || (rc & 0xff) == SQLITE_READONLY || (rc & 0xff) == SQLITE_IOERR)
+    throw IoError("cannot read catalogue '" + path + "': " + sqlite3_errmsg(db));
+  if (rc != SQLITE_OK)
+    throw FormatError(
+        "'" + path + "' is not a jamfam catalogue (" +
+        (fs::file_size(path) == 0 ? std::string("an empty file") : std::string(sqlite3_errmsg(db))) + ")");
+  if (meta["format"] != "jamfam.catalogue")
+    throw FormatError("'" + path + "' is not a jamfam catalogue (meta.format missing)");
+  int version = std::atoi(meta["schema_version"].c_str());
+  if (meta["schema_version"] != std::to_string(version)) version = -1;
+  if (version > kCatalogueSchema)
+    throw FormatError("catalogue '" + path + "' has schema version " + std::to_string(version) +
+                      ", newer than this jamfam (" + std::to_string(kCatalogueSchema) + "): upgrade jamfam");
+  if (version != kCatalogueSchema && version != 1)
+    throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] + "'");
+  const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
+  if (dim != 0 && fdim != dim)
+    throw FormatError("catalogue '" + path + "' holds dim = " + std::to_string(fdim) +
+                      " packings, not dim = " + std::to_string(dim));
+  if (N != 0 && fN != N)
+    throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) +
+                      ", not N = " + std::to_string(N));
+  Catalogue c(std::move(impl), path, fdim, fN);
+  if (read_only) return c;
+  if (c.has_legacy_3d_keys())
+    throw FormatError("catalogue '" + path +
+                      "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept "
+                      "apart); enumerate into a new catalogue");
   exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
-  exec(db, "BEGIN");
-  exec(db, kSchema);
-  exec(db, kFamilySchema);
-  Stmt m(db, "INSERT INTO meta(key, value) VALUES (?, ?)");
-  for (const auto& [k, v] : std::vector<std::pair<std::string, std::string>>{
-           {"format", "jamfam.catalogue"},
-           {"schema_version", std::to_string(kCatalogueSchema)},
-           {"dim", std::to_string(dim)},
-           {"N", std::to_string(N)},
-           {"created", now_utc()},
-           {"created_by", std::string("jamfam ") + JAMFAM_VERSION}}) {
-    m.bind(1, k).bind(2, v);
-    m.step();
-    m.reset();
-  }
-  exec(db, "COMMIT");
-  return Catalogue(std::move(impl), path, dim, N);
+  if (version == 1) migrate_v1_to_v2(db);
+  return c;
 }
 
 long Catalogue::begin_run(const nlohmann::json& info) {
@@ -198,9 +266,43 @@ long Catalogue::begin_run(const nlohmann::json& info) {
 }
 
 void Catalogue::end_run(long run_id, const nlohmann::json& summary) {
-  Stmt s(impl_->db, "UPDATE runs SET ended = ?, summary = ? WHERE run_id = ?");
-  s.bind(1, now_utc()).bind(2, summary.dump()).bind(3, static_cast<long long>(run_id));
-  s.step();
+  sql_transaction(impl_->db, [&] {
+    Stmt s(impl_->db, "UPDATE runs SET ended = ?, summary = ? WHERE run_id = ?");
+    s.bind(1, now_utc()).bind(2, summary.dump()).bind(3, static_cast<long long>(run_id));
+    s.step();
+    renumber_packings();
+  });
+}
+
+void Catalogue::renumber_packings() {
+  sqlite3* db = impl_->db;
+  // new = rank in (gamma, phi, key, first_seed): every term is a function of the set of seeds
+  // done (first_seed is the smallest, its record gives phi), not of the order they came in.
+  exec(db,
+       "DROP TABLE IF EXISTS temp.renumber;"
+       "CREATE TEMP TABLE renumber(old INTEGER PRIMARY KEY, new INTEGER NOT NULL);"
+       "INSERT INTO temp.renumber SELECT packing_id, ROW_NUMBER() OVER "
+       "(ORDER BY gamma, phi, network_key, first_seed) FROM packings;");
+  const bool moved = [&] {
+    Stmt q(db, "SELECT COUNT(*) FROM temp.renumber WHERE old != new");
+    q.step();
+    return q.i(0) > 0;
+  }();  // finalised here: a table with an open statement cannot be dropped
+  if (moved) {
+    // Parent and child keys move together; the foreign key is checked at COMMIT. The two
+    // passes (to -new, then to new) keep the primary keys unique at every row update.
+    exec(db,
+         "PRAGMA defer_foreign_keys = ON;"
+         "UPDATE packings SET packing_id = -(SELECT new FROM temp.renumber WHERE old = packing_id);"
+         "UPDATE packings SET packing_id = -packing_id;"
+         "UPDATE hits SET packing_id = (SELECT new FROM temp.renumber WHERE old = hits.packing_id);"
+         "UPDATE family_members SET packing_id = "
+         "-(SELECT new FROM temp.renumber WHERE old = family_members.packing_id);"
+         "UPDATE family_members SET packing_id = -packing_id;"
+         "UPDATE families SET start_packing_id = "
+         "(SELECT new FROM temp.renumber WHERE old = families.start_packing_id);");
+  }
+  exec(db, "DROP TABLE temp.renumber;");
 }
 
 std::vector<std::uint64_t> Catalogue::done_seeds(double gamma) const {
@@ -213,9 +315,12 @@ std::vector<std::uint64_t> Catalogue::done_seeds(double gamma) const {
 }
 
 void Catalogue::insert(const std::vector<SeedResult>& batch) {
+  sql_transaction(impl_->db, [&] { insert_rows(batch); });
+}
+
+void Catalogue::insert_rows(const std::vector<SeedResult>& batch) {
   sqlite3* db = impl_->db;
-  exec(db, "BEGIN IMMEDIATE");
-  try {
+  {
     Stmt seen(db,
               "SELECT 1 FROM hits WHERE gamma = ?1 AND seed = ?2 UNION ALL "
               "SELECT 1 FROM failures WHERE gamma = ?1 AND seed = ?2");
@@ -285,10 +390,6 @@ void Catalogue::insert(const std::vector<SeedResult>& batch) {
       add_hit.step();
       add_hit.reset();
     }
-    exec(db, "COMMIT");
-  } catch (...) {
-    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
   }
 }
 
@@ -338,12 +439,20 @@ std::vector<FailureRow> Catalogue::failures() const {
 nlohmann::json Catalogue::runs() const {
   Stmt s(impl_->db, "SELECT run_id, info, started, ended, summary FROM runs ORDER BY run_id");
   nlohmann::json out = nlohmann::json::array();
+  auto parse = [&](const std::string& text, long long id) {
+    try {
+      return nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception& e) {
+      throw CorruptError("catalogue '" + path_ + "' is damaged: run " + std::to_string(id) +
+                         " is not valid JSON (" + bounded_message(e.what()) + ")");
+    }
+  };
   while (s.step())
     out.push_back({{"run_id", s.i(0)},
-                   {"info", nlohmann::json::parse(s.s(1))},
+                   {"info", parse(s.s(1), s.i(0))},
                    {"started", s.s(2)},
                    {"ended", s.null(3) ? nlohmann::json(nullptr) : nlohmann::json(s.s(3))},
-                   {"summary", s.null(4) ? nlohmann::json(nullptr) : nlohmann::json::parse(s.s(4))}});
+                   {"summary", s.null(4) ? nlohmann::json(nullptr) : parse(s.s(4), s.i(0))}});
   return out;
 }
 
@@ -353,22 +462,38 @@ bool Catalogue::has_legacy_3d_keys() const {
   return q.step();
 }
 
-void Catalogue::merge_from(const Catalogue& other) {
-  if (other.has_legacy_3d_keys())
-    throw FormatError("merge: '" + other.path_ +
-                      "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept apart); "
-                      "they would not deduplicate against current keys");
-  if (other.dim_ != dim_ || other.N_ != N_)
-    throw FormatError("merge: '" + other.path_ + "' holds dim = " + std::to_string(other.dim_) +
-                      ", N = " + std::to_string(other.N_) + "; '" + path_ +
-                      "' holds dim = " + std::to_string(dim_) + ", N = " + std::to_string(N_));
+void Catalogue::merge_from(const Catalogue& other) { merge_from(std::vector<const Catalogue*>{&other}); }
+
+void Catalogue::merge_from(const std::vector<const Catalogue*>& others) {
+  for (const Catalogue* o : others) {
+    if (o->has_legacy_3d_keys())
+      throw FormatError("merge: '" + o->path_ +
+                        "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept apart); "
+                        "they would not deduplicate against current keys");
+    if (o->dim_ != dim_ || o->N_ != N_)
+      throw FormatError("merge: '" + o->path_ + "' holds dim = " + std::to_string(o->dim_) +
+                        ", N = " + std::to_string(o->N_) + " packings; '" + path_ +
+                        "' holds dim = " + std::to_string(dim_) + ", N = " + std::to_string(N_));
+  }
+  // One transaction: a merge killed part-way leaves this catalogue as it was.
+  sql_transaction(impl_->db, [&] {
+    for (const Catalogue* o : others) merge_one(*o);
+    renumber_packings();
+  });
+}
+
+void Catalogue::merge_one(const Catalogue& other) {
   // Each packing's first-seed hit carries its record; insert those first, then the rest.
   const auto rows = other.packings();
   std::map<long, const PackingRow*> by_id;
   for (const auto& p : rows) by_id[p.id] = &p;
   std::vector<SeedResult> first, rest;
   for (const auto& h : other.hits()) {
-    const PackingRow& p = *by_id.at(h.packing_id);
+    const auto it = by_id.find(h.packing_id);
+    if (it == by_id.end())
+      throw CorruptError("catalogue '" + other.path_ + "' is damaged: a hit names packing " +
+                         std::to_string(h.packing_id) + ", which it does not hold");
+    const PackingRow& p = *it->second;
     SeedResult r;
     r.gamma = h.gamma;
     r.seed = h.seed;
@@ -378,20 +503,32 @@ void Catalogue::merge_from(const Catalogue& other) {
     r.tau_over_p = p.tau_over_p;
     r.sxy_over_p = p.sxy_over_p;
     if (h.seed == p.first_seed) {
-      r.record = nlohmann::json::parse(p.record);
+      r.record = stored_record(p, other.path_);
       first.push_back(std::move(r));
     } else {
       rest.push_back(std::move(r));
     }
   }
   for (const auto& f : other.failures()) rest.push_back({f.gamma, f.seed, false, f.reason, "", 0, 0, 0, {}});
-  insert(first);
-  insert(rest);
-  // Keep the shard's run history.
+  insert_rows(first);
+  insert_rows(rest);
+  // Keep the shard's run history, each run once: a run already here (the same info apart from
+  // merged_from, the same start and end) is not added again, so re-running a merge adds nothing.
+  auto same_run = [](nlohmann::json a, nlohmann::json b) {
+    a["info"].erase("merged_from");
+    b["info"].erase("merged_from");
+    a.erase("run_id");
+    b.erase("run_id");
+    return a == b;
+  };
+  const nlohmann::json have = runs();
   for (const auto& run : other.runs()) {
+    bool dup = false;
+    for (const auto& h : have) dup = dup || same_run(h, run);
+    if (dup) continue;
     Stmt s(impl_->db, "INSERT INTO runs(info, started, ended, summary) VALUES (?, ?, ?, ?)");
     nlohmann::json info = run["info"];
-    info["merged_from"] = other.path_;
+    if (!info.contains("merged_from")) info["merged_from"] = other.path_;
     s.bind(1, info.dump()).bind(2, run["started"].get<std::string>());
     if (run["ended"].is_null())
       s.bind_null(3);
@@ -402,6 +539,17 @@ void Catalogue::merge_from(const Catalogue& other) {
     else
       s.bind(4, run["summary"].dump());
     s.step();
+  }
+}
+
+nlohmann::json stored_record(const PackingRow& row, const std::string& catalogue) {
+  try {
+    nlohmann::json j = nlohmann::json::parse(row.record);
+    if (!j.is_object()) throw std::runtime_error("not a JSON object");
+    return j;
+  } catch (const std::exception& e) {
+    throw CorruptError("catalogue '" + catalogue + "' is damaged: the record of packing " +
+                       std::to_string(row.id) + " is not a valid record (" + bounded_message(e.what()) + ")");
   }
 }
 
@@ -422,6 +570,71 @@ std::string Catalogue::canonical_dump() const {
   for (const auto& h : hits()) os << "H " << h.gamma << ' ' << h.seed << ' ' << key_of[h.packing_id] << '\n';
   for (const auto& f : failures()) os << "F " << f.gamma << ' ' << f.seed << ' ' << f.reason << '\n';
   return os.str();
+}
+
+}  // namespace jamfam
+
+namespace jamfam {
+
+std::vector<std::string> Catalogue::integrity_problems(std::size_t max_problems) const {
+  sqlite3* db = impl_->db;
+  std::vector<std::string> out;
+  auto add = [&](std::string s) {
+    if (out.size() < max_problems) out.push_back(std::move(s));
+  };
+  {  // SQLite's own: pages, indexes, constraints
+    Stmt q(db, "PRAGMA integrity_check(100)");
+    while (q.step())
+      if (q.s(0) != "ok") add("SQLite integrity_check: " + q.s(0));
+  }
+  {
+    Stmt q(db, "PRAGMA foreign_key_check");
+    while (q.step()) add("foreign key: a row of " + q.s(0) + " names a missing " + q.s(2) + " row");
+  }
+  if (!out.empty()) return out;  // the rows below may not be readable
+  {
+    Stmt q(db,
+           "SELECT h.gamma, h.seed FROM hits h JOIN failures f ON f.gamma = h.gamma AND f.seed = h.seed "
+           "LIMIT 10");
+    while (q.step())
+      add("seed " + std::to_string(q.i(1)) + " at gamma " + std::to_string(q.d(0)) +
+          " is both a hit and a failure");
+  }
+  {
+    Stmt q(db,
+           "SELECT p.packing_id, p.first_seed, MIN(h.seed), COUNT(h.seed) FROM packings p "
+           "LEFT JOIN hits h ON h.packing_id = p.packing_id GROUP BY p.packing_id");
+    while (q.step()) {
+      const std::string id = "packing " + std::to_string(q.i(0));
+      if (q.i(3) == 0)
+        add(id + " has no hits");
+      else if (q.i(1) != q.i(2))
+        add(id + ": first_seed " + std::to_string(q.i(1)) + " is not its smallest seed " +
+            std::to_string(q.i(2)));
+    }
+  }
+  for (const auto& p : packings()) {  // each row against its own record
+    const std::string id = "packing " + std::to_string(p.id);
+    nlohmann::json j;
+    try {
+      j = stored_record(p, path_);
+    } catch (const CorruptError& e) {
+      add(e.what());
+      continue;
+    }
+    auto num_is = [&](const char* k, double v) {
+      return j.contains(k) && j[k].is_number() && j[k].get<double>() == v;
+    };
+    if (!num_is("gamma", p.gamma)) add(id + ": the record's gamma differs from the row's");
+    if (!num_is("phi", p.phi)) add(id + ": the record's phi differs from the row's");
+    if (j.value("network_key", std::string()) != p.network_key)
+      add(id + ": the record's network_key differs from the row's");
+    const auto prov = j.find("provenance");
+    if (prov == j.end() || !prov->is_object() || !prov->contains("seed") ||
+        !(*prov)["seed"].is_number_unsigned() || (*prov)["seed"].get<std::uint64_t>() != p.first_seed)
+      add(id + ": the record's provenance.seed is not the row's first_seed");
+  }
+  return out;
 }
 
 }  // namespace jamfam

@@ -55,15 +55,23 @@ struct FailureRow {
   std::string reason;
 };
 
+// The parsed record of a catalogue row; IoError ("catalogue ... is damaged") when the stored
+// text is not a JSON object.
+nlohmann::json stored_record(const PackingRow& row, const std::string& catalogue);
+
 class Catalogue {
  public:
-  // Open or create. A new file gets the schema and (dim, N). An existing one must be an
-  // SQLite file with a jamfam schema of version kCatalogueSchema built for the same dim and N
-  // (N = 0: accept any); otherwise FormatError, and the file is not modified.
+  // Open or create. A new (or empty, zero-byte) file gets the schema and (dim, N); processes
+  // creating one file at once all succeed (one writes the schema, the others wait and find it).
+  // An existing one must be an SQLite file with a jamfam schema of version kCatalogueSchema
+  // built for the same dim and N (N = 0: accept any); otherwise FormatError, and the file is
+  // not modified. A file or directory that cannot be written: IoError. A damaged file
+  // (SQLite: "malformed"): IoError with SQLite's reason.
   static Catalogue open(const std::string& path, int dim, int N, bool create);
   // Open an existing catalogue read-only (stats, export, families, merge inputs): the same
   // checks, no migration, no journal-mode change; writes fail. Version-1 files are read
-  // as they are (they have no family tables).
+  // as they are (they have no family tables). On read-only media (where SQLite cannot make
+  // the -shm file a WAL-mode file needs) the file is opened immutable.
   static Catalogue open_read_only(const std::string& path);
   Catalogue(Catalogue&&) noexcept;
   Catalogue& operator=(Catalogue&&) noexcept;
@@ -77,6 +85,10 @@ class Catalogue {
   const std::string& path() const { return path_; }
 
   long begin_run(const nlohmann::json& info);  // returns run_id
+  // Marks the run ended and renumbers the packings: packing_id is the rank of a packing in
+  // (gamma, phi, network_key, first_seed) order, a function of the seeds done, not of threads,
+  // shards or restarts (the family tables' packing ids follow). Until a killed run is resumed
+  // and ends, its packings keep insertion-order ids.
   void end_run(long run_id, const nlohmann::json& summary);
 
   // Seeds already done (hit or failure) at gamma.
@@ -91,13 +103,22 @@ class Catalogue {
   std::vector<FailureRow> failures() const;
   nlohmann::json runs() const;
 
-  // Copy every result of `other` into this catalogue (shards -> one): the same dedup as
-  // insert(), so merging shards equals one run over the union of their seeds.
+  // Copy every result of the others into this catalogue (shards -> one): the same dedup as
+  // insert(), so merging shards equals one run over the union of their seeds. One transaction:
+  // all or nothing. Idempotent: merging a catalogue again adds no row (runs included). Ends with
+  // the packings renumbered (end_run).
+  void merge_from(const std::vector<const Catalogue*>& others);
   void merge_from(const Catalogue& other);
 
   // The database, for the rows of tables another layer owns (the families' tables, of the
   // catalogue's schema 2: families/family_store.hpp) through jamfam/storage/sql.hpp.
   sqlite3* sql() const;
+
+  // What is wrong with the file, in words (empty: nothing found), at most max_problems: SQLite's
+  // integrity and foreign-key checks, then the catalogue's own invariants (hits and failures
+  // disjoint, each packing hit, first_seed its smallest seed, each row's gamma, phi, key and
+  // first seed those of its stored record). Records are not re-derived here (storage/check.hpp).
+  std::vector<std::string> integrity_problems(std::size_t max_problems = 100) const;
 
   // A canonical text dump of packings, hits and failures (not runs), for comparisons.
   std::string canonical_dump() const;
@@ -106,6 +127,9 @@ class Catalogue {
   struct Impl;
   explicit Catalogue(std::unique_ptr<Impl> impl, std::string path, int dim, int N);
   static Catalogue open_impl(const std::string& path, int dim, int N, bool create, bool read_only);
+  void insert_rows(const std::vector<SeedResult>& batch);  // inside the caller's transaction
+  void merge_one(const Catalogue& other);                  // inside the caller's transaction
+  void renumber_packings();                                // inside the caller's transaction
   std::unique_ptr<Impl> impl_;
   std::string path_;
   int dim_ = 0, N_ = 0;

@@ -43,6 +43,15 @@ CheckReport check_packing_with(const nlohmann::json& record, const RederiveParam
   CheckReport rep;
   auto problem = [&](std::string s) { rep.problems.push_back(std::move(s)); };
 
+  // What a certified record must state besides the geometry (packing-format.md): how it was
+  // made, and which disks rattle (an empty list is a statement; a missing one is not).
+  for (const char* field : {"provenance", "rattlers", "contacts", "certificate", "network_key"})
+    if (!record.contains(field)) problem(std::string("missing field '") + field + "'");
+  if (record.contains("provenance") && !record["provenance"].is_object())
+    problem("field 'provenance' is not an object");
+  if (record.contains("rattlers") && !record["rattlers"].is_array())
+    problem("field 'rattlers' is not an array");
+
   const Onset<D> on = exact_onset(cfg, rp.contact(), rp.newton, rp.cert);
   rep.certified = on.cert.certified;
   if (!on.cert.certified) problem("not certified: " + on.cert.reason);

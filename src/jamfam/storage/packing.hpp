@@ -70,8 +70,12 @@ Configuration<D> configuration_from_json(const nlohmann::json& j);
 bool gammas_mirror(double gamma, double gamma_partner);
 // The mirror x -> -x of a stored record (2D or 3D), re-expressed at gamma_partner (which must be a
 // mirror partner of its gamma): its network key there, or "" if it does not certify.
-std::string mirrored_key(const std::string& record_json, double gamma_partner);
+std::string mirrored_key(const nlohmann::json& record, double gamma_partner);
 
+// Parse one record's JSON text strictly: FormatError naming `where` for invalid JSON, a number
+// beyond double's range (1e400) or a key given twice in one object; messages are bounded in
+// length whatever the text.
+nlohmann::json parse_record_text(const std::string& text, const std::string& where);
 // Read a JSON Lines stream: one parsed object per non-empty line. Throws FormatError with
 // the line number for non-JSON or truncated lines, and for an empty stream.
 std::vector<nlohmann::json> read_json_lines(std::istream& in, const std::string& name);

@@ -1,5 +1,7 @@
 #include <algorithm>
 #include <cmath>
+#include <set>
+#include <vector>
 
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
@@ -294,12 +296,40 @@ std::string mirrored_key_d(const json& j, double gamma_partner) {
 }
 }  // namespace
 
-std::string mirrored_key(const std::string& record_json, double gamma_partner) {
-  const json j = json::parse(record_json);
+std::string mirrored_key(const json& j, double gamma_partner) {
   const int dim = j.value("dim", 2);
   if (dim == 2) return mirrored_key_d<2>(j, gamma_partner);
   if (dim == 3) return mirrored_key_d<3>(j, gamma_partner);
   throw FormatError("mirrored_key: dim must be 2 or 3, got " + std::to_string(dim));
+}
+
+json parse_record_text(const std::string& text, const std::string& where) {
+  // Duplicate keys are found while parsing: one set of keys per open object.
+  std::vector<std::set<std::string>> open;
+  std::string duplicate;
+  const json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
+    if (ev == json::parse_event_t::object_start) {
+      open.emplace_back();
+    } else if (ev == json::parse_event_t::object_end) {
+      if (!open.empty()) open.pop_back();
+    } else if (ev == json::parse_event_t::key && !open.empty() && duplicate.empty()) {
+      const auto& k = parsed.get_ref<const std::string&>();
+      if (!open.back().insert(k).second) duplicate = k;
+    }
+    return true;
+  };
+  json j;
+  try {
+    j = json::parse(text, cb);
+  } catch (const json::out_of_range& e) {  // 406: a number beyond double's range (1e400)
+    throw FormatError(where + ": a number is out of the range of double: " + bounded_message(e.what(), 200));
+  } catch (const json::exception& e) {
+    throw FormatError(where + ": not valid JSON (truncated or corrupt): " + bounded_message(e.what(), 200));
+  }
+  if (!duplicate.empty())
+    throw FormatError(where + ": key '" + bounded_message(duplicate, 80) +
+                      "' appears twice in one object (which one is meant is ambiguous)");
+  return j;
 }
 
 std::vector<json> read_json_lines(std::istream& in, const std::string& name) {
@@ -309,12 +339,7 @@ std::vector<json> read_json_lines(std::istream& in, const std::string& name) {
   while (std::getline(in, line)) {
     ++lineno;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    try {
-      out.push_back(json::parse(line));
-    } catch (const json::parse_error& e) {
-      throw FormatError(name + ":" + std::to_string(lineno) +
-                        ": not valid JSON (truncated or corrupt): " + e.what());
-    }
+    out.push_back(parse_record_text(line, name + ":" + std::to_string(lineno)));
   }
   if (in.bad()) throw IoError(name + ": read error");
   if (out.empty()) throw FormatError(name + ": empty file (no packing records)");

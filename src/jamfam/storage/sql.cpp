@@ -6,9 +6,26 @@
 
 namespace jamfam {
 
+std::string sql_where(sqlite3* db) {
+  const char* f = sqlite3_db_filename(db, "main");
+  return std::string("catalogue '") + (f ? f : "?") + "'";
+}
+
+void sql_fail(sqlite3* db, int rc, bool prepare) {
+  const std::string why = sqlite3_errmsg(db);
+  switch (rc & 0xff) {  // the primary result code
+    case SQLITE_CORRUPT:
+      throw CorruptError(sql_where(db) + " is damaged: " + why + " (restore it from a copy, or re-run)");
+    case SQLITE_NOTADB:
+      throw FormatError(sql_where(db) + " is not a jamfam catalogue: " + why);
+    default:
+      if (prepare) throw FormatError(sql_where(db) + ": " + why);
+      throw IoError(sql_where(db) + ": " + why);
+  }
+}
+
 SqlStatement::SqlStatement(sqlite3* db, const char* sql) : db_(db) {
-  if (sqlite3_prepare_v2(db, sql, -1, &st_, nullptr) != SQLITE_OK)
-    throw FormatError(std::string("catalogue: SQL error: ") + sqlite3_errmsg(db) + " in: " + sql);
+  if (const int rc = sqlite3_prepare_v2(db, sql, -1, &st_, nullptr); rc != SQLITE_OK) sql_fail(db, rc, true);
 }
 SqlStatement::~SqlStatement() { sqlite3_finalize(st_); }
 SqlStatement& SqlStatement::bind(int k, double v) { return check(sqlite3_bind_double(st_, k, v)); }
@@ -21,7 +38,7 @@ bool SqlStatement::step() {
   const int rc = sqlite3_step(st_);
   if (rc == SQLITE_ROW) return true;
   if (rc == SQLITE_DONE) return false;
-  throw IoError(std::string("catalogue: ") + sqlite3_errmsg(db_));
+  sql_fail(db_, rc, false);
 }
 void SqlStatement::reset() {
   sqlite3_reset(st_);
@@ -35,17 +52,13 @@ std::string SqlStatement::s(int c) const {
 }
 bool SqlStatement::null(int c) const { return sqlite3_column_type(st_, c) == SQLITE_NULL; }
 SqlStatement& SqlStatement::check(int rc) {
-  if (rc != SQLITE_OK) throw IoError(std::string("catalogue: bind failed: ") + sqlite3_errmsg(db_));
+  if (rc != SQLITE_OK) sql_fail(db_, rc, false);
   return *this;
 }
 
 void sql_exec(sqlite3* db, const char* sql) {
-  char* err = nullptr;
-  if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
-    std::string m = err ? err : "unknown";
-    sqlite3_free(err);
-    throw IoError("catalogue: " + m);
-  }
+  if (const int rc = sqlite3_exec(db, sql, nullptr, nullptr, nullptr); rc != SQLITE_OK)
+    sql_fail(db, rc, false);
 }
 
 void sql_transaction(sqlite3* db, const std::function<void()>& body) {

@@ -13,9 +13,17 @@ struct sqlite3_stmt;
 
 namespace jamfam {
 
+// "catalogue 'PATH'", for messages.
+std::string sql_where(sqlite3* db);
+// Throws the typed error for SQLite result code rc on db, naming the file and SQLite's reason:
+// a damaged file (SQLITE_CORRUPT) is an IoError, a file that is not a database (SQLITE_NOTADB)
+// a FormatError; otherwise a FormatError when preparing (an SQL or schema error), an IoError when
+// executing (disk full, locked, read-only, ...).
+[[noreturn]] void sql_fail(sqlite3* db, int rc, bool prepare);
+
 // A prepared statement: bind (parameters from 1), step (true: a row is ready), reset (and
 // clear the bindings); the getters read the current row (columns from 0). An SQL error when
-// preparing is a FormatError, a failed step or bind an IoError.
+// preparing is a FormatError, a failed step or bind an IoError (sql_fail).
 class SqlStatement {
  public:
   SqlStatement(sqlite3* db, const char* sql);
