@@ -28,6 +28,7 @@ bool mirror_partners(double a, double b) { return gammas_mirror(a, b); }
 }  // namespace
 
 nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const StatsOptions& opt) {
+  const ReadSnapshot view(cat);  // packings and hits as of one moment, whoever writes meanwhile
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   const fs::path d(dir);
@@ -70,9 +71,9 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
     std::vector<long> counts;
     for (const auto* p : by_gamma[g]) {
       counts.push_back(p->hits);
-      hitf << g << ',' << p->id << ',' << key_digest(p->network_key) << ',' << p->phi << ',' << p->hits << ','
-           << p->first_seed << ',' << p->sxy_over_p << ',' << p->tau_over_p << ',' << (p->flagged ? 1 : 0)
-           << '\n';
+      hitf << g << ',' << p->number << ',' << key_digest(p->network_key) << ',' << p->phi << ',' << p->hits
+           << ',' << p->first_seed << ',' << p->sxy_over_p << ',' << p->tau_over_p << ','
+           << (p->flagged ? 1 : 0) << '\n';
       pts << g << ',' << p->phi << ',' << p->hits << ',' << p->sxy_over_p << ',' << p->tau_over_p << '\n';
     }
     const Coverage cv = coverage(counts);
@@ -155,7 +156,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
         ++matched;
       } else {
         ++only;
-        mun << g << ',' << *partner << ',' << p->id << ',' << p->phi << ',' << p->hits << '\n';
+        mun << g << ',' << *partner << ',' << p->number << ',' << p->phi << ',' << p->hits << '\n';
       }
     }
     mir << g << ',' << *partner << ',' << by_gamma[g].size() << ',' << by_gamma[*partner].size() << ','

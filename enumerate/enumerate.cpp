@@ -27,7 +27,17 @@ void require_same_protocol(const Catalogue& cat, const EnumerateParams& p) {
   for (const auto& run : cat.runs()) {
     const auto& info = run["info"];
     if (!info.is_object() || info.value("command", "") != "enumerate" || !info.contains("protocol")) continue;
-    const nlohmann::json& was = info["protocol"];
+    // Read as this jamfam reads params: a field an older run did not record has its default.
+    nlohmann::json was;
+    try {
+      Protocol1Params old;
+      params_from_json(old, info["protocol"], "protocol");
+      was = params_to_json(old);
+    } catch (const FormatError& e) {
+      throw InvalidArgument("catalogue '" + cat.path() +
+                            "' was enumerated with protocol params this jamfam " + "cannot compare (run " +
+                            run["run_id"].dump() + ": " + e.what() + "); use another catalogue");
+    }
     if (was == now) continue;
     // The first differing field, as a JSON pointer (e.g. /finish, /fire/f_tol).
     const nlohmann::json d = nlohmann::json::diff(was, now);

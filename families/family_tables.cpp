@@ -28,6 +28,7 @@ double frac(double g) { return g - std::floor(g); }
 }  // namespace
 
 nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir) {
+  const ReadSnapshot view(cat);  // families and packings as of one moment
   OutputSet files;
   namespace fs = std::filesystem;
   fs::create_directories(dir);

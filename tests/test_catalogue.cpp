@@ -3,13 +3,16 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
+#include <sstream>
+#include <thread>
 
 #include "enumerate.hpp"
 #include "helpers.hpp"
-#include "jamfam/storage/catalogue.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/catalogue.hpp"
 #include "jamfam/storage/packing.hpp"
 
 using namespace jamfam;
@@ -223,4 +226,141 @@ TEST_CASE("a 3D catalogue with keys of the older 3D key version (k2) is refused 
   REQUIRE_FALSE(fresh.has_legacy_3d_keys());
   REQUIRE_THROWS_WITH(fresh.merge_from(old), Catch::Contains("older jamfam"));  // merge cannot mix them in
   REQUIRE(fresh.packings().empty());
+}
+
+namespace {
+// (number, gamma, key) of every row and (gamma, seed, number) of every hit: what an export or
+// hits.csv shows of the packings' numbers.
+std::string id_dump(const Catalogue& c) {
+  std::ostringstream os;
+  os.precision(17);
+  for (const auto& p : c.packings()) os << "P " << p.number << ' ' << p.gamma << ' ' << p.network_key << '\n';
+  for (const auto& h : c.hits()) os << "H " << h.gamma << ' ' << h.seed << ' ' << h.packing_number << '\n';
+  return os.str();
+}
+void run_and_end(Catalogue& c, const std::vector<SeedResult>& rs, bool one_by_one) {
+  const long run = c.begin_run({{"command", "test"}});
+  if (one_by_one)
+    for (const auto& r : rs) c.insert({r});
+  else
+    c.insert(rs);
+  c.end_run(run, {});
+}
+}  // namespace
+
+TEST_CASE("packing numbers do not depend on insertion order; row ids stay what they were", "[catalogue]") {
+  TempDir t;
+  auto rs = results(6, 0.3, 0, 30);
+  const auto more = results(6, 0.1, 0, 20);
+  auto a = Catalogue::open(t.file("a.sqlite"), 2, 6, true);
+  auto b = Catalogue::open(t.file("b.sqlite"), 2, 6, true);
+  run_and_end(a, rs, false);
+  run_and_end(a, more, false);
+  std::vector<SeedResult> all = more;
+  all.insert(all.end(), rs.begin(), rs.end());
+  std::reverse(all.begin(), all.end());
+  run_and_end(b, {all.begin(), all.begin() + 25}, true);
+  const auto before = b.packings();
+  run_and_end(b, {all.begin() + 25, all.end()}, true);
+  REQUIRE(id_dump(a) == id_dump(b));
+  REQUIRE(a.packings().front().number == 1);
+  REQUIRE(a.packings().back().number == static_cast<long>(a.packings().size()));
+  // The family tables refer to row ids: a later run must not move them.
+  std::map<long, std::string> key_now;
+  for (const auto& p : b.packings()) key_now[p.id] = p.network_key;
+  for (const auto& p : before) REQUIRE(key_now.at(p.id) == p.network_key);
+  REQUIRE(b.integrity_problems().empty());
+}
+
+TEST_CASE("merge: idempotent (runs included) and all or nothing", "[catalogue]") {
+  TempDir t;
+  auto s1 = Catalogue::open(t.file("s1.sqlite"), 2, 6, true);
+  auto s2 = Catalogue::open(t.file("s2.sqlite"), 2, 6, true);
+  run_and_end(s1, results(6, 0.2, 0, 12), false);
+  run_and_end(s2, results(6, 0.2, 12, 24), false);
+  auto m = Catalogue::open(t.file("m.sqlite"), 2, 6, true);
+  m.merge_from({&s1, &s2});
+  const std::string once = m.canonical_dump() + id_dump(m);
+  const std::size_t runs = m.runs().size();
+  REQUIRE(runs == 2);
+  m.merge_from({&s2, &s1});
+  REQUIRE(m.canonical_dump() + id_dump(m) == once);
+  REQUIRE(m.runs().size() == runs);
+  // A damaged input (a stored record that is not JSON) anywhere in the list: nothing merged.
+  auto s3 = Catalogue::open(t.file("s3.sqlite"), 2, 6, true);
+  run_and_end(s3, results(6, 0.25, 0, 8), false);
+  REQUIRE(sqlite3_exec(s3.sql(), "UPDATE packings SET record = '{\"phi\": 0.7' WHERE packing_id = 1", nullptr,
+                       nullptr, nullptr) == SQLITE_OK);
+  auto fresh = Catalogue::open(t.file("f.sqlite"), 2, 6, true);
+  REQUIRE_THROWS_AS(fresh.merge_from({&s1, &s3}), CorruptError);
+  REQUIRE(fresh.packings().empty());
+  REQUIRE(fresh.hits().empty());
+  REQUIRE(fresh.runs().empty());
+}
+
+TEST_CASE("catalogue creation by concurrent writers: every one succeeds, nothing is lost", "[catalogue]") {
+  TempDir t;
+  const std::string path = t.file("c.sqlite");
+  const int writers = 4;
+  std::vector<std::vector<SeedResult>> work;
+  for (int k = 0; k < writers; ++k) work.push_back(results(6, 0.15, 5 * k, 5 * k + 5));
+  std::vector<std::string> errors(writers);
+  std::vector<std::thread> th;
+  for (int k = 0; k < writers; ++k)
+    th.emplace_back([&, k] {
+      try {
+        auto c = Catalogue::open(path, 2, 6, true);  // each its own connection, all at once
+        c.insert(work[k]);
+      } catch (const std::exception& e) {
+        errors[k] = e.what();
+      }
+    });
+  for (auto& x : th) x.join();
+  for (const auto& e : errors) REQUIRE(e.empty());
+  const auto c = Catalogue::open_read_only(path);
+  REQUIRE(c.hits().size() + c.failures().size() == 5u * writers);
+}
+
+TEST_CASE("enumerate refuses to resume a catalogue with other protocol params", "[catalogue][enumerate]") {
+  TempDir t;
+  EnumerateParams p;
+  p.N = 6;
+  p.gammas = {0.1};
+  p.seed_hi = 4;
+  auto c = Catalogue::open(t.file("c.sqlite"), 2, 6, true);
+  REQUIRE_NOTHROW(require_same_protocol(c, p));  // an empty catalogue takes any
+  nlohmann::json info = params_to_json(p);
+  info["command"] = "enumerate";
+  c.end_run(c.begin_run(info), {});
+  p.seed_hi = 40;  // more seeds, other threads: the same protocol
+  p.threads = 2;
+  REQUIRE_NOTHROW(require_same_protocol(c, p));
+  p.protocol.finish = Finish::Bisection;
+  REQUIRE_THROWS_WITH(require_same_protocol(c, p), Catch::Contains("protocol/finish"));
+  p.protocol.finish = Finish::Fast;
+  p.protocol.fire.f_tol *= 10;
+  REQUIRE_THROWS_WITH(require_same_protocol(c, p), Catch::Contains("protocol/fire/f_tol"));
+}
+
+TEST_CASE("integrity_problems: clean catalogue passes; tampered rows and damaged records are named",
+          "[catalogue]") {
+  TempDir t;
+  auto c = Catalogue::open(t.file("c.sqlite"), 2, 6, true);
+  run_and_end(c, results(6, 0.2, 0, 10), false);
+  REQUIRE(c.integrity_problems().empty());
+  auto tamper = [&](const char* sql, const char* expect) {
+    REQUIRE(sqlite3_exec(c.sql(), "SAVEPOINT t", nullptr, nullptr, nullptr) == SQLITE_OK);
+    REQUIRE(sqlite3_exec(c.sql(), sql, nullptr, nullptr, nullptr) == SQLITE_OK);
+    const auto pr = c.integrity_problems();
+    REQUIRE_FALSE(pr.empty());
+    REQUIRE_THAT(pr.front(), Catch::Contains(expect));
+    REQUIRE(sqlite3_exec(c.sql(), "ROLLBACK TO t; RELEASE t", nullptr, nullptr, nullptr) == SQLITE_OK);
+  };
+  tamper("UPDATE packings SET phi = phi + 1e-6 WHERE packing_id = 1", "phi differs");
+  tamper("UPDATE packings SET network_key = 'x' WHERE packing_id = 2", "network_key differs");
+  tamper("UPDATE packings SET record = '[1' WHERE packing_id = 1", "damaged");
+  tamper("UPDATE packings SET first_seed = first_seed + 100 WHERE packing_id = 1", "first_seed");
+  tamper("PRAGMA defer_foreign_keys = ON; UPDATE hits SET packing_id = 999 WHERE seed = 0", "foreign key");
+  tamper("INSERT INTO failures SELECT gamma, seed, 'x' FROM hits LIMIT 1", "both a hit and a failure");
+  REQUIRE(c.integrity_problems().empty());
 }

@@ -467,3 +467,26 @@ TEST_CASE("EnumerateParams, EnsembleParams, TheoryParams: every field round-trip
   refused(t, {{"c1_phi", json::array({0.8})}}, "TheoryParams: unknown field 'c1_phi'");
   refused(t, {{"min_events", 2.5}}, "TheoryParams.min_events: not an integer");
 }
+
+TEST_CASE("parse_record_text: duplicate keys, numbers beyond double and huge lines are FormatErrors",
+          "[io][bad-input]") {
+  auto refused = [](const std::string& text, const char* expect) {
+    try {
+      parse_record_text(text, "f.jsonl:7");
+      FAIL("accepted: " << text.substr(0, 80));
+    } catch (const FormatError& e) {
+      const std::string m = e.what();
+      REQUIRE_THAT(m, Catch::StartsWith("f.jsonl:7: ") && Catch::Contains(expect));
+      REQUIRE(m.size() < 1000);  // bounded whatever the input
+    }
+  };
+  REQUIRE(parse_record_text(R"({"a": 1, "b": {"a": 2}, "c": [{"a": 3}, {"a": 4}]})", "x")["c"][1]["a"] == 4);
+  refused(R"({"a": 1, "b": 2, "a": 3})", "key 'a' appears twice");
+  refused(R"({"b": {"x": 1, "x": 1}})", "key 'x' appears twice");
+  refused(R"({"c": [{"y": 1}, {"y": 2, "y": 3}]})", "key 'y' appears twice");
+  refused(R"({"positions": [[1e400, 0.5]]})", "out of the range of double");
+  refused(R"({"positions": [[-1e400, 0.5]]})", "out of the range of double");
+  refused(std::string(1'000'000, '1'), "out of the range of double");
+  refused("{\"phi\": 0.7", "not valid JSON");
+  refused(std::string(1'000'000, '['), "not valid JSON");  // deep nesting: an error, not a stack overflow
+}

@@ -127,6 +127,11 @@ int check_catalogue(const std::string& path, int threads, int dim, long sample, 
     problems = opened->integrity_problems();
   } catch (const CorruptError& e) {
     problems.push_back(e.what());
+  } catch (const FormatError& e) {  // SQLite's header, but not a catalogue this jamfam reads
+    problems.push_back(e.what());
+  } catch (const ExitError& e) {  // --dim: the catalogue holds another dimension
+    if (e.code != 2) throw;
+    problems.push_back(e.message);
   }
   for (const auto& pr : problems) std::cout << "FAIL " << path << ": " << pr << '\n';
   std::cout << "check: " << path << ": integrity " << (problems.empty() ? "ok" : "FAILED") << '\n';
@@ -157,11 +162,14 @@ int check_catalogue(const std::string& path, int threads, int dim, long sample, 
   return bad > 0 ? 1 : 0;
 }
 
-int cmd_check(const std::string& path, int threads, int dim, long sample, std::uint64_t sample_seed) {
+int cmd_check(const std::string& path, int threads, int dim, std::optional<long> sample_opt,
+              std::uint64_t sample_seed) {
   if (dim != 0 && dim != 2 && dim != 3)
     throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(dim)};
-  if (sample < 0)
-    throw ExitError{2, "--sample must be >= 1 (omit it for every record), got " + std::to_string(sample)};
+  if (sample_opt && *sample_opt < 1)
+    throw ExitError{2,
+                    "--sample must be >= 1 (omit it for every record), got " + std::to_string(*sample_opt)};
+  const long sample = sample_opt.value_or(0);
   if (!fs::exists(path)) throw ExitError{4, "cannot open '" + path + "' for reading (it does not exist)"};
   if (is_sqlite_file(path)) return check_catalogue(path, threads, dim, sample, sample_seed);
   if (sample > 0) throw ExitError{2, "--sample applies to a catalogue; '" + path + "' is a JSON Lines file"};
@@ -184,11 +192,16 @@ Command add_check(CLI::App& app) {
   check->add_option("FILE", a->file, "JSON Lines packing file, or a catalogue (SQLite)")->required();
   check->add_option("--threads", a->threads, "worker threads (default: all cores)");
   check->add_option("--dim", a->dim, "dimension every record must have: 2 or 3 (default: each record's own)");
-  check->add_option("--sample", a->sample,
-                    "catalogue only: re-derive K packings drawn at random (default: all; the integrity "
-                    "check always covers every row)");
+  auto* sample =
+      check->add_option("--sample", a->sample,
+                        "catalogue only: re-derive K packings drawn at random (default: all; the integrity "
+                        "check always covers every row)");
   check->add_option("--sample-seed", a->sample_seed, "seed of the --sample draw")->capture_default_str();
-  return {check, [a] { return cmd_check(a->file, a->threads, a->dim, a->sample, a->sample_seed); }};
+  return {check, [a, sample] {
+            return cmd_check(a->file, a->threads, a->dim,
+                             sample->count() > 0 ? std::optional<long>(a->sample) : std::nullopt,
+                             a->sample_seed);
+          }};
 }
 
 }  // namespace jamfam::cli

@@ -65,8 +65,10 @@ int cmd_enumerate(const EnumArgs& a) {
     throw ExitError{4, "catalogue directory '" + cp.parent_path().string() + "' does not exist"};
   if (a.dim != 2 && a.dim != 3) throw ExitError{2, "--dim must be 2 or 3, got " + std::to_string(a.dim)};
   p.dim = a.dim;
+  // A refused resume leaves the file as it was: checked before it is opened for writing.
+  if (fs::exists(a.catalogue) && fs::is_regular_file(a.catalogue) && fs::file_size(a.catalogue) > 0)
+    require_same_protocol(Catalogue::open_read_only(a.catalogue), p);
   Catalogue cat = Catalogue::open(a.catalogue, a.dim, p.N, true);
-  require_same_protocol(cat, p);
   const auto [lo, hi] = p.shard_range();
   // The run's full params (EnumerateParams' field list: N, dim, gammas, seeds, shard, threads,
   // batch, protocol) and the seeds this shard does.

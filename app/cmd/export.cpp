@@ -41,6 +41,7 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
     if (g.size() != 1) throw ExitError{2, "--gamma for export takes one value"};
     gamma = g.front();
   }
+  const ReadSnapshot view(cat);  // the numbers as of one moment, whoever writes meanwhile
   const auto rows = cat.packings(gamma, key);
   Output out(outpath);
   if (format == "csv")
@@ -51,7 +52,7 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
       out.line(p.record);
     } else if (format == "csv") {
       char buf[256];
-      std::snprintf(buf, sizeof buf, "%.17g,%ld,%s,%.17g,%ld,%llu,%.17g,%.17g,%d,", p.gamma, p.id,
+      std::snprintf(buf, sizeof buf, "%.17g,%ld,%s,%.17g,%ld,%llu,%.17g,%.17g,%d,", p.gamma, p.number,
                     key_digest(p.network_key).c_str(), p.phi, p.hits,
                     static_cast<unsigned long long>(p.first_seed), p.tau_over_p, p.sxy_over_p,
                     p.flagged ? 1 : 0);

@@ -1,5 +1,6 @@
 // `jamfam merge`: combine catalogues (shards) exactly
 // Binds the options to the library's params, validates, makes one library call, prints.
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -7,6 +8,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -47,10 +49,19 @@ class NewCatalogueFile {
   // After the catalogue on temp() is closed: link it as the target (never replacing a file
   // another process made meanwhile), then drop the temporary name.
   void publish() {
-    if (::link(temp_.c_str(), target_.c_str()) != 0)
-      throw IoError("cannot create '" + target_.string() + "': " + std::strerror(errno));
-    published_ = true;
-    ::unlink(temp_.c_str());
+    if (::link(temp_.c_str(), target_.c_str()) == 0) {
+      published_ = true;
+      ::unlink(temp_.c_str());
+      return;
+    }
+    // Filesystems without hard links (FAT, some network mounts): a rename that refuses to
+    // replace an existing file does the same.
+    if (errno != EEXIST &&
+        ::renameat2(AT_FDCWD, temp_.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE) == 0) {
+      published_ = true;
+      return;
+    }
+    throw IoError("cannot create '" + target_.string() + "': " + std::strerror(errno));
   }
 
  private:
@@ -96,7 +107,8 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
     {
       Catalogue dst = Catalogue::open(file.temp().string(), in.front().dim(), in.front().N(), true);
       dst.merge_from(srcs);
-    }  // closed: SQLite folds its journal into the file
+      dst.fold_journal();  // the file alone is the catalogue: nothing left in a -wal beside it
+    }
     file.publish();
   }
   report_merge(in.size(), out);

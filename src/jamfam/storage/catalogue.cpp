@@ -11,6 +11,7 @@
 #include <ctime>
 #include <filesystem>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include "jamfam/base/errors.hpp"
@@ -140,7 +141,7 @@ int read_meta(sqlite3* db, std::map<std::string, std::string>& meta) {
 
 // "file:PATH?immutable=1" with PATH percent-escaped (URI syntax: '%', '?' and '#' are special).
 std::string immutable_uri(const std::string& path) {
-  std::string u = "file:";
+  std::string u = "file://";  // + an absolute path: an empty authority, whatever the path
   for (const char ch : fs::absolute(path).string()) {
     if (ch == '%' || ch == '?' || ch == '#') {
       char buf[4];
@@ -159,9 +160,12 @@ std::string immutable_uri(const std::string& path) {
 void create_schema_once(sqlite3* db, int dim, int N) {
   exec(db, "BEGIN IMMEDIATE");
   try {
-    Stmt q(db, "SELECT COUNT(*) FROM sqlite_master");
-    q.step();
-    if (q.i(0) == 0) {
+    const bool empty = [&] {
+      Stmt q(db, "SELECT COUNT(*) FROM sqlite_master");
+      q.step();
+      return q.i(0) == 0;
+    }();
+    if (empty) {
       exec(db, kSchema);
       exec(db, kFamilySchema);
       Stmt m(db, "INSERT INTO meta(key, value) VALUES (?, ?)");
@@ -214,7 +218,12 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   int rc = read_meta(impl->db, meta);
   if (read_only && ((rc & 0xff) == SQLITE_CANTOPEN || (rc & 0xff) == SQLITE_READONLY)) {
     // Read-only media: a WAL-mode file cannot be read without creating its -shm file next to
-    // it. Nobody can write there either, so the file is read as immutable (no locks, no -shm).
+    // it. Nobody can write there either, so the file is read as immutable (no locks, no -shm)
+    // -- unless a -wal with committed pages lies beside it, which immutable would ignore.
+    std::error_code ec;
+    if (fs::exists(path + "-wal", ec) && fs::file_size(path + "-wal", ec) > 0)
+      throw IoError("cannot read catalogue '" + path + "' on read-only media: its journal '" + path +
+                    "-wal' holds pages not yet in the file (open it once where it can be written)");
     sqlite3_close(impl->db);
     impl->db = nullptr;
     if (sqlite3_open_v2(immutable_uri(path).c_str(), &impl->db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI,
@@ -225,7 +234,7 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   }
   sqlite3* db = impl->db;
   if ((rc & 0xff) == SQLITE_CORRUPT) sql_fail(db, rc, false);
-  if ((rc & 0xff) == SQLITE_CANTOPEN || (rc & 0xff) == SQLITE_READONLY || (rc & 0xff) == SQLITE_IOERR)
+  if (rc != SQLITE_OK && (rc & 0xff) != SQLITE_ERROR && (rc & 0xff) != SQLITE_NOTADB)  // busy, I/O, ...
     throw IoError("cannot read catalogue '" + path + "': " + sqlite3_errmsg(db));
   if (rc != SQLITE_OK)
     throw FormatError(
@@ -259,50 +268,25 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
 }
 
 long Catalogue::begin_run(const nlohmann::json& info) {
+  // run_uid: the run's identity when catalogues are merged (merging twice adds it once); two
+  // runs with the same params in the same second are still two runs.
+  nlohmann::json with_uid = info;
+  if (!with_uid.contains("run_uid")) {
+    std::random_device rd;
+    char uid[20];
+    std::snprintf(uid, sizeof uid, "%08x%08x", rd(), rd());
+    with_uid["run_uid"] = uid;
+  }
   Stmt s(impl_->db, "INSERT INTO runs(info, started) VALUES (?, ?)");
-  s.bind(1, info.dump()).bind(2, now_utc());
+  s.bind(1, with_uid.dump()).bind(2, now_utc());
   s.step();
   return static_cast<long>(sqlite3_last_insert_rowid(impl_->db));
 }
 
 void Catalogue::end_run(long run_id, const nlohmann::json& summary) {
-  sql_transaction(impl_->db, [&] {
-    Stmt s(impl_->db, "UPDATE runs SET ended = ?, summary = ? WHERE run_id = ?");
-    s.bind(1, now_utc()).bind(2, summary.dump()).bind(3, static_cast<long long>(run_id));
-    s.step();
-    renumber_packings();
-  });
-}
-
-void Catalogue::renumber_packings() {
-  sqlite3* db = impl_->db;
-  // new = rank in (gamma, phi, key, first_seed): every term is a function of the set of seeds
-  // done (first_seed is the smallest, its record gives phi), not of the order they came in.
-  exec(db,
-       "DROP TABLE IF EXISTS temp.renumber;"
-       "CREATE TEMP TABLE renumber(old INTEGER PRIMARY KEY, new INTEGER NOT NULL);"
-       "INSERT INTO temp.renumber SELECT packing_id, ROW_NUMBER() OVER "
-       "(ORDER BY gamma, phi, network_key, first_seed) FROM packings;");
-  const bool moved = [&] {
-    Stmt q(db, "SELECT COUNT(*) FROM temp.renumber WHERE old != new");
-    q.step();
-    return q.i(0) > 0;
-  }();  // finalised here: a table with an open statement cannot be dropped
-  if (moved) {
-    // Parent and child keys move together; the foreign key is checked at COMMIT. The two
-    // passes (to -new, then to new) keep the primary keys unique at every row update.
-    exec(db,
-         "PRAGMA defer_foreign_keys = ON;"
-         "UPDATE packings SET packing_id = -(SELECT new FROM temp.renumber WHERE old = packing_id);"
-         "UPDATE packings SET packing_id = -packing_id;"
-         "UPDATE hits SET packing_id = (SELECT new FROM temp.renumber WHERE old = hits.packing_id);"
-         "UPDATE family_members SET packing_id = "
-         "-(SELECT new FROM temp.renumber WHERE old = family_members.packing_id);"
-         "UPDATE family_members SET packing_id = -packing_id;"
-         "UPDATE families SET start_packing_id = "
-         "(SELECT new FROM temp.renumber WHERE old = families.start_packing_id);");
-  }
-  exec(db, "DROP TABLE temp.renumber;");
+  Stmt s(impl_->db, "UPDATE runs SET ended = ?, summary = ? WHERE run_id = ?");
+  s.bind(1, now_utc()).bind(2, summary.dump()).bind(3, static_cast<long long>(run_id));
+  s.step();
 }
 
 std::vector<std::uint64_t> Catalogue::done_seeds(double gamma) const {
@@ -400,32 +384,46 @@ std::vector<double> Catalogue::gammas() const {
   return g;
 }
 
+// The packings with their canonical number: rank in (gamma, phi, network_key, first_seed)
+// order over the whole catalogue. Each term is a function of the seeds done (first_seed is the
+// smallest, and its record gives phi), so the number does not depend on threads, shards,
+// restarts or merge order; packing_id (the rowid) is the stable internal identity.
+const char* kNumbered =
+    "(SELECT p.*, ROW_NUMBER() OVER (ORDER BY p.gamma, p.phi, p.network_key, p.first_seed) AS number "
+    "FROM packings p)";
+
 std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const std::string& key) const {
   std::string sql =
       "SELECT p.packing_id, p.gamma, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.first_seed, "
-      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record FROM packings p "
-      "WHERE 1";
+      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record, p.number FROM ";
+  sql += kNumbered;
+  sql += " p WHERE 1";
   if (gamma) sql += " AND p.gamma = ?1";
   if (!key.empty()) sql += " AND p.network_key = ?2";
-  sql += " ORDER BY p.gamma, p.phi, p.network_key";
+  sql += " ORDER BY p.number";
   Stmt s(impl_->db, sql.c_str());
   if (gamma) s.bind(1, *gamma);
   if (!key.empty()) s.bind(2, key);
   std::vector<PackingRow> out;
   while (s.step())
     out.push_back({static_cast<long>(s.i(0)), s.d(1), s.s(2), s.d(3), s.d(4), s.d(5),
-                   static_cast<std::uint64_t>(s.i(6)), static_cast<long>(s.i(7)), s.i(8) != 0, s.s(9)});
+                   static_cast<std::uint64_t>(s.i(6)), static_cast<long>(s.i(7)), s.i(8) != 0, s.s(9),
+                   static_cast<long>(s.i(10))});
   return out;
 }
 
 std::vector<HitRow> Catalogue::hits(std::optional<double> gamma) const {
-  std::string sql = "SELECT gamma, seed, packing_id FROM hits";
-  if (gamma) sql += " WHERE gamma = ?1";
-  sql += " ORDER BY gamma, seed";
+  std::string sql = "SELECT h.gamma, h.seed, h.packing_id, p.number FROM hits h JOIN ";
+  sql += kNumbered;
+  sql += " p ON p.packing_id = h.packing_id";
+  if (gamma) sql += " WHERE h.gamma = ?1";
+  sql += " ORDER BY h.gamma, h.seed";
   Stmt s(impl_->db, sql.c_str());
   if (gamma) s.bind(1, *gamma);
   std::vector<HitRow> out;
-  while (s.step()) out.push_back({s.d(0), static_cast<std::uint64_t>(s.i(1)), static_cast<long>(s.i(2))});
+  while (s.step())
+    out.push_back(
+        {s.d(0), static_cast<std::uint64_t>(s.i(1)), static_cast<long>(s.i(2)), static_cast<long>(s.i(3))});
   return out;
 }
 
@@ -478,11 +476,11 @@ void Catalogue::merge_from(const std::vector<const Catalogue*>& others) {
   // One transaction: a merge killed part-way leaves this catalogue as it was.
   sql_transaction(impl_->db, [&] {
     for (const Catalogue* o : others) merge_one(*o);
-    renumber_packings();
   });
 }
 
 void Catalogue::merge_one(const Catalogue& other) {
+  const ReadSnapshot view(other);  // a shard still being written is read as of one moment
   // Each packing's first-seed hit carries its record; insert those first, then the rest.
   const auto rows = other.packings();
   std::map<long, const PackingRow*> by_id;
@@ -512,9 +510,12 @@ void Catalogue::merge_one(const Catalogue& other) {
   for (const auto& f : other.failures()) rest.push_back({f.gamma, f.seed, false, f.reason, "", 0, 0, 0, {}});
   insert_rows(first);
   insert_rows(rest);
-  // Keep the shard's run history, each run once: a run already here (the same info apart from
-  // merged_from, the same start and end) is not added again, so re-running a merge adds nothing.
+  // Keep the shard's run history, each run once: a run already here (the same run_uid; for
+  // runs recorded before run_uid, the same info apart from merged_from and the same start and
+  // end) is not added again, so re-running a merge adds nothing.
   auto same_run = [](nlohmann::json a, nlohmann::json b) {
+    if (a["info"].contains("run_uid") || b["info"].contains("run_uid"))
+      return a["info"].value("run_uid", std::string()) == b["info"].value("run_uid", std::string());
     a["info"].erase("merged_from");
     b["info"].erase("merged_from");
     a.erase("run_id");
@@ -554,6 +555,16 @@ nlohmann::json stored_record(const PackingRow& row, const std::string& catalogue
 }
 
 sqlite3* Catalogue::sql() const { return impl_->db; }
+
+void Catalogue::fold_journal() {
+  Stmt q(impl_->db, "PRAGMA journal_mode=DELETE");
+  if (!q.step() || q.s(0) != "delete")
+    throw IoError("catalogue '" + path_ + "': cannot fold the journal into the file (" +
+                  sqlite3_errmsg(impl_->db) + ")");
+}
+
+ReadSnapshot::ReadSnapshot(const Catalogue& cat) : db_(cat.sql()) { exec(db_, "BEGIN DEFERRED"); }
+ReadSnapshot::~ReadSnapshot() { sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr); }
 
 std::string Catalogue::canonical_dump() const {
   std::ostringstream os;

@@ -34,6 +34,11 @@ struct SeedResult {
   nlohmann::json record;  // the full packing record (packing-format.md)
 };
 
+// A packing has two numbers. `id` (the packing_id column) is its row's identity inside this
+// file: stable while the file lives (the family tables refer to it), but it follows insertion
+// order. `number` is what outputs show (export, stats, families): its rank in (gamma, phi,
+// network_key, first_seed) order, which depends only on the seeds done, not on threads, shards,
+// restarts or merge order (it changes only when packings are added).
 struct PackingRow {
   long id = 0;
   double gamma = 0.0;
@@ -43,11 +48,13 @@ struct PackingRow {
   long hits = 0;
   bool flagged = false;
   std::string record;  // JSON text, the record of first_seed
+  long number = 0;     // the canonical number (above)
 };
 struct HitRow {
   double gamma;
   std::uint64_t seed;
-  long packing_id;
+  long packing_id;      // the row's id (PackingRow::id)
+  long packing_number;  // its canonical number (PackingRow::number)
 };
 struct FailureRow {
   double gamma;
@@ -84,11 +91,9 @@ class Catalogue {
   int N() const { return N_; }
   const std::string& path() const { return path_; }
 
-  long begin_run(const nlohmann::json& info);  // returns run_id
-  // Marks the run ended and renumbers the packings: packing_id is the rank of a packing in
-  // (gamma, phi, network_key, first_seed) order, a function of the seeds done, not of threads,
-  // shards or restarts (the family tables' packing ids follow). Until a killed run is resumed
-  // and ends, its packings keep insertion-order ids.
+  // Records a run (info: its params and command) and returns its run_id; info gains a random
+  // run_uid, the run's identity across merges.
+  long begin_run(const nlohmann::json& info);
   void end_run(long run_id, const nlohmann::json& summary);
 
   // Seeds already done (hit or failure) at gamma.
@@ -105,10 +110,14 @@ class Catalogue {
 
   // Copy every result of the others into this catalogue (shards -> one): the same dedup as
   // insert(), so merging shards equals one run over the union of their seeds. One transaction:
-  // all or nothing. Idempotent: merging a catalogue again adds no row (runs included). Ends with
-  // the packings renumbered (end_run).
+  // all or nothing. Idempotent: merging a catalogue again adds no row (runs included).
   void merge_from(const std::vector<const Catalogue*>& others);
   void merge_from(const Catalogue& other);
+
+  // Folds the write-ahead log into the file and leaves it in rollback-journal mode, so that
+  // the file alone is the catalogue (merge builds a new one under a temporary name, then links
+  // it into place). IoError if SQLite cannot.
+  void fold_journal();
 
   // The database, for the rows of tables another layer owns (the families' tables, of the
   // catalogue's schema 2: families/family_store.hpp) through jamfam/storage/sql.hpp.
@@ -129,10 +138,24 @@ class Catalogue {
   static Catalogue open_impl(const std::string& path, int dim, int N, bool create, bool read_only);
   void insert_rows(const std::vector<SeedResult>& batch);  // inside the caller's transaction
   void merge_one(const Catalogue& other);                  // inside the caller's transaction
-  void renumber_packings();                                // inside the caller's transaction
   std::unique_ptr<Impl> impl_;
   std::string path_;
   int dim_ = 0, N_ = 0;
+};
+
+// A consistent view for a reader that makes several queries (packings, then hits, ...): while
+// it lives, every query on `cat` sees the catalogue as of one moment, even while another
+// process writes to it (an SQLite read transaction; WAL lets the writer go on). Not for use
+// around writes.
+class ReadSnapshot {
+ public:
+  explicit ReadSnapshot(const Catalogue& cat);
+  ~ReadSnapshot();
+  ReadSnapshot(const ReadSnapshot&) = delete;
+  ReadSnapshot& operator=(const ReadSnapshot&) = delete;
+
+ private:
+  sqlite3* db_;
 };
 
 }  // namespace jamfam

@@ -303,31 +303,52 @@ std::string mirrored_key(const json& j, double gamma_partner) {
   throw FormatError("mirrored_key: dim must be 2 or 3, got " + std::to_string(dim));
 }
 
-json parse_record_text(const std::string& text, const std::string& where) {
-  // Duplicate keys are found while parsing: one set of keys per open object.
+namespace {
+// A SAX pass that finds the first key given twice in one object (one set of keys per open
+// object). Separate from the DOM parse: nlohmann's parser callback rescans containers and is
+// quadratic on long arrays of objects.
+struct DuplicateKeys {
   std::vector<std::set<std::string>> open;
   std::string duplicate;
-  const json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
-    if (ev == json::parse_event_t::object_start) {
-      open.emplace_back();
-    } else if (ev == json::parse_event_t::object_end) {
-      if (!open.empty()) open.pop_back();
-    } else if (ev == json::parse_event_t::key && !open.empty() && duplicate.empty()) {
-      const auto& k = parsed.get_ref<const std::string&>();
-      if (!open.back().insert(k).second) duplicate = k;
-    }
+  bool null() { return true; }
+  bool boolean(bool) { return true; }
+  bool number_integer(json::number_integer_t) { return true; }
+  bool number_unsigned(json::number_unsigned_t) { return true; }
+  bool number_float(json::number_float_t, const std::string&) { return true; }
+  bool string(std::string&) { return true; }
+  bool binary(json::binary_t&) { return true; }
+  bool start_object(std::size_t) {
+    open.emplace_back();
     return true;
-  };
+  }
+  bool key(std::string& k) {
+    if (open.back().insert(k).second) return true;
+    duplicate = k;
+    return false;  // stop at the first
+  }
+  bool end_object() {
+    open.pop_back();
+    return true;
+  }
+  bool start_array(std::size_t) { return true; }
+  bool end_array() { return true; }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) { return false; }
+};
+}  // namespace
+
+json parse_record_text(const std::string& text, const std::string& where) {
   json j;
   try {
-    j = json::parse(text, cb);
+    j = json::parse(text);
   } catch (const json::out_of_range& e) {  // 406: a number beyond double's range (1e400)
     throw FormatError(where + ": a number is out of the range of double: " + bounded_message(e.what(), 200));
   } catch (const json::exception& e) {
     throw FormatError(where + ": not valid JSON (truncated or corrupt): " + bounded_message(e.what(), 200));
   }
-  if (!duplicate.empty())
-    throw FormatError(where + ": key '" + bounded_message(duplicate, 80) +
+  DuplicateKeys dk;
+  json::sax_parse(text, &dk);
+  if (!dk.duplicate.empty())
+    throw FormatError(where + ": key '" + bounded_message(dk.duplicate, 80) +
                       "' appears twice in one object (which one is meant is ambiguous)");
   return j;
 }

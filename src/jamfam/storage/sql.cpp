@@ -18,8 +18,10 @@ void sql_fail(sqlite3* db, int rc, bool prepare) {
       throw CorruptError(sql_where(db) + " is damaged: " + why + " (restore it from a copy, or re-run)");
     case SQLITE_NOTADB:
       throw FormatError(sql_where(db) + " is not a jamfam catalogue: " + why);
-    default:
+    case SQLITE_ERROR:  // an SQL or schema error (no such table, ...): what the file holds
       if (prepare) throw FormatError(sql_where(db) + ": " + why);
+      throw IoError(sql_where(db) + ": " + why);
+    default:  // busy, locked, I/O, read-only, out of memory, ...
       throw IoError(sql_where(db) + ": " + why);
   }
 }

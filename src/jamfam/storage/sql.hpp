@@ -17,8 +17,8 @@ namespace jamfam {
 std::string sql_where(sqlite3* db);
 // Throws the typed error for SQLite result code rc on db, naming the file and SQLite's reason:
 // a damaged file (SQLITE_CORRUPT) is an IoError, a file that is not a database (SQLITE_NOTADB)
-// a FormatError; otherwise a FormatError when preparing (an SQL or schema error), an IoError when
-// executing (disk full, locked, read-only, ...).
+// a FormatError; an SQL or schema error (SQLITE_ERROR) when preparing a FormatError; anything
+// else (busy, locked, disk full, read-only, ...) an IoError.
 [[noreturn]] void sql_fail(sqlite3* db, int rc, bool prepare);
 
 // A prepared statement: bind (parameters from 1), step (true: a row is ready), reset (and
