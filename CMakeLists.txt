@@ -12,6 +12,13 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(JAMFAM_BUILD_TESTS "Build the Catch2 unit tests" ON)
 option(JAMFAM_BUILD_BENCH "Build the opt-in benchmarks in bench/" OFF)
+# AddressSanitizer + UndefinedBehaviorSanitizer for every target (scripts/sanitize.sh; CI's
+# second build). Any UB report aborts (no recovery), so a test that triggers one fails.
+option(JAMFAM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(JAMFAM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # ---- Dependencies: all from Debian 12 packages (scripts/install-deps.sh) ----
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

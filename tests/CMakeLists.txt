@@ -27,3 +27,14 @@ catch_discover_tests(jamfam_tests)
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:jamfam>)
 add_test(NAME cli_enumerate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_enumerate_test.sh $<TARGET_FILE:jamfam>)
 add_test(NAME cli_faults COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_fault_test.sh $<TARGET_FILE:jamfam>)
+
+# The fuzz target (tests/fuzz/): the record reader and the range/number parsers, driven by the
+# seeded mutator over the corpus in tests/fuzz/corpus/ for a bounded number of runs (under the
+# sanitizer build, scripts/sanitize.sh, this is the CI fuzzing).
+add_executable(fuzz_inputs fuzz/fuzz_inputs.cpp fuzz/fuzz_main.cpp)
+target_link_libraries(fuzz_inputs PRIVATE jamfam_core jamfam_enumerate SQLite::SQLite3)
+target_include_directories(fuzz_inputs PRIVATE ${PROJECT_SOURCE_DIR}/app)
+target_compile_options(fuzz_inputs PRIVATE -Wall -Wextra)
+set(JAMFAM_FUZZ_RUNS 20000 CACHE STRING "mutants the fuzz_inputs test runs")
+add_test(NAME fuzz_inputs COMMAND fuzz_inputs ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus ${JAMFAM_FUZZ_RUNS} 1
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

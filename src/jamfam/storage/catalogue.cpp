@@ -13,6 +13,7 @@
 #include <map>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include "jamfam/base/errors.hpp"
 #include "jamfam/storage/sql.hpp"
@@ -188,6 +189,31 @@ void create_schema_once(sqlite3* db, int dim, int N) {
   }
 }
 
+// Switches to the WAL journal (readers and one writer at once). The switch needs the file to
+// itself, and SQLite answers "busy" at once, without the busy handler, while another process
+// holds it (e.g. creators racing on one new file): retried for up to the busy timeout.
+void use_wal(sqlite3* db) {
+  for (int attempt = 0;; ++attempt) {
+    sqlite3_stmt* st = nullptr;
+    int rc = sqlite3_prepare_v2(db, "PRAGMA journal_mode=WAL", -1, &st, nullptr);
+    std::string mode;
+    if (rc == SQLITE_OK && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+      const auto* t = sqlite3_column_text(st, 0);
+      mode = t ? reinterpret_cast<const char*>(t) : "";
+      rc = SQLITE_OK;
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_OK && mode == "wal") return;
+    const bool busy =
+        (rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED || (rc == SQLITE_OK && mode != "wal");
+    if (!busy || attempt >= 1000) {
+      if (rc != SQLITE_OK) sql_fail(db, rc, false);
+      throw IoError(sql_where(db) + ": cannot switch to the WAL journal (mode stays '" + mode + "')");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 }  // namespace
 
 Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool create, bool read_only) {
@@ -262,7 +288,8 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
     throw FormatError("catalogue '" + path +
                       "' holds 3D network keys of an older jamfam (k2: mirror images z -> -z kept "
                       "apart); enumerate into a new catalogue");
-  exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
+  use_wal(db);
+  exec(db, "PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
   if (version == 1) migrate_v1_to_v2(db);
   return c;
 }
