@@ -4,7 +4,10 @@
 # on it, the fuzz target's bounded run included. Dependencies: scripts/install-deps.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJAMFAM_SANITIZE=ON -DJAMFAM_BUILD_BENCH=OFF >/dev/null
+# -O2 for the test run time, -g1 (line tables) for readable reports at less compile time than -g;
+# NDEBUG as in Release (Eigen's bounds asserts would be a third build's job).
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+  -DJAMFAM_SANITIZE=ON -DJAMFAM_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan -j"$(nproc)"
 # Leaks inside third-party libraries that jamfam does not own are listed in
 # tests/sanitizer/lsan.supp; any other leak, any memory error, any UB fails the test.

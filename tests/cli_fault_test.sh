@@ -256,6 +256,13 @@ without provenance < "$T/one.jsonl" > "$T/noprov.jsonl"
 expect_out 1 "missing field 'provenance'" check "$T/noprov.jsonl"
 without rattlers < "$T/one.jsonl" > "$T/norat.jsonl"
 expect_out 1 "missing field 'rattlers'" check "$T/norat.jsonl"
+/usr/bin/python3 -c '
+import json; N = 30000
+print(json.dumps({"format": "jamfam.packing/1", "dim": 2, "N": N, "L": 1.0, "gamma": 0.0, "phi": 0.5,
+  "diameters": [1.0] * (N // 2) + [1.4] * (N // 2), "positions": [[k / N, 0.5] for k in range(N)],
+  "contacts": [], "rattlers": [], "provenance": {}, "certificate": {}, "network_key": ""}))' > "$T/bigN.jsonl"
+expect_out 1 "field 'N' must be in \[1, 1024\]" check "$T/bigN.jsonl"  # was quadratic for 7.5 s
+expect 2 "field 'N' must be in \[1, 1024\]" relax "$T/bigN.jsonl" -o "$T/bigN_r.jsonl"
 head -c 20000000 /dev/zero | tr '\0' '7' > "$T/huge.jsonl"
 out=$("$J" check "$T/huge.jsonl" 2>&1); rc=$?
 [ $rc -eq 1 ] && [ ${#out} -lt 2000 ] || { echo "FAIL: a 20 MB line: rc=$rc, ${#out} characters of message"; fail=1; }

@@ -84,6 +84,18 @@ std::string network_key(const ContactNetwork<D>& net, const std::vector<double>&
   options.userautomproc = collect_automorphism;
   std::vector<std::vector<int>> gens;
   g_generators = &gens;
+  // nauty keeps a per-thread workspace (TLS) it never frees; each worker thread that ends
+  // would leak it (LeakSanitizer: ~10 KB per thread per run, forever in a long-lived Python
+  // process). Released when the thread exits.
+  struct NautyWorkspace {
+    ~NautyWorkspace() {
+      nauty_freedyn();
+      nautil_freedyn();
+      naugraph_freedyn();
+    }
+  };
+  thread_local NautyWorkspace release_at_thread_exit;
+  (void)release_at_thread_exit;
   densenauty(g.data(), lab.data(), ptn.data(), orbits.data(), &options, &stats, m, n, cg.data());
   g_generators = nullptr;
 

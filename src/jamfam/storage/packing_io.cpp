@@ -155,7 +155,9 @@ Configuration<D> configuration_from_json_impl(const json& j) {
   if (j.contains("pure_shear")) cfg.pure = num(j, "pure_shear", ctx);
   if (!(cfg.L > 0)) throw FormatError(ctx + ": L must be > 0");
   if (!j.contains("N")) throw FormatError(ctx + ": field 'N' missing");
-  const int N = static_cast<int>(int_in(j["N"], 1, 1'000'000, ctx + ": field 'N'"));
+  // The library's limit (kMaxParticles: the all-images pair search); beyond it a record is
+  // refused before any work (N = 30 000 made check quadratic for seconds).
+  const int N = static_cast<int>(int_in(j["N"], 1, kMaxParticles, ctx + ": field 'N'"));
   for (const char* key : {"diameters", "positions"})
     if (!j.contains(key) || !j[key].is_array() || static_cast<int>(j[key].size()) != N)
       throw FormatError(ctx + ": field '" + key + "' must be an array of N = " + std::to_string(N) +
