@@ -9,7 +9,7 @@
 #     to results/families/n6/;
 #  4. writes 20 certified packings by protocol 1 for N = 6 and N = 32 at gamma = 0.1 to
 #     results/core/ and re-certifies them with `jamfam check`.
-# About 5 minutes on 2 cores from a fresh clone (the build included), 3 once built.
+# About 10 minutes on 2 cores from a fresh clone (the build ~5 of them), 4.7 once built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh
