@@ -92,15 +92,10 @@ CREATE TABLE IF NOT EXISTS family_snapshots(family_id INTEGER NOT NULL, gamma RE
 
 // v1 -> v2: the family tables. Runs in one transaction.
 void migrate_v1_to_v2(sqlite3* db) {
-  exec(db, "BEGIN IMMEDIATE");
-  try {
+  sql_transaction(db, [&] {
     exec(db, kFamilySchema);
     exec(db, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
-    exec(db, "COMMIT");
-  } catch (...) {
-    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
 }
 
 }  // namespace
@@ -159,8 +154,7 @@ std::string immutable_uri(const std::string& path) {
 // creators (the second waits on the busy timeout, then finds the schema there and leaves it).
 // A database that already has tables is left alone (validation then judges it).
 void create_schema_once(sqlite3* db, int dim, int N) {
-  exec(db, "BEGIN IMMEDIATE");
-  try {
+  sql_transaction(db, [&] {
     const bool empty = [&] {
       Stmt q(db, "SELECT COUNT(*) FROM sqlite_master");
       q.step();
@@ -182,11 +176,7 @@ void create_schema_once(sqlite3* db, int dim, int N) {
         m.reset();
       }
     }
-    exec(db, "COMMIT");
-  } catch (...) {
-    sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
-    throw;
-  }
+  });
 }
 
 // Switches to the WAL journal (readers and one writer at once). The switch needs the file to
@@ -609,10 +599,6 @@ std::string Catalogue::canonical_dump() const {
   for (const auto& f : failures()) os << "F " << f.gamma << ' ' << f.seed << ' ' << f.reason << '\n';
   return os.str();
 }
-
-}  // namespace jamfam
-
-namespace jamfam {
 
 std::vector<std::string> Catalogue::integrity_problems(std::size_t max_problems) const {
   sqlite3* db = impl_->db;
