@@ -20,11 +20,19 @@ ARGS=(--n 16 --gamma 0.1,0.3 --seeds 0:800 --threads 2 -q)
 # (some results committed, not all), and the last run must skip exactly what the two
 # killed runs committed: a resume, not a rerun from scratch.
 done_in() { sqlite3 "$1" "SELECT (SELECT COUNT(*) FROM hits) + (SELECT COUNT(*) FROM failures)" 2>/dev/null || echo 0; }
-"$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" & pid=$!
-sleep 1.5; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+# Kill once more than $1 results are committed. Polling rather than a fixed sleep: under
+# the sanitizer build on a loaded 2-core machine a run can commit nothing in 1.5 s.
+kill_after() {
+  "$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" & pid=$!
+  for _ in $(seq 1 1200); do
+    sleep 0.05
+    [ -s "$T/killed.sqlite" ] && [ "$(done_in "$T/killed.sqlite")" -gt "$1" ] && break
+  done
+  kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+}
+kill_after 0
 n_partial=$(done_in "$T/killed.sqlite")
-"$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" & pid=$!
-sleep 1.6; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+kill_after "$n_partial"
 n_second=$(done_in "$T/killed.sqlite")
 out=$("$J" enumerate "${ARGS[@]}" -c "$T/killed.sqlite" 2>&1) || say "resumed enumerate"
 [ "$(dump "$T/full.sqlite")" == "$(dump "$T/killed.sqlite")" ] || say "killed + resumed catalogue differs from an uninterrupted run"
