@@ -126,6 +126,19 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
   return out;
 }
 
+void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& family_packing) {
+  if (family_packing.empty()) return;
+  sqlite3* db = cat.sql();
+  sql_transaction(db, [&] {
+    SqlStatement s(db, "INSERT OR IGNORE INTO family_members(packing_id, family_id) VALUES (?, ?)");
+    for (const auto& [fam, pk] : family_packing) {
+      s.bind(1, static_cast<long long>(pk)).bind(2, static_cast<long long>(fam));
+      s.step();
+      s.reset();
+    }
+  });
+}
+
 std::vector<long> family_members(const Catalogue& cat) {
   std::vector<long> out;
   SqlStatement s(cat.sql(), "SELECT packing_id FROM family_members ORDER BY packing_id");

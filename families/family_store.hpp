@@ -18,5 +18,8 @@ long add_family(Catalogue& cat, const FamilyRecord& f);
 std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points = true);
 // The packing ids already on a family.
 std::vector<long> family_members(const Catalogue& cat);
+// Records packings as members of families already stored, (family id, packing id) pairs, in
+// one transaction (the attach pass of trace: packings catalogued after their family was traced).
+void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& family_packing);
 
 }  // namespace jamfam

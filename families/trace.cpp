@@ -138,6 +138,27 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   for (const auto& r : rows) by_key[r.network_key].push_back(&r);
   const auto mv = family_members(cat);
   std::set<long> members(mv.begin(), mv.end());
+  {
+    // Attach pass: a packing catalogued after its family was traced (a later enumerate, or
+    // one that ran during the trace) is a member of that family, not the seed of a second
+    // copy. Same rule as for a new family's members below: same key, phi on the curve.
+    std::vector<std::pair<long, long>> attach;
+    const auto fams = read_families(cat, true);
+    std::map<std::string, std::vector<const FamilyRecord*>> fam_by_key;
+    for (const auto& f : fams) fam_by_key[f.network_key].push_back(&f);
+    for (const auto& r : rows) {
+      if (members.count(r.id)) continue;
+      for (const auto* f : fam_by_key[r.network_key]) {
+        const double phi = family_phi_at(*f, r.gamma);
+        if (std::isfinite(phi) && std::abs(phi - r.phi) <= p.member_tol) {
+          attach.emplace_back(f->id, r.id);
+          members.insert(r.id);
+          break;
+        }
+      }
+    }
+    add_members(cat, attach);
+  }
   TraceProgress pr;
   pr.seeds_total = static_cast<long>(rows.size());
   pr.seeds_done = static_cast<long>(members.size());

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include "continuation.hpp"
 #include "enumerate.hpp"
@@ -296,8 +297,8 @@ TEMPLATE_TEST_CASE_SIG("a corrector that cannot converge is reported as a failur
                        "[families]", ((int D), D), 2, 3) {
   const auto on = onsets<D>(kSmallN<D>, 0.2, 2).front();
   ContinuationParams p;
-  p.corrector.residual_tol = 1e-18;        // below round-off: never met
-  p.min_step = p.initial_step;  // the first failure is final
+  p.corrector.residual_tol = 1e-18;  // below round-off: never met
+  p.min_step = p.initial_step;       // the first failure is final
   const auto br = trace_branch(on.cfg, on.net, +1, p);
   REQUIRE(is_failure(br.end));
   REQUIRE(br.end == EndType::NewtonFailure);
@@ -358,5 +359,72 @@ TEST_CASE("a FamilyRecord round-trips through the catalogue's family tables, fie
   REQUIRE(g.snapshots == f.snapshots);
   REQUIRE(family_members(cat) == std::vector<long>{7, 9});
   REQUIRE(read_families(cat, false)[0].points.empty());  // the rows alone
+  fs::remove_all(dir);
+}
+
+namespace {
+// (key, gamma_min, gamma_max) of every family, sorted: what must not depend on how the
+// catalogue was traced. Ends agree to round-off (1e-9 is far below any family's length).
+std::vector<std::tuple<std::string, double, double>> family_set(const Catalogue& cat) {
+  std::vector<std::tuple<std::string, double, double>> out;
+  for (const auto& f : read_families(cat, false))
+    out.emplace_back(f.network_key, std::round(f.gamma_min * 1e9) / 1e9, std::round(f.gamma_max * 1e9) / 1e9);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+TEST_CASE("tracing is idempotent: one pass over all gammas = a pass, more packings, another pass",
+          "[families][catalogue]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_passes_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  EnumerateParams ep;
+  ep.N = 6;
+  ep.seed_hi = 150;
+  auto quiet_e = [](const EnumerateProgress&) {};
+  auto quiet_t = [](const TraceProgress&) {};
+  auto one = Catalogue::open((dir / "one.sqlite").string(), 2, 6, true);
+  ep.gammas = {0.0, 0.05, 0.1};
+  enumerate(one, ep, quiet_e);
+  trace_catalogue(one, TraceParams{}, quiet_t);
+  auto two = Catalogue::open((dir / "two.sqlite").string(), 2, 6, true);
+  ep.gammas = {0.0};
+  enumerate(two, ep, quiet_e);
+  trace_catalogue(two, TraceParams{}, quiet_t);
+  ep.gammas = {0.0, 0.05, 0.1};
+  enumerate(two, ep, quiet_e);
+  trace_catalogue(two, TraceParams{}, quiet_t);
+  REQUIRE(family_set(two) == family_set(one));
+  REQUIRE(family_members(two).size() == two.packings().size());
+  fs::remove_all(dir);
+}
+
+// Issue 15, part 1 (open): a family is one curve of gamma modulo 1. Today the tracer keeps one
+// key per family (that of its start's window of gamma), so a packing one period away is not
+// recognised and seeds a shifted copy. Hidden ([.]) until the identity lands: run it with
+// `jamfam_tests "[issue15]"`; it fails today (period twins found).
+TEST_CASE("no family is traced twice as period images (gamma and gamma + 1)", "[.][issue15][families]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_twins_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto cat = Catalogue::open((dir / "c.sqlite").string(), 2, 6, true);
+  EnumerateParams ep;
+  ep.N = 6;
+  ep.seed_hi = 100;
+  ep.gammas = {0.0, 0.02, 0.96, 0.98};
+  enumerate(cat, ep, [](const EnumerateProgress&) {});
+  trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
+  const auto fams = read_families(cat, false);
+  long twins = 0;
+  for (std::size_t a = 0; a < fams.size(); ++a)
+    for (std::size_t b = a + 1; b < fams.size(); ++b) {
+      const double s = fams[b].gamma_min - fams[a].gamma_min;
+      const double k = std::round(s);
+      if (k == 0 || std::abs(s - k) > 1e-9) continue;
+      if (std::abs(fams[b].gamma_max - fams[a].gamma_max - k) > 1e-9) continue;
+      if (std::abs(fams[b].phi_max - fams[a].phi_max) > 1e-6) continue;
+      ++twins;
+    }
+  CAPTURE(fams.size());
+  REQUIRE(twins == 0);
   fs::remove_all(dir);
 }
