@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
 #include <set>
+#include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include "jamfam/base/errors.hpp"
@@ -22,7 +25,32 @@ std::pair<std::uint64_t, std::uint64_t> EnumerateParams::shard_range() const {
   return {seed_lo + n / K * k + std::min(k, n % K), seed_lo + n / K * (k + 1) + std::min(k + 1, n % K)};
 }
 
+std::pair<double, double> same_cell_gammas(const std::vector<double>& xs, const std::vector<double>& ys) {
+  for (double a : xs)
+    for (double b : ys) {
+      if (a == b) continue;
+      const double d = (a - b) - std::round(a - b);
+      if (std::abs(d) <= 1e-12) return {a, b};
+    }
+  return {0.0, 0.0};
+}
+
+std::string format_gamma(double g) {
+  char buf[32];
+  for (int digits = 15; digits <= 17; ++digits) {  // the shortest that reads back as g
+    std::snprintf(buf, sizeof buf, "%.*g", digits, g);
+    if (std::strtod(buf, nullptr) == g) break;
+  }
+  return buf;
+}
+
 void require_same_protocol(const Catalogue& cat, const EnumerateParams& p) {
+  // One cell, one gamma: a catalogue holding -0.05 and 0.95 would count that cell twice.
+  const auto [a, b] = same_cell_gammas(p.gammas, cat.gammas());
+  if (a != b)
+    throw InvalidArgument("catalogue '" + cat.path() + "' holds gamma = " + format_gamma(b) +
+                          ", the same cell as --gamma " + format_gamma(a) +
+                          " (the cell at gamma + 1 is the cell at gamma): use " + format_gamma(b));
   const nlohmann::json now = params_to_json(p.protocol);
   for (const auto& run : cat.runs()) {
     const auto& info = run["info"];

@@ -16,6 +16,12 @@
 
 namespace jamfam {
 
+// The first pair (a in xs, b in ys) of different gammas that are equal modulo 1 (to 1e-12:
+// gamma + k is exact to ~1e-16 |k|), or (0, 0) if there is none.
+std::pair<double, double> same_cell_gammas(const std::vector<double>& xs, const std::vector<double>& ys);
+// A gamma in the fewest significant digits (15 to 17) that read back as the same double.
+std::string format_gamma(double g);
+
 struct EnumerateParams {
   int N = 0;
   int dim = 2;  // 2: disks; 3: spheres (the catalogue records its dim)
@@ -45,6 +51,9 @@ struct EnumerateParams {
                                          " (50/50 bidisperse; the all-images pair search), got " +
                                          std::to_string(N));
     need(!gammas.empty(), "no gamma values");
+    const auto [a, b] = same_cell_gammas(gammas, gammas);
+    need(a == b, "gamma values " + format_gamma(a) + " and " + format_gamma(b) +
+                     " are the same cell (the cell at gamma + 1 is the cell at gamma): give one of them");
     need(seed_hi > seed_lo, "empty seed range");
     need(
         static_cast<double>(seed_hi - seed_lo) / shards * static_cast<double>(gammas.size()) <= kMaxRunItems,
@@ -72,7 +81,9 @@ struct EnumerateSummary {
 // Refuses (InvalidArgument naming the first field that differs) to add to a catalogue whose
 // earlier enumerate runs used other protocol params (p.protocol: finish, FIRE, Newton,
 // certificate, ...): one catalogue holds one protocol's basins, as one ensemble directory does.
-// Seeds, gammas, shards, threads and batch may differ between runs.
+// Seeds, gammas, shards, threads and batch may differ between runs. Also refuses a gamma of p
+// that is the same cell (equal modulo 1) as a different gamma the catalogue holds: one cell is
+// stored under one gamma, or every count would see it twice.
 void require_same_protocol(const Catalogue& cat, const EnumerateParams& p);
 
 // Runs the work not yet in the catalogue. `report` is called from the calling thread

@@ -18,9 +18,18 @@ struct FamilyLinkRow {
   int direction;
   bool is_self;
 };
+// A family is one curve of gamma modulo 1 (docs/families.md, "Identity"). Its gammas are
+// stored in the canonical frame: shifted by an integer so that gamma_min lies in
+// [-kFrameSlack, 1 - kFrameSlack). The contact network is fixed along the family, but its key
+// (which reduces gamma to [0, 1)) changes in each integer window of gamma the family crosses:
+// window_keys holds the key in each window k (gamma in [k, k + 1)).
+struct FamilyWindowKey {
+  long k;
+  std::string network_key;
+};
 struct FamilyRecord {
   long id = 0;
-  std::string network_key;
+  std::string network_key;  // the canonical key: the key in window 0
   long start_packing_id = 0;
   double gamma_min = 0, gamma_max = 0, phi_min = 0, phi_max = 0;
   std::string end_low, end_high, detail_low, detail_high;
@@ -31,7 +40,15 @@ struct FamilyRecord {
   std::string end_low_record, end_high_record;  // jamfam.packing/1 records at the ends
   std::vector<FamilyPointRow> points;           // sorted by gamma
   std::vector<FamilyLinkRow> links;
-  std::vector<long> members;  // catalogued packings on this family
+  std::vector<long> members;                 // catalogued packings on this family
+  std::vector<FamilyWindowKey> window_keys;  // by k; includes k = 0
+  // An interior point of the curve (the middle point), and the key of its mirror image
+  // (x -> -x at -probe_gamma): the mirror family is the one through (-probe_gamma, probe_phi)
+  // with that key. mirror_family_id: that family (the family itself if symmetric), 0 while
+  // it is not traced.
+  double probe_gamma = NAN, probe_phi = NAN;
+  std::string mirror_key;
+  long mirror_family_id = 0;
   // Positions at a coarse stride along the curve: JSON {gamma, a, positions}, by gamma.
   std::vector<std::pair<double, std::string>> snapshots;
 };

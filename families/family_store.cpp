@@ -3,6 +3,7 @@
 #include <cmath>
 #include <map>
 
+#include "jamfam/base/errors.hpp"
 #include "jamfam/storage/sql.hpp"
 
 namespace jamfam {
@@ -17,8 +18,9 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
         "end_low, "
         "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, "
         "sigma_A, "
-        "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record) "
-        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+        "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record, probe_gamma, probe_phi, "
+        "mirror_key, mirror_family_id) "
+        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     s.bind(1, f.network_key)
         .bind(2, static_cast<long long>(f.start_packing_id))
         .bind(3, f.gamma_min)
@@ -39,8 +41,23 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
         s.bind_null(12 + k);
     }
     s.bind(20, f.params).bind(21, f.end_low_record).bind(22, f.end_high_record);
+    if (std::isfinite(f.probe_gamma))
+      s.bind(23, f.probe_gamma).bind(24, f.probe_phi);
+    else
+      s.bind_null(23).bind_null(24);
+    s.bind(25, f.mirror_key);
+    if (f.mirror_family_id != 0)
+      s.bind(26, static_cast<long long>(f.mirror_family_id));
+    else
+      s.bind_null(26);
     s.step();
     id = static_cast<long>(sql_last_insert_rowid(db));
+    SqlStatement wk(db, "INSERT INTO family_keys(family_id, k, network_key) VALUES (?,?,?)");
+    for (const auto& w : f.window_keys) {
+      wk.bind(1, static_cast<long long>(id)).bind(2, static_cast<long long>(w.k)).bind(3, w.network_key);
+      wk.step();
+      wk.reset();
+    }
     SqlStatement pt(db, "INSERT INTO family_points VALUES (?,?,?,?,?,?,?,?,?)");
     for (std::size_t k = 0; k < f.points.size(); ++k) {
       const auto& q = f.points[k];
@@ -81,12 +98,23 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
 
 std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) {
   sqlite3* db = cat.sql();
+  {
+    // A file opened read-only is not migrated: families of schema 2 (keyed by the start
+    // window only, so period images were stored twice) cannot be read as families.
+    SqlStatement v(db, "SELECT value FROM meta WHERE key = 'schema_version'");
+    if (v.step() && v.s(0) != std::to_string(kCatalogueSchema))
+      throw FormatError("catalogue '" + cat.path() + "' has schema version " + v.s(0) +
+                        ": its families predate family identity modulo the period; run `jamfam trace " +
+                        cat.path() + "` (it migrates the file and traces them again)");
+  }
   std::vector<FamilyRecord> out;
   SqlStatement s(
       db,
       "SELECT family_id, network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
       "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
-      "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record FROM families ORDER BY family_id");
+      "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record, probe_gamma, probe_phi, "
+      "mirror_key, "
+      "mirror_family_id FROM families ORDER BY family_id");
   auto opt = [&](int c) { return s.null(c) ? NAN : s.d(c); };
   while (s.step()) {
     FamilyRecord f;
@@ -99,7 +127,17 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
     f.A = opt(12), f.gamma0 = opt(13), f.phi0 = opt(14), f.fit_rms = opt(15), f.fit_max_residual = opt(16);
     f.sigma_A = opt(17), f.sigma_gamma0 = opt(18), f.sigma_phi0 = opt(19);
     f.params = s.s(20), f.end_low_record = s.s(21), f.end_high_record = s.s(22);
+    f.probe_gamma = opt(23), f.probe_phi = opt(24), f.mirror_key = s.s(25);
+    f.mirror_family_id = s.null(26) ? 0 : static_cast<long>(s.i(26));
     out.push_back(std::move(f));
+  }
+  {
+    // Window keys are needed for membership, so they are read even without the points.
+    std::map<long, FamilyRecord*> by;
+    for (auto& f : out) by[f.id] = &f;
+    SqlStatement w(db, "SELECT family_id, k, network_key FROM family_keys ORDER BY family_id, k");
+    while (w.step())
+      by[static_cast<long>(w.i(0))]->window_keys.push_back({static_cast<long>(w.i(1)), w.s(2)});
   }
   if (with_points) {
     std::map<long, FamilyRecord*> by;
@@ -136,6 +174,20 @@ void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& famil
       s.step();
       s.reset();
     }
+  });
+}
+
+void set_mirrors(Catalogue& cat, const std::vector<std::pair<long, long>>& pairs) {
+  if (pairs.empty()) return;
+  sqlite3* db = cat.sql();
+  sql_transaction(db, [&] {
+    SqlStatement s(db, "UPDATE families SET mirror_family_id = ? WHERE family_id = ?");
+    for (const auto& [a, b] : pairs)
+      for (const auto& [x, y] : {std::pair{a, b}, std::pair{b, a}}) {
+        s.bind(1, static_cast<long long>(y)).bind(2, static_cast<long long>(x));
+        s.step();
+        s.reset();
+      }
   });
 }
 

@@ -1,7 +1,7 @@
 // The families of a catalogue: FamilyRecords in its family tables (families, family_points,
 // family_links, family_members, family_snapshots; docs/families.md), written by
 // `jamfam trace` and read by `jamfam families`. The tables belong to the catalogue's schema
-// (version 2; created, checked and migrated by Catalogue::open); the rows are written and read
+// (version 3; created, checked and migrated by Catalogue::open); the rows are written and read
 // here through the catalogue's SQLite access (jamfam/storage/sql.hpp).
 #pragma once
 #include <vector>
@@ -21,5 +21,7 @@ std::vector<long> family_members(const Catalogue& cat);
 // Records packings as members of families already stored, (family id, packing id) pairs, in
 // one transaction (the attach pass of trace: packings catalogued after their family was traced).
 void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& family_packing);
+// Records each (a, b) as mirror partners, both directions, in one transaction.
+void set_mirrors(Catalogue& cat, const std::vector<std::pair<long, long>>& pairs);
 
 }  // namespace jamfam

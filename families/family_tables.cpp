@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "family_store.hpp"
@@ -47,10 +48,13 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
       csv(files, d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
   auto& lk =
       csv(files, d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id");
-  std::map<std::string, std::vector<const FamilyRecord*>> by_key;
-  for (const auto& f : fams) by_key[f.network_key].push_back(&f);
+  FamilyIndex index;
+  for (const auto& f : fams) index.add(f);
+  // Links are resolved with the same membership rule as packings: the linked network's key
+  // at the end's gamma, and phi there (the end is on both families).
+  const double kLinkPhiTol = TraceParams{}.member_tol;
   double worst_fit = 0.0;
-  long fitted = 0;
+  long fitted = 0, links_other = 0, links_unresolved = 0;
   for (const auto& f : fams) {
     ++ends[f.end_low], ++ends[f.end_high];
     auto opt = [](double v) {  // full precision; empty when undefined
@@ -71,23 +75,29 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
          << q.tau_over_p << ',' << q.min_force << ',' << q.min_gap << '\n';
     for (const auto& l : f.links) {
       long other = -1;
-      auto it = by_key.find(l.network_key);
-      if (it != by_key.end())
-        for (const auto* g : it->second)
-          if (std::isfinite(family_phi_at(*g, l.gamma))) other = g->id;
+      const double phi_end = curve_phi(f, l.gamma);
+      if (const auto* g = index.find(l.gamma, l.network_key, phi_end, kLinkPhiTol)) other = g->id;
+      if (!l.is_self) ++links_other, links_unresolved += other < 0;
       lk << f.id << ',' << l.side << ',' << l.gamma << ',' << l.direction << ',' << (l.is_self ? 1 : 0) << ','
          << key_digest(l.network_key) << ',' << other << '\n';
     }
   }
   sum["end_types"] = ends;
+  // Links to networks other than the family itself, and how many of them lead to no traced
+  // family (the edges of the family graph not yet followed).
+  sum["links"] = {{"to_other_networks", links_other}, {"unresolved", links_unresolved}};
   long failed = 0;
   for (const auto& f : fams) failed += is_failure_end(f.end_low) || is_failure_end(f.end_high);
   sum["families_with_a_failure_end"] = failed;
   sum["fitted"] = fitted;
   sum["worst_fit_residual"] = worst_fit;
 
-  // The paper's N = 6 family: phi = 0.776 (gamma - 0.35)^2 + 0.665. Closest traced family by
-  // the rms distance between the curves over the family's own points.
+  // The paper's N = 6 family: phi = 0.776 (gamma - 0.35)^2 + 0.665. The traced family closest
+  // to it by the rms distance between the curves over the family's own points (gammas in the
+  // canonical frame, so a family is compared once, not once per period image), reported only
+  // if that distance is below kPaperRms: the paper quotes its coefficients to 3 digits (a curve
+  // error ~1e-3); distinct N = 6 families near gamma = 0.35 differ by >= 1e-2 in phi.
+  constexpr double kPaperRms = 2e-3;
   if (cat.N() == 6 && cat.dim() == 2) {
     double best = INFINITY;
     const FamilyRecord* bf = nullptr;
@@ -100,7 +110,8 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
       const double rms = std::sqrt(s2 / f.points.size());
       if (f.gamma_max - f.gamma_min > 0.05 && rms < best) best = rms, bf = &f;
     }
-    if (bf)
+    sum["paper_family_present"] = bf && best <= kPaperRms;
+    if (bf && best <= kPaperRms)
       sum["paper_family"] = {{"family_id", bf->id},
                              {"rms_distance_to_paper_curve", best},
                              {"A", bf->A},
@@ -157,39 +168,28 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
        << nf << '\n';
   }
 
-  // Mirror symmetry about gamma = 1/2: the mirror of each family (gamma -> -gamma mod 1, same
-  // phi, mirrored network) must be a traced family. A candidate matches if its phi at the
-  // mirrored gamma is within kMirrorPhiTol = 1e-6: loose enough for any interpolation error
-  // (<= 3e-10, trace.hpp), far below the ~1e-3 between distinct families of one key; the
-  // table reports the actual |d phi| (abs_dphi).
-  constexpr double kMirrorPhiTol = 1e-6;
+  // Mirror partners (x -> -x, gamma -> -gamma), found by trace (trace.cpp, resolve_mirrors):
+  // the family through the mirror image of each family's probe point. Counts modulo the
+  // mirror: a symmetric family is its own partner, a pair counts once, an unmatched family
+  // (its partner not traced) once.
   const auto rows = cat.packings();
   std::map<long, const PackingRow*> pk;
   for (const auto& r : rows) pk[r.id] = &r;
-  auto& mf = csv(files, d / "mirror.csv", "family_id,gamma_mid,mirror_family_id,abs_dphi");
-  long matched = 0, tested = 0;
-  double worst = 0.0;
+  auto& mf = csv(files, d / "mirror.csv", "family_id,probe_gamma,probe_phi,mirror_family_id");
+  long matched = 0, symmetric = 0, classes = 0;
+  std::set<long> ids;
+  for (const auto& f : fams) ids.insert(f.id);
   for (const auto& f : fams) {
-    auto it = pk.find(f.start_packing_id);
-    if (it == pk.end()) continue;
-    const double g = it->second->gamma, gp = frac(-g);
-    const std::string mk = mirrored_key(stored_record(*it->second, cat.path()), gp);
-    ++tested;
-    long mid = -1;
-    double dphi = NAN;
-    auto kt = by_key.find(mk);
-    if (kt != by_key.end())
-      for (const auto* h : kt->second) {
-        const double ph = family_phi_at(*h, gp);
-        if (std::isfinite(ph) && std::abs(ph - it->second->phi) < kMirrorPhiTol)
-          mid = h->id, dphi = std::abs(ph - it->second->phi);
-      }
-    if (mid >= 0) ++matched, worst = std::max(worst, dphi);
-    mf << f.id << ',' << g << ',' << mid << ',';
-    if (std::isfinite(dphi)) mf << dphi;
-    mf << '\n';
+    const bool has = f.mirror_family_id != 0 && ids.count(f.mirror_family_id);
+    matched += has, symmetric += has && f.mirror_family_id == f.id;
+    classes += !has || f.mirror_family_id >= f.id;
+    mf << f.id << ',' << f.probe_gamma << ',' << f.probe_phi << ',' << (has ? f.mirror_family_id : -1)
+       << '\n';
   }
-  sum["mirror"] = {{"tested", tested}, {"matched", matched}, {"max_abs_dphi", worst}};
+  sum["mirror"] = {{"families", fams.size()},
+                   {"matched", matched},
+                   {"symmetric", symmetric},
+                   {"families_modulo_mirror", classes}};
 
   // Pictures: the start packings of the four longest families.
   std::vector<const FamilyRecord*> longest;

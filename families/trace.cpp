@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <set>
 
@@ -43,6 +44,48 @@ std::string end_record(const Configuration<D>& c0, EndType e, const std::string&
   j["family_end"] = {{"type", to_string(e)}, {"detail", detail}};
   return j.dump();
 }
+
+// x -> -x maps the lattice vector h(gamma) n to h(-gamma) (-n1, n2[, n3]): the mirrored
+// packing's network has every image's first component negated.
+template <int D>
+ContactNetwork<D> mirrored_network(ContactNetwork<D> net) {
+  for (auto& c : net.contacts) c.n[0] = -c.n[0];
+  return net;
+}
+
+// Puts a traced family (gammas as traced, images of `net` in that frame) into its canonical
+// frame: every gamma shifted by the integer s = floor(gamma_min + kFrameSlack), so that
+// gamma_min is in [-kFrameSlack, 1 - kFrameSlack). The shifted cell is the same lattice, so
+// positions stay valid. Then the window keys (window k of the shifted frame is window k + s of
+// the traced one), the probe point and its mirror key.
+template <int D>
+void canonical_frame(FamilyRecord& f, const ContactNetwork<D>& net, const std::vector<double>& shat) {
+  const double s = std::floor(f.gamma_min + kFrameSlack);
+  for (auto& q : f.points) q.gamma -= s;
+  for (auto& l : f.links) l.gamma -= s;
+  for (auto& [g, js] : f.snapshots) {
+    g -= s;
+    auto j = nlohmann::json::parse(js);
+    j["gamma"] = g;
+    js = j.dump();
+  }
+  for (auto* rec : {&f.end_low_record, &f.end_high_record}) {
+    auto j = nlohmann::json::parse(*rec);
+    const double g0 = j["gamma"];
+    j["gamma"] = g0 - s;
+    *rec = j.dump();
+  }
+  f.gamma_min -= s, f.gamma_max -= s;
+  const long k_lo = std::min(0L, static_cast<long>(std::floor(f.gamma_min - kGammaRoundOff)));
+  const long k_hi = std::max(0L, static_cast<long>(std::floor(f.gamma_max + kGammaRoundOff)));
+  for (long k = k_lo; k <= k_hi; ++k)
+    f.window_keys.push_back({k, network_key(net, shat, static_cast<double>(k) + s)});
+  for (const auto& w : f.window_keys)
+    if (w.k == 0) f.network_key = w.network_key;
+  const auto& mid = f.points[f.points.size() / 2];
+  f.probe_gamma = mid.gamma, f.probe_phi = mid.phi;
+  f.mirror_key = network_key(mirrored_network(net), shat, -(mid.gamma + s));
+}
 }  // namespace
 
 template <int D>
@@ -54,7 +97,6 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
   const Branch<D> lo = trace_branch(on.cfg, on.net, -1, p);
   const Branch<D> hi = trace_branch(on.cfg, on.net, +1, p);
   FamilyRecord f;
-  f.network_key = network_key(on.net, on.cfg.shat, on.cfg.gamma);
   for (auto it = lo.points.rbegin(); it != lo.points.rend(); ++it)
     f.points.push_back(
         {it->gamma, it->phi, it->dphi_dgamma, it->sxy_over_p, it->tau_over_p, it->min_force, it->min_gap});
@@ -66,10 +108,8 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
   f.gamma_max = f.points.back().gamma;
   f.phi_min = INFINITY, f.phi_max = -INFINITY;
   std::vector<double> gs, ps;
-  for (const auto& q : f.points) {
+  for (const auto& q : f.points)
     f.phi_min = std::min(f.phi_min, q.phi), f.phi_max = std::max(f.phi_max, q.phi);
-    gs.push_back(q.gamma), ps.push_back(q.phi);
-  }
   f.end_low = to_string(lo.end), f.end_high = to_string(hi.end);
   f.detail_low = lo.end_detail, f.detail_high = hi.end_detail;
   f.end_low_record = end_record(lo.end_cfg, lo.end, lo.end_detail);
@@ -94,6 +134,8 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
   f.snapshots.erase(std::unique(f.snapshots.begin(), f.snapshots.end(),
                                 [](const auto& a, const auto& b) { return a.first == b.first; }),
                     f.snapshots.end());
+  canonical_frame(f, on.net, on.cfg.shat);
+  for (const auto& q : f.points) gs.push_back(q.gamma), ps.push_back(q.phi);
   const ParabolaFit fit = fit_parabola(gs, ps);
   f.fit_ok = fit.ok;
   f.A = fit.A, f.gamma0 = fit.gamma0, f.phi0 = fit.phi0, f.fit_rms = fit.rms,
@@ -103,28 +145,116 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
   return f;
 }
 
-double family_phi_at(const FamilyRecord& f, double gamma) {
+double curve_phi(const FamilyRecord& f, double g) {
   const auto& P = f.points;
-  if (P.empty()) return NAN;
+  if (P.empty() || g < f.gamma_min - kGammaRoundOff || g > f.gamma_max + kGammaRoundOff) return NAN;
+  auto it =
+      std::lower_bound(P.begin(), P.end(), g, [](const FamilyPointRow& q, double v) { return q.gamma < v; });
+  if (it == P.end()) --it;
+  if (it == P.begin()) return it->phi;
+  const auto& b = *it;
+  const auto& a = *(it - 1);
+  const double h = b.gamma - a.gamma;
+  if (!(h > 0)) return a.phi;
+  const double t = std::clamp((g - a.gamma) / h, 0.0, 1.0);  // round-off at the ends only
+  const double h00 = 2 * t * t * t - 3 * t * t + 1, h10 = t * t * t - 2 * t * t + t,
+               h01 = -2 * t * t * t + 3 * t * t, h11 = t * t * t - t * t;
+  return h00 * a.phi + h10 * h * a.dphi_dgamma + h01 * b.phi + h11 * h * b.dphi_dgamma;
+}
+
+double family_phi_at(const FamilyRecord& f, double gamma) {
   for (long k = static_cast<long>(std::floor(f.gamma_min - gamma)) - 1;
        k <= static_cast<long>(std::ceil(f.gamma_max - gamma)) + 1; ++k) {
-    const double g = gamma + static_cast<double>(k);
-    if (g < f.gamma_min - kGammaRoundOff || g > f.gamma_max + kGammaRoundOff) continue;
-    auto it = std::lower_bound(P.begin(), P.end(), g,
-                               [](const FamilyPointRow& q, double v) { return q.gamma < v; });
-    if (it == P.end()) --it;
-    if (it == P.begin()) return it->phi;
-    const auto& b = *it;
-    const auto& a = *(it - 1);
-    const double h = b.gamma - a.gamma;
-    if (!(h > 0)) return a.phi;
-    const double t = std::clamp((g - a.gamma) / h, 0.0, 1.0);
-    const double h00 = 2 * t * t * t - 3 * t * t + 1, h10 = t * t * t - 2 * t * t + t,
-                 h01 = -2 * t * t * t + 3 * t * t, h11 = t * t * t - t * t;
-    return h00 * a.phi + h10 * h * a.dphi_dgamma + h01 * b.phi + h11 * h * b.dphi_dgamma;
+    const double phi = curve_phi(f, gamma + static_cast<double>(k));
+    if (std::isfinite(phi)) return phi;
   }
   return NAN;
 }
+
+std::string window_key(const FamilyRecord& f, double g) {
+  const double k = std::floor(g);
+  for (const auto& w : f.window_keys)
+    if (static_cast<double>(w.k) == k) return w.network_key;
+  return {};
+}
+
+bool on_family(const FamilyRecord& f, double gamma, const std::string& key, double phi, double tol) {
+  const double gr = gamma - std::floor(gamma);
+  for (const auto& w : f.window_keys) {
+    if (w.network_key != key) continue;
+    // gr + k may fall just outside window k by round-off at an end; both neighbours are tried.
+    for (long k : {w.k, w.k - 1, w.k + 1}) {
+      const double g = gr + static_cast<double>(k);
+      if (std::floor(g + kGammaRoundOff) != static_cast<double>(w.k) &&
+          std::floor(g - kGammaRoundOff) != static_cast<double>(w.k))
+        continue;
+      const double c = curve_phi(f, g);
+      if (std::isfinite(c) && std::abs(c - phi) <= tol) return true;
+    }
+  }
+  return false;
+}
+
+const FamilyRecord* FamilyIndex::find_same(const FamilyRecord& f, double tol) const {
+  if (f.points.empty()) return nullptr;
+  if (const auto* g = find(f.probe_gamma, window_key(f, f.probe_gamma), f.probe_phi, tol)) return g;
+  for (const auto& w : f.window_keys) {
+    const auto it = by_key_.find(w.network_key);
+    if (it == by_key_.end()) continue;
+    for (const auto* g : it->second)
+      if (!g->points.empty() &&
+          on_family(f, g->probe_gamma, window_key(*g, g->probe_gamma), g->probe_phi, tol))
+        return g;
+  }
+  return nullptr;
+}
+
+void FamilyIndex::add(const FamilyRecord& f) {
+  std::set<std::string> keys;
+  for (const auto& w : f.window_keys) keys.insert(w.network_key);
+  for (const auto& k : keys) by_key_[k].push_back(&f);
+}
+
+const FamilyRecord* FamilyIndex::find(double gamma, const std::string& key, double phi, double tol) const {
+  const auto it = by_key_.find(key);
+  if (it == by_key_.end()) return nullptr;
+  for (const auto* f : it->second)
+    if (on_family(*f, gamma, key, phi, tol)) return f;
+  return nullptr;
+}
+
+namespace {
+// The family stored for a seed whose trace threw: its packing alone, so that a resumed run
+// does not retry it forever.
+FamilyRecord failed_family(const PackingRow& r, const std::string& why) {
+  FamilyRecord f;
+  f.network_key = r.network_key;
+  const double gr = r.gamma - std::floor(r.gamma);
+  f.gamma_min = f.gamma_max = gr;
+  f.phi_min = f.phi_max = r.phi;
+  f.window_keys = {{0, r.network_key}};
+  f.end_low = f.end_high = "trace-error";
+  f.detail_low = f.detail_high = why;
+  f.params = "{}";
+  return f;
+}
+
+// Pairs every family whose mirror is not yet known with the family through its mirrored probe
+// point (itself if symmetric), and stores both directions in one transaction.
+void resolve_mirrors(Catalogue& cat, std::deque<FamilyRecord>& fams, const FamilyIndex& index, double tol) {
+  std::vector<std::pair<long, long>> pairs;
+  std::map<long, FamilyRecord*> by_id;
+  for (auto& f : fams) by_id[f.id] = &f;
+  for (auto& f : fams) {
+    if (f.mirror_family_id != 0 || f.mirror_key.empty()) continue;
+    const FamilyRecord* g = index.find(-f.probe_gamma, f.mirror_key, f.probe_phi, tol);
+    if (!g) continue;
+    f.mirror_family_id = g->id, by_id[g->id]->mirror_family_id = f.id;
+    pairs.emplace_back(f.id, g->id);
+  }
+  set_mirrors(cat, pairs);
+}
+}  // namespace
 
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                               const std::function<void(const TraceProgress&)>& report) {
@@ -138,28 +268,25 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   for (const auto& r : rows) by_key[r.network_key].push_back(&r);
   const auto mv = family_members(cat);
   std::set<long> members(mv.begin(), mv.end());
+  std::deque<FamilyRecord> fams;  // stable addresses for the index
+  for (auto& f : read_families(cat, true)) fams.push_back(std::move(f));
+  FamilyIndex index;
+  for (const auto& f : fams) index.add(f);
+  TraceProgress pr;
   {
     // Attach pass: a packing catalogued after its family was traced (a later enumerate, or
-    // one that ran during the trace) is a member of that family, not the seed of a second
-    // copy. Same rule as for a new family's members below: same key, phi on the curve.
+    // one that ran during the trace) is a member of that family, not the seed of a second copy.
     std::vector<std::pair<long, long>> attach;
-    const auto fams = read_families(cat, true);
-    std::map<std::string, std::vector<const FamilyRecord*>> fam_by_key;
-    for (const auto& f : fams) fam_by_key[f.network_key].push_back(&f);
     for (const auto& r : rows) {
       if (members.count(r.id)) continue;
-      for (const auto* f : fam_by_key[r.network_key]) {
-        const double phi = family_phi_at(*f, r.gamma);
-        if (std::isfinite(phi) && std::abs(phi - r.phi) <= p.member_tol) {
-          attach.emplace_back(f->id, r.id);
-          members.insert(r.id);
-          break;
-        }
+      if (const auto* f = index.find(r.gamma, r.network_key, r.phi, p.member_tol)) {
+        attach.emplace_back(f->id, r.id);
+        members.insert(r.id);
       }
     }
     add_members(cat, attach);
+    pr.attached = static_cast<long>(attach.size());
   }
-  TraceProgress pr;
   pr.seeds_total = static_cast<long>(rows.size());
   pr.seeds_done = static_cast<long>(members.size());
   for (const auto& r : rows) {
@@ -172,32 +299,39 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                    : trace_family<3>(configuration_from_json<3>(j), p.continuation, rp);
     } catch (const std::exception& e) {
       ++pr.failures;
-      // Record the packing as its own (failed) family so a resumed run does not retry it forever.
-      f = FamilyRecord{};
-      f.network_key = r.network_key;
-      f.gamma_min = f.gamma_max = r.gamma;
-      f.phi_min = f.phi_max = r.phi;
-      f.end_low = f.end_high = "trace-error";
-      f.detail_low = f.detail_high = e.what();
-      f.params = "{}";
+      f = failed_family(r, e.what());
     }
     if (is_failure_end(f.end_low) || is_failure_end(f.end_high))
       ++pr.failures;  // traced, stored with its failure end, and counted as a failure
+    // The same curve already stored (the seed lay beyond that family's range, e.g. past a
+    // failure end, or one of the two traces met a rattler-cage end the other did not): the
+    // seed joins the stored family rather than storing the curve twice.
+    if (const auto* g = index.find_same(f, p.member_tol)) {
+      add_members(cat, {{g->id, r.id}});
+      members.insert(r.id);
+      ++pr.duplicates;
+      continue;
+    }
     f.start_packing_id = r.id;
     f.members.push_back(r.id);
-    for (const auto* q : by_key[r.network_key]) {
-      if (q->id == r.id || members.count(q->id)) continue;
-      const double phi = family_phi_at(f, q->gamma);
-      if (std::isfinite(phi) && std::abs(phi - q->phi) <= p.member_tol) f.members.push_back(q->id);
-    }
-    add_family(cat, f);
+    std::set<std::string> keys;
+    for (const auto& w : f.window_keys) keys.insert(w.network_key);
+    for (const auto& key : keys)
+      for (const auto* q : by_key[key])
+        if (q->id != r.id && !members.count(q->id) &&
+            on_family(f, q->gamma, q->network_key, q->phi, p.member_tol))
+          f.members.push_back(q->id);
+    f.id = add_family(cat, f);
     for (long m : f.members) members.insert(m);
+    fams.push_back(std::move(f));
+    index.add(fams.back());
     ++pr.families;
-    pr.members += static_cast<long>(f.members.size());
+    pr.members += static_cast<long>(fams.back().members.size());
     pr.seeds_done = static_cast<long>(members.size());
     pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     report(pr);
   }
+  resolve_mirrors(cat, fams, index, p.member_tol);
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return pr;
 }

@@ -1,9 +1,15 @@
 // Tracing the families of a catalogue (`jamfam trace`): every catalogued packing not yet on
 // a known family seeds one; both branches are continued to their ends; every catalogued
-// packing with the same key lying on the curve becomes a member (so two seeds on one
-// family give one family). Each family is one transaction: a killed run resumes.
+// packing lying on the curve (in any integer window of gamma, with that window's key)
+// becomes a member, so two seeds on one family, or on its period images, give one family.
+// Each pass first attaches packings catalogued since the last pass to the families they lie
+// on: one pass, several passes, a resumed or a concurrent pass give the same family set.
+// Each family is one transaction: a killed run resumes.
 #pragma once
 #include <functional>
+#include <map>
+#include <string>
+#include <vector>
 
 #include "continuation.hpp"
 #include "family_record.hpp"
@@ -35,7 +41,10 @@ struct TraceParams {
 };
 
 struct TraceProgress {
-  long families = 0, members = 0, seeds_done = 0, seeds_total = 0, failures = 0;
+  // duplicates: traced seeds whose curve was already a stored family (a packing outside that
+  // family's range, e.g. beyond a failure end); the seed becomes its member, nothing is added.
+  // attached: packings catalogued since the last pass that lie on a family already stored.
+  long families = 0, members = 0, seeds_done = 0, seeds_total = 0, failures = 0, duplicates = 0, attached = 0;
   double elapsed_s = 0.0;
 };
 
@@ -45,9 +54,40 @@ template <int D>
 FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParams& p,
                           const RederiveParams& rp = {});
 
+// A family's canonical frame puts gamma_min in [-kFrameSlack, 1 - kFrameSlack): an end located
+// to event_tol = 1e-12 just below an integer stays in the window above it, far below any
+// family's length in gamma.
+inline constexpr double kFrameSlack = 1e-9;
+
 // phi of the family at gamma (modulo 1), by cubic Hermite interpolation of its points; NAN
-// if gamma + k is outside [gamma_min, gamma_max] for every integer k.
+// if gamma + k is outside [gamma_min, gamma_max] for every integer k. Ignores the key: use
+// on_family to decide membership.
 double family_phi_at(const FamilyRecord& f, double gamma);
+// phi of the family at g in its own frame (no reduction), NAN outside [gamma_min, gamma_max].
+double curve_phi(const FamilyRecord& f, double g);
+
+// The family's key in the window of g (its own frame); empty if it has none there.
+std::string window_key(const FamilyRecord& f, double g);
+
+// True if a packing (gamma in any window, its network key, phi_J) lies on the family: in some
+// window k whose key is `key`, gamma reduced to [0, 1) plus k is in the family's range and the
+// curve's phi there is within tol of phi.
+bool on_family(const FamilyRecord& f, double gamma, const std::string& key, double phi, double tol);
+
+// Families by window key, for membership look-ups (pointers must outlive the index).
+class FamilyIndex {
+ public:
+  void add(const FamilyRecord& f);
+  // The first family (in the order added) the packing lies on, or nullptr.
+  const FamilyRecord* find(double gamma, const std::string& key, double phi, double tol) const;
+  // The first family that is the same curve as f: f's probe point lies on it, or its probe
+  // point lies on f (a family cut short by an end that another trace of the curve did not
+  // meet, e.g. a rattler-cage end, docs/families.md), or nullptr.
+  const FamilyRecord* find_same(const FamilyRecord& f, double tol) const;
+
+ private:
+  std::map<std::string, std::vector<const FamilyRecord*>> by_key_;
+};
 
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                               const std::function<void(const TraceProgress&)>& report);

@@ -96,7 +96,7 @@ def main():
         t["tau/P at family points: median"] = f"{med(tau):.3f}" if tau else "n/a"
         t["abs d phi/d gamma at family points: median"] = f"{med(slope):.3f}" if slope else "n/a"
         m = fs["mirror"]
-        t["families whose x -> -x mirror was traced"] = f"{m['matched']} of {m['tested']} (max dphi {m['max_abs_dphi']:.1e})"
+        t["families whose x -> -x mirror was traced"] = f"{m['matched']} of {m['families']} ({m['symmetric']} symmetric)"
         gi = st["gamma_independence"]
         t["density of distinct packings independent of gamma: chi2 p"] = f"{gi['p']:.2g} ({gi['phi_bins']} phi bins)"
         table[N] = t

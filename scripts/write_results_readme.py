@@ -12,7 +12,7 @@ mir = list(csv.DictReader(open('results/enumerate/n6/mirror.csv')))
 unm = sum(int(r['only_here']) for r in mir)
 maxd = max(float(r['max_abs_dphi']) for r in mir)
 fs = {N: json.load(open(f'results/families/n{N}/summary.json')) for N in (6, 16, 32)}
-pf = fs[6]['paper_family']
+pf = fs[6]['paper_family']  # present: the main job's catalogue holds the paper's family
 cov = {N: list(csv.DictReader(open(f'results/families/n{N}/coverage.csv'))) for N in (16, 32)}
 
 
@@ -76,9 +76,12 @@ contact networks (line width ~ force); `families.csv` (the issue's columns, then
 errors), `links.csv` (networks that continue from new-contact ends), `coverage.csv`,
 `mirror.csv`, `protocol2.csv`, `summary.json`.
 
-Mirror symmetry about gamma = 1/2: {fs[6]['mirror']['matched']} of {fs[6]['mirror']['tested']} families have their mirror image among
-the traced families (max abs(dphi) = {fs[6]['mirror']['max_abs_dphi']:.1e}); the others are families whose mirror
-image was never seeded by the enumeration.
+Families are curves of gamma modulo 1 (docs/families.md, "Identity"): a family crossing an
+integer gamma is one family, stored in the frame where its gamma_min lies in [0, 1).
+Mirror symmetry (x -> -x, gamma -> -gamma): {fs[6]['mirror']['matched']} of {fs[6]['mirror']['families']} families have their mirror
+partner among the traced families ({fs[6]['mirror']['symmetric']} are their own mirror image;
+{fs[6]['mirror']['families_modulo_mirror']} families modulo the mirror); the others are families whose mirror image was never
+seeded by the enumeration.
 
 The paper's N = 6 family, phi = 0.776 (gamma - 0.35)^2 + 0.665: the closest traced family
 (rms distance between the curves {pf['rms_distance_to_paper_curve']:.1e}) is family {pf['family_id']}, on gamma in

@@ -62,6 +62,10 @@ out=$("$J" enumerate "${ARGS[@]}" -c "$T/other.sqlite" 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "newer" <<<"$out" || say "newer schema: rc=$rc $out"
 out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 5:2 -q -c "$T/x.sqlite" 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "seeds" <<<"$out" || say "bad seed range: rc=$rc $out"
+out=$("$J" enumerate --n 6 --gamma=-0.05,0.95 --seeds 0:2 -q -c "$T/x.sqlite" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q "same cell" <<<"$out" || say "gammas equal modulo 1: rc=$rc $out"
+out=$("$J" enumerate "${ARGS[@]/0.1,0.3/1.1}" -c "$T/full.sqlite" 2>&1); rc=$?
+[ $rc -eq 2 ] && grep -q "holds gamma = 0.1" <<<"$out" || say "a gamma one period from a catalogued one: rc=$rc $out"
 out=$("$J" enumerate --n 6 --gamma 0:1:0 --seeds 0:2 -q -c "$T/x.sqlite" 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "step" <<<"$out" || say "bad grid: rc=$rc $out"
 out=$("$J" enumerate --n 6 --gamma 0.1 --seeds 0:2 --shard 4/3 -q -c "$T/x.sqlite" 2>&1); rc=$?
@@ -93,5 +97,25 @@ done
 [ "$(($(wc -l < "$T/e.csv") - 1))" -eq "$(sqlite3 "$T/full.sqlite" 'SELECT COUNT(*) FROM packings')" ] || say "csv row count"
 "$J" export "$T/full.sqlite" --format xyz --gamma 0.3 -o "$T/e.xyz" 2>/dev/null || say "export xyz"
 head -2 "$T/e.xyz" | tail -1 | grep -Eq 'Lattice="1 0 0 0\.(3 |2999)' || say "xyz lattice line"
+# Tracing while an enumerate runs, then once more after it, gives the families of one trace
+# of the finished catalogue (issue 15: identity modulo the period, idempotent tracing). The
+# seeds straddle gamma = 0 (0.98 = -0.02) so families cross the reduction boundary. Ends
+# agree to ~1e-12 whichever packing seeded them; 7 digits compare them.
+fams() { sqlite3 "$1" "SELECT network_key, printf('%.7f', gamma_min), printf('%.7f', gamma_max) FROM families ORDER BY 1, 2, 3"; }
+FA=(--n 6 --gamma 0,0.02,0.96,0.98 --seeds 0:1500 --threads 1 -q)
+"$J" enumerate "${FA[@]}" -c "$T/conc.sqlite" & pid=$!
+for _ in $(seq 1 600); do sleep 0.05; [ -s "$T/conc.sqlite" ] && [ "$(done_in "$T/conc.sqlite")" -gt 0 ] && break; done
+"$J" trace "$T/conc.sqlite" -q 2>/dev/null || say "trace during an enumerate"
+running=0; kill -0 $pid 2>/dev/null && running=1
+wait $pid || say "the enumerate traced meanwhile"
+"$J" trace "$T/conc.sqlite" -q 2>/dev/null || say "second trace"
+"$J" enumerate "${FA[@]}" -c "$T/once.sqlite" 2>/dev/null || say "enumerate (one trace)"
+"$J" trace "$T/once.sqlite" -q 2>/dev/null || say "one trace"
+[ "$(fams "$T/conc.sqlite")" == "$(fams "$T/once.sqlite")" ] ||
+  say "trace during an enumerate + trace != one trace: $(diff <(fams "$T/conc.sqlite") <(fams "$T/once.sqlite") | head -5)"
+n_members=$(sqlite3 "$T/conc.sqlite" "SELECT COUNT(*) FROM family_members")
+[ "$n_members" -eq "$(sqlite3 "$T/conc.sqlite" 'SELECT COUNT(*) FROM packings')" ] || say "not every packing is on a family after the second trace"
+echo "concurrent trace: the enumerate was still running after the first trace: $running"
+
 [ $fail -eq 0 ] && echo "cli_enumerate_test: all passed"
 exit $fail

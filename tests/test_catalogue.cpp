@@ -190,7 +190,7 @@ TEST_CASE("catalogue refuses other schema versions, non-SQLite files and other N
     REQUIRE(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr) == SQLITE_OK);
     sqlite3_close(db);
   };
-  set_version("3");
+  set_version(std::to_string(kCatalogueSchema + 1).c_str());
   REQUIRE_THROWS_WITH(Catalogue::open(t.file("c.sqlite"), 2, 6, false), Catch::Contains("newer"));
   set_version("abc");
   REQUIRE_THROWS_WITH(Catalogue::open(t.file("c.sqlite"), 2, 6, false), Catch::Contains("unknown schema"));
@@ -340,6 +340,30 @@ TEST_CASE("enumerate refuses to resume a catalogue with other protocol params", 
   p.protocol.finish = Finish::Fast;
   p.protocol.fire.f_tol *= 10;
   REQUIRE_THROWS_WITH(require_same_protocol(c, p), Catch::Contains("protocol/fire/f_tol"));
+}
+
+TEST_CASE("one cell, one gamma: gammas equal modulo 1 are refused in a run and against the catalogue",
+          "[catalogue][enumerate][bad-input]") {
+  EnumerateParams p;
+  p.N = 6;
+  p.seed_hi = 3;
+  p.gammas = {-0.05, 0.1, 0.95};
+  REQUIRE_THROWS_WITH(p.validate(), Catch::Contains("-0.05") && Catch::Contains("0.95") &&
+                                        Catch::Contains("same cell"));
+  p.gammas = {0.1, 0.1000000001};  // different cells, however close
+  REQUIRE_NOTHROW(p.validate());
+  p.gammas = {0.0, 1.0};
+  REQUIRE_THROWS_WITH(p.validate(), Catch::Contains("same cell"));
+  TempDir t;
+  auto c = Catalogue::open(t.file("c.sqlite"), 2, 6, true);
+  p.gammas = {0.1};
+  enumerate(c, p, [](const EnumerateProgress&) {});
+  p.gammas = {0.1, 0.3};  // the same gamma again, and a new cell: fine
+  REQUIRE_NOTHROW(require_same_protocol(c, p));
+  p.gammas = {1.1};
+  REQUIRE_THROWS_WITH(require_same_protocol(c, p), Catch::Contains("holds gamma = 0.1") && Catch::Contains("use 0.1"));
+  p.gammas = {-0.9};
+  REQUIRE_THROWS_WITH(require_same_protocol(c, p), Catch::Contains("same cell"));
 }
 
 TEST_CASE("integrity_problems: clean catalogue passes; tampered rows and damaged records are named",

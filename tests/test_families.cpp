@@ -10,6 +10,7 @@
 #include "continuation.hpp"
 #include "enumerate.hpp"
 #include "family_store.hpp"
+#include "family_tables.hpp"
 #include "helpers.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/storage/catalogue.hpp"
@@ -261,7 +262,7 @@ TEMPLATE_TEST_CASE_SIG(
   fs::remove_all(dir);
 }
 
-TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "[catalogue][families]") {
+TEST_CASE("catalogue schema 1 is migrated to 3 on open, keeping its packings", "[catalogue][families]") {
   const fs::path dir = fs::temp_directory_path() / ("jamfam_mig_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "v1.sqlite").string();
@@ -274,7 +275,7 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
   REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
   REQUIRE(sqlite3_exec(db,
                        "DROP TABLE families; DROP TABLE family_points; DROP TABLE family_links; DROP TABLE "
-                       "family_members; DROP TABLE family_snapshots;"
+                       "family_members; DROP TABLE family_snapshots; DROP TABLE family_keys;"
                        "UPDATE meta SET value='1' WHERE key='schema_version'",
                        nullptr, nullptr, nullptr) == SQLITE_OK);
   sqlite3_close(db);
@@ -287,9 +288,63 @@ TEST_CASE("catalogue schema 1 is migrated to 2 on open, keeping its packings", "
   sqlite3_stmt* st = nullptr;
   sqlite3_prepare_v2(db, "SELECT value FROM meta WHERE key='schema_version'", -1, &st, nullptr);
   REQUIRE(sqlite3_step(st) == SQLITE_ROW);
-  REQUIRE(std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) == "2");
+  REQUIRE(std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) == "3");
   sqlite3_finalize(st);
   sqlite3_close(db);
+  fs::remove_all(dir);
+}
+
+namespace {
+std::string meta_value(const std::string& path, const std::string& key) {
+  sqlite3* db = nullptr;
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(db, ("SELECT value FROM meta WHERE key='" + key + "'").c_str(), -1, &st, nullptr);
+  std::string v =
+      sqlite3_step(st) == SQLITE_ROW ? reinterpret_cast<const char*>(sqlite3_column_text(st, 0)) : "";
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return v;
+}
+}  // namespace
+
+TEST_CASE("catalogue schema 2: read-only readers refuse its families with a hint, writers migrate it to 3",
+          "[catalogue][families]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_mig2_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "v2.sqlite").string();
+  {
+    auto cat = Catalogue::open(path, 2, 6, true);
+    EnumerateParams ep;
+    ep.N = 6, ep.seed_hi = 20, ep.gammas = {0.1};
+    enumerate(cat, ep, [](const EnumerateProgress&) {});
+    trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
+  }
+  const auto n_packings = Catalogue::open_read_only(path).packings().size();
+  const auto n_families = read_families(Catalogue::open_read_only(path), false).size();
+  REQUIRE(n_families > 0);
+  sqlite3* db = nullptr;  // make it a version-2 file: no window keys, no identity columns
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(db,
+                       "DROP TABLE family_keys; ALTER TABLE families DROP COLUMN probe_gamma; ALTER TABLE "
+                       "families DROP COLUMN probe_phi; ALTER TABLE families DROP COLUMN mirror_key; ALTER "
+                       "TABLE families DROP COLUMN mirror_family_id; "
+                       "UPDATE meta SET value='2' WHERE key='schema_version'",
+                       nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(db);
+  REQUIRE_THROWS_WITH(
+      read_families(Catalogue::open_read_only(path)),
+      Catch::Matchers::Contains("schema version 2") && Catch::Matchers::Contains("jamfam trace"));
+  {
+    auto cat = Catalogue::open(path, 2, 6, false);  // a writer migrates: the old families are removed
+    REQUIRE(cat.packings().size() == n_packings);
+    REQUIRE(read_families(cat).empty());
+    REQUIRE(family_members(cat).empty());
+    trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
+    REQUIRE(read_families(cat, false).size() == n_families);
+  }
+  REQUIRE(meta_value(path, "schema_version") == "3");
+  REQUIRE(meta_value(path, "v2_families_removed") == std::to_string(n_families));
   fs::remove_all(dir);
 }
 
@@ -323,6 +378,8 @@ TEST_CASE("a FamilyRecord round-trips through the catalogue's family tables, fie
   f.links = {{"low", 0.1, "k;other", -1, false}, {"high", 0.4, "k;test", 1, true}};
   f.members = {7, 9};
   f.snapshots = {{0.1, R"({"gamma":0.1})"}, {0.4, R"({"gamma":0.4})"}};
+  f.window_keys = {{0, "k;test"}, {1, "k;test-1"}};
+  f.probe_gamma = 0.25, f.probe_phi = 0.65, f.mirror_key = "k;mirror";
   {
     auto cat = Catalogue::open(path, 2, 6, true);
     f.id = add_family(cat, f);
@@ -357,6 +414,12 @@ TEST_CASE("a FamilyRecord round-trips through the catalogue's family tables, fie
   }
   REQUIRE(g.members == f.members);
   REQUIRE(g.snapshots == f.snapshots);
+  REQUIRE(g.window_keys.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k)
+    REQUIRE((g.window_keys[k].k == f.window_keys[k].k &&
+             g.window_keys[k].network_key == f.window_keys[k].network_key));
+  REQUIRE((g.probe_gamma == 0.25 && g.probe_phi == 0.65 && g.mirror_key == "k;mirror"));
+  REQUIRE(g.mirror_family_id == 0);  // unknown: stored as NULL
   REQUIRE(family_members(cat) == std::vector<long>{7, 9});
   REQUIRE(read_families(cat, false)[0].points.empty());  // the rows alone
   fs::remove_all(dir);
@@ -364,13 +427,23 @@ TEST_CASE("a FamilyRecord round-trips through the catalogue's family tables, fie
 
 namespace {
 // (key, gamma_min, gamma_max) of every family, sorted: what must not depend on how the
-// catalogue was traced. Ends agree to round-off (1e-9 is far below any family's length).
+// catalogue was traced.
 std::vector<std::tuple<std::string, double, double>> family_set(const Catalogue& cat) {
   std::vector<std::tuple<std::string, double, double>> out;
-  for (const auto& f : read_families(cat, false))
-    out.emplace_back(f.network_key, std::round(f.gamma_min * 1e9) / 1e9, std::round(f.gamma_max * 1e9) / 1e9);
+  for (const auto& f : read_families(cat, false)) out.emplace_back(f.network_key, f.gamma_min, f.gamma_max);
   std::sort(out.begin(), out.end());
   return out;
+}
+// Equal family sets: ends traced from different seeds agree to ~1e-12 (event_tol); 1e-9 is far
+// below any family's length, so the sort orders agree too.
+bool same_family_sets(const Catalogue& a, const Catalogue& b) {
+  const auto x = family_set(a), y = family_set(b);
+  if (x.size() != y.size()) return false;
+  for (std::size_t k = 0; k < x.size(); ++k)
+    if (std::get<0>(x[k]) != std::get<0>(y[k]) || std::abs(std::get<1>(x[k]) - std::get<1>(y[k])) > 1e-9 ||
+        std::abs(std::get<2>(x[k]) - std::get<2>(y[k])) > 1e-9)
+      return false;
+  return true;
 }
 }  // namespace
 
@@ -394,16 +467,88 @@ TEST_CASE("tracing is idempotent: one pass over all gammas = a pass, more packin
   ep.gammas = {0.0, 0.05, 0.1};
   enumerate(two, ep, quiet_e);
   trace_catalogue(two, TraceParams{}, quiet_t);
-  REQUIRE(family_set(two) == family_set(one));
+  CAPTURE(family_set(one).size(), family_set(two).size());
+  REQUIRE(same_family_sets(two, one));
   REQUIRE(family_members(two).size() == two.packings().size());
   fs::remove_all(dir);
 }
 
-// Issue 15, part 1 (open): a family is one curve of gamma modulo 1. Today the tracer keeps one
-// key per family (that of its start's window of gamma), so a packing one period away is not
-// recognised and seeds a shifted copy. Hidden ([.]) until the identity lands: run it with
-// `jamfam_tests "[issue15]"`; it fails today (period twins found).
-TEST_CASE("no family is traced twice as period images (gamma and gamma + 1)", "[.][issue15][families]") {
+namespace {
+double frac(double g) { return g - std::floor(g); }
+// Distance between two gammas modulo 1.
+double circular(double a, double b) {
+  const double d = frac(a - b);
+  return std::min(d, 1.0 - d);
+}
+// Same curve modulo the period, whatever frame each is stored in: starts agree modulo 1,
+// lengths and phi ranges agree. Ends are located to 1e-12 and phi is exact to ~1e-15 at the
+// ends; 1e-9 is far below the length of any family and the phi gap between distinct ones.
+bool period_images(const FamilyRecord& a, const FamilyRecord& b) {
+  return circular(a.gamma_min, b.gamma_min) < 1e-9 &&
+         std::abs((a.gamma_max - a.gamma_min) - (b.gamma_max - b.gamma_min)) < 1e-9 &&
+         std::abs(a.phi_max - b.phi_max) < 1e-9 && std::abs(a.phi_min - b.phi_min) < 1e-6;
+}
+}  // namespace
+
+namespace {
+// A synthetic family on phi = 0.7 + (gamma - 0.3)^2 over [g0, g1] (points every 0.01, exact
+// slopes), key "K<k>" in window k, probe at the middle point.
+FamilyRecord parabola_family(double g0, double g1) {
+  FamilyRecord f;
+  const int n = static_cast<int>(std::lround((g1 - g0) / 0.01));
+  for (int i = 0; i <= n; ++i) {
+    const double g = g0 + (g1 - g0) * i / n;
+    f.points.push_back({g, 0.7 + (g - 0.3) * (g - 0.3), 2 * (g - 0.3), 0, 0, 0, 0});
+  }
+  f.gamma_min = g0, f.gamma_max = g1;
+  for (long k = static_cast<long>(std::floor(g0)); k <= static_cast<long>(std::floor(g1)); ++k) {
+    std::string key = "K";
+    key += std::to_string(k);  // (not "K" + ...: GCC 12 warns falsely, -Wrestrict)
+    f.window_keys.push_back({k, key});
+  }
+  f.probe_gamma = f.points[f.points.size() / 2].gamma, f.probe_phi = f.points[f.points.size() / 2].phi;
+  return f;
+}
+}  // namespace
+
+TEST_CASE("on_family: a packing is on a family in the window of its key, at its gamma modulo 1",
+          "[families]") {
+  const FamilyRecord f = parabola_family(-0.2, 0.4);  // windows -1 (key K-1) and 0 (key K0)
+  const double tol = TraceParams{}.member_tol;
+  auto phi = [](double g) { return 0.7 + (g - 0.3) * (g - 0.3); };
+  REQUIRE(on_family(f, 0.1, "K0", phi(0.1), tol));
+  REQUIRE(on_family(f, 1.1, "K0", phi(0.1), tol));    // the same cell one period up
+  REQUIRE(on_family(f, 0.9, "K-1", phi(-0.1), tol));  // gamma -0.1 reduced: window -1's key
+  REQUIRE(on_family(f, -0.1, "K-1", phi(-0.1), tol));
+  REQUIRE_FALSE(on_family(f, 0.9, "K0", phi(-0.1), tol));  // the key of another window
+  REQUIRE_FALSE(on_family(f, 0.1, "K-1", phi(0.1), tol));
+  REQUIRE_FALSE(on_family(f, 0.1, "K0", phi(0.1) + 1e-7, tol));  // off the curve
+  REQUIRE_FALSE(on_family(f, 0.5, "K0", phi(0.5), tol));         // outside the range
+  REQUIRE(on_family(f, 0.4, "K0", phi(0.4), tol));               // at an end
+  REQUIRE(std::abs(curve_phi(f, 0.123) - phi(0.123)) < 1e-12);   // Hermite is exact on a parabola
+}
+
+TEST_CASE("find_same: a curve cut short by an end is the same family as the full curve, either way round",
+          "[families]") {
+  const double tol = TraceParams{}.member_tol;
+  const FamilyRecord shortf = parabola_family(0.1, 0.2), longf = parabola_family(0.1, 0.5);
+  REQUIRE_FALSE(on_family(shortf, longf.probe_gamma, "K0", longf.probe_phi, tol));  // long's probe: off short
+  FamilyIndex a;
+  a.add(shortf);
+  REQUIRE(a.find_same(longf, tol) == &shortf);  // short's probe lies on the long curve
+  FamilyIndex b;
+  b.add(longf);
+  REQUIRE(b.find_same(shortf, tol) == &longf);
+  FamilyRecord other = parabola_family(0.1, 0.5);
+  for (auto& q : other.points) q.phi += 1e-6;  // another curve of the same key
+  other.probe_phi += 1e-6;
+  REQUIRE(a.find_same(other, tol) == nullptr);
+}
+
+// Issue 15, part 1: a family is one curve of gamma modulo 1. Seeds on both sides of gamma = 0
+// (0, 0.02 and 0.96, 0.98 = -0.04, -0.02) land on families that cross the reduction boundary
+// of gamma, where their key changes. Before window keys, 32 of 97 families were period twins.
+TEST_CASE("no family is traced twice as period images (gamma and gamma + 1)", "[families][catalogue]") {
   const fs::path dir = fs::temp_directory_path() / ("jamfam_twins_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   auto cat = Catalogue::open((dir / "c.sqlite").string(), 2, 6, true);
@@ -413,18 +558,104 @@ TEST_CASE("no family is traced twice as period images (gamma and gamma + 1)", "[
   ep.gammas = {0.0, 0.02, 0.96, 0.98};
   enumerate(cat, ep, [](const EnumerateProgress&) {});
   trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
-  const auto fams = read_families(cat, false);
-  long twins = 0;
-  for (std::size_t a = 0; a < fams.size(); ++a)
-    for (std::size_t b = a + 1; b < fams.size(); ++b) {
-      const double s = fams[b].gamma_min - fams[a].gamma_min;
-      const double k = std::round(s);
-      if (k == 0 || std::abs(s - k) > 1e-9) continue;
-      if (std::abs(fams[b].gamma_max - fams[a].gamma_max - k) > 1e-9) continue;
-      if (std::abs(fams[b].phi_max - fams[a].phi_max) > 1e-6) continue;
-      ++twins;
-    }
-  CAPTURE(fams.size());
+  const auto fams = read_families(cat, true);
+  long twins = 0, crossing = 0;
+  for (std::size_t a = 0; a < fams.size(); ++a) {
+    REQUIRE(fams[a].gamma_min >= -kFrameSlack);
+    REQUIRE(fams[a].gamma_min < 1 - kFrameSlack);
+    crossing += fams[a].window_keys.size() > 1;
+    for (std::size_t b = a + 1; b < fams.size(); ++b) twins += period_images(fams[a], fams[b]);
+  }
+  CAPTURE(fams.size(), crossing);
   REQUIRE(twins == 0);
+  REQUIRE(crossing >= 10);  // the case is exercised: many families cross an integer gamma
+  // Every packing lies on the family it is a member of (its own window's key, its phi).
+  const auto rows = cat.packings();
+  std::map<long, const PackingRow*> pk;
+  for (const auto& r : rows) pk[r.id] = &r;
+  std::size_t n_members = 0;
+  for (const auto& f : fams)
+    for (long m : f.members) {
+      ++n_members;
+      REQUIRE(on_family(f, pk.at(m)->gamma, pk.at(m)->network_key, pk.at(m)->phi, TraceParams{}.member_tol));
+    }
+  REQUIRE(n_members == rows.size());
+  fs::remove_all(dir);
+}
+
+TEST_CASE(
+    "the family set does not depend on the order gammas are traced in; mirror partners are an involution",
+    "[families][catalogue]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_order_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  EnumerateParams ep;
+  ep.N = 6;
+  ep.seed_hi = 100;
+  auto quiet_e = [](const EnumerateProgress&) {};
+  auto quiet_t = [](const TraceProgress&) {};
+  auto late = Catalogue::open((dir / "late.sqlite").string(), 2, 6, true);
+  ep.gammas = {0.96, 0.98};
+  enumerate(late, ep, quiet_e);
+  trace_catalogue(late, TraceParams{}, quiet_t);
+  ep.gammas = {0.0, 0.02};
+  enumerate(late, ep, quiet_e);
+  trace_catalogue(late, TraceParams{}, quiet_t);
+  auto all = Catalogue::open((dir / "all.sqlite").string(), 2, 6, true);
+  ep.gammas = {0.0, 0.02, 0.96, 0.98};
+  enumerate(all, ep, quiet_e);
+  trace_catalogue(all, TraceParams{}, quiet_t);
+  CAPTURE(family_set(late).size(), family_set(all).size());
+  REQUIRE(same_family_sets(late, all));
+  const auto fams = read_families(all, false);
+  std::map<long, const FamilyRecord*> by;
+  for (const auto& f : fams) by[f.id] = &f;
+  long paired = 0;
+  for (const auto& f : fams) {
+    if (f.mirror_family_id == 0) continue;
+    ++paired;
+    const FamilyRecord& m = *by.at(f.mirror_family_id);
+    REQUIRE(m.mirror_family_id == f.id);
+    // The mirror image of [gamma_min, gamma_max] is [-gamma_max, -gamma_min] modulo 1.
+    REQUIRE(circular(m.gamma_min, -f.gamma_max) < 1e-9);
+    REQUIRE(std::abs((m.gamma_max - m.gamma_min) - (f.gamma_max - f.gamma_min)) < 1e-9);
+    REQUIRE(std::abs(m.phi_max - f.phi_max) < 1e-9);
+  }
+  CAPTURE(fams.size(), paired);
+  // The seeded gammas are mirror symmetric (0.02 <-> 0.98, 0 <-> 0): most families have their
+  // partner traced.
+  REQUIRE(paired * 2 > static_cast<long>(fams.size()));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("families names the paper's N = 6 family only when it is traced, never the nearest other one",
+          "[families][catalogue]") {
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_paper_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  EnumerateParams ep;
+  ep.N = 6;
+  ep.seed_hi = 400;
+  auto quiet_e = [](const EnumerateProgress&) {};
+  auto quiet_t = [](const TraceProgress&) {};
+  // Seeded far from its range (gamma in [0.21, 0.49]): the issue's case, which once reported
+  // A = 1.69, gamma0 = 0.26 for the nearest family.
+  auto far = Catalogue::open((dir / "far.sqlite").string(), 2, 6, true);
+  ep.gammas = {0.0, 0.05, 0.1};
+  enumerate(far, ep, quiet_e);
+  trace_catalogue(far, TraceParams{}, quiet_t);
+  const auto s_far = write_family_tables(far, (dir / "far").string());
+  REQUIRE(s_far["families"].get<long>() > 10);
+  REQUIRE_FALSE(s_far["paper_family_present"].get<bool>());
+  REQUIRE_FALSE(s_far.contains("paper_family"));
+  // Seeded inside its range: found, with the paper's coefficients to their 3 digits.
+  auto near = Catalogue::open((dir / "near.sqlite").string(), 2, 6, true);
+  ep.gammas = {0.3, 0.35, 0.4};
+  enumerate(near, ep, quiet_e);
+  trace_catalogue(near, TraceParams{}, quiet_t);
+  const auto s = write_family_tables(near, (dir / "near").string());
+  REQUIRE(s["paper_family_present"].get<bool>());
+  const auto& pf = s["paper_family"];
+  REQUIRE(std::abs(pf["A"].get<double>() - 0.776) < 0.02);
+  REQUIRE(std::abs(pf["gamma0"].get<double>() - 0.35) < 0.005);
+  REQUIRE(std::abs(pf["phi0"].get<double>() - 0.665) < 0.001);
   fs::remove_all(dir);
 }

@@ -26,7 +26,9 @@
 namespace jamfam {
 
 // gamma: the cell's strain; images are re-expressed in the basis of gamma reduced to [0, 1),
-// so the key is periodic in gamma (gamma and gamma + 1 are the same lattice). Rattlers enter
+// so the key of a packing is periodic in gamma (gamma and gamma + 1 are the same lattice); a
+// network with fixed images (a traced family) has one key per integer window of gamma
+// (docs/families.md, "Identity"). Rattlers enter
 // as counts per size only. Throws NumericError if the automorphism group of the backbone
 // network exceeds 20000 elements (no disordered packing comes close; a crystal might).
 template <int D>

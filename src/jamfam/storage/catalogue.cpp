@@ -77,8 +77,12 @@ CREATE TABLE IF NOT EXISTS families(
   end_low TEXT NOT NULL, end_high TEXT NOT NULL, detail_low TEXT, detail_high TEXT,
   fit_ok INTEGER NOT NULL, A REAL, gamma0 REAL, phi0 REAL, fit_rms REAL, fit_max_residual REAL,
   sigma_A REAL, sigma_gamma0 REAL, sigma_phi0 REAL,
-  params TEXT NOT NULL, end_low_record TEXT, end_high_record TEXT);
+  params TEXT NOT NULL, end_low_record TEXT, end_high_record TEXT,
+  probe_gamma REAL, probe_phi REAL, mirror_key TEXT, mirror_family_id INTEGER);
 CREATE INDEX IF NOT EXISTS families_by_key ON families(network_key);
+CREATE TABLE IF NOT EXISTS family_keys(
+  family_id INTEGER NOT NULL, k INTEGER NOT NULL, network_key TEXT NOT NULL, PRIMARY KEY(family_id, k));
+CREATE INDEX IF NOT EXISTS family_keys_by_key ON family_keys(network_key);
 CREATE TABLE IF NOT EXISTS family_points(
   family_id INTEGER NOT NULL, k INTEGER NOT NULL, gamma REAL NOT NULL, phi REAL NOT NULL,
   dphi_dgamma REAL, sxy_over_p REAL, tau_over_p REAL, min_force REAL, min_gap REAL,
@@ -90,11 +94,32 @@ CREATE TABLE IF NOT EXISTS family_members(packing_id INTEGER PRIMARY KEY, family
 CREATE TABLE IF NOT EXISTS family_snapshots(family_id INTEGER NOT NULL, gamma REAL NOT NULL, snapshot TEXT NOT NULL);
 )SQL";
 
-// v1 -> v2: the family tables. Runs in one transaction.
-void migrate_v1_to_v2(sqlite3* db) {
+// v1 -> v3: the family tables. v2 -> v3: families become curves modulo the period (window
+// keys, canonical frame, mirror partner). Version 2 keyed a family by its start window only and
+// stored period images twice; its families are derived data that cannot be converted without
+// re-tracing, so they are removed (`jamfam trace` traces them again; docs/catalogue.md) and
+// their number is kept in meta.v2_families_removed. Runs in one transaction.
+void migrate_to_v3(sqlite3* db, int version) {
   sql_transaction(db, [&] {
+    if (version == 2) {
+      long removed = 0;
+      {
+        Stmt c(db, "SELECT COUNT(*) FROM families");
+        if (c.step()) removed = static_cast<long>(c.i(0));
+      }
+      exec(
+          db,
+          "DELETE FROM family_points; DELETE FROM family_links; DELETE FROM family_members; "
+          "DELETE FROM family_snapshots; DELETE FROM families; "
+          "ALTER TABLE families ADD COLUMN probe_gamma REAL; ALTER TABLE families ADD COLUMN probe_phi REAL; "
+          "ALTER TABLE families ADD COLUMN mirror_key TEXT; "
+          "ALTER TABLE families ADD COLUMN mirror_family_id INTEGER;");
+      Stmt m(db, "INSERT OR REPLACE INTO meta(key, value) VALUES ('v2_families_removed', ?)");
+      m.bind(1, std::to_string(removed));
+      m.step();
+    }
     exec(db, kFamilySchema);
-    exec(db, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+    exec(db, "UPDATE meta SET value = '3' WHERE key = 'schema_version'");
   });
 }
 
@@ -263,7 +288,7 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   if (version > kCatalogueSchema)
     throw FormatError("catalogue '" + path + "' has schema version " + std::to_string(version) +
                       ", newer than this jamfam (" + std::to_string(kCatalogueSchema) + "): upgrade jamfam");
-  if (version != kCatalogueSchema && version != 1)
+  if (version != kCatalogueSchema && version != 1 && version != 2)
     throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] + "'");
   const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
   if (dim != 0 && fdim != dim)
@@ -280,7 +305,7 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
                       "apart); enumerate into a new catalogue");
   use_wal(db);
   exec(db, "PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
-  if (version == 1) migrate_v1_to_v2(db);
+  if (version == 1 || version == 2) migrate_to_v3(db, version);
   return c;
 }
 

@@ -6,7 +6,7 @@
 // pairs already present, so it ends with exactly the catalogue an uninterrupted run gives.
 // Deduplication at fixed gamma: same network key and |phi_J difference| <= kSamePhi is one
 // packing; same key with phi_J further apart is kept as two rows, both flagged.
-// The schema also holds the family tables (version 2): their rows are the families' own
+// The schema also holds the family tables (version 3): their rows are the families' own
 // (families/family_store.hpp).
 #pragma once
 #include <cstdint>
@@ -20,7 +20,7 @@ struct sqlite3;
 
 namespace jamfam {
 
-inline constexpr int kCatalogueSchema = 2;  // 2: + families (v1 files are migrated on open)
+inline constexpr int kCatalogueSchema = 3;  // 2: + families; 3: families modulo the period (older files are migrated on open)
 inline constexpr double kSamePhi = 1e-9;    // phi_J is exact to ~1e-15; 1e-9 is the flag threshold
 
 // One protocol outcome to store.
@@ -120,7 +120,7 @@ class Catalogue {
   void fold_journal();
 
   // The database, for the rows of tables another layer owns (the families' tables, of the
-  // catalogue's schema 2: families/family_store.hpp) through jamfam/storage/sql.hpp.
+  // catalogue's schema 3: families/family_store.hpp) through jamfam/storage/sql.hpp.
   sqlite3* sql() const;
 
   // What is wrong with the file, in words (empty: nothing found), at most max_problems: SQLite's
