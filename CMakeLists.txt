@@ -65,6 +65,7 @@ add_library(jamfam_core
   src/jamfam/network/sparse_lu.cpp
   src/jamfam/network/network.cpp
   src/jamfam/network/network_key.cpp
+  src/jamfam/network/self_stress.cpp
   src/jamfam/protocols/protocol.cpp
   src/jamfam/storage/packing_io.cpp
   src/jamfam/storage/check.cpp

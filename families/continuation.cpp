@@ -115,8 +115,14 @@ class GapWatch {
       return;
     }
     cands_.clear();
-    for (const auto& q :
-         all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return c.sigma(i, j) * p_.candidate_reach; }))
+    const auto reach = [&](int i, int j) { return c.sigma(i, j) * p_.candidate_reach; };
+    // A cell list above 64 particles (O(N) instead of all pairs and images, O(N^2)), as the
+    // model's neighbour search does; N <= 64 keeps all pairs, so its traces stay bit-identical.
+    const double shat_max = *std::max_element(c.shat.begin(), c.shat.end());
+    const auto pairs = c.N() > 64
+                           ? cell_list_pairs<D>(c.cell(), c.x, reach, c.a * shat_max * p_.candidate_reach)
+                           : all_image_pairs<D>(c.cell(), c.x, reach);
+    for (const auto& q : pairs)
       if (q.i != q.j && !contacts_.count({q.i, q.j, q.n})) cands_.push_back({q.i, q.j, q.n});
     built_gamma_ = c.gamma;
     age_ = 0;
@@ -386,42 +392,45 @@ class Tracer {
     return best;
   }
 
-  // The networks that go on from a new-contact end at `at` (the pair nc closing): the
-  // hyperstatic network minus one contact, kept if its J is regular (rcond above
-  // link_rcond_min) and every force is >= link_force_min (at a contact swap the continuing
-  // network starts with one zero force), with the direction in which the dropped pair opens.
-  std::vector<FamilyLink> links_at(const Configuration<D>& at) {
+  // The networks that go on from a new-contact end `end` (re-derived: J factorised there,
+  // forces f and tangent t), the pair nc closing: the hyperstatic network N+ = N + nc minus one
+  // contact k, kept if it is regular and every force is >= link_force_min (at a contact swap
+  // the continuing network starts with one zero force), with the direction in which the
+  // dropped pair opens. All from one solve (not one factorisation per k): the P = 1
+  // self-stresses of N+ are fp + s eta, fp = (f, 0) and eta = (-J^-T j_new, 1) spanning
+  // null(J+^T); N+ - k has the one with f_k = 0, fp - (fp_k / eta_k) eta, and is regular iff
+  // eta_k != 0 (its J is J with row k replaced by j_new: det J_k = -eta_k det J), taken as
+  // |eta_k| > link_rcond_min max|eta|. Its tangent is t + c J^-1 e_k with c fixed by the new
+  // row: the dropped pair's constraint changes at the rate c = r_new / eta_k, r_new =
+  // j_new . t + dg_new/dgamma the rate of the closing pair along the family.
+  std::vector<FamilyLink> links_at(Point<D>& end) {
+    const Configuration<D>& at = end.c;
     const auto nc = watch.min_gap(at, false);
     ContactNetwork<D> plus = net;
     plus.contacts.push_back({nc.i, nc.j, nc.n, 0.0});
-    std::vector<FamilyLink> links;
     const Cell<D> cell = at.cell();
-    for (std::size_t k = 0; k < plus.contacts.size(); ++k) {
+    const ContactSystem<D> sp(plus, at.shat);
+    const int last = static_cast<int>(net.contacts.size());
+    const Eigen::SparseMatrix<double, Eigen::RowMajor> Jp(sp.jacobian(cell, at.x, at.a));
+    const Eigen::VectorXd jn = Jp.row(last).transpose();
+    const double r_new = jn.dot(end.t) + sp.dg_dgamma(cell, at.x)[last];
+    Eigen::VectorXd y;
+    std::vector<FamilyLink> links;
+    if (!fac.at(end) || !fac.solve(jn, y, true)) return links;
+    Eigen::VectorXd eta(last + 1), fp(last + 1);
+    eta.head(last) = -y, eta[last] = 1.0;
+    fp.head(last) = end.f, fp[last] = 0.0;
+    const double eta_max = eta.cwiseAbs().maxCoeff();
+    for (int k = 0; k <= last; ++k) {
+      if (!(std::abs(eta[k]) > p.link_rcond_min * eta_max)) continue;
+      const Eigen::VectorXd fk = fp - (fp[k] / eta[k]) * eta;
+      double fmin = INFINITY;
+      for (int m = 0; m <= last; ++m)
+        if (m != k) fmin = std::min(fmin, fk[m]);
+      if (!(fmin > p.link_force_min)) continue;
       ContactNetwork<D> nk = plus;
-      nk.contacts.erase(nk.contacts.begin() + static_cast<long>(k));
-      ContactSystem<D> sk(nk, at.shat);
-      SparseLU luk;
-      const auto Jk = sk.jacobian(cell, at.x, at.a);
-      if (luk.analyse(Jk) != LuStatus::Ok || luk.factorise(Jk) != LuStatus::Ok ||
-          luk.rcond() < p.link_rcond_min)
-        continue;
-      Eigen::VectorXd fk, tk;
-      if (luk.solve(sk.self_stress_rhs(cell, at.a), fk, true) != LuStatus::Ok ||
-          !(fk.minCoeff() > p.link_force_min))
-        continue;
-      if (luk.solve(-sk.dg_dgamma(cell, at.x), tk) != LuStatus::Ok) continue;
-      // d gap_k / d gamma of the dropped pair along N_k's tangent.
-      const auto& dk = plus.contacts[k];
-      std::vector<Vec<D>> dx(at.N(), Vec<D>::Zero());
-      double da = 0.0;
-      sk.unpack(tk, dx, da);
-      const Vec<D> r = at.x[dk.j] - at.x[dk.i] + cell.lattice(dk.n);
-      Vec<D> dh_n = Vec<D>::Zero();
-      dh_n[0] = dk.n[1] * cell.dshift_dgamma();
-      const double drdg = r.normalized().dot(dx[dk.j] - dx[dk.i] + dh_n);
-      const double dgap = drdg - pair_shat(at.shat, dk.i, dk.j) * da;
-      links.push_back(
-          {network_key(nk, at.shat, at.gamma), dgap > 0 ? +1 : -1, k + 1 == plus.contacts.size()});
+      nk.contacts.erase(nk.contacts.begin() + k);
+      links.push_back({network_key(nk, at.shat, at.gamma), r_new / eta[k] > 0 ? +1 : -1, k == last});
     }
     return links;
   }
@@ -512,9 +521,9 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         }
         return finish(EndType::NewtonFailure, cur.c, "an event could not be located to event_tol");
       }
-      if (hit->type == EndType::NewContact) br.links = tr.links_at(hit->at.c);
       Point<D>& end = hit->at;
       tr.rederive(end);
+      if (hit->type == EndType::NewContact) br.links = tr.links_at(end);
       br.points.push_back(tr.family_point(end, tr.watch.min_gap(end.c, false).gap));
       ++br.steps;
       return finish(hit->type, end.c, hit->detail);

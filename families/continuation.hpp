@@ -61,9 +61,10 @@ struct ContinuationParams {
   double candidate_reach = 1.5;
   double candidate_gamma = 0.05;
   int candidate_steps = 200;
-  // Links at a new-contact end: a sub-network continues if its factorisation has rcond
-  // above link_rcond_min and every force is >= link_force_min (zero at a contact swap,
-  // to the force accuracy ~1e-13 times a margin).
+  // Links at a new-contact end: a sub-network N+ - k continues if it is regular (|eta_k| >
+  // link_rcond_min max|eta|, eta the self-stress of the hyperstatic network with zero
+  // pressure: det J_k is proportional to eta_k; continuation.cpp, links_at) and every force is
+  // >= link_force_min (zero at a contact swap, to the force accuracy ~1e-13 times a margin).
   double link_rcond_min = 1e-14;
   double link_force_min = -1e-10;
   // Rattlers are re-placed (FIRE with rattler_fire and skin rattler_skin, backbone frozen)

@@ -6,6 +6,7 @@ add_executable(jamfam_tests
   test_fire.cpp
   test_network.cpp
   test_key.cpp
+  test_self_stress.cpp
   test_protocol.cpp
   test_io.cpp
   test_catalogue.cpp

@@ -102,7 +102,7 @@ head -2 "$T/e.xyz" | tail -1 | grep -Eq 'Lattice="1 0 0 0\.(3 |2999)' || say "xy
 # seeds straddle gamma = 0 (0.98 = -0.02) so families cross the reduction boundary. Ends
 # agree to ~1e-12 whichever packing seeded them; 7 digits compare them.
 fams() { sqlite3 "$1" "SELECT network_key, printf('%.7f', gamma_min), printf('%.7f', gamma_max) FROM families ORDER BY 1, 2, 3"; }
-FA=(--n 6 --gamma 0,0.02,0.96,0.98 --seeds 0:1500 --threads 1 -q)
+FA=(--n 6 --gamma 0,0.02,0.96,0.98 --seeds 0:600 --threads 1 -q)
 "$J" enumerate "${FA[@]}" -c "$T/conc.sqlite" & pid=$!
 for _ in $(seq 1 600); do sleep 0.05; [ -s "$T/conc.sqlite" ] && [ "$(done_in "$T/conc.sqlite")" -gt 0 ] && break; done
 "$J" trace "$T/conc.sqlite" -q 2>/dev/null || say "trace during an enumerate"

@@ -106,6 +106,89 @@ TEMPLATE_TEST_CASE_SIG(
   REQUIRE(pairs >= 5);
 }
 
+namespace {
+// The links at a new-contact end by brute force: the hyperstatic network read off the end
+// configuration, minus each contact in turn, its dense J factorised on its own (FullPivLU),
+// forces J_k^-T b, tangent J_k^-1 (-dg/dgamma), and the dropped pair's constraint rate along
+// it. `ambiguous` counts sub-networks too close to a threshold to compare (rcond in
+// (1e-16, 1e-10), or a force within 1e-8 of zero), and the comparison skips those ends. The
+// zero forces are the degenerate vertices (a force vanishes where the contact forms: a
+// contact swap; measured: 21 sub-networks at 15 N = 6 ends, 18 at 11 N = 8 3D ends, all with a
+// force of |f| < 3e-14), where which networks continue needs the next order (issue 15).
+template <int D>
+std::multiset<std::tuple<std::string, int, bool>> brute_force_links(const Configuration<D>& at,
+                                                                    const ContactNetwork<D>& fam,
+                                                                    int& ambiguous) {
+  // N+ = the family's network and the backbone pair that closes (the smallest gap of a
+  // backbone pair not in the network; it is zero to 1e-12 at the end).
+  const Cell<D> cell = at.cell();
+  ContactNetwork<D> plus = fam;
+  double best = INFINITY;
+  Contact<D> closing{};
+  for (const auto& q : all_image_pairs<D>(cell, at.x, [&](int i, int j) { return at.sigma(i, j) * 1.01; })) {
+    if (q.i == q.j || fam.rattler[q.i] || fam.rattler[q.j]) continue;
+    bool in = false;
+    for (const auto& c : fam.contacts) {
+      bool opposite = c.i == q.j && c.j == q.i;
+      for (int d = 0; d < D && opposite; ++d) opposite = c.n[d] == -q.n[d];
+      in |= (c.i == q.i && c.j == q.j && c.n == q.n) || opposite;
+    }
+    const double g = q.r.norm() / at.sigma(q.i, q.j) - 1.0;
+    if (!in && g < best) best = g, closing = {q.i, q.j, q.n, 0.0};
+  }
+  REQUIRE(std::abs(best) < 1e-11);
+  plus.contacts.push_back(closing);
+  const ContactSystem<D> sp(plus, at.shat);
+  const Eigen::MatrixXd Jp(sp.jacobian(cell, at.x, at.a));
+  const Eigen::VectorXd dgp = sp.dg_dgamma(cell, at.x);
+  std::multiset<std::tuple<std::string, int, bool>> out;
+  for (std::size_t k = 0; k < plus.contacts.size(); ++k) {
+    ContactNetwork<D> nk = plus;
+    nk.contacts.erase(nk.contacts.begin() + static_cast<long>(k));
+    const ContactSystem<D> sk(nk, at.shat);
+    const Eigen::MatrixXd Jk(sk.jacobian(cell, at.x, at.a));
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(Jk);
+    if (lu.rcond() < 1e-10) {
+      ambiguous += lu.rcond() > 1e-16;
+      continue;
+    }
+    const Eigen::VectorXd f = lu.transpose().solve(sk.self_stress_rhs(cell, at.a));
+    if (std::abs(f.minCoeff()) < 1e-8) {
+      ++ambiguous;
+      continue;
+    }
+    if (f.minCoeff() < 0) continue;
+    const Eigen::VectorXd t = lu.solve(-sk.dg_dgamma(cell, at.x));
+    const double rate = Jp.row(static_cast<long>(k)).dot(t) + dgp[static_cast<long>(k)];
+    out.insert({network_key(nk, at.shat, at.gamma), rate > 0 ? 1 : -1, k + 1 == plus.contacts.size()});
+  }
+  return out;
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE_SIG(
+    "links at new-contact ends (one solve) equal the brute force (each sub-network factorised)",
+    "[families][links]", ((int D), D), 2, 3) {
+  int ends = 0, compared = 0, ambiguous = 0;
+  for (const auto& on : onsets<D>(kSmallN<D>, 0.3, 15))
+    for (int dir : {-1, 1}) {
+      const auto br = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
+      if (br.end != EndType::NewContact) continue;
+      ++ends;
+      int amb = 0;
+      const auto bf = brute_force_links(br.end_cfg, on.net, amb);
+      ambiguous += amb;
+      if (amb) continue;
+      std::multiset<std::tuple<std::string, int, bool>> fast;
+      for (const auto& l : br.links) fast.insert({l.network_key, l.direction, l.is_self});
+      REQUIRE(fast == bf);
+      compared += static_cast<int>(bf.size());
+    }
+  CAPTURE(ends, compared, ambiguous);
+  REQUIRE(ends >= 3);
+  REQUIRE(compared >= 6);
+}
+
 TEMPLATE_TEST_CASE_SIG(
     "ends: force zero within 1e-10 or gap zero within 1e-12, and past the end not certified", "[families]",
     ((int D), D), 2, 3) {

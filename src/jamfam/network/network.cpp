@@ -3,6 +3,8 @@
 #include <Eigen/SPQRSupport>
 #include <algorithm>
 #include <cmath>
+#include <set>
+#include <tuple>
 
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
@@ -272,22 +274,25 @@ Mat<D> network_stress(const Configuration<D>& cfg, const ContactNetwork<D>& net)
 template <int D>
 double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& net, double gap_search) {
   const Cell<D> cell = cfg.cell();
-  auto pairs =
-      all_image_pairs<D>(cell, cfg.x, [&](int i, int j) { return cfg.sigma(i, j) * (1.0 + gap_search); });
-  auto is_contact = [&](const ImagePair<D>& p) {
-    for (const auto& c : net.contacts) {
-      if (c.i == p.i && c.j == p.j && c.n == p.n) return true;
-      if (c.i == p.j && c.j == p.i) {
-        bool opposite = true;
-        for (int k = 0; k < D; ++k) opposite = opposite && c.n[k] == -p.n[k];
-        if (opposite) return true;
-      }
-    }
-    return false;
-  };
+  const auto reach = [&](int i, int j) { return cfg.sigma(i, j) * (1.0 + gap_search); };
+  // A cell list above 64 particles (O(N) pairs instead of all pairs and images), as the
+  // model's neighbour search does; the minimum does not depend on the order of the pairs.
+  const double shat_max = *std::max_element(cfg.shat.begin(), cfg.shat.end());
+  const auto pairs = cfg.N() > 64
+                         ? cell_list_pairs<D>(cell, cfg.x, reach, cfg.a * shat_max * (1.0 + gap_search))
+                         : all_image_pairs<D>(cell, cfg.x, reach);
+  // The contacts in both orientations, for an O(log Nc) look-up per pair (a scan of every
+  // contact per pair made this O(N^2 Nc)).
+  std::set<std::tuple<int, int, IVec<D>>> contacts;
+  for (const auto& c : net.contacts) {
+    IVec<D> m;
+    for (int k = 0; k < D; ++k) m[k] = -c.n[k];
+    contacts.insert({c.i, c.j, c.n});
+    contacts.insert({c.j, c.i, m});
+  }
   double g = gap_search;
   for (const auto& p : pairs) {
-    if (is_contact(p)) continue;
+    if (contacts.count({p.i, p.j, p.n})) continue;
     const double sigma = cfg.sigma(p.i, p.j);
     g = std::min(g, p.r.norm() / sigma - 1.0);
   }
