@@ -116,12 +116,8 @@ class GapWatch {
     }
     cands_.clear();
     const auto reach = [&](int i, int j) { return c.sigma(i, j) * p_.candidate_reach; };
-    // A cell list above 64 particles (O(N) instead of all pairs and images, O(N^2)), as the
-    // model's neighbour search does; N <= 64 keeps all pairs, so its traces stay bit-identical.
     const double shat_max = *std::max_element(c.shat.begin(), c.shat.end());
-    const auto pairs = c.N() > 64
-                           ? cell_list_pairs<D>(c.cell(), c.x, reach, c.a * shat_max * p_.candidate_reach)
-                           : all_image_pairs<D>(c.cell(), c.x, reach);
+    const auto pairs = image_pairs<D>(c.cell(), c.x, reach, c.a * shat_max * p_.candidate_reach);
     for (const auto& q : pairs)
       if (q.i != q.j && !contacts_.count({q.i, q.j, q.n})) cands_.push_back({q.i, q.j, q.n});
     built_gamma_ = c.gamma;

@@ -131,17 +131,15 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
     f.mirror_family_id = s.null(26) ? 0 : static_cast<long>(s.i(26));
     out.push_back(std::move(f));
   }
+  std::map<long, FamilyRecord*> by;
+  for (auto& f : out) by[f.id] = &f;
   {
     // Window keys are needed for membership, so they are read even without the points.
-    std::map<long, FamilyRecord*> by;
-    for (auto& f : out) by[f.id] = &f;
     SqlStatement w(db, "SELECT family_id, k, network_key FROM family_keys ORDER BY family_id, k");
     while (w.step())
       by[static_cast<long>(w.i(0))]->window_keys.push_back({static_cast<long>(w.i(1)), w.s(2)});
   }
   if (with_points) {
-    std::map<long, FamilyRecord*> by;
-    for (auto& f : out) by[f.id] = &f;
     SqlStatement p(
         db,
         "SELECT family_id, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM "

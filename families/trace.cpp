@@ -248,7 +248,8 @@ void resolve_mirrors(Catalogue& cat, std::deque<FamilyRecord>& fams, const Famil
   for (auto& f : fams) {
     if (f.mirror_family_id != 0 || f.mirror_key.empty()) continue;
     const FamilyRecord* g = index.find(-f.probe_gamma, f.mirror_key, f.probe_phi, tol);
-    if (!g) continue;
+    // Pairs stay an involution: a family already paired with another is not taken again.
+    if (!g || (g->mirror_family_id != 0 && g->mirror_family_id != f.id)) continue;
     f.mirror_family_id = g->id, by_id[g->id]->mirror_family_id = f.id;
     pairs.emplace_back(f.id, g->id);
   }

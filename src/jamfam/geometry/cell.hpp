@@ -102,6 +102,17 @@ template <int D>
 std::vector<ImagePair<D>> cell_list_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
                                           const std::function<double(int, int)>& cutoff, double max_cutoff);
 
+// The pair search every caller uses: all_image_pairs up to kCellListMinN particles,
+// cell_list_pairs above (bench_pairs: 1.8x faster at N = 64, 5.7x at 512). The threshold keeps
+// every result for N <= 64 bit-identical with earlier runs (the pairs come in another order).
+inline constexpr int kCellListMinN = 64;
+template <int D>
+std::vector<ImagePair<D>> image_pairs(const Cell<D>& cell, const std::vector<Vec<D>>& x,
+                                      const std::function<double(int, int)>& cutoff, double max_cutoff) {
+  return static_cast<int>(x.size()) > kCellListMinN ? cell_list_pairs<D>(cell, x, cutoff, max_cutoff)
+                                                    : all_image_pairs<D>(cell, x, cutoff);
+}
+
 // ---- implementation of the template member ----
 template <int D>
 template <class Visit>

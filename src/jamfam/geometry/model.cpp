@@ -48,14 +48,9 @@ void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const
   a_built = a_now;
   x_built = x;
   shat_max = *std::max_element(shat.begin(), shat.end());
-  auto found =
-      // Cell list above 64 particles (bench_pairs: 1.8x faster at N = 64, 5.7x at 512); kept
-      // to N > 64 so that every result for N <= 64 stays bit-identical with earlier runs.
-      x.size() > 64 ? cell_list_pairs<D>(
-                          cell, x, [&](int p, int q) { return a_now * pair_shat(shat, p, q) + skin_now; },
-                          a_now * shat_max + skin_now)
-                    : all_image_pairs<D>(
-                          cell, x, [&](int p, int q) { return a_now * pair_shat(shat, p, q) + skin_now; });
+  auto found = image_pairs<D>(
+      cell, x, [&](int p, int q) { return a_now * pair_shat(shat, p, q) + skin_now; },
+      a_now * shat_max + skin_now);
   for (const auto& p : found) {
     const double s = pair_shat(shat, p.i, p.j);
     pairs.push_back({p.i, p.j, s, 1.0 / s, cell.lattice(p.n), p.n});

@@ -275,12 +275,8 @@ template <int D>
 double min_noncontact_gap(const Configuration<D>& cfg, const ContactNetwork<D>& net, double gap_search) {
   const Cell<D> cell = cfg.cell();
   const auto reach = [&](int i, int j) { return cfg.sigma(i, j) * (1.0 + gap_search); };
-  // A cell list above 64 particles (O(N) pairs instead of all pairs and images), as the
-  // model's neighbour search does; the minimum does not depend on the order of the pairs.
   const double shat_max = *std::max_element(cfg.shat.begin(), cfg.shat.end());
-  const auto pairs = cfg.N() > 64
-                         ? cell_list_pairs<D>(cell, cfg.x, reach, cfg.a * shat_max * (1.0 + gap_search))
-                         : all_image_pairs<D>(cell, cfg.x, reach);
+  const auto pairs = image_pairs<D>(cell, cfg.x, reach, cfg.a * shat_max * (1.0 + gap_search));
   // The contacts in both orientations, for an O(log Nc) look-up per pair (a scan of every
   // contact per pair made this O(N^2 Nc)).
   std::set<std::tuple<int, int, IVec<D>>> contacts;

@@ -201,7 +201,7 @@ std::vector<Cand<D>> candidates(const Configuration<D>& c, double a_cut, double 
   const Cell<D> cell = c.cell();
   auto rc = [&](int i, int j) { return factor * a_cut * pair_shat(c.shat, i, j) + extra; };
   const double rmax = rc(0, 0) + rc(c.N() - 1, c.N() - 1);  // bounds every rc (bins may be larger)
-  const auto pairs = c.N() > 64 ? cell_list_pairs<D>(cell, c.x, rc, rmax) : all_image_pairs<D>(cell, c.x, rc);
+  const auto pairs = image_pairs<D>(cell, c.x, rc, rmax);
   std::vector<Cand<D>> out;
   out.reserve(pairs.size());
   for (const auto& p : pairs) out.push_back({p.i, p.j, p.n, pair_shat(c.shat, p.i, p.j)});
