@@ -8,6 +8,7 @@
 
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
+#include "jamfam/network/self_stress.hpp"
 #include "jamfam/network/sparse_lu.hpp"
 
 namespace jamfam {
@@ -26,6 +27,8 @@ std::string to_string(NewtonStatus s) {
       return "diverged";
     case NewtonStatus::NotSquare:
       return "not-square";
+    case NewtonStatus::Inconsistent:
+      return "inconsistent";
   }
   return "?";
 }
@@ -184,10 +187,13 @@ NewtonResult<D> newton_onset(const Configuration<D>& cfg, const ContactNetwork<D
   res.x = cfg.x;
   res.a = cfg.a;
   ContactSystem<D> sys(net, cfg.shat);
-  if (sys.n_unknowns() == 0 || sys.n_unknowns() != sys.n_equations()) {
+  if (sys.n_unknowns() == 0 || sys.n_equations() < sys.n_unknowns()) {
     res.status = NewtonStatus::NotSquare;
     return res;
   }
+  // More equations than unknowns (a hyperstatic network): Gauss-Newton, the least-squares
+  // step by sparse QR. It converges quadratically when the equations have an exact solution.
+  const bool square = sys.n_unknowns() == sys.n_equations();
   const Cell<D> cell = cfg.cell();
   Eigen::VectorXd u = sys.pack(res.x, res.a);
   SparseLU lu;
@@ -222,6 +228,28 @@ NewtonResult<D> newton_onset(const Configuration<D>& cfg, const ContactNetwork<D
       return res;
     }
     const auto J = sys.jacobian(cell, res.x, res.a);
+    if (!square) {
+      Eigen::SPQR<Eigen::SparseMatrix<double>> qr;
+      qr.compute(J);
+      if (qr.info() != Eigen::Success || qr.rank() < sys.n_unknowns()) {
+        res.status = NewtonStatus::Singular;
+        return res;
+      }
+      const Eigen::VectorXd du = qr.solve(g);
+      // No exact solution: the residual stops halving above the tolerance.
+      if (it >= 3 && rn > 0.5 * res.residual_history[res.residual_history.size() - 2]) {
+        res.status = NewtonStatus::Inconsistent;
+        return res;
+      }
+      if (!du.allFinite() || du.cwiseAbs().maxCoeff() > p.max_step) {
+        res.status = du.allFinite() ? NewtonStatus::Diverged : NewtonStatus::NonFinite;
+        return res;
+      }
+      u -= du;
+      sys.unpack(u, res.x, res.a);
+      res.iterations = it + 1;
+      continue;
+    }
     if (!analysed) {
       if (lu.analyse(J) != LuStatus::Ok) throw NumericError("UMFPACK symbolic analysis failed");
       analysed = true;
@@ -320,14 +348,16 @@ Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp, cons
     return static_cast<int>(qr.rank());
   };
   const int full_rank = D * cert.n_backbone - D;
-  if (cert.n_contacts > out.net.isostatic_count()) {
-    // Say what kind: a rigid network with Nc - rank self-stresses, or a floppy one.
+  const bool hyper = cert.n_contacts > out.net.isostatic_count();
+  if (hyper) {
+    // A hyperstatic network must be rigid to be jammed; a floppy one is a failure (rank loss).
     const int rank = rigidity_rank(cfg0);
     cert.rank_deficit = full_rank - rank;
-    return fail("hyperstatic: Nc = " + std::to_string(cert.n_contacts) +
-                " > D N' - D + 1 = " + std::to_string(out.net.isostatic_count()) + " (rigidity rank " +
-                std::to_string(rank) + " of " + std::to_string(full_rank) + ", " +
-                std::to_string(cert.n_contacts - rank) + " self-stresses)");
+    if (rank < full_rank)
+      return fail("rank loss: hyperstatic network (Nc = " + std::to_string(cert.n_contacts) +
+                  " > D N' - D + 1 = " + std::to_string(out.net.isostatic_count()) +
+                  ") is not rigid (rigidity rank " + std::to_string(rank) + " of " +
+                  std::to_string(full_rank) + ")");
   }
   if (cert.n_contacts < out.net.isostatic_count())
     return fail("hypostatic: Nc = " + std::to_string(cert.n_contacts) +
@@ -340,9 +370,23 @@ Onset<D> exact_onset(const Configuration<D>& cfg0, const ContactParams& cp, cons
   if (!(out.cfg.a > 0)) return fail("newton: non-positive diameter scale");
   out.phi = packing_fraction(D, out.cfg.shat, out.cfg.a, out.cfg.L);
   cert.rank_deficit = full_rank - rigidity_rank(out.cfg);
-  if (!solve_self_stress(out.cfg, out.net)) return fail("self-stress: singular contact system");
-  cert.min_force = INFINITY;
-  for (const auto& c : out.net.contacts) cert.min_force = std::min(cert.min_force, c.force);
+  if (hyper) {
+    // The whole self-stress space: some P = 1 self-stress strictly positive on every contact
+    // (self_stress.hpp); the forces are its analytic centre, min_force the LP's t*.
+    ContactSystem<D> sys(out.net, out.cfg.shat);
+    const Eigen::MatrixXd J(sys.jacobian(out.cfg.cell(), out.cfg.x, out.cfg.a));
+    const auto ps = positive_self_stress(J, sys.self_stress_rhs(out.cfg.cell(), out.cfg.a));
+    if (!ps.full_rank) return fail("self-stress: singular contact system");
+    cert.hyperstatic = true;
+    cert.n_self_stresses = ps.n_self_stresses;
+    for (std::size_t c = 0; c < out.net.contacts.size(); ++c) out.net.contacts[c].force = ps.f[c];
+    cert.min_force = ps.t_star;
+  } else {
+    if (!solve_self_stress(out.cfg, out.net)) return fail("self-stress: singular contact system");
+    cert.n_self_stresses = 1;
+    cert.min_force = INFINITY;
+    for (const auto& c : out.net.contacts) cert.min_force = std::min(cert.min_force, c.force);
+  }
   out.stress = network_stress(out.cfg, out.net);
   const auto inv = stress_invariants<D>(out.stress);
   out.tau_over_p = inv.tau / inv.pressure;

@@ -126,7 +126,9 @@ struct NewtonParams {
   }
   void validate() const { params_validate(*this); }
 };
-enum class NewtonStatus { Converged, MaxIterations, Singular, NonFinite, Diverged, NotSquare };
+// Inconsistent: an overdetermined (hyperstatic) system whose Gauss-Newton iterates stop
+// improving with the residual above tolerance (no exact solution: a near-contact read as a contact).
+enum class NewtonStatus { Converged, MaxIterations, Singular, NonFinite, Diverged, NotSquare, Inconsistent };
 std::string to_string(NewtonStatus s);
 
 template <int D>
@@ -174,6 +176,8 @@ struct Certificate {
   double min_force = NAN;     // min f_c at P = 1
   int rank_deficit = -1;      // (D N' - D) - rank(rigidity matrix)
   bool isostatic = false;
+  bool hyperstatic = false;  // Nc > D N' - D + 1, rigid, certified by a positive self-stress
+  int n_self_stresses = 0;   // Nc - rank of the rigidity matrix (1 when isostatic)
   bool certified = false;
   int n_contacts = 0, n_backbone = 0, n_rattlers = 0;
   std::string reason;  // empty when certified, else why not
