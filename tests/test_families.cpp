@@ -27,10 +27,11 @@ std::vector<Onset<D>> onsets(int N, double gamma, int n) {
   std::vector<Onset<D>> out;
   for (int s = 0; s < n; ++s) {
     auto r = protocol1<D>(N, gamma, s, Protocol1Params{});
-    if (r.certified) out.push_back(r.onset);
+    // Families are traced from isostatic onsets; a hyperstatic one is a vertex of the graph.
+    if (r.certified && !r.onset.cert.hyperstatic) out.push_back(r.onset);
   }
-  // The loops over these onsets must check something: at least half the seeds certify
-  // (3D N = 8: ~76 %).
+  // The loops over these onsets must check something: at least half the seeds give an
+  // isostatic onset (3D N = 8: ~75 %).
   REQUIRE(2 * static_cast<int>(out.size()) >= n);
   return out;
 }

@@ -193,10 +193,10 @@ TEMPLATE_TEST_CASE_SIG(
   const int rank = D * (n / 2), full = D * n - D;
   REQUIRE(on.cert.rank_deficit == full - rank);
   REQUIRE_THAT(on.cert.reason,
-               Catch::Contains("hyperstatic: Nc = " + std::to_string(D * n) +
-                               " > D N' - D + 1 = " + std::to_string(D * n - D + 1) + " (rigidity rank " +
-                               std::to_string(rank) + " of " + std::to_string(full) + ", " +
-                               std::to_string(D * n - rank) + " self-stresses)"));
+               Catch::Contains("rank loss: hyperstatic network (Nc = " + std::to_string(D * n) +
+                               " > D N' - D + 1 = " + std::to_string(D * n - D + 1) +
+                               ") is not rigid (rigidity rank " + std::to_string(rank) + " of " +
+                               std::to_string(full) + ")"));
 }
 
 TEST_CASE("rattler rule: a particle with exactly D contacts is a rattler, with D + 1 it is not",
