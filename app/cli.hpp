@@ -241,18 +241,23 @@ inline void require_dim(const Catalogue& cat, int dim, const std::string& catalo
                            " packings, but --dim " + std::to_string(dim) + " was given"};
 }
 
-// The per-gamma table of a catalogue: seeds, failures, distinct packings, Chao1, coverage.
+// The per-gamma table of a catalogue: seeds, failures, distinct packings (of them
+// hyperstatic), Chao1, coverage (isostatic and hyperstatic packings together).
 inline void print_catalogue_summary(const Catalogue& cat) {
-  std::fprintf(stderr, "%10s %8s %8s %9s %9s %9s\n", "gamma", "seeds", "failed", "distinct", "Chao1",
-               "coverage");
+  std::fprintf(stderr, "%10s %8s %8s %9s %9s %9s %9s\n", "gamma", "seeds", "failed", "distinct", "hyper",
+               "Chao1", "coverage");
   std::map<double, long> fails;
   for (const auto& f : cat.failures()) ++fails[f.gamma];
   for (double g : cat.gammas()) {
     std::vector<long> h;
-    for (const auto& p : cat.packings(g)) h.push_back(p.hits);
+    long hyper = 0;
+    for (const auto& p : cat.packings(g)) {
+      h.push_back(p.hits);
+      hyper += p.hyperstatic ? 1 : 0;
+    }
     const Coverage c = coverage(h);
-    std::fprintf(stderr, "%10.6g %8ld %8ld %9ld %9.1f %9.4f\n", g, c.seeds + fails[g], fails[g], c.distinct,
-                 c.chao1, c.good_turing);
+    std::fprintf(stderr, "%10.6g %8ld %8ld %9ld %9ld %9.1f %9.4f\n", g, c.seeds + fails[g], fails[g],
+                 c.distinct, hyper, c.chao1, c.good_turing);
   }
 }
 

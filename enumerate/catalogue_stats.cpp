@@ -47,10 +47,12 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   // Per gamma: saturation, coverage.
   auto& sat = open_csv(files, d / "saturation.csv", "gamma,seeds_tried,distinct");
   auto& comp = open_csv(files, d / "completeness.csv",
-                        "gamma,seeds,certified,failed,distinct,f1,f2,chao1,good_turing_coverage");
+                        "gamma,seeds,certified,failed,distinct,f1,f2,chao1,good_turing_coverage,"
+                        "distinct_isostatic,distinct_hyperstatic,certified_hyperstatic");
   auto& hitf = open_csv(files, d / "hits.csv",
-                        "gamma,packing_id,key_digest,phi,hits,first_seed,sxy_over_p,tau_over_p,flagged");
-  auto& pts = open_csv(files, d / "points.csv", "gamma,phi,hits,sxy_over_p,tau_over_p");
+                        "gamma,packing_id,key_digest,phi,hits,first_seed,sxy_over_p,tau_over_p,flagged,"
+                        "hyperstatic,n_self_stresses");
+  auto& pts = open_csv(files, d / "points.csv", "gamma,phi,hits,sxy_over_p,tau_over_p,hyperstatic");
   nlohmann::json per_gamma = nlohmann::json::array();
   double phi_lo = 1.0, phi_hi = 0.0;
   for (const auto& p : packings) phi_lo = std::min(phi_lo, p.phi), phi_hi = std::max(phi_hi, p.phi);
@@ -69,20 +71,28 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
       if (k == 0 || k + 1 == curve.size() || curve[k] != curve[k - 1])
         sat << g << ',' << k + 1 << ',' << curve[k] << '\n';
     std::vector<long> counts;
+    long distinct_hyper = 0, certified_hyper = 0;
     for (const auto* p : by_gamma[g]) {
       counts.push_back(p->hits);
+      if (p->hyperstatic) ++distinct_hyper, certified_hyper += p->hits;
       hitf << g << ',' << p->number << ',' << key_digest(p->network_key) << ',' << p->phi << ',' << p->hits
            << ',' << p->first_seed << ',' << p->sxy_over_p << ',' << p->tau_over_p << ','
-           << (p->flagged ? 1 : 0) << '\n';
-      pts << g << ',' << p->phi << ',' << p->hits << ',' << p->sxy_over_p << ',' << p->tau_over_p << '\n';
+           << (p->flagged ? 1 : 0) << ',' << (p->hyperstatic ? 1 : 0) << ',' << p->n_self_stresses << '\n';
+      pts << g << ',' << p->phi << ',' << p->hits << ',' << p->sxy_over_p << ',' << p->tau_over_p << ','
+          << (p->hyperstatic ? 1 : 0) << '\n';
     }
+    // Chao1 and coverage count isostatic and hyperstatic packings together: both are what
+    // protocol 1 lands on, and a seed's outcome is one of them.
     const Coverage cv = coverage(counts);
     comp << g << ',' << seed_to_packing.size() << ',' << cv.seeds << ',' << nfail << ',' << cv.distinct << ','
-         << cv.f1 << ',' << cv.f2 << ',' << cv.chao1 << ',' << cv.good_turing << '\n';
+         << cv.f1 << ',' << cv.f2 << ',' << cv.chao1 << ',' << cv.good_turing << ','
+         << cv.distinct - distinct_hyper << ',' << distinct_hyper << ',' << certified_hyper << '\n';
     per_gamma.push_back({{"gamma", g},
                          {"seeds", seed_to_packing.size()},
                          {"failed", nfail},
                          {"distinct", cv.distinct},
+                         {"distinct_hyperstatic", distinct_hyper},
+                         {"certified_hyperstatic", certified_hyper},
                          {"chao1", cv.chao1},
                          {"coverage", cv.good_turing}});
   }

@@ -5,11 +5,11 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <mutex>
 #include <set>
-#include <cstdio>
-#include <cstdlib>
 #include <thread>
 
 #include "jamfam/base/errors.hpp"
@@ -99,6 +99,8 @@ SeedResult run_seed_d(int N, double gamma, std::uint64_t seed, const Protocol1Pa
   r.phi = pk.phi;
   r.tau_over_p = pk.tau_over_p;
   r.sxy_over_p = pk.stress(0, 1) / pk.pressure;
+  r.hyperstatic = pk.cert.hyperstatic;
+  r.n_self_stresses = pk.cert.n_self_stresses;
   r.record = to_json(pk);
   return r;
 }
@@ -192,7 +194,10 @@ EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,
       sum.insert_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - ti).count();
       ++sum.batches;
       last_flush = std::chrono::steady_clock::now();
-      for (const auto& r : batch) (r.certified ? sum.progress.certified : sum.progress.failed)++;
+      for (const auto& r : batch) {
+        (r.certified ? sum.progress.certified : sum.progress.failed)++;
+        if (r.certified && r.hyperstatic) ++sum.progress.hyperstatic;
+      }
       sum.progress.done += static_cast<long>(batch.size());
       sum.progress.elapsed_s = elapsed();
       report(sum.progress);

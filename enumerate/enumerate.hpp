@@ -69,6 +69,7 @@ struct EnumerateParams {
 
 struct EnumerateProgress {
   long done = 0, total = 0, certified = 0, failed = 0, skipped = 0;
+  long hyperstatic = 0;  // of the certified: hyperstatic (vertices of the family graph)
   double elapsed_s = 0.0;
 };
 

@@ -102,7 +102,7 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
     // A file opened read-only is not migrated: families of schema 2 (keyed by the start
     // window only, so period images were stored twice) cannot be read as families.
     SqlStatement v(db, "SELECT value FROM meta WHERE key = 'schema_version'");
-    if (v.step() && v.s(0) != std::to_string(kCatalogueSchema))
+    if (v.step() && std::atoi(v.s(0).c_str()) < 3)
       throw FormatError("catalogue '" + cat.path() + "' has schema version " + v.s(0) +
                         ": its families predate family identity modulo the period; run `jamfam trace " +
                         cat.path() + "` (it migrates the file and traces them again)");

@@ -279,7 +279,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
     // one that ran during the trace) is a member of that family, not the seed of a second copy.
     std::vector<std::pair<long, long>> attach;
     for (const auto& r : rows) {
-      if (members.count(r.id)) continue;
+      if (r.hyperstatic || members.count(r.id)) continue;
       if (const auto* f = index.find(r.gamma, r.network_key, r.phi, p.member_tol)) {
         attach.emplace_back(f->id, r.id);
         members.insert(r.id);
@@ -288,10 +288,13 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
     add_members(cat, attach);
     pr.attached = static_cast<long>(attach.size());
   }
-  pr.seeds_total = static_cast<long>(rows.size());
+  // A hyperstatic packing is a point where families meet (a vertex of the family graph), not a
+  // point on one curve: it seeds no family.
+  for (const auto& r : rows) pr.vertices += r.hyperstatic ? 1 : 0;
+  pr.seeds_total = static_cast<long>(rows.size()) - pr.vertices;
   pr.seeds_done = static_cast<long>(members.size());
   for (const auto& r : rows) {
-    if (members.count(r.id)) continue;
+    if (r.hyperstatic || members.count(r.id)) continue;
     FamilyRecord f;
     const auto j = stored_record(r, cat.path());  // a damaged catalogue stops the trace (IoError)
     try {

@@ -44,7 +44,9 @@ struct TraceProgress {
   // duplicates: traced seeds whose curve was already a stored family (a packing outside that
   // family's range, e.g. beyond a failure end); the seed becomes its member, nothing is added.
   // attached: packings catalogued since the last pass that lie on a family already stored.
+  // vertices: hyperstatic packings, which seed no family (seeds_total counts the others).
   long families = 0, members = 0, seeds_done = 0, seeds_total = 0, failures = 0, duplicates = 0, attached = 0;
+  long vertices = 0;
   double elapsed_s = 0.0;
 };
 

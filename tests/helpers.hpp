@@ -3,10 +3,10 @@
 #include <functional>
 #include <vector>
 
+#include "jamfam/base/rng.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network.hpp"
 #include "jamfam/protocols/protocol.hpp"
-#include "jamfam/base/rng.hpp"
 
 namespace jamfam::test {
 
@@ -51,7 +51,8 @@ namespace jamfam::test {
 // An independent judge of a claimed exact onset, sharing nothing with the certificate but
 // the cell matrix h: every image pair is enumerated by brute force, distances and force
 // balance are recomputed here, and the rigidity rank comes from a dense full-pivot LU.
-// Returns "" if the onset is a genuine isostatic jammed packing, else every problem found.
+// Returns "" if the onset is a genuine jammed packing (isostatic, or hyperstatic and certified
+// as such with Nc - rank self-stresses), else every problem found.
 // Tolerances (stated once): contacts touch to 1e-12 L (Newton leaves ~1e-15); non-contacts
 // are open by more than 1e-11 (kTouchTol, the certificate's own separation rule); forces at
 // P = 1 are O(0.1) and balance to 1e-10; P = 1 to 1e-10.
@@ -136,7 +137,13 @@ std::string onset_problems(const Onset<D>& on) {
       bad << "particle " << k << " unbalanced by " << net_force[k].norm() << "; ";
   }
   const int Nc = static_cast<int>(on.net.contacts.size());
-  if (Nc != D * nb - D + 1) bad << "Nc = " << Nc << " is not D N' - D + 1 = " << D * nb - D + 1 << "; ";
+  // Isostatic: Nc = D N' - D + 1. Hyperstatic (Nc larger) is genuine only if the certificate
+  // says so; its forces are then one strictly positive self-stress among several.
+  const int iso = D * nb - D + 1;
+  if (Nc < iso) bad << "Nc = " << Nc << " is below D N' - D + 1 = " << iso << "; ";
+  if (Nc > iso && !on.cert.hyperstatic)
+    bad << "Nc = " << Nc << " > " << iso << " but not certified hyperstatic; ";
+  if (Nc == iso && on.cert.hyperstatic) bad << "isostatic Nc but certified hyperstatic; ";
   const double P = stress.trace() / D / std::pow(c.L, D);
   if (std::abs(P - 1.0) > 1e-10) bad << "P = " << P << "; ";
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(Nc, D * nb);
@@ -151,6 +158,9 @@ std::string onset_problems(const Onset<D>& on) {
   Eigen::FullPivLU<Eigen::MatrixXd> lu(R);
   lu.setThreshold(1e-10);
   if (lu.rank() != D * nb - D) bad << "rigidity rank " << lu.rank() << " of " << D * nb - D << "; ";
+  if (Nc - lu.rank() != on.cert.n_self_stresses)
+    bad << "self-stresses: Nc - rank = " << Nc - lu.rank() << ", certificate " << on.cert.n_self_stresses
+        << "; ";
   double vol = 0;  // disks pi sigma^2 / 4, spheres pi sigma^3 / 6; the cell's volume is L^D
   for (double s : c.shat) vol += (D == 2 ? M_PI / 4 : M_PI / 6) * std::pow(c.a * s, D);
   const double phi = vol / std::pow(c.L, D);

@@ -308,7 +308,13 @@ TEMPLATE_TEST_CASE_SIG(
     REQUIRE(first.families > 0);
     // Packings at 0.3 and 0.32 with the same key on one curve are one family.
     REQUIRE(first.families < static_cast<long>(cat.packings().size()));
-    REQUIRE(static_cast<long>(family_members(cat).size()) == static_cast<long>(cat.packings().size()));
+    // Every isostatic packing is on a family; the hyperstatic ones are vertices, on none.
+    long hyper = 0;
+    for (const auto& r : cat.packings()) hyper += r.hyperstatic ? 1 : 0;
+    REQUIRE(first.vertices == hyper);
+    REQUIRE(static_cast<long>(family_members(cat).size()) ==
+            static_cast<long>(cat.packings().size()) - hyper);
+    if constexpr (D == 3) REQUIRE(hyper > 0);  // 3D N = 8: about a quarter of the seeds
     const auto again = trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
     REQUIRE(again.families == 0);
     int fitted = 0;
@@ -346,7 +352,8 @@ TEMPLATE_TEST_CASE_SIG(
   fs::remove_all(dir);
 }
 
-TEST_CASE("catalogue schema 1 is migrated to 3 on open, keeping its packings", "[catalogue][families]") {
+TEST_CASE("catalogue schema 1 is migrated to the current schema on open, keeping its packings",
+          "[catalogue][families]") {
   const fs::path dir = fs::temp_directory_path() / ("jamfam_mig_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "v1.sqlite").string();
@@ -372,7 +379,8 @@ TEST_CASE("catalogue schema 1 is migrated to 3 on open, keeping its packings", "
   sqlite3_stmt* st = nullptr;
   sqlite3_prepare_v2(db, "SELECT value FROM meta WHERE key='schema_version'", -1, &st, nullptr);
   REQUIRE(sqlite3_step(st) == SQLITE_ROW);
-  REQUIRE(std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) == "3");
+  REQUIRE(std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) ==
+          std::to_string(kCatalogueSchema));
   sqlite3_finalize(st);
   sqlite3_close(db);
   fs::remove_all(dir);
@@ -392,7 +400,7 @@ std::string meta_value(const std::string& path, const std::string& key) {
 }
 }  // namespace
 
-TEST_CASE("catalogue schema 2: read-only readers refuse its families with a hint, writers migrate it to 3",
+TEST_CASE("catalogue schema 2: read-only readers refuse its families with a hint, writers migrate it",
           "[catalogue][families]") {
   const fs::path dir = fs::temp_directory_path() / ("jamfam_mig2_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -427,7 +435,7 @@ TEST_CASE("catalogue schema 2: read-only readers refuse its families with a hint
     trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
     REQUIRE(read_families(cat, false).size() == n_families);
   }
-  REQUIRE(meta_value(path, "schema_version") == "3");
+  REQUIRE(meta_value(path, "schema_version") == std::to_string(kCatalogueSchema));
   REQUIRE(meta_value(path, "v2_families_removed") == std::to_string(n_families));
   fs::remove_all(dir);
 }

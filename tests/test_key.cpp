@@ -79,7 +79,8 @@ TEMPLATE_TEST_CASE_SIG("network key is invariant under relabelling, lattice shif
 TEMPLATE_TEST_CASE_SIG("different networks get different keys; equal keys have equal phi_J", "[key]",
                        ((int D), D), 2, 3) {
   std::map<std::string, double> phi_of_key;
-  std::map<long long, std::string> key_of_phi;  // phi rounded to 1e-10
+  std::map<long long, std::string> key_of_phi;  // phi rounded to 1e-10 (isostatic packings)
+  std::map<std::string, int> n_iso_keys;
   // N = 6 disks / 8 spheres: small enough that seeds repeat packings (3D N = 8 is often
   // hyperstatic: those seeds are skipped).
   int repeats = 0;
@@ -94,11 +95,15 @@ TEMPLATE_TEST_CASE_SIG("different networks get different keys; equal keys have e
       ++repeats;
     }
     phi_of_key[k] = on.phi;
-    key_of_phi[std::llround(on.phi * 1e10)] = k;
+    // Distinct isostatic networks have distinct phi_J here. Hyperstatic ones need not: at 3D
+    // N = 8, gamma = 0.2 seeds 103 and 107 (and 59, 133) reach two networks, 18 contacts, 3
+    // self-stresses, whose phi_J agree to 1e-16 -- an over-constrained sub-structure fixes
+    // phi_J and the rest closes its contacts in two ways (their force lists differ).
+    if (!on.cert.hyperstatic) key_of_phi[std::llround(on.phi * 1e10)] = k, ++n_iso_keys[k];
   }
   REQUIRE(phi_of_key.size() >= 3);                  // several distinct packings found
   REQUIRE(repeats >= 3);                            // and some found more than once
-  REQUIRE(key_of_phi.size() == phi_of_key.size());  // distinct phi <=> distinct key here
+  REQUIRE(key_of_phi.size() == n_iso_keys.size());  // distinct phi <=> distinct key (isostatic)
 }
 
 TEMPLATE_TEST_CASE_SIG("same graph, different winding: a different key", "[key]", ((int D), D), 2, 3) {

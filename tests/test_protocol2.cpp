@@ -59,7 +59,7 @@ TEMPLATE_TEST_CASE_SIG("protocol 2 jams at the strain where a traced negative-sl
   int checked = 0;
   for (std::uint64_t s = 0; s < 30 && checked < 2; ++s) {
     auto r = protocol1<D>(D == 2 ? 6 : 8, 0.2, s, Protocol1Params{});
-    if (!r.certified) continue;
+    if (!r.certified || r.onset.cert.hyperstatic) continue;  // a family starts at an isostatic onset
     ContinuationParams cp;
     cp.gamma_span = 0.01;
     const auto br = trace_branch(r.onset.cfg, r.onset.net, +1, cp);

@@ -10,8 +10,8 @@
 #include "helpers.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
-#include "jamfam/solvers/onset_ipopt.hpp"
 #include "jamfam/protocols/protocol.hpp"
+#include "jamfam/solvers/onset_ipopt.hpp"
 
 using namespace jamfam;
 
@@ -138,7 +138,7 @@ TEMPLATE_TEST_CASE_SIG("continuation with a step far larger than the family stil
   int checked = 0;
   for (std::uint64_t seed = 0; seed < 10 && checked < 5; ++seed) {
     const auto r = protocol1<D>(D == 2 ? 6 : 8, 0.3, seed, Protocol1Params{});
-    if (!r.certified) continue;
+    if (!r.certified || r.onset.cert.hyperstatic) continue;  // families start at isostatic onsets
     ContinuationParams fine, coarse;
     coarse.initial_step = coarse.max_step =
         0.2;  // families span ~0.05-0.5 (N = 6 disks), ~0.03 (N = 8 spheres)
@@ -236,10 +236,10 @@ TEMPLATE_TEST_CASE_SIG("double precision suffices for the Newton residual at N =
 TEMPLATE_TEST_CASE_SIG(
     "near-hyperstatic packings (a pair about to touch) are certified only while the gap is clear",
     "[stability]", ((int D), D), 2, 3) {
-  int checked = 0;
+  int checked = 0, hyper_certified = 0;
   for (std::uint64_t seed = 0; seed < 30 && checked < 3; ++seed) {
     const auto r = protocol1<D>(D == 2 ? 6 : 8, 0.3, seed, Protocol1Params{});
-    if (!r.certified) continue;
+    if (!r.certified || r.onset.cert.hyperstatic) continue;
     for (int dir : {-1, +1}) {
       const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, ContinuationParams{});
       if (b.end != EndType::NewContact) continue;
@@ -259,10 +259,24 @@ TEMPLATE_TEST_CASE_SIG(
         CAPTURE(seed, dir, d, gap, on.cert.reason);
         if (gap > 1e3 * kTouchTol) {  // clearly open: the isostatic network certifies
           REQUIRE(on.cert.certified);
+          REQUIRE_FALSE(on.cert.hyperstatic);
+          REQUIRE(on.cert.n_self_stresses == 1);
           REQUIRE(on.net.contacts.size() == r.onset.net.contacts.size());
           clear_seen = true;
-        } else if (gap < kTouchTol) {  // touching to the tolerance: never certified as isostatic
-          REQUIRE_FALSE(on.cert.certified);
+        } else if (gap < kTouchTol) {
+          // Touching to the tolerance: never certified as isostatic. The vertex's network (one
+          // contact more) is hyperstatic with 2 self-stresses (k extra contacts: k + 1); it certifies when a
+          // positive combination exists (the generic case: the closing pair's self-stress component is
+          // nonzero), and fails "non-positive force" at a degenerate contact swap.
+          REQUIRE((!on.cert.certified || on.cert.hyperstatic));
+          if (on.cert.certified) {
+            // Usually the one closing pair; sometimes two close within 1e-13 of strain.
+            REQUIRE(on.net.contacts.size() > r.onset.net.contacts.size());
+            REQUIRE(on.cert.n_self_stresses ==
+                    static_cast<int>(on.net.contacts.size()) - on.net.isostatic_count() + 1);
+            REQUIRE(test::onset_problems(on) == "");
+            ++hyper_certified;
+          }
           tight_seen = true;
         }
       }
@@ -272,4 +286,5 @@ TEMPLATE_TEST_CASE_SIG(
     }
   }
   REQUIRE(checked >= 2);
+  REQUIRE(hyper_certified >= 1);  // the vertex itself certified as hyperstatic at least once
 }

@@ -82,18 +82,19 @@ int cmd_enumerate(const EnumArgs& a) {
   cat.end_run(run, {{"done", sum.progress.done},
                     {"skipped", sum.progress.skipped},
                     {"certified", sum.progress.certified},
+                    {"hyperstatic", sum.progress.hyperstatic},
                     {"failed", sum.progress.failed},
                     {"elapsed_s", sum.progress.elapsed_s},
                     {"insert_s", sum.insert_seconds},
                     {"batches", sum.batches}});
-  std::fprintf(stderr,
-               "enumerate: N = %d, %zu gamma values, shard %s seeds [%llu, %llu): %ld run (%ld already in "
-               "the catalogue), "
-               "%ld certified, %ld failed in %.1f s wall (%.2f s in %ld insert transactions)\n",
-               p.N, p.gammas.size(), a.shard.c_str(), static_cast<unsigned long long>(lo),
-               static_cast<unsigned long long>(hi), sum.progress.done, sum.progress.skipped,
-               sum.progress.certified, sum.progress.failed, sum.progress.elapsed_s, sum.insert_seconds,
-               sum.batches);
+  std::fprintf(
+      stderr,
+      "enumerate: N = %d, %zu gamma values, shard %s seeds [%llu, %llu): %ld run (%ld already in "
+      "the catalogue), "
+      "%ld certified (%ld hyperstatic), %ld failed in %.1f s wall (%.2f s in %ld insert transactions)\n",
+      p.N, p.gammas.size(), a.shard.c_str(), static_cast<unsigned long long>(lo),
+      static_cast<unsigned long long>(hi), sum.progress.done, sum.progress.skipped, sum.progress.certified,
+      sum.progress.hyperstatic, sum.progress.failed, sum.progress.elapsed_s, sum.insert_seconds, sum.batches);
   if (!a.quiet) print_catalogue_summary(cat);
   return 0;
 }

@@ -60,8 +60,8 @@ int cmd_trace(const std::string& catalogue, std::optional<double> max_step, bool
   std::fprintf(stderr,
                "trace: %ld new families (%ld catalogued packings on them, %ld with a failure end or a trace "
                "error); %ld new packings on families traced before; %ld seeds on an already stored curve; "
-               "in %.2f s\n",
-               r.families, r.members, r.failures, r.attached, r.duplicates, r.elapsed_s);
+               "%ld hyperstatic packings (vertices, not traced); in %.2f s\n",
+               r.families, r.members, r.failures, r.attached, r.duplicates, r.vertices, r.elapsed_s);
   return 0;
 }
 }  // namespace

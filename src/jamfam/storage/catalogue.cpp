@@ -52,7 +52,9 @@ CREATE TABLE packings(
   sxy_over_p REAL NOT NULL,
   first_seed INTEGER NOT NULL, -- smallest seed that reached it; `record` is from that seed
   flagged INTEGER NOT NULL DEFAULT 0,  -- 1: another row has the same key at this gamma but phi differs by > 1e-9
-  record TEXT NOT NULL);       -- the jamfam.packing/1 JSON record (positions, forces, certificate)
+  record TEXT NOT NULL,        -- the jamfam.packing/1 JSON record (positions, forces, certificate)
+  hyperstatic INTEGER NOT NULL DEFAULT 0,      -- 1: Nc > D N' - D + 1, certified by a positive self-stress
+  n_self_stresses INTEGER NOT NULL DEFAULT 1); -- Nc - rank of the rigidity matrix (1: isostatic)       -- the jamfam.packing/1 JSON record (positions, forces, certificate)
 CREATE INDEX packings_by_key ON packings(gamma, network_key);
 CREATE TABLE hits(
   gamma REAL NOT NULL,
@@ -123,10 +125,43 @@ void migrate_to_v3(sqlite3* db, int version) {
   });
 }
 
+bool has_column(sqlite3* db, const char* table, const char* column) {
+  Stmt s(db, (std::string("SELECT 1 FROM pragma_table_info('") + table + "') WHERE name = ?").c_str());
+  s.bind(1, std::string(column));
+  return s.step();
+}
+
+// v3 -> v4: hyperstatic packings are certified and stored (two columns on packings). Version 3
+// kept them as failures ("not certified: hyperstatic ..."); a failure row holds no configuration,
+// so those rows are removed (their number kept in meta.v3_hyperstatic_failures_removed) and a
+// resumed `jamfam enumerate` runs exactly those seeds again. Runs in one transaction.
+void migrate_to_v4(sqlite3* db) {
+  sql_transaction(db, [&] {
+    if (!has_column(db, "packings", "hyperstatic"))
+      exec(db, "ALTER TABLE packings ADD COLUMN hyperstatic INTEGER NOT NULL DEFAULT 0");
+    if (!has_column(db, "packings", "n_self_stresses"))
+      exec(db, "ALTER TABLE packings ADD COLUMN n_self_stresses INTEGER NOT NULL DEFAULT 1");
+    long removed = 0;
+    const char* where =
+        " FROM failures WHERE reason LIKE 'not certified: hyperstatic%' OR reason LIKE "
+        "'not certified at the reported gamma: hyperstatic%'";
+    {
+      Stmt c(db, (std::string("SELECT COUNT(*)") + where).c_str());
+      if (c.step()) removed = static_cast<long>(c.i(0));
+    }
+    exec(db, (std::string("DELETE") + where).c_str());
+    Stmt m(db, "INSERT OR REPLACE INTO meta(key, value) VALUES ('v3_hyperstatic_failures_removed', ?)");
+    m.bind(1, std::to_string(removed));
+    m.step();
+    exec(db, "UPDATE meta SET value = '4' WHERE key = 'schema_version'");
+  });
+}
+
 }  // namespace
 
 struct Catalogue::Impl {
   sqlite3* db = nullptr;
+  bool hyper_columns = true;  // false: a version <= 3 file opened read-only (no hyperstatic rows)
   ~Impl() {
     if (db) sqlite3_close(db);
   }
@@ -288,7 +323,7 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   if (version > kCatalogueSchema)
     throw FormatError("catalogue '" + path + "' has schema version " + std::to_string(version) +
                       ", newer than this jamfam (" + std::to_string(kCatalogueSchema) + "): upgrade jamfam");
-  if (version != kCatalogueSchema && version != 1 && version != 2)
+  if (version != kCatalogueSchema && version != 1 && version != 2 && version != 3)
     throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] + "'");
   const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
   if (dim != 0 && fdim != dim)
@@ -297,6 +332,8 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   if (N != 0 && fN != N)
     throw FormatError("catalogue '" + path + "' was built for N = " + std::to_string(fN) +
                       ", not N = " + std::to_string(N));
+  // A writer migrates to the current schema below; a reader reads what is there.
+  impl->hyper_columns = !read_only || has_column(db, "packings", "hyperstatic");
   Catalogue c(std::move(impl), path, fdim, fN);
   if (read_only) return c;
   if (c.has_legacy_3d_keys())
@@ -306,6 +343,7 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   use_wal(db);
   exec(db, "PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
   if (version == 1 || version == 2) migrate_to_v3(db, version);
+  if (version <= 3) migrate_to_v4(db);
   return c;
 }
 
@@ -353,8 +391,8 @@ void Catalogue::insert_rows(const std::vector<SeedResult>& batch) {
     Stmt same_key(db, "SELECT packing_id, phi, first_seed FROM packings WHERE gamma = ? AND network_key = ?");
     Stmt add_packing(
         db,
-        "INSERT INTO packings(gamma, network_key, phi, tau_over_p, sxy_over_p, first_seed, flagged, record) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+        "INSERT INTO packings(gamma, network_key, phi, tau_over_p, sxy_over_p, first_seed, flagged, record, "
+        "hyperstatic, n_self_stresses) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     Stmt flag(db, "UPDATE packings SET flagged = 1 WHERE gamma = ? AND network_key = ?");
     Stmt lower_seed(db,
                     "UPDATE packings SET first_seed = ?, phi = ?, tau_over_p = ?, sxy_over_p = ?, record = ? "
@@ -392,7 +430,9 @@ void Catalogue::insert_rows(const std::vector<SeedResult>& batch) {
             .bind(5, r.sxy_over_p);
         add_packing.bind(6, seed)
             .bind(7, static_cast<long long>(any_same_key ? 1 : 0))
-            .bind(8, r.record.dump());
+            .bind(8, r.record.dump())
+            .bind(9, static_cast<long long>(r.hyperstatic ? 1 : 0))
+            .bind(10, static_cast<long long>(r.n_self_stresses));
         add_packing.step();
         add_packing.reset();
         match = static_cast<long>(sqlite3_last_insert_rowid(db));
@@ -437,7 +477,8 @@ const char* kNumbered =
 std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const std::string& key) const {
   std::string sql =
       "SELECT p.packing_id, p.gamma, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.first_seed, "
-      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record, p.number FROM ";
+      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record, p.number, ";
+  sql += impl_->hyper_columns ? "p.hyperstatic, p.n_self_stresses FROM " : "0, 1 FROM ";
   sql += kNumbered;
   sql += " p WHERE 1";
   if (gamma) sql += " AND p.gamma = ?1";
@@ -450,7 +491,7 @@ std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const s
   while (s.step())
     out.push_back({static_cast<long>(s.i(0)), s.d(1), s.s(2), s.d(3), s.d(4), s.d(5),
                    static_cast<std::uint64_t>(s.i(6)), static_cast<long>(s.i(7)), s.i(8) != 0, s.s(9),
-                   static_cast<long>(s.i(10))});
+                   static_cast<long>(s.i(10)), s.i(11) != 0, static_cast<int>(s.i(12))});
   return out;
 }
 
@@ -542,6 +583,8 @@ void Catalogue::merge_one(const Catalogue& other) {
     r.phi = p.phi;
     r.tau_over_p = p.tau_over_p;
     r.sxy_over_p = p.sxy_over_p;
+    r.hyperstatic = p.hyperstatic;
+    r.n_self_stresses = p.n_self_stresses;
     if (h.seed == p.first_seed) {
       r.record = stored_record(p, other.path_);
       first.push_back(std::move(r));
@@ -549,7 +592,13 @@ void Catalogue::merge_one(const Catalogue& other) {
       rest.push_back(std::move(r));
     }
   }
-  for (const auto& f : other.failures()) rest.push_back({f.gamma, f.seed, false, f.reason, "", 0, 0, 0, {}});
+  for (const auto& f : other.failures()) {
+    SeedResult r;
+    r.gamma = f.gamma;
+    r.seed = f.seed;
+    r.failure = f.reason;
+    rest.push_back(std::move(r));
+  }
   insert_rows(first);
   insert_rows(rest);
   // Keep the shard's run history, each run once: a run already here (the same run_uid; for
@@ -614,7 +663,7 @@ std::string Catalogue::canonical_dump() const {
   std::map<long, std::string> key_of;
   for (const auto& p : packings()) {
     os << "P " << p.gamma << ' ' << p.network_key << ' ' << p.phi << ' ' << p.first_seed << ' ' << p.hits
-       << ' ' << p.flagged << ' ' << p.record << '\n';
+       << ' ' << p.flagged << ' ' << p.hyperstatic << ' ' << p.n_self_stresses << ' ' << p.record << '\n';
     std::ostringstream k;
     k.precision(17);
     k << p.network_key << " " << p.phi;
@@ -682,6 +731,18 @@ std::vector<std::string> Catalogue::integrity_problems(std::size_t max_problems)
     if (prov == j.end() || !prov->is_object() || !prov->contains("seed") ||
         !(*prov)["seed"].is_number_unsigned() || (*prov)["seed"].get<std::uint64_t>() != p.first_seed)
       add(id + ": the record's provenance.seed is not the row's first_seed");
+    const auto cert = j.find("certificate");
+    const bool has_cert = cert != j.end() && cert->is_object();
+    const auto hy = has_cert ? cert->find("hyperstatic") : j.end();
+    const auto ns = has_cert ? cert->find("n_self_stresses") : j.end();
+    // Records written before schema 4 have neither field: isostatic, one self-stress.
+    const bool rec_hyper = has_cert && hy != cert->end() && hy->is_boolean() && hy->get<bool>();
+    const long rec_ns = !has_cert                 ? -1
+                        : ns == cert->end()       ? 1
+                        : ns->is_number_integer() ? ns->get<long>()
+                                                  : -1;
+    if (rec_hyper != p.hyperstatic || rec_ns != p.n_self_stresses)
+      add(id + ": the record's certificate (hyperstatic, n_self_stresses) differs from the row's");
   }
   return out;
 }

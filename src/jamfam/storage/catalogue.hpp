@@ -20,8 +20,10 @@ struct sqlite3;
 
 namespace jamfam {
 
-inline constexpr int kCatalogueSchema = 3;  // 2: + families; 3: families modulo the period (older files are migrated on open)
-inline constexpr double kSamePhi = 1e-9;    // phi_J is exact to ~1e-15; 1e-9 is the flag threshold
+// 2: + families; 3: families modulo the period; 4: hyperstatic packings stored (older files are
+// migrated on open by a writer; readers read them as they are).
+inline constexpr int kCatalogueSchema = 4;
+inline constexpr double kSamePhi = 1e-9;  // phi_J is exact to ~1e-15; 1e-9 is the flag threshold
 
 // One protocol outcome to store.
 struct SeedResult {
@@ -31,7 +33,9 @@ struct SeedResult {
   std::string failure;      // when not certified
   std::string network_key;  // when certified
   double phi = 0.0, tau_over_p = 0.0, sxy_over_p = 0.0;
-  nlohmann::json record;  // the full packing record (packing-format.md)
+  nlohmann::json record;     // the full packing record (packing-format.md)
+  bool hyperstatic = false;  // certified with Nc > D N' - D + 1 (a vertex of the family graph)
+  int n_self_stresses = 1;   // Nc - rank of the rigidity matrix
 };
 
 // A packing has two numbers. `id` (the packing_id column) is its row's identity inside this
@@ -49,6 +53,8 @@ struct PackingRow {
   bool flagged = false;
   std::string record;  // JSON text, the record of first_seed
   long number = 0;     // the canonical number (above)
+  bool hyperstatic = false;
+  int n_self_stresses = 1;
 };
 struct HitRow {
   double gamma;

@@ -106,10 +106,12 @@ CheckReport check_packing_with(const nlohmann::json& record, const RederiveParam
     // The stored certificate must say what the re-derivation says.
     const Certificate &cs = stored.cert, &cd = derived.cert;
     if (cs.n_contacts != cd.n_contacts || cs.n_backbone != cd.n_backbone || cs.isostatic != cd.isostatic ||
-        cs.rank_deficit != cd.rank_deficit)
+        cs.rank_deficit != cd.rank_deficit || cs.hyperstatic != cd.hyperstatic ||
+        cs.n_self_stresses != cd.n_self_stresses)
       problem(
-          "certificate counts (n_contacts, n_backbone, isostatic, rank_deficit) differ from the re-derived "
-          "ones");
+          "certificate counts (n_contacts, n_backbone, isostatic, rank_deficit, hyperstatic, "
+          "n_self_stresses) "
+          "differ from the re-derived ones");
     if (!(std::abs(cs.min_force - cd.min_force) <= tol.force)) problem("certificate.min_force differs");
     if (!(std::abs(cs.min_gap - cd.min_gap) <= tol.gap)) problem("certificate.min_gap differs");
     if (!(cs.max_residual <= rp.cert.residual_tol))

@@ -92,6 +92,8 @@ json to_json(const Packing<D>& p) {
                       {"min_force", finite_or_null(ce.min_force)},
                       {"rank_deficit", ce.rank_deficit},
                       {"isostatic", ce.isostatic},
+                      {"hyperstatic", ce.hyperstatic},
+                      {"n_self_stresses", ce.n_self_stresses},
                       {"certified", ce.certified},
                       {"n_contacts", ce.n_contacts},
                       {"n_backbone", ce.n_backbone},
@@ -250,6 +252,17 @@ Packing<D> packing_from_json_impl(const json& j) {
     p.cert.n_backbone =
         c.contains("n_backbone") ? static_cast<int>(int_in(c["n_backbone"], 0, N, ctx + ": n_backbone")) : 0;
     p.cert.reason = c.value("reason", std::string());
+    // Records written before hyperstatic packings were certified lack the two fields; they
+    // hold isostatic packings (or failures), so the defaults follow from the counts.
+    const int iso_count = D * p.cert.n_backbone - D + 1;
+    if (c.contains("hyperstatic") && !c["hyperstatic"].is_boolean())
+      throw FormatError(ctx + ": certificate.hyperstatic must be true or false");
+    p.cert.hyperstatic = c.contains("hyperstatic") ? c["hyperstatic"].get<bool>()
+                                                   : p.cert.certified && p.cert.n_contacts > iso_count;
+    p.cert.n_self_stresses =
+        c.contains("n_self_stresses")
+            ? static_cast<int>(int_in(c["n_self_stresses"], 0, 100'000'000, ctx + ": n_self_stresses"))
+            : (p.cert.certified ? 1 : 0);
   }
   p.network_key = j.value("network_key", std::string());
   if (j.contains("provenance") && j["provenance"].is_object()) {
