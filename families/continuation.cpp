@@ -417,8 +417,15 @@ class Tracer {
     eta.head(last) = -y, eta[last] = 1.0;
     fp.head(last) = end.f, fp[last] = 0.0;
     const double eta_max = eta.cwiseAbs().maxCoeff();
+    std::vector<int> z(at.N(), 0);  // contacts per particle in N+
+    for (const auto& c : plus.contacts) ++z[c.i], ++z[c.j];
     for (int k = 0; k <= last; ++k) {
       if (!(std::abs(eta[k]) > p.link_rcond_min * eta_max)) continue;
+      // Dropping k must not leave a particle with D contacts or fewer: its forces would have
+      // to vanish to balance (fk >= link_force_min lets zeros through), and the network
+      // re-read there is another one (that particle a rattler).
+      const auto& ck = plus.contacts[k];
+      if (z[ck.i] - 1 <= D || z[ck.j] - 1 <= D) continue;
       const Eigen::VectorXd fk = fp - (fp[k] / eta[k]) * eta;
       double fmin = INFINITY;
       for (int m = 0; m <= last; ++m)

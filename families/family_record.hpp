@@ -49,6 +49,11 @@ struct FamilyRecord {
   double probe_gamma = NAN, probe_phi = NAN;
   std::string mirror_key;
   long mirror_family_id = 0;
+  // Origin: 0 for a family traced from a catalogued packing (start_packing_id); otherwise the
+  // family it was reached from by `jamfam explore` and the side ("low" / "high") of the
+  // vertex (that family's new-contact end) it left from (start_packing_id is then 0).
+  long origin_family_id = 0;
+  std::string origin_side;
   // Positions at a coarse stride along the curve: JSON {gamma, a, positions}, by gamma.
   std::vector<std::pair<double, std::string>> snapshots;
 };

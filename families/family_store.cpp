@@ -19,8 +19,8 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
         "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, "
         "sigma_A, "
         "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record, probe_gamma, probe_phi, "
-        "mirror_key, mirror_family_id) "
-        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+        "mirror_key, mirror_family_id, origin_family_id, origin_side) "
+        "VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     s.bind(1, f.network_key)
         .bind(2, static_cast<long long>(f.start_packing_id))
         .bind(3, f.gamma_min)
@@ -50,6 +50,10 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
       s.bind(26, static_cast<long long>(f.mirror_family_id));
     else
       s.bind_null(26);
+    if (f.origin_family_id != 0)
+      s.bind(27, static_cast<long long>(f.origin_family_id)).bind(28, f.origin_side);
+    else
+      s.bind_null(27).bind_null(28);
     s.step();
     id = static_cast<long>(sql_last_insert_rowid(db));
     SqlStatement wk(db, "INSERT INTO family_keys(family_id, k, network_key) VALUES (?,?,?)");
@@ -108,13 +112,16 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
                         cat.path() + "` (it migrates the file and traces them again)");
   }
   std::vector<FamilyRecord> out;
-  SqlStatement s(
-      db,
+  std::string sql =
       "SELECT family_id, network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
       "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
       "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record, probe_gamma, probe_phi, "
-      "mirror_key, "
-      "mirror_family_id FROM families ORDER BY family_id");
+      "mirror_key, mirror_family_id, ";
+  // A version-3 file read as it is has no origin columns: every family was seeded.
+  SqlStatement has_origin(db, "SELECT 1 FROM pragma_table_info('families') WHERE name = 'origin_family_id'");
+  sql += has_origin.step() ? "origin_family_id, origin_side" : "NULL, NULL";
+  sql += " FROM families ORDER BY family_id";
+  SqlStatement s(db, sql.c_str());
   auto opt = [&](int c) { return s.null(c) ? NAN : s.d(c); };
   while (s.step()) {
     FamilyRecord f;
@@ -129,6 +136,8 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
     f.params = s.s(20), f.end_low_record = s.s(21), f.end_high_record = s.s(22);
     f.probe_gamma = opt(23), f.probe_phi = opt(24), f.mirror_key = s.s(25);
     f.mirror_family_id = s.null(26) ? 0 : static_cast<long>(s.i(26));
+    f.origin_family_id = s.null(27) ? 0 : static_cast<long>(s.i(27));
+    f.origin_side = s.null(28) ? std::string() : s.s(28);
     out.push_back(std::move(f));
   }
   std::map<long, FamilyRecord*> by;

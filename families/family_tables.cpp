@@ -39,11 +39,16 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
                 [](const FamilyRecord& f) { return f.end_low == "trace-error" || f.points.size() < 2; });
   nlohmann::json sum;
   sum["families"] = fams.size();
+  long explored = 0;
+  for (const auto& f : fams) explored += f.origin_family_id != 0;
+  // seeded: traced from a catalogued packing; from_vertices: reached by `jamfam explore`.
+  sum["origin"] = {{"seeded", static_cast<long>(fams.size()) - explored}, {"from_vertices", explored}};
   std::map<std::string, long> ends;
   auto& ft =
       csv(files, d / "families.csv",
           "family_id,network_key,gamma_min,gamma_max,phi_min,phi_max,end_low,end_high,A,gamma0,phi0,fit_rms,"
-          "fit_max_residual,sigma_A,sigma_gamma0,sigma_phi0,n_points,members,key_digest");
+          "fit_max_residual,sigma_A,sigma_gamma0,sigma_phi0,n_points,members,key_digest,origin_family_id,"
+          "origin_side");
   auto& pt =
       csv(files, d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
   auto& lk =
@@ -68,7 +73,8 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
        << ',' << f.phi_max << ',' << f.end_low << ',' << f.end_high << ',' << opt(f.A) << ',' << opt(f.gamma0)
        << ',' << opt(f.phi0) << ',' << opt(f.fit_rms) << ',' << opt(f.fit_max_residual) << ','
        << opt(f.sigma_A) << ',' << opt(f.sigma_gamma0) << ',' << opt(f.sigma_phi0) << ',' << f.points.size()
-       << ',' << f.members.size() << ',' << key_digest(f.network_key) << '\n';
+       << ',' << f.members.size() << ',' << key_digest(f.network_key) << ',' << f.origin_family_id << ','
+       << f.origin_side << '\n';
     if (f.fit_ok) ++fitted, worst_fit = std::max(worst_fit, f.fit_max_residual);
     for (const auto& q : f.points)
       pt << f.id << ',' << q.gamma << ',' << q.phi << ',' << q.dphi_dgamma << ',' << q.sxy_over_p << ','

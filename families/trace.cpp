@@ -239,6 +239,9 @@ FamilyRecord failed_family(const PackingRow& r, const std::string& why) {
   return f;
 }
 
+
+}  // namespace
+
 // Pairs every family whose mirror is not yet known with the family through its mirrored probe
 // point (itself if symmetric), and stores both directions in one transaction.
 void resolve_mirrors(Catalogue& cat, std::deque<FamilyRecord>& fams, const FamilyIndex& index, double tol) {
@@ -255,7 +258,6 @@ void resolve_mirrors(Catalogue& cat, std::deque<FamilyRecord>& fams, const Famil
   }
   set_mirrors(cat, pairs);
 }
-}  // namespace
 
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                               const std::function<void(const TraceProgress&)>& report) {

@@ -6,6 +6,7 @@
 // on: one pass, several passes, a resumed or a concurrent pass give the same family set.
 // Each family is one transaction: a killed run resumes.
 #pragma once
+#include <deque>
 #include <functional>
 #include <map>
 #include <string>
@@ -93,5 +94,9 @@ class FamilyIndex {
 
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                               const std::function<void(const TraceProgress&)>& report);
+
+// Pairs every family of fams whose mirror partner is not yet known with the family of the
+// index through its mirrored probe point (itself if symmetric); stores both directions.
+void resolve_mirrors(Catalogue& cat, std::deque<FamilyRecord>& fams, const FamilyIndex& index, double tol);
 
 }  // namespace jamfam

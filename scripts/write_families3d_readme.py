@@ -8,7 +8,6 @@ usage: scripts/write_families3d_readme.py   (from the repository root)
 import csv
 import json
 import os
-import re
 import sqlite3
 import statistics
 
@@ -22,21 +21,36 @@ def rows(path):
 
 
 def failures(N):
-    """Failure reasons, grouped: hyperstatic (with the number of self-stresses) or other."""
+    """Failure reasons, grouped by their first clause (hyperstatic packings are certified
+    packings since catalogue schema 4, not failures)."""
     out = os.path.join(ROOT, f"n{N}", "failures.csv")
     db = f"results/catalogues/3d-n{N}.sqlite"
     if os.path.exists(db):
         con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
         counts = {}
         for (reason,) in con.execute("SELECT reason FROM failures"):
-            m = re.search(r"hyperstatic.*?(\d+) self-stress", reason)
-            key = f"hyperstatic, {m.group(1)} self-stresses" if m else reason.split(":")[0]
+            key = reason.split(":")[0]
             counts[key] = counts.get(key, 0) + 1
         with open(out, "w") as f:
             f.write("reason,count\n")
             for k, v in sorted(counts.items(), key=lambda kv: -kv[1]):
                 f.write(f"\"{k}\",{v}\n")
     return {r["reason"]: int(r["count"]) for r in rows(out)} if os.path.exists(out) else {}
+
+
+def hyperstatic(N):
+    """Certified hyperstatic packings by number of self-stresses: distinct rows and seeds."""
+    out = os.path.join(ROOT, f"n{N}", "hyperstatic.csv")
+    db = f"results/catalogues/3d-n{N}.sqlite"
+    if os.path.exists(db):
+        con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+        q = ("SELECT p.n_self_stresses, COUNT(*), SUM((SELECT COUNT(*) FROM hits h WHERE h.packing_id = "
+             "p.packing_id)) FROM packings p WHERE p.hyperstatic = 1 GROUP BY 1 ORDER BY 1")
+        with open(out, "w") as f:
+            f.write("n_self_stresses,distinct,seeds\n")
+            for k, n, h in con.execute(q):
+                f.write(f"{k},{n},{h}\n")
+    return {int(r["n_self_stresses"]): (int(r["distinct"]), int(r["seeds"])) for r in rows(out)} if os.path.exists(out) else {}
 
 
 def med(v):
@@ -65,9 +79,11 @@ def main():
         fam = rows(os.path.join(d, "families.csv"))
         pts = rows(os.path.join(d, "points.csv")) if os.path.exists(os.path.join(d, "points.csv")) else []
         fl = failures(N)
+        hyperstatic(N)  # writes n<N>/hyperstatic.csv
         runs = sum(int(r["seeds"]) for r in comp)
         cert = sum(int(r["certified"]) for r in comp)
-        hyper = sum(v for k, v in fl.items() if k.startswith("hyperstatic"))
+        hyper = sum(int(r.get("certified_hyperstatic") or 0) for r in comp)
+        nfail = sum(fl.values())
         ext = [float(r["gamma_max"]) - float(r["gamma_min"]) for r in fam]
         A = [float(r["A"]) for r in fam if r["A"]]
         res = [float(r["fit_max_residual"]) for r in fam if r["fit_max_residual"]]
@@ -77,9 +93,9 @@ def main():
         slope = [abs(float(p["dphi_dgamma"])) for p in pts]
         t = {}
         t["protocol-1 runs (20 gamma)"] = f"{runs}"
-        t["certified isostatic"] = f"{cert} ({100 * cert / runs:.1f} %)"
-        has_fl = os.path.exists(os.path.join(d, "failures.csv"))
-        t["hyperstatic (not certified)"] = f"{hyper} ({100 * hyper / runs:.1f} %)" if has_fl else "n/a"
+        t["certified"] = f"{cert} ({100 * cert / runs:.1f} %)"
+        t["of them hyperstatic (certified)"] = f"{hyper} ({100 * hyper / runs:.1f} %)"
+        t["failed"] = f"{runs - cert}" + (f" ({', '.join(f'{v} {k}' for k, v in fl.items())})" if fl else "")
         t["distinct packings per gamma (median)"] = f"{med([int(r['distinct']) for r in comp]):.0f}"
         t["Chao1 estimate per gamma (median)"] = f"{med([float(r['chao1']) for r in comp]):.0f}"
         t["Good-Turing coverage per gamma (median)"] = f"{med([float(r['good_turing_coverage']) for r in comp]):.2f}"
@@ -111,14 +127,15 @@ def main():
       + ", ".join(f"{100 * new[N]:.0f} %" for N in NS) + ". Where that share is near 100 % the map samples")
     w("  families rather than lists them, and the x -> -x mirror check finds a family's partner only where")
     w("  both were sampled.")
-    hp = {N: table[N]["hyperstatic (not certified)"] for N in NS}
-    fl8 = failures(NS[0])
-    top = sorted(((v, k) for k, v in fl8.items() if k.startswith("hyperstatic")), reverse=True)[:2]
-    tot8 = sum(v for k, v in fl8.items() if k.startswith("hyperstatic"))
-    tops = " and ".join(f"{k.split(', ')[1]} ({100 * v / tot8:.0f} %)" for v, k in top) if tot8 else "none"
-    w(f"- Hyperstatic packings: {hp[8]} of the N = 8 runs, {hp[12]} at N = 12, {hp[16]} at N = 16; the most")
-    w(f"  common at N = 8 have {tops} (n<N>/failures.csv). In small cells a pair can touch through two images at")
-    w("  once when its contact distance exceeds L/2 (docs/3d.md).")
+    hp = {N: table[N]["of them hyperstatic (certified)"] for N in NS}
+    h8 = hyperstatic(NS[0])
+    tot8 = sum(s for _, s in h8.values())
+    top = sorted(((s, k) for k, (_, s) in h8.items()), reverse=True)[:2]
+    tops = " and ".join(f"{k} self-stresses ({100 * v / tot8:.0f} %)" for v, k in top) if tot8 else "none"
+    w(f"- Hyperstatic packings (certified by a strictly positive self-stress, docs/core.md): {hp[8]} of the N = 8")
+    w(f"  runs, {hp[12]} at N = 12, {hp[16]} at N = 16; the most common at N = 8 have {tops}")
+    w("  (n<N>/hyperstatic.csv). In small cells a pair can touch through two images at once when its contact")
+    w("  distance exceeds L/2 (docs/3d.md). They are vertices where families meet, so no family starts at one.")
     gi = {N: json.load(open(os.path.join(ROOT, f"n{N}", "stats", "summary.json")))["gamma_independence"]["p"] for N in NS}
     rej = [N for N in NS if gi[N] < 0.01]
     acc = [N for N in NS if gi[N] >= 0.01]

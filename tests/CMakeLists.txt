@@ -8,6 +8,7 @@ add_executable(jamfam_tests
   test_key.cpp
   test_self_stress.cpp
   test_hyperstatic.cpp
+  test_explore.cpp
   test_protocol.cpp
   test_io.cpp
   test_catalogue.cpp

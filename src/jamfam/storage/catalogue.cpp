@@ -80,7 +80,8 @@ CREATE TABLE IF NOT EXISTS families(
   fit_ok INTEGER NOT NULL, A REAL, gamma0 REAL, phi0 REAL, fit_rms REAL, fit_max_residual REAL,
   sigma_A REAL, sigma_gamma0 REAL, sigma_phi0 REAL,
   params TEXT NOT NULL, end_low_record TEXT, end_high_record TEXT,
-  probe_gamma REAL, probe_phi REAL, mirror_key TEXT, mirror_family_id INTEGER);
+  probe_gamma REAL, probe_phi REAL, mirror_key TEXT, mirror_family_id INTEGER,
+  origin_family_id INTEGER, origin_side TEXT);
 CREATE INDEX IF NOT EXISTS families_by_key ON families(network_key);
 CREATE TABLE IF NOT EXISTS family_keys(
   family_id INTEGER NOT NULL, k INTEGER NOT NULL, network_key TEXT NOT NULL, PRIMARY KEY(family_id, k));
@@ -141,6 +142,9 @@ void migrate_to_v4(sqlite3* db) {
       exec(db, "ALTER TABLE packings ADD COLUMN hyperstatic INTEGER NOT NULL DEFAULT 0");
     if (!has_column(db, "packings", "n_self_stresses"))
       exec(db, "ALTER TABLE packings ADD COLUMN n_self_stresses INTEGER NOT NULL DEFAULT 1");
+    // Families reached by `jamfam explore` record where from (NULL: seeded by a packing).
+    if (!has_column(db, "families", "origin_family_id"))
+      exec(db, "ALTER TABLE families ADD COLUMN origin_family_id INTEGER; ALTER TABLE families ADD COLUMN origin_side TEXT");
     long removed = 0;
     const char* where =
         " FROM failures WHERE reason LIKE 'not certified: hyperstatic%' OR reason LIKE "

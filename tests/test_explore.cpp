@@ -1,0 +1,154 @@
+// `jamfam explore` (issue 15 parts 3-4): the family graph closed under its new-contact
+// vertices. A closure does not depend on where it was seeded within a component, it is
+// resumable, and every family it finds is a genuine family.
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "enumerate.hpp"
+#include "explore.hpp"
+#include "family_store.hpp"
+#include "helpers.hpp"
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "jamfam/storage/packing.hpp"
+
+using namespace jamfam;
+namespace fs = std::filesystem;
+
+namespace {
+struct Dir {
+  fs::path p = fs::temp_directory_path() / ("jamfam_explore_" + std::to_string(::getpid()));
+  Dir() { fs::create_directories(p); }
+  ~Dir() { fs::remove_all(p); }
+  std::string file(const char* n) const { return (p / n).string(); }
+};
+
+// The families of a catalogue and the undirected graph their resolved links make.
+struct Graph {
+  std::deque<FamilyRecord> fams;
+  FamilyIndex index;
+  std::map<long, std::set<long>> adj;
+  long unresolved = 0;
+  explicit Graph(const Catalogue& cat) {
+    for (auto& f : read_families(cat, true)) fams.push_back(std::move(f));
+    for (const auto& f : fams) index.add(f), adj[f.id];
+    for (const auto& f : fams)
+      for (const auto& l : f.links) {
+        if (l.is_self) continue;
+        const auto* g = index.find(l.gamma, l.network_key, curve_phi(f, l.gamma), TraceParams{}.member_tol);
+        if (!g) {
+          ++unresolved;
+          continue;
+        }
+        adj[f.id].insert(g->id), adj[g->id].insert(f.id);
+      }
+  }
+  std::set<long> component(long id) const {
+    std::set<long> seen{id};
+    std::vector<long> todo{id};
+    while (!todo.empty()) {
+      const long v = todo.back();
+      todo.pop_back();
+      for (long w : adj.at(v))
+        if (seen.insert(w).second) todo.push_back(w);
+    }
+    return seen;
+  }
+  const FamilyRecord& by_id(long id) const {
+    for (const auto& f : fams)
+      if (f.id == id) return f;
+    FAIL("no family " << id);
+    return fams.front();
+  }
+};
+
+ExploreProgress explore(Catalogue& cat, long max_families = 0) {
+  ExploreParams p;
+  p.max_families = max_families;
+  return explore_catalogue(cat, p, [](const ExploreProgress&) {});
+}
+}  // namespace
+
+TEST_CASE("explore: N = 6 closure from one seeded family is that family's whole component",
+          "[explore][families]") {
+  Dir dir;
+  // All seeds: N = 6 at gamma = 0 and 0.25, 300 seeds each, closed under the vertices.
+  auto all = Catalogue::open(dir.file("all.sqlite"), 2, 6, true);
+  EnumerateParams ep;
+  ep.N = 6, ep.seed_hi = 300, ep.gammas = {0.0, 0.25};
+  enumerate(all, ep, [](const EnumerateProgress&) {});
+  const auto r = explore(all);
+  REQUIRE(r.closed);
+  REQUIRE(r.failures.empty());  // every link is a network that continues (a spurious link fails)
+  REQUIRE(r.families > 0);      // the vertices lead beyond the seeded families
+  const Graph g(all);
+  REQUIRE(g.unresolved == 0);
+  // The components of the closed graph.
+  std::set<long> left;
+  for (const auto& f : g.fams) left.insert(f.id);
+  std::vector<std::set<long>> comps;
+  while (!left.empty()) {
+    comps.push_back(g.component(*left.begin()));
+    for (long v : comps.back()) left.erase(v);
+  }
+  std::sort(comps.begin(), comps.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  INFO("families " << g.fams.size() << ", components " << comps.size() << ", largest " << comps[0].size());
+  // One seeded packing of the largest component, alone in a new catalogue, closed again.
+  const FamilyRecord* seed_family = nullptr;
+  for (long id : comps[0])
+    if (g.by_id(id).origin_family_id == 0) seed_family = &g.by_id(id);
+  REQUIRE(seed_family != nullptr);
+  PackingRow row;
+  for (const auto& p : all.packings())
+    if (p.id == seed_family->start_packing_id) row = p;
+  REQUIRE(row.id == seed_family->start_packing_id);
+  auto one = Catalogue::open(dir.file("one.sqlite"), 2, 6, true);
+  const Protocol1Params pp;
+  one.insert({run_seed(6, row.gamma, row.first_seed, pp, to_json(pp))});
+  // Resumable: a budget of 3 families stops early; the next run goes on to the same closure.
+  const auto part = explore(one, 3);
+  REQUIRE_FALSE(part.closed);
+  REQUIRE(part.families == 3);
+  const auto rest = explore(one);
+  REQUIRE(rest.closed);
+  const Graph h(one);
+  REQUIRE(h.unresolved == 0);
+  // The same families as the component: each one found in the full closure, in that
+  // component, and as many.
+  REQUIRE(h.fams.size() == comps[0].size());
+  std::set<long> matched;
+  for (const auto& f : h.fams) {
+    const auto* same = g.index.find_same(f, TraceParams{}.member_tol);
+    REQUIRE(same != nullptr);
+    REQUIRE(comps[0].count(same->id) == 1);
+    matched.insert(same->id);
+  }
+  REQUIRE(matched.size() == comps[0].size());
+  // Every family reached from a vertex records where from, and is a genuine family: a
+  // snapshot of it re-derives as a certified isostatic packing with the family's key there,
+  // on the curve.
+  long checked = 0;
+  for (const auto& f : h.fams) {
+    if (f.origin_family_id == 0) continue;
+    REQUIRE((f.origin_side == "low" || f.origin_side == "high"));
+    REQUIRE(f.start_packing_id == 0);
+    const auto& [gs, js] = f.snapshots[f.snapshots.size() / 2];
+    const auto j = nlohmann::json::parse(js);
+    Configuration<2> c = configuration_from_json<2>(stored_record(one.packings().front(), one.path()));
+    c.gamma = gs, c.a = j["a"];
+    c.x.clear();
+    for (const auto& x : j["positions"]) c.x.push_back({x[0].get<double>(), x[1].get<double>()});
+    const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+    if (!on.cert.certified) continue;  // a snapshot at an end touches by construction
+    REQUIRE_FALSE(on.cert.hyperstatic);
+    REQUIRE(network_key(on.net, on.cfg.shat, on.cfg.gamma) == window_key(f, gs));
+    REQUIRE(std::abs(on.phi - curve_phi(f, gs)) < 1e-9);
+    ++checked;
+  }
+  REQUIRE(checked >= 3);
+}
