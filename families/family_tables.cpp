@@ -26,6 +26,120 @@ std::ostream& csv(OutputSet& files, const std::filesystem::path& p, const std::s
   return f;
 }
 double frac(double g) { return g - std::floor(g); }
+
+// The family graph: vertices are new-contact ends, merged where families meet (an end whose
+// link resolves to a family with an end at the same gamma modulo 1 and phi is one vertex with
+// that end); edges are the families. Writes vertices.csv, edges.csv, components.csv.
+nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyIndex& index, double tol,
+                            OutputSet& files, const std::filesystem::path& d) {
+  const std::size_t n = fams.size();
+  std::map<long, std::size_t> pos;
+  for (std::size_t k = 0; k < n; ++k) pos[fams[k].id] = k;
+  // Ends 2k (low) and 2k + 1 (high); union-find over them.
+  std::vector<std::size_t> parent(2 * n);
+  for (std::size_t e = 0; e < parent.size(); ++e) parent[e] = e;
+  auto root = [&](std::size_t e) {
+    while (parent[e] != e) e = parent[e] = parent[parent[e]];
+    return e;
+  };
+  auto end_gamma = [&](std::size_t e) { return e % 2 ? fams[e / 2].gamma_max : fams[e / 2].gamma_min; };
+  auto end_phi = [&](std::size_t e) {
+    const auto& f = fams[e / 2];
+    return e % 2 ? f.points.back().phi : f.points.front().phi;
+  };
+  auto is_vertex = [&](std::size_t e) {
+    return (e % 2 ? fams[e / 2].end_high : fams[e / 2].end_low) == to_string(EndType::NewContact);
+  };
+  std::vector<std::set<std::size_t>> adj(n);  // families meeting at a vertex
+  std::vector<long> unresolved(2 * n, 0);
+  for (std::size_t k = 0; k < n; ++k)
+    for (const auto& l : fams[k].links) {
+      if (l.is_self) continue;
+      const std::size_t e = 2 * k + (l.side == "high" ? 1 : 0);
+      const auto* g = index.find(l.gamma, l.network_key, curve_phi(fams[k], l.gamma), tol);
+      if (!g) {
+        ++unresolved[e];
+        continue;
+      }
+      const std::size_t m = pos.at(g->id);
+      adj[k].insert(m), adj[m].insert(k);
+      for (std::size_t eg : {2 * m, 2 * m + 1}) {
+        double dg = std::abs(frac(end_gamma(eg)) - frac(end_gamma(e)));
+        dg = std::min(dg, 1.0 - dg);
+        if (dg < 1e-9 && std::abs(end_phi(eg) - end_phi(e)) < 1e-9) parent[root(eg)] = root(e);
+      }
+    }
+  // Vertices in order of their first end.
+  std::map<std::size_t, long> vid;
+  std::map<long, std::set<long>> incident;
+  std::map<long, long> vunres;
+  for (std::size_t e = 0; e < 2 * n; ++e) {
+    if (!is_vertex(e)) continue;
+    const auto r = root(e);
+    if (!vid.count(r)) vid[r] = static_cast<long>(vid.size());
+    incident[vid[r]].insert(fams[e / 2].id);
+    vunres[vid[r]] += unresolved[e];
+  }
+  auto& vt = csv(files, d / "vertices.csv", "vertex_id,gamma,phi,degree,families,unresolved_links");
+  std::map<long, long> degree_hist;
+  for (const auto& [r, v] : vid) {
+    std::string ids;
+    for (long id : incident[v]) ids += (ids.empty() ? "" : " ") + std::to_string(id);
+    const long deg = static_cast<long>(incident[v].size());
+    ++degree_hist[deg];
+    vt << v << ',' << frac(end_gamma(r)) << ',' << end_phi(r) << ',' << deg << ',' << ids << ',' << vunres[v]
+       << '\n';
+  }
+  // Components of the families under "meet at a vertex".
+  std::vector<long> comp(n, -1);
+  std::vector<std::vector<std::size_t>> comps;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (comp[k] >= 0) continue;
+    comps.emplace_back();
+    std::vector<std::size_t> todo{k};
+    comp[k] = static_cast<long>(comps.size() - 1);
+    while (!todo.empty()) {
+      const auto v = todo.back();
+      todo.pop_back();
+      comps.back().push_back(v);
+      for (auto w : adj[v])
+        if (comp[w] < 0) comp[w] = comp[k], todo.push_back(w);
+    }
+  }
+  auto& et = csv(files, d / "edges.csv",
+                 "family_id,origin_family_id,vertex_low,vertex_high,end_low,end_high,component");
+  for (std::size_t k = 0; k < n; ++k) {
+    auto v = [&](std::size_t e) { return is_vertex(e) ? vid.at(root(e)) : -1L; };
+    et << fams[k].id << ',' << fams[k].origin_family_id << ',' << v(2 * k) << ',' << v(2 * k + 1) << ','
+       << fams[k].end_low << ',' << fams[k].end_high << ',' << comp[k] << '\n';
+  }
+  auto& ct = csv(files, d / "components.csv", "component,families,seeded,from_vertices,first_family_id");
+  long largest = 0, unres_total = 0, rattler_ends = 0;
+  for (std::size_t c = 0; c < comps.size(); ++c) {
+    long seeded = 0;
+    for (auto k : comps[c]) seeded += fams[k].origin_family_id == 0;
+    const long size = static_cast<long>(comps[c].size());
+    largest = std::max(largest, size);
+    ct << c << ',' << size << ',' << seeded << ',' << size - seeded << ',' << fams[comps[c].front()].id
+       << '\n';
+  }
+  for (long u : unresolved) unres_total += u;
+  for (const auto& f : fams)
+    rattler_ends +=
+        (f.end_low == to_string(EndType::RattlerCage)) + (f.end_high == to_string(EndType::RattlerCage));
+  nlohmann::json deg = nlohmann::json::object();
+  for (const auto& [k, c] : degree_hist) deg[std::to_string(k)] = c;
+  // Closed: every link at a new-contact vertex leads to a stored family. Rattler-cage ends
+  // (a rattler joins the backbone) are not followed yet, so they are counted apart.
+  return {{"vertices", vid.size()},
+          {"edges", n},
+          {"components", comps.size()},
+          {"largest_component", largest},
+          {"degree_distribution", deg},
+          {"unresolved_links", unres_total},
+          {"closed_under_new_contact_vertices", unres_total == 0},
+          {"rattler_cage_ends_not_followed", rattler_ends}};
+}
 }  // namespace
 
 nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir) {
@@ -196,6 +310,8 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
                    {"matched", matched},
                    {"symmetric", symmetric},
                    {"families_modulo_mirror", classes}};
+
+  sum["graph"] = graph_tables(fams, index, kLinkPhiTol, files, d);
 
   // Pictures: the start packings of the four longest families.
   std::vector<const FamilyRecord*> longest;

@@ -239,7 +239,6 @@ FamilyRecord failed_family(const PackingRow& r, const std::string& why) {
   return f;
 }
 
-
 }  // namespace
 
 // Pairs every family whose mirror is not yet known with the family through its mirrored probe

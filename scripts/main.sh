@@ -4,9 +4,10 @@
 #     (26 of them in [0, 0.5]; the rest are their mirror partners 1 - gamma) from 6000 seeds
 #     each into results/catalogues/n6.sqlite (resumable: re-running continues where it stopped);
 #  2. writes the enumeration statistics (CSV) and figures (PNG, SVG) to results/enumerate/n6/;
-#  3. traces every geometrical family through the catalogued packings by continuation and
-#     writes the family map, tau/P, the protocol-2 panel, the parabola fits and pictures
-#     to results/families/n6/;
+#  3. traces every geometrical family through the catalogued packings by continuation, closes
+#     the family graph (`jamfam explore`: every family that continues from a new-contact end),
+#     and writes the family map, the graph map and tables (vertices, edges, components), tau/P,
+#     the protocol-2 panel, the parabola fits and pictures to results/families/n6/;
 #  4. writes 20 certified packings by protocol 1 for N = 6 and N = 32 at gamma = 0.1 to
 #     results/core/ and re-certifies them with `jamfam check`.
 # About 10 minutes on 2 cores from a fresh clone (the build ~5 of them), 4.7 once built.
@@ -19,6 +20,7 @@ SEEDS=${JAMFAM_N6_SEEDS:-6000}
 ./build/jamfam stats results/catalogues/n6.sqlite --out results/enumerate/n6 2> results/enumerate/n6/stats.log
 cat results/enumerate/n6/stats.log
 ./build/jamfam trace results/catalogues/n6.sqlite -q
+./build/jamfam explore results/catalogues/n6.sqlite -q
 ./build/jamfam families results/catalogues/n6.sqlite --out results/families/n6 2> results/families/n6/families.log
 cat results/families/n6/families.log
 for N in 6 32; do

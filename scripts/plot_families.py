@@ -84,6 +84,47 @@ def main():
     ax.legend(fontsize=8, loc="lower left")
     save(fig, d, "family_map")
 
+    # Graph map: families seeded by catalogued packings and families reached from vertices by
+    # `jamfam explore` in two colours, the vertices (new-contact ends where families meet) as
+    # dots; for N = 6 a zoom on the paper's family with its parabola.
+    vpath = os.path.join(d, "vertices.csv")
+    if os.path.exists(vpath):
+        verts = read(vpath)
+        summ = json.load(open(os.path.join(d, "summary.json"))) if os.path.exists(os.path.join(d, "summary.json")) else {}
+        paper = summ.get("paper_family")
+        panels = 2 if paper else 1
+        fig, axes = plt.subplots(1, panels, figsize=(7 * panels, 5), squeeze=False)
+        for ip, ax in enumerate(axes[0]):
+            segs = {"seeded": [], "vertex": []}
+            for fid, P in pts.items():
+                kind = "vertex" if int(fams[fid].get("origin_family_id") or 0) != 0 else "seeded"
+                for run in segments(P, "phi"):
+                    segs[kind].extend([[(run[i][0], run[i][1]), (run[i + 1][0], run[i + 1][1])] for i in range(len(run) - 1)])
+            ax.add_collection(LineCollection(segs["seeded"], colors="k", linewidths=lw, rasterized=many))
+            ax.add_collection(LineCollection(segs["vertex"], colors="C1", linewidths=3 * lw, rasterized=many))
+            ax.scatter([float(v["gamma"]) for v in verts], [float(v["phi"]) for v in verts], s=3 if many else 6,
+                       color="C0", zorder=3, rasterized=many)
+            ax.autoscale_view()
+            ax.set_xlim(0, 1)
+            ax.set_xlabel("shear strain $\\gamma$")
+            ax.set_ylabel("jamming packing fraction $\\phi_J$")
+            ax.plot([], [], color="k", lw=0.8, label=f"seeded ({sum(1 for f in fams.values() if int(f.get('origin_family_id') or 0) == 0)})")
+            ax.plot([], [], color="C1", lw=0.8, label=f"reached from vertices ({sum(1 for f in fams.values() if int(f.get('origin_family_id') or 0) != 0)})")
+            ax.plot([], [], "o", color="C0", ms=3, label=f"vertices ({len(verts)})")
+            if ip == 1:
+                g = [0.2 + 0.3 * k / 100 for k in range(101)]
+                ax.plot(g, [0.776 * (x - 0.35) ** 2 + 0.665 for x in g], color="C2", lw=2, alpha=0.6,
+                        label="paper: $0.776(\\gamma-0.35)^2+0.665$")
+                ax.set_xlim(0.2, 0.5)
+                ax.set_ylim(paper["phi0"] - 0.01, paper["phi0"] + 0.04)
+                ax.set_title(f"zoom: the paper's family (id {paper['family_id']}, A = {paper['A']:.3f})")
+            else:
+                gr = summ.get("graph", {})
+                ax.set_title(t + f"family graph: {gr.get('components', '?')} components, "
+                             f"{gr.get('unresolved_links', '?')} untraced edges")
+            ax.legend(fontsize=7, loc="lower left")
+        save(fig, d, "graph_map")
+
     # tau/P versus gamma.
     fig, ax = plt.subplots(figsize=(7, 4))
     segs = []

@@ -12,6 +12,8 @@ mir = list(csv.DictReader(open('results/enumerate/n6/mirror.csv')))
 unm = sum(int(r['only_here']) for r in mir)
 maxd = max(float(r['max_abs_dphi']) for r in mir)
 fs = {N: json.load(open(f'results/families/n{N}/summary.json')) for N in (6, 16, 32)}
+_f6 = list(csv.DictReader(open("results/families/n6/families.csv")))
+max_vertex_span = max([float(r["gamma_max"]) - float(r["gamma_min"]) for r in _f6 if r.get("origin_family_id", "0") != "0"] or [0.0])
 pf = fs[6]['paper_family']  # present: the main job's catalogue holds the paper's family
 cov = {N: list(csv.DictReader(open(f'results/families/n{N}/coverage.csv'))) for N in (16, 32)}
 
@@ -82,6 +84,17 @@ Mirror symmetry (x -> -x, gamma -> -gamma): {fs[6]['mirror']['matched']} of {fs[
 partner among the traced families ({fs[6]['mirror']['symmetric']} are their own mirror image;
 {fs[6]['mirror']['families_modulo_mirror']} families modulo the mirror); the others are families whose mirror image was never
 seeded by the enumeration.
+
+The family graph (`jamfam explore`, docs/families.md "The family graph"): of the
+{fs[6]['families']} families, {fs[6]['origin']['seeded']} were seeded by catalogued packings and
+{fs[6]['origin']['from_vertices']} reached from vertices (they lie between the 50 seeded gamma values:
+the longest spans {max_vertex_span:.4f} in gamma, the grid step is 0.02). Closed under its
+new-contact vertices: {fs[6]['graph']['unresolved_links']} untraced edges; {fs[6]['graph']['vertices']} vertices
+(degree distribution {fs[6]['graph']['degree_distribution']}), {fs[6]['graph']['components']} connected components, the largest
+with {fs[6]['graph']['largest_component']} families (most families end at a force zero on both sides: isolated
+edges); {fs[6]['graph']['rattler_cage_ends_not_followed']} rattler-cage ends are not followed yet. `graph_map.png`: seeded
+families black, vertex-found ones orange, vertices blue, and a zoom on the paper's family with
+its parabola; tables `vertices.csv`, `edges.csv`, `components.csv`.
 
 The paper's N = 6 family, phi = 0.776 (gamma - 0.35)^2 + 0.665: the closest traced family
 (rms distance between the curves {pf['rms_distance_to_paper_curve']:.1e}) is family {pf['family_id']}, on gamma in

@@ -144,7 +144,9 @@ void migrate_to_v4(sqlite3* db) {
       exec(db, "ALTER TABLE packings ADD COLUMN n_self_stresses INTEGER NOT NULL DEFAULT 1");
     // Families reached by `jamfam explore` record where from (NULL: seeded by a packing).
     if (!has_column(db, "families", "origin_family_id"))
-      exec(db, "ALTER TABLE families ADD COLUMN origin_family_id INTEGER; ALTER TABLE families ADD COLUMN origin_side TEXT");
+      exec(db,
+           "ALTER TABLE families ADD COLUMN origin_family_id INTEGER; ALTER TABLE families ADD COLUMN "
+           "origin_side TEXT");
     long removed = 0;
     const char* where =
         " FROM failures WHERE reason LIKE 'not certified: hyperstatic%' OR reason LIKE "
