@@ -1,13 +1,17 @@
 #include "explore.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <map>
+#include <optional>
 #include <set>
 #include <tuple>
 
 #include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/network/network_key.hpp"
 
 namespace jamfam {
@@ -17,8 +21,7 @@ namespace {
 // drops one contact of the vertex's hyperstatic network and whose key is `key`, started
 // `offset` in gamma from the vertex in `direction` (where the dropped pair opens).
 template <int D>
-FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key, int direction,
-                               const ExploreParams& p) {
+Configuration<D> vertex_configuration(const std::string& vertex) {
   auto j = nlohmann::json::parse(vertex);
   // End records were wrapped into the cell at the traced gamma; the canonical frame shifted
   // gamma by an integer since, which tilts the cell: wrap x again (y and z are unchanged).
@@ -29,20 +32,86 @@ FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key
       x[0] = x[0].get<double>() - L * std::floor(sx);
     }
   }
-  const Configuration<D> at = configuration_from_json<D>(j);
-  // The vertex's network: the family's contacts and the pair that closed there (and a
-  // contact whose force vanishes there too, at a degenerate vertex: it still touches).
-  const ContactNetwork<D> plus = read_network(at, ContactParams{kTouchTol});
-  std::vector<int> z(at.N(), 0);
-  for (const auto& c : plus.contacts) ++z[c.i], ++z[c.j];
-  for (std::size_t k = 0; k < plus.contacts.size(); ++k) {
-    // As links_at: no particle left with D contacts or fewer (catalogues traced before that
-    // rule may list such links; none of them is a family).
-    if (z[plus.contacts[k].i] - 1 <= D || z[plus.contacts[k].j] - 1 <= D) continue;
+  return configuration_from_json<D>(j);
+}
+
+// Calls visit(nk) for every sub-network of `plus` that drops m = Nc - (D N' - D + 1) contacts
+// (1 to 3) and leaves no particle with D contacts or fewer; stops when visit returns true.
+template <int D, class Visit>
+void isostatic_subnetworks(const ContactNetwork<D>& plus, int N, Visit&& visit) {
+  const int m = static_cast<int>(plus.contacts.size()) - plus.isostatic_count();
+  const int nc = static_cast<int>(plus.contacts.size());
+  if (m < 1 || m > 3)
+    throw NumericError("explore: the vertex's network has " + std::to_string(m) +
+                       " contacts beyond the isostatic count (1 to 3 are handled)");
+  std::vector<int> drop(m);
+  for (int q = 0; q < m; ++q) drop[q] = q;
+  for (;;) {
+    std::vector<int> z(N, 0);
+    std::vector<char> dropped(nc, 0);
+    for (int q : drop) dropped[q] = 1;
     ContactNetwork<D> nk = plus;
-    nk.contacts.erase(nk.contacts.begin() + static_cast<long>(k));
-    if (nk.contacts.size() != static_cast<std::size_t>(nk.isostatic_count())) continue;
-    if (network_key(nk, at.shat, at.gamma) != key) continue;
+    nk.contacts.clear();
+    for (int c = 0; c < nc; ++c)
+      if (!dropped[c])
+        nk.contacts.push_back(plus.contacts[c]), ++z[plus.contacts[c].i], ++z[plus.contacts[c].j];
+    bool ok = true;
+    for (int q : drop) ok = ok && z[plus.contacts[q].i] > D && z[plus.contacts[q].j] > D;
+    if (ok && visit(nk)) return;
+    int q = m - 1;  // the next m-subset in lexicographic order
+    while (q >= 0 && drop[q] == nc - m + q) --q;
+    if (q < 0) return;
+    ++drop[q];
+    for (int r = q + 1; r < m; ++r) drop[r] = drop[r - 1] + 1;
+  }
+}
+
+}  // namespace
+
+// Declared in explore.hpp.
+template <int D>
+std::vector<std::pair<Configuration<D>, std::string>> vertex_continuations(const std::string& vertex,
+                                                                           const ExploreParams& p) {
+  const Configuration<D> at = vertex_configuration<D>(vertex);
+  const ContactNetwork<D> plus = read_network(at, ContactParams{kTouchTol});
+  std::vector<std::pair<Configuration<D>, std::string>> out;
+  isostatic_subnetworks<D>(plus, at.N(), [&](const ContactNetwork<D>& nk) {
+    const std::string key = network_key(nk, at.shat, at.gamma);
+    for (int dir : {-1, +1}) {
+      Configuration<D> c = at;
+      c.gamma = at.gamma + dir * p.vertex_offset;
+      const auto nr = newton_onset(c, nk, p.trace.continuation.corrector);
+      if (nr.status != NewtonStatus::Converged) continue;
+      c.x = nr.x, c.a = nr.a;
+      const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+      if (!on.cert.certified || on.cert.hyperstatic) continue;
+      if (network_key(on.net, on.cfg.shat, on.cfg.gamma) != key) continue;
+      out.emplace_back(on.cfg, key);
+    }
+    return false;
+  });
+  return out;
+}
+
+template std::vector<std::pair<Configuration<2>, std::string>> vertex_continuations<2>(const std::string&,
+                                                                                       const ExploreParams&);
+template std::vector<std::pair<Configuration<3>, std::string>> vertex_continuations<3>(const std::string&,
+                                                                                       const ExploreParams&);
+
+namespace {
+template <int D>
+FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key, int direction,
+                               const ExploreParams& p) {
+  const Configuration<D> at = vertex_configuration<D>(vertex);
+  // The vertex's network: the family's contacts and the pair that closed there (and a
+  // contact whose force vanishes there too, at a degenerate vertex: it still touches). The
+  // link's network drops one contact, or more where several pairs close at once (the
+  // tracer's link then dropped one of the family's contacts or its closing pair, and the
+  // other closing pairs are not in it).
+  const ContactNetwork<D> plus = read_network(at, ContactParams{kTouchTol});
+  std::optional<FamilyRecord> found;
+  isostatic_subnetworks<D>(plus, at.N(), [&](const ContactNetwork<D>& nk) {
+    if (network_key(nk, at.shat, at.gamma) != key) return false;
     Configuration<D> c = at;
     c.gamma = at.gamma + direction * p.vertex_offset;
     const auto nr = newton_onset(c, nk, p.trace.continuation.corrector);
@@ -53,10 +122,13 @@ FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key
     bool has_key = false;
     for (const auto& w : f.window_keys) has_key = has_key || w.network_key == key;
     if (!has_key) throw NumericError("explore: the start off the vertex re-derives another network");
-    return f;
-  }
-  throw NumericError("explore: no sub-network of the vertex's network (" +
-                     std::to_string(plus.contacts.size()) + " contacts) has the link's key");
+    found = std::move(f);
+    return true;
+  });
+  if (!found)
+    throw NumericError("explore: no sub-network of the vertex's network (" +
+                       std::to_string(plus.contacts.size()) + " contacts) has the link's key");
+  return std::move(*found);
 }
 
 struct Edge {
@@ -69,12 +141,10 @@ struct Edge {
 };
 }  // namespace
 
-ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
-                                  const std::function<void(const ExploreProgress&)>& report) {
-  p.validate();
-  const int dim = cat.dim();
-  if (dim != 2 && dim != 3)
-    throw InvalidArgument("explore: catalogue dim must be 2 or 3, got " + std::to_string(dim));
+namespace {
+template <int D>
+ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
+                          const std::function<void(const ExploreProgress&)>& report) {
   const auto t0 = std::chrono::steady_clock::now();
   ExploreProgress pr;
   pr.seeded = trace_catalogue(cat, p.trace, [](const TraceProgress&) {});
@@ -88,67 +158,230 @@ ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
   std::set<std::tuple<long, std::string, std::size_t>> tried;
   std::set<long> held;  // catalogued packings on a family
   for (long m : family_members(cat)) held.insert(m);
+  // The isostatic packings on no family yet, by key (without their records: read once).
+  struct Loose {
+    long id;
+    double gamma, phi;
+  };
+  std::map<std::string, std::vector<Loose>> loose;
+  for (const auto& r : cat.packings())
+    if (!r.hyperstatic && !held.count(r.id)) loose[r.network_key].push_back({r.id, r.gamma, r.phi});
+  // Link edges that did not continue, by vertex (family id, side); vertices expanded.
+  std::map<std::pair<long, std::string>, std::vector<ExploreFailure>> failed_at;
+  std::set<std::pair<long, std::string>> expanded;
+  auto store = [&](FamilyRecord g, long from_id, const std::string& side) {
+    if (index.find_same(g, tol)) {
+      ++pr.duplicates;
+      return;
+    }
+    g.start_packing_id = 0;
+    g.origin_family_id = from_id;
+    g.origin_side = side;
+    // Catalogued packings on the new curve that no family holds yet become its members.
+    for (const auto& w : g.window_keys) {
+      const auto it = loose.find(w.network_key);
+      if (it == loose.end()) continue;
+      for (const auto& r : it->second)
+        if (!held.count(r.id) && on_family(g, r.gamma, w.network_key, r.phi, tol))
+          g.members.push_back(r.id), held.insert(r.id);
+    }
+    g.id = add_family(cat, g);
+    fams.push_back(std::move(g));
+    index.add(fams.back());
+    ++pr.families;
+    pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report(pr);
+  };
   auto untraced = [&] {
     std::vector<Edge> out;
     for (const auto& f : fams)
       for (std::size_t k = 0; k < f.links.size(); ++k) {
         const auto& l = f.links[k];
-        if (l.is_self || tried.count({f.id, l.side, k})) continue;
+        if (l.is_self || !l.continues || tried.count({f.id, l.side, k})) continue;
         if (index.find(l.gamma, l.network_key, curve_phi(f, l.gamma), tol)) continue;
         out.push_back({f.id, l.side, l.network_key, l.direction, &f, k});
       }
     return out;
   };
+  // A new-contact end with no link to another network (each sub-network's linear forces had a
+  // sign the link rule refused, or a force vanishes there too): expanded directly as well.
+  auto lone_vertices = [&] {
+    long n = 0;
+    for (const auto& f : fams)
+      for (const char* side : {"low", "high"}) {
+        const std::pair<long, std::string> v{f.id, side};
+        if ((v.second == "low" ? f.end_low : f.end_high) != to_string(EndType::NewContact) ||
+            expanded.count(v) || failed_at.count(v))
+          continue;
+        bool other = false;
+        for (const auto& l : f.links) other = other || (l.side == v.second && !l.is_self && l.continues);
+        if (!other) failed_at[v], ++n;
+      }
+    return n;
+  };
   for (;;) {
     const auto edges = untraced();
     pr.pending = static_cast<long>(edges.size());
-    if (edges.empty()) {
+    const long lone = lone_vertices();
+    if (edges.empty() && lone == 0) {
       pr.closed = true;
       break;
     }
     if (p.max_families > 0 && pr.families >= p.max_families) break;
     ++pr.rounds;
-    for (const auto& e : edges) {
-      if (p.max_families > 0 && pr.families >= p.max_families) break;
-      const auto& l = e.from->links[e.link];
-      // An earlier edge of this round may have traced it already.
-      if (index.find(l.gamma, l.network_key, curve_phi(*e.from, l.gamma), tol)) continue;
-      tried.insert({e.family_id, e.side, e.link});
-      const std::string& vertex = e.side == "low" ? e.from->end_low_record : e.from->end_high_record;
-      FamilyRecord g;
-      try {
-        g = dim == 2 ? trace_from_vertex<2>(vertex, e.key, e.direction, p)
-                     : trace_from_vertex<3>(vertex, e.key, e.direction, p);
-      } catch (const InvalidArgument& err) {  // the start off the vertex did not certify
-        pr.failures.push_back({e.family_id, e.side, e.key, err.what()});
-        continue;
-      } catch (const NumericError& err) {
-        pr.failures.push_back({e.family_id, e.side, e.key, err.what()});
+    const auto budget_left = [&] { return p.max_families == 0 || pr.families < p.max_families; };
+    // Link edges: traced on p.threads threads, stored in edge order (ids do not depend on the
+    // thread count). An edge whose link a family stored earlier in this round now carries is
+    // skipped, as a serial run would skip it before tracing.
+    struct Traced {
+      std::optional<FamilyRecord> family;
+      std::string error;
+    };
+    run_ordered(
+        static_cast<long>(edges.size()), p.threads,
+        [&](long i) {
+          const auto& e = edges[static_cast<std::size_t>(i)];
+          Traced t;
+          try {
+            t.family = trace_from_vertex<D>(
+                e.side == "low" ? e.from->end_low_record : e.from->end_high_record, e.key, e.direction, p);
+          } catch (const InvalidArgument& err) {  // the start off the vertex did not certify
+            t.error = err.what();
+          } catch (const NumericError& err) {
+            t.error = err.what();
+          }
+          return t;
+        },
+        [&](long i, Traced&& t) {
+          const auto& e = edges[static_cast<std::size_t>(i)];
+          const auto& l = e.from->links[e.link];
+          if (!budget_left() || index.find(l.gamma, l.network_key, curve_phi(*e.from, l.gamma), tol)) return;
+          tried.insert({e.family_id, e.side, e.link});
+          if (!t.family) {
+            failed_at[{e.family_id, e.side}].push_back({e.family_id, e.side, e.key, t.error, e.direction});
+            return;
+          }
+          store(std::move(*t.family), e.family_id, e.side);
+        });
+    // Vertices whose link did not continue (several pairs closing at once, or a force zero
+    // there too) and lone vertices: their continuations decided directly (in parallel), what
+    // they showed stored as links, and the continuations not stored yet traced (in parallel,
+    // stored in order).
+    std::vector<std::pair<long, std::string>> todo;
+    for (const auto& [v, fails] : failed_at)
+      if (!expanded.count(v)) todo.push_back(v);
+    if (!budget_left()) todo.clear();
+    auto family_of = [&](long id) -> FamilyRecord& {
+      for (auto& f : fams)
+        if (f.id == id) return f;
+      throw InvalidArgument("explore: no family " + std::to_string(id));
+    };
+    struct Expanded {
+      std::vector<std::pair<Configuration<D>, std::string>> continuations;
+      std::string error;
+    };
+    std::vector<Expanded> ex(todo.size());
+    run_ordered(
+        static_cast<long>(todo.size()), p.threads,
+        [&](long i) {
+          const FamilyRecord& f = family_of(todo[static_cast<std::size_t>(i)].first);
+          const bool low = todo[static_cast<std::size_t>(i)].second == "low";
+          Expanded r;
+          try {
+            r.continuations = vertex_continuations<D>(low ? f.end_low_record : f.end_high_record, p);
+          } catch (const InvalidArgument& err) {
+            r.error = err.what();
+          } catch (const NumericError& err) {
+            r.error = err.what();
+          }
+          return r;
+        },
+        [&](long i, Expanded&& r) { ex[static_cast<std::size_t>(i)] = std::move(r); });
+    struct Start {
+      std::size_t vertex;
+      Configuration<D> cfg;
+    };
+    std::vector<Start> starts;
+    for (std::size_t i = 0; i < todo.size(); ++i) {
+      const auto& v = todo[i];
+      expanded.insert(v);
+      auto& fails = failed_at[v];
+      if (!ex[i].error.empty()) {
+        for (auto& f : fails) f.reason += "; the vertex's own expansion: " + ex[i].error;
+        pr.failures.insert(pr.failures.end(), fails.begin(), fails.end());
         continue;
       }
-      if (index.find_same(g, tol)) {
-        ++pr.duplicates;
-        continue;
+      FamilyRecord& from = family_of(v.first);
+      ++pr.vertices_expanded;
+      pr.links_superseded += static_cast<long>(fails.size());
+      // Store what the vertex showed: the failed links do not continue; the continuations
+      // that are not the family itself (going back) nor a link already stored are links.
+      const double gv = v.second == "low" ? from.gamma_min : from.gamma_max;
+      const int back = v.second == "low" ? +1 : -1;
+      const double gvr =
+          nlohmann::json::parse(v.second == "low" ? from.end_low_record : from.end_high_record)["gamma"];
+      std::vector<std::pair<std::string, int>> continuing;
+      for (const auto& [c, key] : ex[i].continuations) continuing.emplace_back(key, c.gamma > gvr ? +1 : -1);
+      std::set<std::pair<std::string, int>> have;
+      for (const auto& l : from.links)
+        if (l.side == v.second && l.continues) have.insert({l.network_key, l.direction});
+      std::vector<std::string> dead;
+      for (const auto& f : fails)
+        if (std::find(continuing.begin(), continuing.end(),
+                      std::make_pair(f.network_key, f.failed_direction)) == continuing.end())
+          dead.push_back(f.network_key);
+      std::vector<FamilyLinkRow> added;
+      for (const auto& [key, d] : continuing) {
+        if ((d == back && key == window_key(from, gv)) || have.count(std::make_pair(key, d))) continue;
+        added.push_back({v.second, gv, key, d, false, true});
+        have.insert(std::make_pair(key, d));
       }
-      g.start_packing_id = 0;
-      g.origin_family_id = e.family_id;
-      g.origin_side = e.side;
-      // Catalogued packings on the new curve that no family holds yet become its members.
-      for (const auto& w : g.window_keys)
-        for (const auto& r : cat.packings(std::nullopt, w.network_key))
-          if (!r.hyperstatic && !held.count(r.id) && on_family(g, r.gamma, r.network_key, r.phi, tol))
-            g.members.push_back(r.id), held.insert(r.id);
-      g.id = add_family(cat, g);
-      fams.push_back(std::move(g));
-      index.add(fams.back());
-      ++pr.families;
-      pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      report(pr);
+      set_vertex_links(cat, from.id, v.second, dead, added);
+      for (auto& l : from.links)
+        if (l.side == v.second && !l.is_self &&
+            std::find(dead.begin(), dead.end(), l.network_key) != dead.end())
+          l.continues = false;
+      from.links.insert(from.links.end(), added.begin(), added.end());
+      for (const auto& [c, key] : ex[i].continuations)
+        if (!index.find(c.gamma, key, packing_fraction(D, c.shat, c.a, c.L), tol)) starts.push_back({i, c});
     }
+    run_ordered(
+        static_cast<long>(starts.size()), p.threads,
+        [&](long i) {
+          Traced t;
+          try {
+            t.family =
+                trace_family(starts[static_cast<std::size_t>(i)].cfg, p.trace.continuation, RederiveParams{});
+          } catch (const InvalidArgument& err) {
+            t.error = err.what();
+          } catch (const NumericError& err) {
+            t.error = err.what();
+          }
+          return t;
+        },
+        [&](long i, Traced&& t) {
+          const auto& v = todo[starts[static_cast<std::size_t>(i)].vertex];
+          if (!budget_left()) return;
+          if (!t.family) {
+            pr.failures.push_back({v.first, v.second, "", "a direct continuation: " + t.error, 0});
+            return;
+          }
+          store(std::move(*t.family), v.first, v.second);
+        });
   }
   resolve_mirrors(cat, fams, index, tol);
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return pr;
+}
+}  // namespace
+
+ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
+                                  const std::function<void(const ExploreProgress&)>& report) {
+  p.validate();
+  const int dim = cat.dim();
+  if (dim != 2 && dim != 3)
+    throw InvalidArgument("explore: catalogue dim must be 2 or 3, got " + std::to_string(dim));
+  return dim == 2 ? explore_d<2>(cat, p, report) : explore_d<3>(cat, p, report);
 }
 
 }  // namespace jamfam

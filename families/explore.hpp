@@ -26,6 +26,9 @@ struct ExploreParams {
   // network (Newton): far enough that the dropped pair's gap (~1e-7 times its opening rate)
   // is well above the touch tolerance 1e-11, close enough that no other event intervenes.
   double vertex_offset = 1e-7;
+  // Worker threads tracing the edges of a round (results are stored in edge order: the same
+  // families and ids for any count).
+  int threads = 1;
 
   static constexpr const char* kName = "ExploreParams";
   template <class S, class V>
@@ -33,28 +36,46 @@ struct ExploreParams {
     v.nested("trace", s.trace);
     v.integer("max_families", s.max_families, ge(0));
     v.num("vertex_offset", s.vertex_offset, open(0, 1e-3));
+    v.integer("threads", s.threads, closed(1, 1024));
   }
   void validate() const { params_validate(*this); }
 };
 
-// An edge that could not be traced from its vertex, and why.
+// An edge that could not be traced from its vertex, and why (when its vertex could not be
+// expanded either: a link that does not continue at a vertex whose expansion worked is not a
+// failure, it is counted in links_superseded).
 struct ExploreFailure {
   long family_id;
   std::string side;
   std::string network_key;
   std::string reason;
+  int failed_direction = 0;
 };
 
 struct ExploreProgress {
-  TraceProgress seeded;  // the trace pass that runs first
-  long rounds = 0;       // rounds of edge tracing
-  long families = 0;     // new families reached from vertices
-  long duplicates = 0;   // edges whose trace was a stored curve (not stored again)
-  long pending = 0;      // untraced edges left when it stopped (0: closed)
-  bool closed = false;   // no untraced edge left apart from the failed ones
+  TraceProgress seeded;        // the trace pass that runs first
+  long rounds = 0;             // rounds of edge tracing
+  long families = 0;           // new families reached from vertices
+  long duplicates = 0;         // edges whose trace was a stored curve (not stored again)
+  long pending = 0;            // untraced edges left when it stopped (0: closed)
+  long vertices_expanded = 0;  // vertices whose continuations were decided directly
+  long links_superseded = 0;   // links at those vertices that did not continue
+  bool closed = false;         // no untraced edge left apart from the failed ones
   std::vector<ExploreFailure> failures;
   double elapsed_s = 0.0;
 };
+
+// The continuations of a vertex (a family's new-contact end record, as stored) decided
+// directly: every isostatic sub-network of the vertex's network (dropping 1 to 3 contacts,
+// leaving no particle with D contacts or fewer), put p.vertex_offset off the vertex in each
+// direction by Newton, that re-derives there as a certified isostatic onset of itself (every
+// force positive, every dropped pair open): the link rule to all orders. It decides degenerate
+// vertices (a force zero there too) by the sign each quantity takes off the vertex, and
+// vertices where several pairs close at once. Returns each start and its network key; the
+// family whose end it is, going back, is among them.
+template <int D>
+std::vector<std::pair<Configuration<D>, std::string>> vertex_continuations(const std::string& vertex,
+                                                                           const ExploreParams& p);
 
 ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
                                   const std::function<void(const ExploreProgress&)>& report);

@@ -17,6 +17,9 @@ struct FamilyLinkRow {
   std::string network_key;
   int direction;
   bool is_self;
+  // false: the link's network does not continue from the vertex (found by `jamfam explore`
+  // expanding the vertex directly: several pairs close there); not an edge of the graph.
+  bool continues = true;
 };
 // A family is one curve of gamma modulo 1 (docs/families.md, "Identity"). Its gammas are
 // stored in the canonical frame: shifted by an integer so that gamma_min lies in

@@ -8,6 +8,21 @@
 
 namespace jamfam {
 
+namespace {
+void insert_links(sqlite3* db, long id, const std::vector<FamilyLinkRow>& links) {
+  SqlStatement ln(db,
+                  "INSERT INTO family_links(family_id, side, gamma, network_key, direction, is_self, continues) "
+                  "VALUES (?,?,?,?,?,?,?)");
+  for (const auto& l : links) {
+    ln.bind(1, static_cast<long long>(id)).bind(2, l.side).bind(3, l.gamma).bind(4, l.network_key);
+    ln.bind(5, static_cast<long long>(l.direction)).bind(6, static_cast<long long>(l.is_self ? 1 : 0));
+    ln.bind(7, static_cast<long long>(l.continues ? 1 : 0));
+    ln.step();
+    ln.reset();
+  }
+}
+}  // namespace
+
 long add_family(Catalogue& cat, const FamilyRecord& f) {
   sqlite3* db = cat.sql();
   long id = 0;
@@ -77,13 +92,7 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
       pt.step();
       pt.reset();
     }
-    SqlStatement ln(db, "INSERT INTO family_links VALUES (?,?,?,?,?,?)");
-    for (const auto& l : f.links) {
-      ln.bind(1, static_cast<long long>(id)).bind(2, l.side).bind(3, l.gamma).bind(4, l.network_key);
-      ln.bind(5, static_cast<long long>(l.direction)).bind(6, static_cast<long long>(l.is_self ? 1 : 0));
-      ln.step();
-      ln.reset();
-    }
+    insert_links(db, id, f.links);
     SqlStatement sn(db, "INSERT INTO family_snapshots VALUES (?, ?, ?)");
     for (const auto& [g, js] : f.snapshots) {
       sn.bind(1, static_cast<long long>(id)).bind(2, g).bind(3, js);
@@ -156,13 +165,13 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
     while (p.step())
       by[static_cast<long>(p.i(0))]->points.push_back(
           {p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
-    SqlStatement l(
-        db,
-        "SELECT family_id, side, gamma, network_key, direction, is_self FROM family_links ORDER BY "
-        "rowid");
+    SqlStatement has_cont(db, "SELECT 1 FROM pragma_table_info('family_links') WHERE name = 'continues'");
+    const std::string q = std::string("SELECT family_id, side, gamma, network_key, direction, is_self, ") +
+                          (has_cont.step() ? "continues" : "1") + " FROM family_links ORDER BY rowid";
+    SqlStatement l(db, q.c_str());
     while (l.step())
       by[static_cast<long>(l.i(0))]->links.push_back(
-          {l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0});
+          {l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0, l.i(6) != 0});
     SqlStatement sn(db, "SELECT family_id, gamma, snapshot FROM family_snapshots ORDER BY family_id, gamma");
     while (sn.step()) by[static_cast<long>(sn.i(0))]->snapshots.emplace_back(sn.d(1), sn.s(2));
     SqlStatement m(db, "SELECT packing_id, family_id FROM family_members ORDER BY packing_id");
@@ -181,6 +190,24 @@ void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& famil
       s.step();
       s.reset();
     }
+  });
+}
+
+void set_vertex_links(Catalogue& cat, long family_id, const std::string& side,
+                      const std::vector<std::string>& not_continuing,
+                      const std::vector<FamilyLinkRow>& added) {
+  sqlite3* db = cat.sql();
+  sql_transaction(db, [&] {
+    SqlStatement u(
+        db,
+        "UPDATE family_links SET continues = 0 WHERE family_id = ? AND side = ? AND network_key = ? "
+        "AND is_self = 0");
+    for (const auto& key : not_continuing) {
+      u.bind(1, static_cast<long long>(family_id)).bind(2, side).bind(3, key);
+      u.step();
+      u.reset();
+    }
+    insert_links(db, family_id, added);
   });
 }
 

@@ -22,6 +22,11 @@ std::vector<long> family_members(const Catalogue& cat);
 // one transaction (the attach pass of trace: packings catalogued after their family was traced).
 void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& family_packing);
 // Records each (a, b) as mirror partners, both directions, in one transaction.
+// At the vertex (family_id, side): the links with these keys do not continue (continues = 0),
+// and `added` are the networks that do (found by expanding the vertex directly); one
+// transaction.
+void set_vertex_links(Catalogue& cat, long family_id, const std::string& side,
+                      const std::vector<std::string>& not_continuing, const std::vector<FamilyLinkRow>& added);
 void set_mirrors(Catalogue& cat, const std::vector<std::pair<long, long>>& pairs);
 
 }  // namespace jamfam

@@ -54,7 +54,7 @@ nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyI
   std::vector<long> unresolved(2 * n, 0);
   for (std::size_t k = 0; k < n; ++k)
     for (const auto& l : fams[k].links) {
-      if (l.is_self) continue;
+      if (l.is_self || !l.continues) continue;
       const std::size_t e = 2 * k + (l.side == "high" ? 1 : 0);
       const auto* g = index.find(l.gamma, l.network_key, curve_phi(fams[k], l.gamma), tol);
       if (!g) {
@@ -166,7 +166,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
   auto& pt =
       csv(files, d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
   auto& lk =
-      csv(files, d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id");
+      csv(files, d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id,continues");
   FamilyIndex index;
   for (const auto& f : fams) index.add(f);
   // Links are resolved with the same membership rule as packings: the linked network's key
@@ -197,9 +197,9 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
       long other = -1;
       const double phi_end = curve_phi(f, l.gamma);
       if (const auto* g = index.find(l.gamma, l.network_key, phi_end, kLinkPhiTol)) other = g->id;
-      if (!l.is_self) ++links_other, links_unresolved += other < 0;
+      if (!l.is_self && l.continues) ++links_other, links_unresolved += other < 0;
       lk << f.id << ',' << l.side << ',' << l.gamma << ',' << l.direction << ',' << (l.is_self ? 1 : 0) << ','
-         << key_digest(l.network_key) << ',' << other << '\n';
+         << key_digest(l.network_key) << ',' << other << ',' << (l.continues ? 1 : 0) << '\n';
     }
   }
   sum["end_types"] = ends;

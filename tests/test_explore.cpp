@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <deque>
 #include <filesystem>
 #include <map>
@@ -39,7 +40,7 @@ struct Graph {
     for (const auto& f : fams) index.add(f), adj[f.id];
     for (const auto& f : fams)
       for (const auto& l : f.links) {
-        if (l.is_self) continue;
+        if (l.is_self || !l.continues) continue;
         const auto* g = index.find(l.gamma, l.network_key, curve_phi(f, l.gamma), TraceParams{}.member_tol);
         if (!g) {
           ++unresolved;
@@ -67,9 +68,10 @@ struct Graph {
   }
 };
 
-ExploreProgress explore(Catalogue& cat, long max_families = 0) {
+ExploreProgress explore(Catalogue& cat, long max_families = 0, int threads = 1) {
   ExploreParams p;
   p.max_families = max_families;
+  p.threads = threads;
   return explore_catalogue(cat, p, [](const ExploreProgress&) {});
 }
 }  // namespace
@@ -80,10 +82,17 @@ TEST_CASE("explore: N = 6 closure from one seeded family is that family's whole 
   // All seeds: N = 6 at gamma = 0 and 0.25, 300 seeds each, closed under the vertices.
   auto all = Catalogue::open(dir.file("all.sqlite"), 2, 6, true);
   EnumerateParams ep;
-  ep.N = 6, ep.seed_hi = 300, ep.gammas = {0.0, 0.25};
+  ep.N = 6, ep.seed_hi = 300, ep.gammas = {0.0, 0.1, 0.25};
   enumerate(all, ep, [](const EnumerateProgress&) {});
   const auto r = explore(all);
   REQUIRE(r.closed);
+  // The closure holds every family seeding found: every catalogued (isostatic) packing is a
+  // member of one; and at gamma = 0.1 it has at least as many families as seeding found
+  // distinct packings there.
+  REQUIRE(family_members(all).size() == all.packings().size());
+  long through = 0;
+  for (const auto& f : read_families(all, true)) through += std::isfinite(family_phi_at(f, 0.1));
+  REQUIRE(through >= static_cast<long>(all.packings(0.1).size()));
   REQUIRE(r.failures.empty());  // every link is a network that continues (a spurious link fails)
   REQUIRE(r.families > 0);      // the vertices lead beyond the seeded families
   const Graph g(all);
@@ -151,4 +160,77 @@ TEST_CASE("explore: N = 6 closure from one seeded family is that family's whole 
     ++checked;
   }
   REQUIRE(checked >= 3);
+}
+
+TEST_CASE("explore: a vertex's continuations decided directly agree with the tracer's links",
+          "[explore][links]") {
+  // Twin of links_at (one linear solve at the vertex: the self-stress eta of the hyperstatic
+  // network) by brute force: every isostatic sub-network put 1e-7 off the vertex in each
+  // direction and certified there. At every new-contact end of the N = 6 families seeded at
+  // gamma = 0.25 the two sets of (network, direction) must be equal.
+  Dir dir;
+  auto cat = Catalogue::open(dir.file("v.sqlite"), 2, 6, true);
+  EnumerateParams ep;
+  ep.N = 6, ep.seed_hi = 200, ep.gammas = {0.25};
+  enumerate(cat, ep, [](const EnumerateProgress&) {});
+  trace_catalogue(cat, TraceParams{}, [](const TraceProgress&) {});
+  long vertices = 0, with_other = 0, differ = 0;
+  for (const auto& f : read_families(cat, true))
+    for (const char* side : {"low", "high"}) {
+      const bool low = std::string(side) == "low";
+      if ((low ? f.end_low : f.end_high) != "new-contact") continue;
+      const auto& rec = low ? f.end_low_record : f.end_high_record;
+      const double gv = low ? f.gamma_min : f.gamma_max;
+      std::set<std::pair<std::string, int>> direct, linked;
+      for (const auto& [c, key] : vertex_continuations<2>(rec, ExploreParams{}))
+        direct.insert({key, c.gamma > gv ? +1 : -1});
+      for (const auto& l : f.links)
+        if (l.side == side) linked.insert({l.network_key, l.direction});
+      ++vertices;
+      with_other += linked.size() > 1;
+      CAPTURE(f.id, side, direct.size(), linked.size());
+      if (direct != linked) ++differ;
+    }
+  INFO("vertices " << vertices << ", with a link to another network " << with_other << ", differing "
+                   << differ);
+  REQUIRE(vertices >= 20);
+  REQUIRE(with_other >= 10);
+  REQUIRE(differ == 0);
+}
+
+TEST_CASE("explore: N = 8 vertices where two pairs close at once are expanded directly", "[explore]") {
+  // At N = 8 some vertices have two closing pairs (small cells: a pair touches through two
+  // images); the tracer's link keeps one of them closed and does not continue there. The
+  // vertex's own expansion finds the continuing networks: no edge is left failed.
+  Dir dir;
+  auto cat = Catalogue::open(dir.file("n8.sqlite"), 2, 8, true);
+  EnumerateParams ep;
+  ep.N = 8, ep.seed_hi = 400, ep.gammas = {0.0, 0.25};
+  enumerate(cat, ep, [](const EnumerateProgress&) {});
+  // The same catalogue explored on 2 threads: the same families, ids, origins and links.
+  auto twin = Catalogue::open(dir.file("n8t.sqlite"), 2, 8, true);
+  enumerate(twin, ep, [](const EnumerateProgress&) {});
+  const auto r = explore(cat);
+  const auto r2 = explore(twin, 0, 2);
+  const auto fa = read_families(cat, true), fb = read_families(twin, true);
+  REQUIRE(fa.size() == fb.size());
+  for (std::size_t k = 0; k < fa.size(); ++k) {
+    CAPTURE(k);
+    REQUIRE(fa[k].id == fb[k].id);
+    REQUIRE(fa[k].network_key == fb[k].network_key);
+    REQUIRE(fa[k].gamma_min == fb[k].gamma_min);
+    REQUIRE(fa[k].gamma_max == fb[k].gamma_max);
+    REQUIRE(fa[k].origin_family_id == fb[k].origin_family_id);
+    REQUIRE(fa[k].origin_side == fb[k].origin_side);
+    REQUIRE(fa[k].links.size() == fb[k].links.size());
+    REQUIRE(fa[k].members == fb[k].members);
+  }
+  REQUIRE(r2.families == r.families);
+  CAPTURE(r.families, r.vertices_expanded, r.links_superseded);
+  REQUIRE(r.closed);
+  REQUIRE(r.vertices_expanded >= 1);
+  REQUIRE(r.links_superseded >= 1);  // links that kept a second closing pair closed
+  REQUIRE(r.failures.empty());
+  const Graph g(cat);
+  REQUIRE(g.unresolved == 0);
 }

@@ -17,6 +17,7 @@ struct ExploreArgs {
   double gamma_span = 0.0, step = 0.0;
   bool quiet = false;
   int dim = 0;
+  int threads = kAllCores;
 };
 
 int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
@@ -25,6 +26,7 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
   if (a.max_families < 0)
     throw ExitError{2, "--max-families must be >= 0 (0: no limit), got " + std::to_string(a.max_families)};
   p.max_families = a.max_families;
+  p.threads = resolve_threads(a.threads);
   auto& cp = p.trace.continuation;
   if (span_given) {
     if (!(std::isfinite(a.gamma_span) && a.gamma_span > 0 && a.gamma_span <= 10))
@@ -47,12 +49,14 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
     std::fprintf(stderr, "explore: round %ld, %ld families from vertices, %.0f s\n", e.rounds, e.families,
                  e.elapsed_s);
   });
-  std::fprintf(stderr,
-               "explore: trace pass %ld new families from packings; %ld rounds, %ld new families from "
-               "vertices, %ld edges led to stored curves, %zu edges failed; %s (%ld untraced edges left); "
-               "in %.2f s\n",
-               r.seeded.families, r.rounds, r.families, r.duplicates, r.failures.size(),
-               r.closed ? "the graph is closed" : "stopped by --max-families", r.pending, r.elapsed_s);
+  std::fprintf(
+      stderr,
+      "explore: trace pass %ld new families from packings; %ld rounds, %ld new families from "
+      "vertices, %ld edges led to stored curves, %ld vertices expanded directly (%ld links there did not "
+      "continue), %zu edges failed; %s (%ld untraced edges left); in %.2f s\n",
+      r.seeded.families, r.rounds, r.families, r.duplicates, r.vertices_expanded, r.links_superseded,
+      r.failures.size(), r.closed ? "the graph is closed" : "stopped by --max-families", r.pending,
+      r.elapsed_s);
   for (const auto& f : r.failures)
     std::fprintf(stderr, "explore: edge from family %ld (%s end) not traced: %s\n", f.family_id,
                  f.side.c_str(), f.reason.c_str());
@@ -76,6 +80,9 @@ Command add_explore(CLI::App& app) {
   auto* step = sub->add_option("--max-step", a->step,
                                "largest continuation step in gamma, in (0, 0.25] (default " +
                                    fmt_g(ContinuationParams{}.max_step) + ")");
+  sub->add_option(
+      "--threads", a->threads,
+      "worker threads tracing each round's edges (default: all cores); results do not depend on it");
   sub->add_flag("-q,--quiet", a->quiet, "no progress");
   sub->add_option("--dim", a->dim,
                   "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");

@@ -92,7 +92,7 @@ CREATE TABLE IF NOT EXISTS family_points(
   PRIMARY KEY(family_id, k));
 CREATE TABLE IF NOT EXISTS family_links(
   family_id INTEGER NOT NULL, side TEXT NOT NULL, gamma REAL NOT NULL, network_key TEXT NOT NULL,
-  direction INTEGER NOT NULL, is_self INTEGER NOT NULL);
+  direction INTEGER NOT NULL, is_self INTEGER NOT NULL, continues INTEGER NOT NULL DEFAULT 1);
 CREATE TABLE IF NOT EXISTS family_members(packing_id INTEGER PRIMARY KEY, family_id INTEGER NOT NULL);
 CREATE TABLE IF NOT EXISTS family_snapshots(family_id INTEGER NOT NULL, gamma REAL NOT NULL, snapshot TEXT NOT NULL);
 )SQL";
@@ -143,6 +143,8 @@ void migrate_to_v4(sqlite3* db) {
     if (!has_column(db, "packings", "n_self_stresses"))
       exec(db, "ALTER TABLE packings ADD COLUMN n_self_stresses INTEGER NOT NULL DEFAULT 1");
     // Families reached by `jamfam explore` record where from (NULL: seeded by a packing).
+    if (!has_column(db, "family_links", "continues"))
+      exec(db, "ALTER TABLE family_links ADD COLUMN continues INTEGER NOT NULL DEFAULT 1");
     if (!has_column(db, "families", "origin_family_id"))
       exec(db,
            "ALTER TABLE families ADD COLUMN origin_family_id INTEGER; ALTER TABLE families ADD COLUMN "
@@ -350,6 +352,10 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   exec(db, "PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
   if (version == 1 || version == 2) migrate_to_v3(db, version);
   if (version <= 3) migrate_to_v4(db);
+  // Columns added to version 4 while it was current (family_links.continues): files written
+  // before them get them on the first writer's open (a reader reads them as absent).
+  if (!has_column(db, "family_links", "continues"))
+    exec(db, "ALTER TABLE family_links ADD COLUMN continues INTEGER NOT NULL DEFAULT 1");
   return c;
 }
 
