@@ -67,6 +67,14 @@ for cmd in "trace $T/c8.sqlite -q" "stats $T/c8.sqlite --no-plot --out $T/s8" "f
   expect_fail 2 "holds dim = 3" $cmd --dim 2
 done
 [ "$(sqlite3 "$T/c8.sqlite" 'SELECT COUNT(*) FROM families')" -gt 0 ] || { echo "FAIL: no 3D families traced"; fail=1; }
+# explore: bad input refused before the catalogue is opened for writing; a 3D graph closes.
+expect_fail 4 "does not exist" explore "$T/none.sqlite"
+expect_fail 2 "max-families"   explore "$T/c8.sqlite" --max-families -1
+expect_fail 2 "threads"        explore "$T/c8.sqlite" --threads 0
+expect_fail 2 "gamma-span"     explore "$T/c8.sqlite" --gamma-span nan
+expect_fail 2 "holds dim = 3"  explore "$T/c8.sqlite" --dim 2
+ex=$("$J" explore "$T/c8.sqlite" --dim 3 -q 2>&1) || { echo "FAIL: explore --dim 3: $ex"; fail=1; }
+grep -q "the graph is closed" <<<"$ex" || { echo "FAIL: 3D explore did not close: $ex"; fail=1; }
 grep -q '"end_types"' "$T/f8/summary.json" || { echo "FAIL: 3D families summary"; fail=1; }
 "$J" check "$T/x8.jsonl" >/dev/null || { echo "FAIL: exported 3D records do not pass check"; fail=1; }
 "$J" export "$T/c8.sqlite" --format xyz -o "$T/x8.xyz" 2>/dev/null || { echo "FAIL: export xyz 3D"; fail=1; }
