@@ -85,7 +85,7 @@ partner among the traced families ({fs[6]['mirror']['symmetric']} are their own 
 {fs[6]['mirror']['families_modulo_mirror']} families modulo the mirror); the others are families whose mirror image was never
 seeded by the enumeration.
 
-The family graph (`jamfam explore`, docs/families.md "The family graph"): of the
+The family graph (`jamfam explore`, docs/graph.md): of the
 {fs[6]['families']} families, {fs[6]['origin']['seeded']} were seeded by catalogued packings and
 {fs[6]['origin']['from_vertices']} reached from vertices (they lie between the 50 seeded gamma values:
 the longest spans {max_vertex_span:.4f} in gamma, the grid step is 0.02). Closed under its
