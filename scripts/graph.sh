@@ -4,8 +4,8 @@
 # results/catalogues/graph-n<N>.sqlite, `jamfam explore` (a trace pass, then every edge of the
 # family graph traced from its vertex until none is left), and the family and graph tables and
 # figures in results/graph/n<N>/ (families.csv with each family's origin, vertices.csv,
-# edges.csv, components.csv, graph_map.png). Stage times go to results/graph/timing.txt when
-# every stage ran from scratch. N = 6 is the main job's (results/families/n6/).
+# edges.csv, components.csv, graph_map.png). Stage times go to results/graph/n<N>/timing.txt
+# when both stages ran from scratch. N = 6 is the main job's (results/families/n6/).
 # Then results/graph/README.md. Resumable (enumerate and explore both are).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,20 +13,21 @@ cd "$(dirname "$0")/.."
 J="${JAMFAM:-build/jamfam}"
 SEEDS=${GRAPH_SEEDS:-2000}
 mkdir -p results/catalogues results/graph
-tt=$(mktemp)
-fresh=1
 for N in ${GRAPH_NS:-8 10 12}; do
   cat=results/catalogues/graph-n$N.sqlite out=results/graph/n$N
   mkdir -p "$out"
-  t0=$SECONDS
+  t0=$SECONDS fresh=1
+  [ -e "$cat" ] && fresh=0
   $J enumerate --n "$N" --gamma 0,0.25 --seeds 0:"$SEEDS" -c "$cat" -q
   t1=$SECONDS
   $J explore "$cat" -q 2> "$out/explore.log"
   t2=$SECONDS
-  [ $((t2 - t1)) -ge 1 ] || fresh=0
   grep -v "not traced" "$out/explore.log" | tail -n 1
   $J families "$cat" --out "$out" 2> "$out/families.log"
-  echo "n$N: enumerate $((t1 - t0)) s (2 gamma x $SEEDS seeds), explore $((t2 - t1)) s" >> "$tt"
+  if [ $fresh -eq 1 ]; then
+    echo "n$N: enumerate $((t1 - t0)) s (2 gamma x $SEEDS seeds), explore $((t2 - t1)) s" > "$out/timing.txt"
+  else
+    echo "n$N: $out/timing.txt kept (a resumed run)"
+  fi
 done
-if [ $fresh -eq 1 ]; then mv "$tt" results/graph/timing.txt; else rm -f "$tt"; echo "timing.txt kept (a resumed run)"; fi
 /usr/bin/python3 scripts/write_graph_readme.py

@@ -62,8 +62,8 @@ def seeded_at(N, g):
 def main():
     ds = dirs()
     timing = {}
-    if os.path.exists("results/graph/timing.txt"):
-        for line in open("results/graph/timing.txt"):
+    for path in glob.glob("results/graph/n*/timing.txt"):
+        for line in open(path):
             m = re.match(r"n(\d+): enumerate (\d+) s .*explore (\d+) s", line)
             if m:
                 timing[int(m.group(1))] = (int(m.group(2)), int(m.group(3)))
@@ -107,6 +107,15 @@ def main():
     w("  components its seeds touch (tests/test_explore.cpp: the closure of one seeded family is exactly its")
     w("  component). At N = 6, seeded at gamma 0 and 0.25 (2000 seeds) the closure has 165 families, seeded at")
     w("  50 gammas (300 seeds) 413, and 23 of the first 165 are not in the second (docs/families.md).")
+    w("- **The graph is a union of chains.** Generic vertices have degree 2 (the family ending there and the")
+    w("  one network that continues), degree 3 is rare (several pairs closing at once), and a degree-1 vertex")
+    w("  is continued by no other network. So each component is a path of families joined end to end,")
+    w("  ending at force zeros or degree-1 vertices. Seeded at two gammas, a chain holds about one seeded family")
+    w("  (at N = 6, seeded at 50 gammas, several): components against")
+    w("  seeded families " + ", ".join(f"{json.load(open(os.path.join(d, 'summary.json')))['graph']['components']} / "
+                                   f"{json.load(open(os.path.join(d, 'summary.json')))['origin']['seeded']} (N = {N})"
+                                   for N, d in ds.items()) + ".")
+    w("  Such a path is what one packing does under shear across its contact changes (issue 16's paths).")
     w("- **What closure adds.** At N = 6 the 24 families reached from vertices all lie between the 50 seeded")
     w("  gamma values (each shorter than 0.012 in gamma, the grid step is 0.02): a gamma grid misses short")
     w("  families, and the graph finds them.")
