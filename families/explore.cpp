@@ -169,12 +169,12 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   // Link edges that did not continue, by vertex (family id, side); vertices expanded.
   std::map<std::pair<long, std::string>, std::vector<ExploreFailure>> failed_at;
   std::set<std::pair<long, std::string>> expanded;
-  auto store = [&](FamilyRecord g, long from_id, const std::string& side) {
+  auto store = [&](FamilyRecord g, long from_id, const std::string& side, long start_packing = 0) {
     if (index.find_same(g, tol)) {
       ++pr.duplicates;
       return;
     }
-    g.start_packing_id = 0;
+    g.start_packing_id = start_packing;
     g.origin_family_id = from_id;
     g.origin_side = side;
     // Catalogued packings on the new curve that no family holds yet become its members.
@@ -219,6 +219,71 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       }
     return n;
   };
+  // Hyperstatic packings of the catalogue are vertices too: their continuations decided
+  // directly, and the families not stored traced from there (origin: that packing, as
+  // start_packing_id, like a seeded family). Vertices with more than 3 contacts beyond the
+  // isostatic count are skipped (counted).
+  {
+    std::vector<PackingRow> hrows;
+    for (auto& r : cat.packings())
+      if (r.hyperstatic) hrows.push_back(std::move(r));
+    struct HyperStarts {
+      std::vector<Configuration<D>> starts;
+      bool skipped = false;
+    };
+    std::vector<HyperStarts> hs(hrows.size());
+    run_ordered(
+        static_cast<long>(hrows.size()), p.threads,
+        [&](long i) {
+          HyperStarts h;
+          try {
+            for (auto& [c, key] : vertex_continuations<D>(
+                     stored_record(hrows[static_cast<std::size_t>(i)], cat.path()).dump(), p))
+              h.starts.push_back(std::move(c));
+          } catch (const NumericError&) {
+            h.skipped = true;
+          } catch (const InvalidArgument&) {
+            h.skipped = true;
+          }
+          return h;
+        },
+        [&](long i, HyperStarts&& h) { hs[static_cast<std::size_t>(i)] = std::move(h); });
+    struct HStart {
+      std::size_t row;
+      Configuration<D> cfg;
+    };
+    std::vector<HStart> todo;
+    for (std::size_t i = 0; i < hrows.size(); ++i) {
+      if (hs[i].skipped) {
+        ++pr.hyperstatic_skipped;
+        continue;
+      }
+      ++pr.hyperstatic_vertices;
+      for (auto& c : hs[i].starts)
+        if (!index.find(c.gamma, network_key(read_network(c, ContactParams{kTouchTol}), c.shat, c.gamma),
+                        packing_fraction(D, c.shat, c.a, c.L), tol))
+          todo.push_back({i, std::move(c)});
+    }
+    struct Traced1 {
+      std::optional<FamilyRecord> family;
+    };
+    run_ordered(
+        static_cast<long>(todo.size()), p.threads,
+        [&](long i) {
+          Traced1 t;
+          try {
+            t.family =
+                trace_family(todo[static_cast<std::size_t>(i)].cfg, p.trace.continuation, RederiveParams{});
+          } catch (const InvalidArgument&) {
+          } catch (const NumericError&) {
+          }
+          return t;
+        },
+        [&](long i, Traced1&& t) {
+          if (!t.family || !(p.max_families == 0 || pr.families < p.max_families)) return;
+          store(std::move(*t.family), 0, "", hrows[todo[static_cast<std::size_t>(i)].row].id);
+        });
+  }
   for (;;) {
     const auto edges = untraced();
     pr.pending = static_cast<long>(edges.size());

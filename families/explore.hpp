@@ -53,14 +53,16 @@ struct ExploreFailure {
 };
 
 struct ExploreProgress {
-  TraceProgress seeded;        // the trace pass that runs first
-  long rounds = 0;             // rounds of edge tracing
-  long families = 0;           // new families reached from vertices
-  long duplicates = 0;         // edges whose trace was a stored curve (not stored again)
-  long pending = 0;            // untraced edges left when it stopped (0: closed)
-  long vertices_expanded = 0;  // vertices whose continuations were decided directly
-  long links_superseded = 0;   // links at those vertices that did not continue
-  bool closed = false;         // no untraced edge left apart from the failed ones
+  TraceProgress seeded;           // the trace pass that runs first
+  long rounds = 0;                // rounds of edge tracing
+  long families = 0;              // new families reached from vertices
+  long duplicates = 0;            // edges whose trace was a stored curve (not stored again)
+  long pending = 0;               // untraced edges left when it stopped (0: closed)
+  long vertices_expanded = 0;     // vertices whose continuations were decided directly
+  long links_superseded = 0;      // links at those vertices that did not continue
+  long hyperstatic_vertices = 0;  // catalogued hyperstatic packings expanded as vertices
+  long hyperstatic_skipped = 0;   // ... not expanded (more than 3 contacts beyond isostatic)
+  bool closed = false;            // no untraced edge left apart from the failed ones
   std::vector<ExploreFailure> failures;
   double elapsed_s = 0.0;
 };

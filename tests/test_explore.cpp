@@ -229,6 +229,7 @@ TEST_CASE("explore: N = 8 vertices where two pairs close at once are expanded di
   CAPTURE(r.families, r.vertices_expanded, r.links_superseded);
   REQUIRE(r.closed);
   REQUIRE(r.vertices_expanded >= 1);
+  REQUIRE(r.hyperstatic_vertices >= 1);  // the catalogue's hyperstatic packings expanded too
   REQUIRE(r.links_superseded >= 1);  // links that kept a second closing pair closed
   REQUIRE(r.failures.empty());
   const Graph g(cat);

@@ -53,10 +53,11 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
       stderr,
       "explore: trace pass %ld new families from packings; %ld rounds, %ld new families from "
       "vertices, %ld edges led to stored curves, %ld vertices expanded directly (%ld links there did not "
-      "continue), %zu edges failed; %s (%ld untraced edges left); in %.2f s\n",
+      "continue), %ld hyperstatic packings expanded as vertices (%ld skipped), %zu edges failed; %s (%ld "
+      "untraced edges left); in %.2f s\n",
       r.seeded.families, r.rounds, r.families, r.duplicates, r.vertices_expanded, r.links_superseded,
-      r.failures.size(), r.closed ? "the graph is closed" : "stopped by --max-families", r.pending,
-      r.elapsed_s);
+      r.hyperstatic_vertices, r.hyperstatic_skipped, r.failures.size(),
+      r.closed ? "the graph is closed" : "stopped by --max-families", r.pending, r.elapsed_s);
   for (const auto& f : r.failures)
     std::fprintf(stderr, "explore: edge from family %ld (%s end) not traced: %s\n", f.family_id,
                  f.side.c_str(), f.reason.c_str());
