@@ -69,7 +69,7 @@ MUTANTS = [
     ("resume-from-scratch", [("enumerate/enumerate.cpp", "      if (done.count(s))\n", "      if (false)\n")],
      ["ctest", "--test-dir", "build", "-R", "cli_enumerate"], "enumerate reruns seeds already committed"),
     ("merge-no-failures", [("src/jamfam/storage/catalogue.cpp",
-                            "  for (const auto& f : other.failures()) rest.push_back(", "  if (false) for (const auto& f : other.failures()) rest.push_back(")],
+                            "    rest.push_back(std::move(r));\n  }\n  insert_rows(first);", "  }\n  insert_rows(first);")],
      ["ctest", "--test-dir", "build", "-R", "cli_enumerate"], "merge drops the failures table (2D shards)"),
     ("io-exit-code", [("app/cli.hpp", "if (!in) throw ExitError{4, \"cannot open '\"", "if (!in) throw ExitError{2, \"cannot open '\"")],
      ["ctest", "--test-dir", "build", "-R", "cli_bad_input"], "an unreadable input reported as bad input (exit 2, not 4)"),
