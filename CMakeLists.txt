@@ -12,6 +12,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(JAMFAM_BUILD_TESTS "Build the Catch2 unit tests" ON)
 option(JAMFAM_BUILD_BENCH "Build the opt-in benchmarks in bench/" OFF)
+# The Python package (python/, docs/python.md): built when pybind11 and Python's headers are
+# found (scripts/install-deps.sh installs them), for Debian's /usr/bin/python3 by default.
+option(JAMFAM_PYTHON "Build the Python package jamfam (pybind11)" ON)
 # AddressSanitizer + UndefinedBehaviorSanitizer for every target (scripts/sanitize.sh; CI's
 # second build). Any UB report aborts (no recovery), so a test that triggers one fails.
 option(JAMFAM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
@@ -54,6 +57,19 @@ target_link_libraries(jamfam_nauty INTERFACE ${NAUTY_LIBRARY})
 
 if(JAMFAM_BUILD_TESTS)
   find_package(Catch2 2.13 REQUIRED)
+endif()
+if(JAMFAM_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)  # Debian's interpreter, the one with numpy
+  endif()
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG QUIET)
+  if(NOT Python_FOUND OR NOT pybind11_FOUND)
+    message(STATUS "jamfam: pybind11 or Python headers not found: the Python package is not built "
+                   "(scripts/install-deps.sh installs pybind11-dev and python3-dev)")
+    set(JAMFAM_PYTHON OFF)
+  endif()
 endif()
 
 # ---- The library ----
@@ -123,4 +139,12 @@ if(JAMFAM_BUILD_TESTS)
 endif()
 if(JAMFAM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(JAMFAM_PYTHON)
+  # The extension module links the static libraries into a shared object.
+  set_target_properties(jamfam_core jamfam_families PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  add_subdirectory(python)
+endif()
+if(TARGET jamfam)
+  install(TARGETS jamfam RUNTIME DESTINATION bin)
 endif()

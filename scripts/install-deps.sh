@@ -16,6 +16,12 @@ pkgs=(
   libfmt-dev             # formatting
   python3-matplotlib     # figures from the CSV tables (scripts/plot_stats.py)
   sqlite3                # the sqlite3 shell, to inspect catalogues
+  python3-dev            # the Python package (python/, docs/python.md): headers of /usr/bin/python3
+  pybind11-dev           # its bindings (pybind11 2.10)
+  python3-pybind11
+  python3-numpy          # numpy in and out
+  python3-pytest         # its tests (CTest test `python`)
+  python3-scipy          # optional: scipy.sparse matrices from contact_matrix / hessian
 )
 missing=()
 for p in "${pkgs[@]}"; do

@@ -73,29 +73,19 @@ OnsetFinderParams jam_params(const JamArgs& a) {
   return fp;
 }
 
-// The record and one-line summary of a certified seed (protocol counters, optional trajectory;
-// `fire`: the finder was a FIRE method, whose iterations are FIRE iterations).
+// The record (jam_record) and one-line summary of a certified seed.
 template <int D>
-SeedOutcome jam_outcome(std::uint64_t seed, JamOutcome<D> r, bool fire, bool trace, double ms) {
+SeedOutcome jam_outcome(std::uint64_t seed, const JamOutcome<D>& r, const OnsetFinderParams& fp, bool trace,
+                        double ms) {
   if (r.status != OnsetStatus::Certified) return {seed, false, r.reason, ""};
-  Packing<D>& pk = r.packing;
-  pk.extra["protocol_stats"] = {{"minimisations", r.run.minimisations},
-                                {"fire_iterations", fire ? r.run.iterations : 0L},
-                                {"newton_iterations", r.run.newton_iterations},
-                                {"phi_fire", r.run.phi_estimate},
-                                {"v_per_n_fire", r.run.v_estimate}};
-  if (trace) {
-    nlohmann::json steps = nlohmann::json::array();
-    for (const auto& s : r.run.steps) steps.push_back({s.phi, s.dphi, s.v_per_n, s.l, s.fire_iterations});
-    pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}},
-                              {"steps", steps}};
-  }
+  const std::string record = jam_record(r, fp, trace).dump();
+  const Packing<D>& pk = r.packing;
   char summary[512];
   std::snprintf(summary, sizeof summary,
                 "seed %llu: phi_J = %.15f  Nc = %d  N' = %d  rattlers = %d  tau/P = %.4f  key %s  (%.1f ms)",
                 static_cast<unsigned long long>(seed), pk.phi, pk.cert.n_contacts, pk.cert.n_backbone,
                 static_cast<int>(pk.rattlers.size()), pk.tau_over_p, key_digest(pk.network_key).c_str(), ms);
-  return {seed, true, summary, to_json(pk).dump()};
+  return {seed, true, summary, record};
 }
 
 // Spheres (D = 3): the cell of physics.md sec. 1 with a3 = (0, 0, L), isostatic count
@@ -121,7 +111,7 @@ int cmd_jam_d(const JamArgs& a) {
           std::lock_guard<std::mutex> lock(cpu_mu);
           cpu_total += ms;
         }
-        return jam_outcome<D>(seed, std::move(r), fp.method != OnsetMethod::Ipopt, a.trace, ms);
+        return jam_outcome<D>(seed, r, fp, a.trace, ms);
       },
       [&](long, SeedOutcome r) {
         if (!r.certified) {

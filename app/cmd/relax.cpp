@@ -21,20 +21,12 @@
 #include "jamfam/statistics/stats.hpp"
 #include "jamfam/storage/check.hpp"
 #include "jamfam/storage/export.hpp"
+#include "jamfam/storage/jobs.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
 
 namespace jamfam::cli {
 namespace {
-template <int D>
-std::string relax_record(const nlohmann::json& rec, const FireParams& fp) {
-  Packing<D> pk = relaxed_packing(configuration_from_json<D>(rec), fp, Protocol1Params{}.skin);
-  if (rec.contains("provenance") && rec["provenance"].is_object() && rec["provenance"].contains("seed") &&
-      rec["provenance"]["seed"].is_number_unsigned())
-    pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
-  return to_json(pk).dump();
-}
-
 // A relaxed record (ok), or why a record could not be read.
 struct Relaxed {
   bool ok;
@@ -53,8 +45,8 @@ int cmd_relax(const std::string& path, const std::string& outpath, int threads, 
       [&](long k) -> Relaxed {
         const std::string where = path + ":" + std::to_string(k + 1);
         try {
-          return {true, record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp)
-                                                        : relax_record<3>(recs[k], fp)};
+          return {true, record_dim(recs[k], where) == 2 ? relax_record<2>(recs[k], fp).dump()
+                                                        : relax_record<3>(recs[k], fp).dump()};
         } catch (const FormatError& e) {
           return {false, where + ": unreadable record: " + e.what()};
         }

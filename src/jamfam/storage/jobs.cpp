@@ -61,6 +61,34 @@ JamOutcome<D> jam_seed(int N, double gamma, std::uint64_t seed, const OnsetFinde
 }
 
 template <int D>
+nlohmann::json jam_record(const JamOutcome<D>& r, const OnsetFinderParams& p, bool trajectory) {
+  if (r.status != OnsetStatus::Certified) throw InvalidArgument("jam_record: the outcome is not certified");
+  Packing<D> pk = r.packing;
+  const bool fire = p.method != OnsetMethod::Ipopt;  // Ipopt's iterations are not FIRE iterations
+  pk.extra["protocol_stats"] = {{"minimisations", r.run.minimisations},
+                                {"fire_iterations", fire ? r.run.iterations : 0L},
+                                {"newton_iterations", r.run.newton_iterations},
+                                {"phi_fire", r.run.phi_estimate},
+                                {"v_per_n_fire", r.run.v_estimate}};
+  if (trajectory) {
+    nlohmann::json steps = nlohmann::json::array();
+    for (const auto& s : r.run.steps) steps.push_back({s.phi, s.dphi, s.v_per_n, s.l, s.fire_iterations});
+    pk.extra["trajectory"] = {{"columns", {"phi", "dphi", "v_per_n", "l", "fire_iterations"}},
+                              {"steps", steps}};
+  }
+  return to_json(pk);
+}
+
+template <int D>
+nlohmann::json relax_record(const nlohmann::json& rec, const FireParams& fp) {
+  Packing<D> pk = relaxed_packing(configuration_from_json<D>(rec), fp, Protocol1Params{}.skin);
+  if (rec.contains("provenance") && rec["provenance"].is_object() && rec["provenance"].contains("seed") &&
+      rec["provenance"]["seed"].is_number_unsigned())
+    pk.prov.seed = rec["provenance"]["seed"].get<std::uint64_t>();
+  return to_json(pk);
+}
+
+template <int D>
 ShearOutcome<D> shear_seed(int N, double phi, std::uint64_t seed, const Protocol2Params& p,
                            const nlohmann::json& params_json) {
   ShearOutcome<D> out;
@@ -87,11 +115,13 @@ ShearOutcome<D> shear_seed(int N, double phi, std::uint64_t seed, const Protocol
   return out;
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                             \
-  template Recorded<D> record_onset(const Onset<D>&, Provenance);                         \
-  template JamOutcome<D> jam_seed(int, double, std::uint64_t, const OnsetFinderParams&,   \
-                                  const nlohmann::json&);                                 \
-  template ShearOutcome<D> shear_seed(int, double, std::uint64_t, const Protocol2Params&, \
+#define JAMFAM_INSTANTIATE(D)                                                               \
+  template Recorded<D> record_onset(const Onset<D>&, Provenance);                           \
+  template JamOutcome<D> jam_seed(int, double, std::uint64_t, const OnsetFinderParams&,     \
+                                  const nlohmann::json&);                                   \
+  template nlohmann::json jam_record(const JamOutcome<D>&, const OnsetFinderParams&, bool); \
+  template nlohmann::json relax_record<D>(const nlohmann::json&, const FireParams&);        \
+  template ShearOutcome<D> shear_seed(int, double, std::uint64_t, const Protocol2Params&,   \
                                       const nlohmann::json&);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)

@@ -42,6 +42,19 @@ template <int D>
 JamOutcome<D> jam_seed(int N, double gamma, std::uint64_t seed, const OnsetFinderParams& p,
                        const nlohmann::json& params_json);
 
+// The record `jamfam jam` writes for a certified outcome (and the Python `jam`, byte for byte):
+// the packing with extra.protocol_stats (minimisations, fire_iterations (0 for Ipopt),
+// newton_iterations, phi_fire, v_per_n_fire) and, if trajectory, extra.trajectory (one row
+// [phi, dphi, v_per_n, l, fire_iterations] per protocol step). r must be certified.
+template <int D>
+nlohmann::json jam_record(const JamOutcome<D>& r, const OnsetFinderParams& p, bool trajectory);
+
+// The record `jamfam relax` writes for one input record: its configuration FIRE-minimised at
+// its own phi and gamma (relaxed_packing, protocol.hpp; skin of Protocol1Params), keeping the
+// input's provenance.seed when it states one. FormatError if rec cannot be read.
+template <int D>
+nlohmann::json relax_record(const nlohmann::json& rec, const FireParams& fp);
+
 // Protocol 2 (simple shear) or 3 (pure shear, p.deformation) at target phi, recorded when it
 // jams by shear. The record's extra "protocol2" holds phi_target, gamma_j and the strain steps.
 template <int D>

@@ -1,0 +1,330 @@
+"""Tests of the Python package against the CLI (byte-identical records), finite differences
+(gradient, Hessian, contact matrix) and its error paths. Run by CTest (test `python`) with
+PYTHONPATH=build/python and JAMFAM_CLI=build/jamfam."""
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import jamfam
+
+CLI = os.environ.get("JAMFAM_CLI", os.path.join(os.path.dirname(__file__), "../../build/jamfam"))
+
+# Finite-difference steps and tolerances, stated once. Central differences of a C^1 piecewise
+# quadratic energy (harmonic overlaps) have error O(h^2 V''') = 0 inside one contact set, so what
+# remains is round-off ~ 1e-16 / h; h = 1e-6 L keeps every pair on one side of contact for the
+# compressed packings used (overlaps ~ 1e-3).
+FD_STEP = 1e-6
+FD_TOL = 1e-6  # relative to the largest entry compared
+
+
+def cli(*args, check=True):
+    r = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True)
+    if check and r.returncode != 0:
+        raise AssertionError(f"{args}: exit {r.returncode}: {r.stderr}")
+    return r
+
+
+def cli_lines(*args):
+    return [l for l in cli(*args).stdout.splitlines() if l]
+
+
+@pytest.fixture(scope="module")
+def n6():
+    """Six certified N = 6 packings at gamma = 0.1 (seeds 0..5, one thread)."""
+    return jamfam.jam(6, 0.1, range(6), threads=1)
+
+
+# ---- records: byte-identical to the CLI ------------------------------------------------------
+
+
+def test_jam_records_equal_cli_bytes(n6):
+    assert len(n6.packings) + len(n6.failures) == 6 and len(n6.packings) >= 5
+    lines = cli_lines("jam", "--n", 6, "--gamma", 0.1, "--seed", 0, "--count", 6, "--threads", 1, "-q")
+    assert [p.to_record() for p in n6.packings] == lines
+
+
+@pytest.mark.parametrize("args,kw", [
+    (("--n", 8, "--gamma", 0.25, "--dim", 3), dict(n=8, gamma=0.25, dim=3)),
+    (("--n", 6, "--gamma", -0.3, "--finish", "bisection", "--trace"),
+     dict(n=6, gamma=-0.3, finish="bisection", trajectory=True)),
+    (("--n", 6, "--gamma", 0.05, "--phi0", 0.3, "--dphi", 0.002), dict(n=6, gamma=0.05, phi0=0.3, dphi0=0.002)),
+])
+def test_jam_variants_equal_cli_bytes(args, kw):
+    lines = cli_lines("jam", *args, "--seed", 10, "--count", 3, "-q")
+    r = jamfam.jam(seeds=range(10, 13), **kw)
+    assert [p.to_record() for p in r.packings] == lines and len(lines) > 0
+
+
+def test_threads_do_not_change_results():
+    one = jamfam.jam(8, 0.2, range(20, 32), threads=1)
+    two = jamfam.jam(8, 0.2, range(20, 32), threads=2)
+    assert [p.to_record() for p in one.packings] == [p.to_record() for p in two.packings]
+    assert one.failures == two.failures
+
+
+def test_shear_equals_cli_bytes():
+    lines = cli_lines("shear", "--n", 6, "--phi", 0.76, "--seed", 0, "--count", 4)
+    r = jamfam.shear(6, 0.76, range(4), threads=2)
+    assert [p.to_record() for p in r.packings] == lines and len(lines) > 0
+    # seeds 0-3 at phi 0.76: jammed by shear, by compression, censored (the CLI's counts)
+    assert sorted(w.split(":")[0] for _, w in r.failures) == ["jammed-by-compression", "not-jammed-by-gamma-max"]
+    assert all("gamma_j" in p.extra["protocol2"] for p in r.packings)
+
+
+def test_relax_equals_cli_bytes(tmp_path, n6):
+    src = tmp_path / "in.jsonl"
+    src.write_text("".join(p.to_record() + "\n" for p in n6.packings[:3]))
+    lines = cli_lines("relax", src)
+    assert [jamfam.relax(p).to_record() for p in n6.packings[:3]] == lines
+
+
+def test_record_round_trip(n6):
+    p = n6.packings[0]
+    assert jamfam.Packing.from_record(p.to_record()) == p
+    assert jamfam.Packing.from_record(p.to_dict()) == p
+    assert json.loads(p.to_record())["network_key"] == p.network_key
+
+
+# ---- shapes and dtypes ----------------------------------------------------------------------
+
+
+def test_shapes_and_dtypes(n6):
+    p = n6.packings[0]
+    assert p.positions.shape == (6, 2) and p.positions.dtype == np.float64
+    assert p.diameters.shape == (6,) and np.isclose(p.diameters[3] / p.diameters[0], 1.4)
+    assert p.contacts.dtype.names == ("i", "j", "image", "force") and p.contacts["image"].shape[1] == 2
+    assert p.rattlers.dtype == np.int64
+    assert len(p.contacts) == p.certificate["n_contacts"] and np.all(p.contacts["force"] > 0)
+    with pytest.raises(ValueError):
+        p.positions[0, 0] = 0.5  # a packing is a value
+    q = jamfam.jam(8, 0.1, 1, dim=3).packings[0]
+    assert q.positions.shape == (8, 3) and q.contacts["image"].shape[1] == 3
+
+
+def test_from_arrays_wraps_into_the_cell(n6):
+    p = n6.packings[0]
+    shifted = p.positions + np.array([1.0 + p.gamma, 1.0])  # one lattice vector a1 + a2
+    q = jamfam.Packing.from_arrays(shifted, p.diameters, p.gamma)
+    assert np.allclose(q.positions, p.positions, atol=1e-14) and math.isclose(q.phi, p.phi, rel_tol=1e-14)
+
+
+# ---- check ----------------------------------------------------------------------------------
+
+
+def test_check_certifies_and_catches_tampering(n6):
+    p = n6.packings[1]
+    r = jamfam.check(p)
+    assert r["ok"] and r["certified"] and r["network_key"] == p.network_key
+    d = p.to_dict()
+    d["phi"] += 1e-6
+    bad = jamfam.check(d)
+    assert not bad["ok"] and any("phi" in s for s in bad["problems"])
+
+
+# ---- matrices: finite differences -----------------------------------------------------------
+
+
+def compressed(p, factor=1.002):
+    """p with every diameter scaled by `factor` (overlaps ~ 1e-3, nonzero forces)."""
+    return jamfam.Packing.from_arrays(p.positions, p.diameters * factor, p.gamma, p.L)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_gradient_and_hessian_against_finite_differences(dim):
+    p = jamfam.jam(8, 0.15, 4, dim=dim).packings[0]
+    q = compressed(p)
+    x0, d = q.positions, q.diameters
+    g = jamfam.gradient(q)
+    assert np.max(np.abs(g)) > 1e-4  # a gradient to differentiate (not a relaxed state)
+    H = jamfam.hessian(q, sparse="arrays")
+    import scipy.sparse as sp
+    Hd = sp.csr_matrix((H.data, H.indices, H.indptr), shape=H.shape).toarray()
+    assert H.shape == (dim * 8, dim * 8) and np.allclose(Hd, Hd.T, atol=1e-12)
+    fd_g = np.zeros_like(x0)
+    fd_h = np.zeros((dim * 8, dim * 8))
+    for i in range(8):
+        for k in range(dim):
+            xp, xm = x0.copy(), x0.copy()
+            xp[i, k] += FD_STEP
+            xm[i, k] -= FD_STEP
+            a = jamfam.Packing.from_arrays(xp, d, q.gamma)
+            b = jamfam.Packing.from_arrays(xm, d, q.gamma)
+            fd_g[i, k] = (jamfam.energy(a) - jamfam.energy(b)) / (2 * FD_STEP)
+            fd_h[:, dim * i + k] = ((jamfam.gradient(a) - jamfam.gradient(b)) / (2 * FD_STEP)).ravel()
+    assert np.max(np.abs(fd_g - g)) < FD_TOL * np.max(np.abs(g))
+    assert np.max(np.abs(fd_h - Hd)) < FD_TOL * np.max(np.abs(Hd))
+
+
+def test_contact_matrix_against_finite_differences(n6):
+    p = n6.packings[2]
+    S = jamfam.contact_matrix(p, sparse="arrays")
+    import scipy.sparse as sp
+    Sd = sp.csr_matrix((S.data, S.indices, S.indptr), shape=S.shape).toarray()
+    c = p.contacts
+    assert Sd.shape == (len(c), 2 * p.n)
+    # force balance of the P = 1 self-stress, and the rank D N' - D
+    assert np.max(np.abs(Sd.T @ c["force"])) < 1e-12
+    nb = p.n - len(p.rattlers)
+    assert np.linalg.matrix_rank(Sd) == 2 * nb - 2
+    a1, a2 = np.array([p.L, 0.0]), np.array([p.gamma * p.L, p.L])
+
+    def lengths(x):
+        r = x[c["j"]] - x[c["i"]] + c["image"][:, :1] * a1 + c["image"][:, 1:] * a2
+        return np.linalg.norm(r, axis=1)
+
+    x0 = p.positions.copy()
+    for col in range(2 * p.n):
+        xp, xm = x0.copy(), x0.copy()
+        xp.ravel()[col] += FD_STEP
+        xm.ravel()[col] -= FD_STEP
+        fd = (lengths(xp) - lengths(xm)) / (2 * FD_STEP)
+        assert np.max(np.abs(fd - Sd[:, col])) < FD_TOL
+
+
+def test_scipy_or_arrays(n6):
+    import scipy.sparse as sp
+    assert isinstance(jamfam.hessian(compressed(n6.packings[0])), sp.csr_matrix)
+    assert isinstance(jamfam.contact_matrix(n6.packings[0], sparse="arrays"), jamfam.CSR)
+
+
+# ---- trace and the catalogue against the CLI -------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def traced(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cat")
+    cat = d / "c.sqlite"
+    cli("enumerate", "--n", 6, "--gamma", "0.1", "--seeds", "0:12", "-c", cat, "-q")
+    cli("trace", cat, "-q")
+    cli("families", cat, "--out", d / "fam", "--no-plot")
+    return cat, d / "fam"
+
+
+def test_catalogue_tables(traced):
+    cat, _ = traced
+    exported = cli_lines("export", cat)
+    with jamfam.Catalogue(cat) as c:
+        pk = c.packings()
+        assert c.n == 6 and c.dim == 2 and len(pk) == len(exported) > 0
+        assert list(pk["number"]) == list(range(1, len(pk) + 1))
+        assert pk["hits"].sum() + len(c.failures()) == 12
+        assert [c.packing(i).to_record() for i in pk["packing_id"]] == exported
+        assert len(c.hits(0.1)) == pk["hits"].sum() and len(c.packings(gamma=0.2)) == 0
+        assert c.runs()[0]["info"]["N"] == 6
+        fams = c.families()
+        assert len(fams) > 0 and len(c.links()) >= 0
+
+
+def test_trace_equals_cli_points(traced):
+    cat, fam = traced
+    with open(fam / "points.csv") as f:
+        rows = list(csv.DictReader(f))
+    with jamfam.Catalogue(cat) as c:
+        for f in c.families()[:3]:
+            family = jamfam.trace(c.packing(f["start_packing_id"]))
+            stored = c.points(f["family_id"])
+            assert np.array_equal(family.gamma, stored["gamma"]) and np.array_equal(family.phi, stored["phi"])
+            assert np.array_equal(family.min_force, stored["min_force"])
+            mine = [r for r in rows if int(r["family_id"]) == f["family_id"]]
+            assert len(mine) == len(family)
+            assert np.allclose([float(r["phi"]) for r in mine], family.phi, rtol=0, atol=1e-15)
+            assert family.ends[0].type == f["end_low"] and family.ends[1].type == f["end_high"]
+            assert family.network_key == f["network_key"]
+
+
+# ---- errors ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("call,word", [
+    (lambda: jamfam.jam(7, 0.1, 0), "N"),
+    (lambda: jamfam.jam(6, float("nan"), 0), "gamma"),
+    (lambda: jamfam.jam(6, 2e3, 0), "gamma"),
+    (lambda: jamfam.jam(6, 0.1, -1), "seeds"),
+    (lambda: jamfam.jam(6, 0.1, [1.5]), "seeds"),
+    (lambda: jamfam.jam(6, 0.1, 0, finish="newton"), "newton"),
+    (lambda: jamfam.jam(6, 0.1, 0, dim=4), "dim"),
+    (lambda: jamfam.jam(6, 0.1, 0, threads=0), "threads"),
+    (lambda: jamfam.jam(6, 0.1, 0, phi_0=0.3), "phi_0"),
+    (lambda: jamfam.jam(6, 0.1, 0, phi0=0.9), "phi0"),
+    (lambda: jamfam.jam(6, 0.1, 0, fire={"f_tol": -1.0}), "f_tol"),
+    (lambda: jamfam.jam(6, 0.1, 0, phi0=float("inf")), "phi0"),
+    (lambda: jamfam.shear(6, 0.2, 0), "phi"),
+    (lambda: jamfam.trace(jamfam.Packing.from_arrays([[0.1, 0.1], [0.6, 0.6]], [0.1, 0.14], 0.0)), "certified"),
+    (lambda: jamfam.trace(jamfam.jam(6, 0.1, 0).packings[0], max_step=0.0), "max_step"),
+    (lambda: jamfam.Packing.from_record('{"a": 1, "a": 2}'), "twice"),
+    (lambda: jamfam.Packing.from_record('{"x": 1e400}'), "range"),
+    (lambda: jamfam.Packing.from_record("{not json"), "record"),
+    (lambda: jamfam.check('{"format": "jamfam.packing/1", "dim": 2}'), "missing field"),
+    (lambda: jamfam.Packing.from_arrays(np.zeros((3, 4)), np.ones(3), 0.0), "shape"),
+    (lambda: jamfam.hessian(jamfam.Packing.from_arrays([[0.1, 0.1]], [-0.1], 0.0)), "diameters"),
+    (lambda: jamfam.contact_matrix(jamfam.jam(6, 0.1, 0).packings[0], sparse="dense"), "sparse"),
+    (lambda: jamfam.defaults("fire"), "fire"),
+])
+def test_bad_input_raises_value_error_naming_it(call, word):
+    with pytest.raises(ValueError, match=word):
+        call()
+
+
+def test_catalogue_errors(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        jamfam.Catalogue(tmp_path / "missing.sqlite")
+    junk = tmp_path / "junk.sqlite"
+    junk.write_bytes(b"this is not a database" * 100)
+    with pytest.raises(ValueError, match="not a jamfam catalogue"):
+        jamfam.Catalogue(junk)
+    assert issubclass(jamfam.NumericError, RuntimeError)
+
+
+# ---- behaviour: GIL, Ctrl-C -----------------------------------------------------------------
+
+
+def test_gil_released_during_jam():
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    jamfam.jam(32, 0.1, range(40), threads=1)  # ~0.6 s of C++ work
+    stop.set()
+    t.join()
+    # With the GIL held through the call the counter could not run during it (0-1 ticks); a
+    # loaded machine slows its 1 ms sleeps, so ask for far fewer ticks than the ~500 seen idle.
+    assert len(ticks) >= 20
+
+
+def test_ctrl_c_stops_jam_within_a_second():
+    code = textwrap.dedent("""
+        import sys, time, jamfam
+        print("ready", flush=True)
+        try:
+            jamfam.jam(32, 0.1, range(10**6), threads=1)
+        except KeyboardInterrupt:
+            print("interrupted", time.time(), flush=True)
+            sys.exit(0)
+        sys.exit(1)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=os.environ.copy())
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(1.0)
+    t_sig = time.time()
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=20)
+    assert proc.returncode == 0 and out.startswith("interrupted")
+    waited = float(out.split()[1]) - t_sig  # signal to KeyboardInterrupt caught, wall clock
+    # idle: ~0.05 s (one poll period and the seed being solved, ~15 ms at N = 32)
+    assert waited < 1.0, f"KeyboardInterrupt took {waited:.2f} s"
