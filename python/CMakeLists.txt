@@ -32,5 +32,8 @@ if(JAMFAM_BUILD_TESTS)
   # pytest (python3-pytest) against the package in the build tree and the CLI next to it.
   add_test(NAME python COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python PROPERTIES LABELS python
-                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;JAMFAM_CLI=$<TARGET_FILE:jamfam>")
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;JAMFAM_CLI=$<TARGET_FILE:jamfam>;PYTHONDONTWRITEBYTECODE=1")
+  add_test(NAME python_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_test.sh ${CMAKE_BINARY_DIR}
+                                       ${Python_EXECUTABLE} ${JAMFAM_PYTHON_INSTALL_DIR})
+  set_tests_properties(python_install PROPERTIES LABELS python ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()

@@ -502,7 +502,8 @@ class Catalogue:
 
     Tables come back as numpy structured arrays (strings as object columns) or lists of dicts.
     Packing numbers are the CLI's: rank in (gamma, phi, network_key, first_seed).
-    Use as a context manager or call :meth:`close`.
+    Use as a context manager or call :meth:`close`. A missing file raises FileNotFoundError, a
+    file that is not a catalogue ValueError, a damaged one OSError ("malformed").
     """
 
     def __init__(self, path: Union[str, os.PathLike]):
@@ -522,6 +523,8 @@ class Catalogue:
         try:
             self.meta = dict(self._db.execute("SELECT key, value FROM meta"))
         except sqlite3.DatabaseError as e:
+            if "malformed" in str(e):  # damaged, as the CLI's exit 4
+                raise OSError(f"catalogue '{path}' is damaged: {e}") from None
             raise ValueError(f"'{path}' is not a jamfam catalogue ({e})") from None
         if self.meta.get("format") != "jamfam.catalogue":
             raise ValueError(f"'{path}' is not a jamfam catalogue (meta.format missing)")

@@ -275,6 +275,21 @@ def test_bad_input_raises_value_error_naming_it(call, word):
         call()
 
 
+def test_damaged_catalogue_is_os_error(traced, tmp_path):
+    cat, _ = traced
+    bad = tmp_path / "damaged.sqlite"
+    data = bytearray(cat.read_bytes())
+    page = 4096
+    rng = np.random.default_rng(0)
+    for k in range(2, len(data) // page - 1):  # every page but the first (header, meta) and the last
+        data[k * page:(k + 1) * page] = rng.integers(0, 256, page, dtype=np.uint8).tobytes()
+    bad.write_bytes(bytes(data))
+    with pytest.raises(OSError, match="malformed"):
+        with jamfam.Catalogue(bad) as c:
+            c.packings()
+            c.families()
+
+
 def test_catalogue_errors(tmp_path):
     with pytest.raises(FileNotFoundError):
         jamfam.Catalogue(tmp_path / "missing.sqlite")
