@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     const int want = N <= 32 ? 20 : 5;
     for (int s = 0; static_cast<int>(us.size()) < want && s < 4 * want; ++s) {
       auto r = protocol1<2>(N, 0.1, s, Protocol1Params{});
-      if (!r.certified) continue;
+      if (!r.certified || r.onset.cert.hyperstatic) continue;  // a vertex: no single family
       // Plain steps: a family traced with steps of 1e-4 (many steps before any event).
       ContinuationParams fine;
       fine.initial_step = fine.max_step = 1e-5;

@@ -70,7 +70,17 @@ struct ContinuationParams {
   // Rattlers are re-placed (FIRE with rattler_fire and skin rattler_skin, backbone frozen)
   // with a roomy margin first (rattler_margin: it then stays clear for many steps), and with
   // the exact criterion (rattler_margin_tight, settle_rattlers' own) only if the cage is tight.
-  FireParams rattler_fire;
+  //   rattler_fire caps FIRE at 20000 iterations: a rattler that fits its cage is placed far
+  //   sooner (energy 0 ends FIRE at once), while one that does not fit creeps towards an
+  //   overlapping minimum and used to run to FIRE's 2e6 cap at every trial point and bisection
+  //   step near the end: 12-24 s for one N = 128 family (seeds 2, 5 at gamma 0.1), 1.7 s at
+  //   N = 64. With the cap, the ends and every point were identical for 600 N = 6, 300 N = 12,
+  //   150 N = 16, 120 N = 32, 39 N = 64, 7 N = 128 and 200 3D N = 16 families.
+  FireParams rattler_fire = [] {
+    FireParams f;
+    f.max_iterations = 20'000;
+    return f;
+  }();
   double rattler_skin = 0.15;
   double rattler_margin = 1e-6;
   double rattler_margin_tight = 1e-9;

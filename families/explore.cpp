@@ -23,8 +23,8 @@ namespace {
 template <int D>
 Configuration<D> vertex_configuration(const std::string& vertex) {
   auto j = nlohmann::json::parse(vertex);
-  // End records were wrapped into the cell at the traced gamma; the canonical frame shifted
-  // gamma by an integer since, which tilts the cell: wrap x again (y and z are unchanged).
+  // Catalogues traced before canonical_frame re-wrapped end records hold them wrapped at the
+  // traced gamma, outside the cell of their shifted gamma: wrap x again (a no-op otherwise).
   {
     const double L = j["L"].get<double>(), g = j["gamma"].get<double>();
     for (auto& x : j["positions"]) {
@@ -142,16 +142,37 @@ struct Edge {
 }  // namespace
 
 namespace {
+// A step that may fail for a reason the caller reports: a start off a vertex that does not
+// certify (InvalidArgument) or a numeric library's failure (NumericError).
+template <class T>
+struct Attempt {
+  std::optional<T> value;
+  std::string error;
+};
+template <class F>
+auto attempt(F&& f) -> Attempt<std::invoke_result_t<F&>> {
+  Attempt<std::invoke_result_t<F&>> a;
+  try {
+    a.value.emplace(f());
+  } catch (const InvalidArgument& e) {
+    a.error = e.what();
+  } catch (const NumericError& e) {
+    a.error = e.what();
+  }
+  return a;
+}
+
 template <int D>
 ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
                           const std::function<void(const ExploreProgress&)>& report) {
   const auto t0 = std::chrono::steady_clock::now();
   ExploreProgress pr;
-  pr.seeded = trace_catalogue(cat, p.trace, [](const TraceProgress&) {});
+  pr.seeded = trace_catalogue(cat, p.trace, [](const TraceProgress&) {}, p.threads);
   std::deque<FamilyRecord> fams;
   for (auto& f : read_families(cat, true)) fams.push_back(std::move(f));
   FamilyIndex index;
-  for (const auto& f : fams) index.add(f);
+  std::map<long, FamilyRecord*> by_id;  // deque elements stay put as families are appended
+  for (auto& f : fams) index.add(f), by_id[f.id] = &f;
   const double tol = p.trace.member_tol;
   // Edges already tried in this run that led nowhere new (a failure, or a stored curve the
   // link look-up did not find): not tried twice.
@@ -188,6 +209,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     g.id = add_family(cat, g);
     fams.push_back(std::move(g));
     index.add(fams.back());
+    by_id[fams.back().id] = &fams.back();
     ++pr.families;
     pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     report(pr);
@@ -219,70 +241,64 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       }
     return n;
   };
+  const auto budget_left = [&] { return p.max_families == 0 || pr.families < p.max_families; };
+  using Continuations = std::vector<std::pair<Configuration<D>, std::string>>;
+  // Each vertex record's continuations (vertex_continuations), on p.threads threads.
+  auto expand = [&](const std::vector<std::string>& records) {
+    std::vector<Attempt<Continuations>> out(records.size());
+    run_ordered(
+        static_cast<long>(records.size()), p.threads,
+        [&](long i) {
+          return attempt([&] { return vertex_continuations<D>(records[static_cast<std::size_t>(i)], p); });
+        },
+        [&](long i, Attempt<Continuations>&& r) { out[static_cast<std::size_t>(i)] = std::move(r); });
+    return out;
+  };
+  // Continuations off vertices that no stored family carries, traced on p.threads threads;
+  // done(i, family or error) in start order, so ids do not depend on the thread count.
+  auto trace_starts = [&](const std::vector<Configuration<D>>& starts, auto&& done) {
+    run_ordered(
+        static_cast<long>(starts.size()), p.threads,
+        [&](long i) {
+          return attempt([&] {
+            return trace_family(starts[static_cast<std::size_t>(i)], p.trace.continuation, RederiveParams{});
+          });
+        },
+        done);
+  };
+  auto is_new = [&](const Configuration<D>& c, const std::string& key) {
+    return !index.find(c.gamma, key, packing_fraction(D, c.shat, c.a, c.L), tol);
+  };
   // Hyperstatic packings of the catalogue are vertices too: their continuations decided
   // directly, and the families not stored traced from there (origin: that packing, as
   // start_packing_id, like a seeded family). Vertices with more than 3 contacts beyond the
   // isostatic count are skipped (counted).
   {
-    std::vector<PackingRow> hrows;
+    std::vector<long> ids;
+    std::vector<std::string> records;
     for (auto& r : cat.packings())
-      if (r.hyperstatic) hrows.push_back(std::move(r));
-    struct HyperStarts {
-      std::vector<Configuration<D>> starts;
-      bool skipped = false;
-    };
-    std::vector<HyperStarts> hs(hrows.size());
-    run_ordered(
-        static_cast<long>(hrows.size()), p.threads,
-        [&](long i) {
-          HyperStarts h;
-          try {
-            for (auto& [c, key] : vertex_continuations<D>(
-                     stored_record(hrows[static_cast<std::size_t>(i)], cat.path()).dump(), p))
-              h.starts.push_back(std::move(c));
-          } catch (const NumericError&) {
-            h.skipped = true;
-          } catch (const InvalidArgument&) {
-            h.skipped = true;
-          }
-          return h;
-        },
-        [&](long i, HyperStarts&& h) { hs[static_cast<std::size_t>(i)] = std::move(h); });
-    struct HStart {
-      std::size_t row;
-      Configuration<D> cfg;
-    };
-    std::vector<HStart> todo;
-    for (std::size_t i = 0; i < hrows.size(); ++i) {
-      if (hs[i].skipped) {
+      if (r.hyperstatic) ids.push_back(r.id), records.push_back(stored_record(r, cat.path()).dump());
+    const auto ex = expand(records);
+    std::vector<Configuration<D>> starts;
+    std::vector<std::size_t> from;  // the packing each start leaves
+    for (std::size_t i = 0; i < ex.size(); ++i) {
+      if (!ex[i].value) {  // more than 3 contacts beyond isostatic, or its network unreadable
         ++pr.hyperstatic_skipped;
         continue;
       }
       ++pr.hyperstatic_vertices;
-      for (auto& c : hs[i].starts)
-        if (!index.find(c.gamma, network_key(read_network(c, ContactParams{kTouchTol}), c.shat, c.gamma),
-                        packing_fraction(D, c.shat, c.a, c.L), tol))
-          todo.push_back({i, std::move(c)});
+      for (const auto& [c, key] : *ex[i].value)
+        if (is_new(c, key)) starts.push_back(c), from.push_back(i);
     }
-    struct Traced1 {
-      std::optional<FamilyRecord> family;
-    };
-    run_ordered(
-        static_cast<long>(todo.size()), p.threads,
-        [&](long i) {
-          Traced1 t;
-          try {
-            t.family =
-                trace_family(todo[static_cast<std::size_t>(i)].cfg, p.trace.continuation, RederiveParams{});
-          } catch (const InvalidArgument&) {
-          } catch (const NumericError&) {
-          }
-          return t;
-        },
-        [&](long i, Traced1&& t) {
-          if (!t.family || !(p.max_families == 0 || pr.families < p.max_families)) return;
-          store(std::move(*t.family), 0, "", hrows[todo[static_cast<std::size_t>(i)].row].id);
-        });
+    trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
+      const long id = ids[from[static_cast<std::size_t>(i)]];
+      if (!budget_left()) return;
+      if (!t.value) {
+        pr.failures.push_back({0, "", "", "a continuation of a hyperstatic packing: " + t.error, 0, id});
+        return;
+      }
+      store(std::move(*t.value), 0, "", id);
+    });
   }
   for (;;) {
     const auto edges = untraced();
@@ -294,39 +310,28 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     }
     if (p.max_families > 0 && pr.families >= p.max_families) break;
     ++pr.rounds;
-    const auto budget_left = [&] { return p.max_families == 0 || pr.families < p.max_families; };
     // Link edges: traced on p.threads threads, stored in edge order (ids do not depend on the
     // thread count). An edge whose link a family stored earlier in this round now carries is
     // skipped, as a serial run would skip it before tracing.
-    struct Traced {
-      std::optional<FamilyRecord> family;
-      std::string error;
-    };
     run_ordered(
         static_cast<long>(edges.size()), p.threads,
         [&](long i) {
           const auto& e = edges[static_cast<std::size_t>(i)];
-          Traced t;
-          try {
-            t.family = trace_from_vertex<D>(
-                e.side == "low" ? e.from->end_low_record : e.from->end_high_record, e.key, e.direction, p);
-          } catch (const InvalidArgument& err) {  // the start off the vertex did not certify
-            t.error = err.what();
-          } catch (const NumericError& err) {
-            t.error = err.what();
-          }
-          return t;
+          return attempt([&] {
+            return trace_from_vertex<D>(e.side == "low" ? e.from->end_low_record : e.from->end_high_record,
+                                        e.key, e.direction, p);
+          });
         },
-        [&](long i, Traced&& t) {
+        [&](long i, Attempt<FamilyRecord>&& t) {
           const auto& e = edges[static_cast<std::size_t>(i)];
           const auto& l = e.from->links[e.link];
           if (!budget_left() || index.find(l.gamma, l.network_key, curve_phi(*e.from, l.gamma), tol)) return;
           tried.insert({e.family_id, e.side, e.link});
-          if (!t.family) {
+          if (!t.value) {
             failed_at[{e.family_id, e.side}].push_back({e.family_id, e.side, e.key, t.error, e.direction});
             return;
           }
-          store(std::move(*t.family), e.family_id, e.side);
+          store(std::move(*t.value), e.family_id, e.side);
         });
     // Vertices whose link did not continue (several pairs closing at once, or a force zero
     // there too) and lone vertices: their continuations decided directly (in parallel), what
@@ -336,59 +341,33 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     for (const auto& [v, fails] : failed_at)
       if (!expanded.count(v)) todo.push_back(v);
     if (!budget_left()) todo.clear();
-    auto family_of = [&](long id) -> FamilyRecord& {
-      for (auto& f : fams)
-        if (f.id == id) return f;
-      throw InvalidArgument("explore: no family " + std::to_string(id));
-    };
-    struct Expanded {
-      std::vector<std::pair<Configuration<D>, std::string>> continuations;
-      std::string error;
-    };
-    std::vector<Expanded> ex(todo.size());
-    run_ordered(
-        static_cast<long>(todo.size()), p.threads,
-        [&](long i) {
-          const FamilyRecord& f = family_of(todo[static_cast<std::size_t>(i)].first);
-          const bool low = todo[static_cast<std::size_t>(i)].second == "low";
-          Expanded r;
-          try {
-            r.continuations = vertex_continuations<D>(low ? f.end_low_record : f.end_high_record, p);
-          } catch (const InvalidArgument& err) {
-            r.error = err.what();
-          } catch (const NumericError& err) {
-            r.error = err.what();
-          }
-          return r;
-        },
-        [&](long i, Expanded&& r) { ex[static_cast<std::size_t>(i)] = std::move(r); });
-    struct Start {
-      std::size_t vertex;
-      Configuration<D> cfg;
-    };
-    std::vector<Start> starts;
+    std::vector<std::string> records;
+    for (const auto& [id, side] : todo)
+      records.push_back(side == "low" ? by_id.at(id)->end_low_record : by_id.at(id)->end_high_record);
+    const auto ex = expand(records);
+    std::vector<Configuration<D>> starts;
+    std::vector<std::size_t> from;  // the vertex (index into todo) each start leaves
     for (std::size_t i = 0; i < todo.size(); ++i) {
       const auto& v = todo[i];
       expanded.insert(v);
       auto& fails = failed_at[v];
-      if (!ex[i].error.empty()) {
+      if (!ex[i].value) {
         for (auto& f : fails) f.reason += "; the vertex's own expansion: " + ex[i].error;
         pr.failures.insert(pr.failures.end(), fails.begin(), fails.end());
         continue;
       }
-      FamilyRecord& from = family_of(v.first);
+      FamilyRecord& fam = *by_id.at(v.first);
       ++pr.vertices_expanded;
       pr.links_superseded += static_cast<long>(fails.size());
       // Store what the vertex showed: the failed links do not continue; the continuations
       // that are not the family itself (going back) nor a link already stored are links.
-      const double gv = v.second == "low" ? from.gamma_min : from.gamma_max;
+      const double gv = v.second == "low" ? fam.gamma_min : fam.gamma_max;
       const int back = v.second == "low" ? +1 : -1;
-      const double gvr =
-          nlohmann::json::parse(v.second == "low" ? from.end_low_record : from.end_high_record)["gamma"];
+      const double gvr = nlohmann::json::parse(records[i])["gamma"];
       std::vector<std::pair<std::string, int>> continuing;
-      for (const auto& [c, key] : ex[i].continuations) continuing.emplace_back(key, c.gamma > gvr ? +1 : -1);
+      for (const auto& [c, key] : *ex[i].value) continuing.emplace_back(key, c.gamma > gvr ? +1 : -1);
       std::set<std::pair<std::string, int>> have;
-      for (const auto& l : from.links)
+      for (const auto& l : fam.links)
         if (l.side == v.second && l.continues) have.insert({l.network_key, l.direction});
       std::vector<std::string> dead;
       for (const auto& f : fails)
@@ -397,42 +376,28 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
           dead.push_back(f.network_key);
       std::vector<FamilyLinkRow> added;
       for (const auto& [key, d] : continuing) {
-        if ((d == back && key == window_key(from, gv)) || have.count(std::make_pair(key, d))) continue;
+        if ((d == back && key == window_key(fam, gv)) || have.count(std::make_pair(key, d))) continue;
         added.push_back({v.second, gv, key, d, false, true});
         have.insert(std::make_pair(key, d));
       }
-      set_vertex_links(cat, from.id, v.second, dead, added);
-      for (auto& l : from.links)
+      set_vertex_links(cat, fam.id, v.second, dead, added);
+      for (auto& l : fam.links)
         if (l.side == v.second && !l.is_self &&
             std::find(dead.begin(), dead.end(), l.network_key) != dead.end())
           l.continues = false;
-      from.links.insert(from.links.end(), added.begin(), added.end());
-      for (const auto& [c, key] : ex[i].continuations)
-        if (!index.find(c.gamma, key, packing_fraction(D, c.shat, c.a, c.L), tol)) starts.push_back({i, c});
+      fam.links.insert(fam.links.end(), added.begin(), added.end());
+      for (const auto& [c, key] : *ex[i].value)
+        if (is_new(c, key)) starts.push_back(c), from.push_back(i);
     }
-    run_ordered(
-        static_cast<long>(starts.size()), p.threads,
-        [&](long i) {
-          Traced t;
-          try {
-            t.family =
-                trace_family(starts[static_cast<std::size_t>(i)].cfg, p.trace.continuation, RederiveParams{});
-          } catch (const InvalidArgument& err) {
-            t.error = err.what();
-          } catch (const NumericError& err) {
-            t.error = err.what();
-          }
-          return t;
-        },
-        [&](long i, Traced&& t) {
-          const auto& v = todo[starts[static_cast<std::size_t>(i)].vertex];
-          if (!budget_left()) return;
-          if (!t.family) {
-            pr.failures.push_back({v.first, v.second, "", "a direct continuation: " + t.error, 0});
-            return;
-          }
-          store(std::move(*t.family), v.first, v.second);
-        });
+    trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
+      const auto& v = todo[from[static_cast<std::size_t>(i)]];
+      if (!budget_left()) return;
+      if (!t.value) {
+        pr.failures.push_back({v.first, v.second, "", "a direct continuation: " + t.error, 0});
+        return;
+      }
+      store(std::move(*t.value), v.first, v.second);
+    });
   }
   resolve_mirrors(cat, fams, index, tol);
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

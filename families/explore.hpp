@@ -45,11 +45,12 @@ struct ExploreParams {
 // expanded either: a link that does not continue at a vertex whose expansion worked is not a
 // failure, it is counted in links_superseded).
 struct ExploreFailure {
-  long family_id;
+  long family_id;  // the vertex: the family's end (family_id, side), or
   std::string side;
   std::string network_key;
   std::string reason;
   int failed_direction = 0;
+  long packing_id = 0;  // ... a catalogued hyperstatic packing (family_id 0)
 };
 
 struct ExploreProgress {

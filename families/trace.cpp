@@ -9,6 +9,7 @@
 
 #include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
+#include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/statistics/stats.hpp"
@@ -53,11 +54,23 @@ ContactNetwork<D> mirrored_network(ContactNetwork<D> net) {
   return net;
 }
 
+// Wraps the x coordinate of every position of an end record (JSON with L, gamma, positions)
+// into the cell of its gamma (affine s_x in [0, 1)): the cell's tilt changes with gamma, its
+// height does not, so y and z stay. (End records carry no contacts whose images would move.)
+void rewrap_x(nlohmann::json& j) {
+  const double L = j["L"].get<double>(), g = j["gamma"].get<double>();
+  for (auto& x : j["positions"]) {
+    const double sx = x[0].get<double>() / L - g * x[1].get<double>() / L;
+    x[0] = x[0].get<double>() - L * std::floor(sx);
+  }
+}
+
 // Puts a traced family (gammas as traced, images of `net` in that frame) into its canonical
 // frame: every gamma shifted by the integer s = floor(gamma_min + kFrameSlack), so that
-// gamma_min is in [-kFrameSlack, 1 - kFrameSlack). The shifted cell is the same lattice, so
-// positions stay valid. Then the window keys (window k of the shifted frame is window k + s of
-// the traced one), the probe point and its mirror key.
+// gamma_min is in [-kFrameSlack, 1 - kFrameSlack). The shifted cell is the same lattice: the
+// end records' positions are wrapped into its cell, so each is a valid configuration at its new
+// gamma (snapshots hold the continuation's unwrapped positions, valid in any frame). Then the window keys
+// (window k of the shifted frame is window k + s of the traced one), the probe point and its mirror key.
 template <int D>
 void canonical_frame(FamilyRecord& f, const ContactNetwork<D>& net, const std::vector<double>& shat) {
   const double s = std::floor(f.gamma_min + kFrameSlack);
@@ -73,6 +86,7 @@ void canonical_frame(FamilyRecord& f, const ContactNetwork<D>& net, const std::v
     auto j = nlohmann::json::parse(*rec);
     const double g0 = j["gamma"];
     j["gamma"] = g0 - s;
+    if (s != 0.0) rewrap_x(j);
     *rec = j.dump();
   }
   f.gamma_min -= s, f.gamma_max -= s;
@@ -94,6 +108,12 @@ FamilyRecord trace_family(const Configuration<D>& start, const ContinuationParam
   const auto on = exact_onset(start, rp.contact(), rp.newton, rp.cert);
   if (!on.cert.certified)
     throw InvalidArgument("trace_family: the start is not certified: " + on.cert.reason);
+  if (on.cert.hyperstatic)
+    throw InvalidArgument(
+        "trace_family: the start is hyperstatic (Nc = " + std::to_string(on.cert.n_contacts) + ", " +
+        std::to_string(on.cert.n_self_stresses) +
+        " self-stresses): a vertex where families meet, not a point on one family (jamfam explore "
+        "expands such vertices; docs/graph.md)");
   const Branch<D> lo = trace_branch(on.cfg, on.net, -1, p);
   const Branch<D> hi = trace_branch(on.cfg, on.net, +1, p);
   FamilyRecord f;
@@ -259,8 +279,10 @@ void resolve_mirrors(Catalogue& cat, std::deque<FamilyRecord>& fams, const Famil
 }
 
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
-                              const std::function<void(const TraceProgress&)>& report) {
+                              const std::function<void(const TraceProgress&)>& report, int threads) {
   p.validate();
+  if (threads < 1 || threads > 1024)
+    throw InvalidArgument("trace: threads must be in [1, 1024], got " + std::to_string(threads));
   const int dim = cat.dim();
   if (dim != 2 && dim != 3)
     throw InvalidArgument("trace: catalogue dim must be 2 or 3, got " + std::to_string(dim));
@@ -294,47 +316,63 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   for (const auto& r : rows) pr.vertices += r.hyperstatic ? 1 : 0;
   pr.seeds_total = static_cast<long>(rows.size()) - pr.vertices;
   pr.seeds_done = static_cast<long>(members.size());
-  for (const auto& r : rows) {
-    if (r.hyperstatic || members.count(r.id)) continue;
-    FamilyRecord f;
+  // The packings in catalogue order, traced in batches on `threads` threads and stored in that
+  // order. A packing that an earlier family of its batch turned into a member is skipped when
+  // its turn comes, as the serial loop would not have traced it: the families, their ids and
+  // every count are those of one thread (only the wasted traces differ). A batch is mostly one
+  // gamma, whose packings lie on different families, so little is wasted.
+  auto trace_one = [&](const PackingRow& r) {
     const auto j = stored_record(r, cat.path());  // a damaged catalogue stops the trace (IoError)
     try {
       const RederiveParams rp = rederive_params(j);
-      f = dim == 2 ? trace_family<2>(configuration_from_json<2>(j), p.continuation, rp)
-                   : trace_family<3>(configuration_from_json<3>(j), p.continuation, rp);
+      return dim == 2 ? trace_family<2>(configuration_from_json<2>(j), p.continuation, rp)
+                      : trace_family<3>(configuration_from_json<3>(j), p.continuation, rp);
     } catch (const std::exception& e) {
-      ++pr.failures;
-      f = failed_family(r, e.what());
+      return failed_family(r, e.what());  // ends "trace-error", stored as such
     }
-    if (is_failure_end(f.end_low) || is_failure_end(f.end_high))
-      ++pr.failures;  // traced, stored with its failure end, and counted as a failure
-    // The same curve already stored (the seed lay beyond that family's range, e.g. past a
-    // failure end, or one of the two traces met a rattler-cage end the other did not): the
-    // seed joins the stored family rather than storing the curve twice.
-    if (const auto* g = index.find_same(f, p.member_tol)) {
-      add_members(cat, {{g->id, r.id}});
-      members.insert(r.id);
-      ++pr.duplicates;
-      continue;
-    }
-    f.start_packing_id = r.id;
-    f.members.push_back(r.id);
-    std::set<std::string> keys;
-    for (const auto& w : f.window_keys) keys.insert(w.network_key);
-    for (const auto& key : keys)
-      for (const auto* q : by_key[key])
-        if (q->id != r.id && !members.count(q->id) &&
-            on_family(f, q->gamma, q->network_key, q->phi, p.member_tol))
-          f.members.push_back(q->id);
-    f.id = add_family(cat, f);
-    for (long m : f.members) members.insert(m);
-    fams.push_back(std::move(f));
-    index.add(fams.back());
-    ++pr.families;
-    pr.members += static_cast<long>(fams.back().members.size());
-    pr.seeds_done = static_cast<long>(members.size());
-    pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    report(pr);
+  };
+  const std::size_t batch = static_cast<std::size_t>(threads == 1 ? 1 : 16 * threads);
+  std::size_t next = 0;
+  while (next < rows.size()) {
+    std::vector<const PackingRow*> todo;
+    for (; next < rows.size() && todo.size() < batch; ++next)
+      if (!rows[next].hyperstatic && !members.count(rows[next].id)) todo.push_back(&rows[next]);
+    run_ordered(
+        static_cast<long>(todo.size()), threads,
+        [&](long i) { return trace_one(*todo[static_cast<std::size_t>(i)]); },
+        [&](long i, FamilyRecord&& f) {
+          const PackingRow& r = *todo[static_cast<std::size_t>(i)];
+          if (members.count(r.id)) return;  // on a family stored earlier in this batch
+          if (f.end_low == "trace-error" || is_failure_end(f.end_low) || is_failure_end(f.end_high))
+            ++pr.failures;  // a trace error, or traced and stored with its failure end
+          // The same curve already stored (the seed lay beyond that family's range, e.g. past a
+          // failure end, or one of the two traces met a rattler-cage end the other did not):
+          // the seed joins the stored family rather than storing the curve twice.
+          if (const auto* g = index.find_same(f, p.member_tol)) {
+            add_members(cat, {{g->id, r.id}});
+            members.insert(r.id);
+            ++pr.duplicates;
+            return;
+          }
+          f.start_packing_id = r.id;
+          f.members.push_back(r.id);
+          std::set<std::string> keys;
+          for (const auto& w : f.window_keys) keys.insert(w.network_key);
+          for (const auto& key : keys)
+            for (const auto* q : by_key[key])
+              if (q->id != r.id && !members.count(q->id) &&
+                  on_family(f, q->gamma, q->network_key, q->phi, p.member_tol))
+                f.members.push_back(q->id);
+          f.id = add_family(cat, f);
+          for (long m : f.members) members.insert(m);
+          fams.push_back(std::move(f));
+          index.add(fams.back());
+          ++pr.families;
+          pr.members += static_cast<long>(fams.back().members.size());
+          pr.seeds_done = static_cast<long>(members.size());
+          pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          report(pr);
+        });
   }
   resolve_mirrors(cat, fams, index, p.member_tol);
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -92,8 +92,10 @@ class FamilyIndex {
   std::map<std::string, std::vector<const FamilyRecord*>> by_key_;
 };
 
+// threads: workers tracing the packings (in batches, stored in catalogue order): the same
+// families, ids and counts for any number.
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
-                              const std::function<void(const TraceProgress&)>& report);
+                              const std::function<void(const TraceProgress&)>& report, int threads = 1);
 
 // Pairs every family of fams whose mirror partner is not yet known with the family of the
 // index through its mirrored probe point (itself if symmetric); stores both directions.

@@ -226,6 +226,7 @@ TEST_CASE("explore: N = 8 vertices where two pairs close at once are expanded di
     REQUIRE(fa[k].members == fb[k].members);
   }
   REQUIRE(r2.families == r.families);
+  REQUIRE((r2.seeded.families == r.seeded.families && r2.seeded.duplicates == r.seeded.duplicates));
   CAPTURE(r.families, r.vertices_expanded, r.links_superseded);
   REQUIRE(r.closed);
   REQUIRE(r.vertices_expanded >= 1);

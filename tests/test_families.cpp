@@ -565,6 +565,41 @@ TEST_CASE("tracing is idempotent: one pass over all gammas = a pass, more packin
   fs::remove_all(dir);
 }
 
+TEST_CASE("trace on several threads stores the families, ids and counts of one thread", "[families][catalogue]") {
+  // Packings at three gammas: batches span gamma boundaries, so a packing of a batch can lie on
+  // the family an earlier packing of the same batch stores (traced, then skipped as a member).
+  const fs::path dir = fs::temp_directory_path() / ("jamfam_trace_threads_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  EnumerateParams ep;
+  ep.N = 6, ep.seed_hi = 200, ep.gammas = {0.0, 0.1, 0.25};
+  auto a = Catalogue::open((dir / "a.sqlite").string(), 2, 6, true);
+  auto b = Catalogue::open((dir / "b.sqlite").string(), 2, 6, true);
+  enumerate(a, ep, [](const EnumerateProgress&) {});
+  enumerate(b, ep, [](const EnumerateProgress&) {});
+  const auto ra = trace_catalogue(a, TraceParams{}, [](const TraceProgress&) {}, 1);
+  const auto rb = trace_catalogue(b, TraceParams{}, [](const TraceProgress&) {}, 3);
+  CAPTURE(ra.families, ra.members, ra.duplicates, ra.failures);
+  REQUIRE(ra.families > 50);
+  REQUIRE(ra.members > ra.families);  // some families hold packings at two or three gammas
+  REQUIRE((rb.families == ra.families && rb.members == ra.members && rb.duplicates == ra.duplicates &&
+           rb.failures == ra.failures && rb.seeds_done == ra.seeds_done));
+  const auto fa = read_families(a, true), fb = read_families(b, true);
+  REQUIRE(fa.size() == fb.size());
+  for (std::size_t k = 0; k < fa.size(); ++k) {
+    CAPTURE(k);
+    REQUIRE(fa[k].id == fb[k].id);
+    REQUIRE(fa[k].start_packing_id == fb[k].start_packing_id);
+    REQUIRE(fa[k].network_key == fb[k].network_key);
+    REQUIRE(fa[k].members == fb[k].members);
+    REQUIRE(fa[k].points.size() == fb[k].points.size());
+    REQUIRE(fa[k].gamma_max == fb[k].gamma_max);
+    REQUIRE(fa[k].end_high_record == fb[k].end_high_record);
+    REQUIRE(fa[k].mirror_family_id == fb[k].mirror_family_id);
+  }
+  REQUIRE_THROWS_AS(trace_catalogue(a, TraceParams{}, [](const TraceProgress&) {}, 0), InvalidArgument);
+  fs::remove_all(dir);
+}
+
 namespace {
 double frac(double g) { return g - std::floor(g); }
 // Distance between two gammas modulo 1.

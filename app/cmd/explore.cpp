@@ -59,8 +59,12 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
       r.hyperstatic_vertices, r.hyperstatic_skipped, r.failures.size(),
       r.closed ? "the graph is closed" : "stopped by --max-families", r.pending, r.elapsed_s);
   for (const auto& f : r.failures)
-    std::fprintf(stderr, "explore: edge from family %ld (%s end) not traced: %s\n", f.family_id,
-                 f.side.c_str(), f.reason.c_str());
+    if (f.packing_id != 0)
+      std::fprintf(stderr, "explore: edge from hyperstatic packing %ld not traced: %s\n", f.packing_id,
+                   f.reason.c_str());
+    else
+      std::fprintf(stderr, "explore: edge from family %ld (%s end) not traced: %s\n", f.family_id,
+                   f.side.c_str(), f.reason.c_str());
   return 0;
 }
 }  // namespace

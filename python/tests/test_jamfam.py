@@ -242,6 +242,22 @@ def test_trace_equals_cli_points(traced):
             assert family.network_key == f["network_key"]
 
 
+def test_family_end_packings_lie_in_their_cell(n6):
+    """The canonical frame shifts a family's gammas by an integer; its end packings must then be
+    wrapped into the cell of the shifted gamma (affine coordinates in [0, 1))."""
+    shifted = 0
+    for p in n6.packings:
+        f = jamfam.trace(p)
+        lo, hi = f.ends
+        if not lo.gamma - 1e-9 <= p.gamma <= hi.gamma + 1e-9:
+            shifted += 1  # traced at 0.1, stored in another window
+        for e in f.ends:
+            x = e.packing.positions
+            sx = (x[:, 0] - e.packing.gamma * x[:, 1]) / e.packing.L
+            assert np.all((sx >= 0) & (sx < 1)), (e.type, e.gamma, sx.min(), sx.max())
+    assert shifted > 0  # the case the test is about occurred
+
+
 # ---- errors ---------------------------------------------------------------------------------
 
 
@@ -261,6 +277,7 @@ def test_trace_equals_cli_points(traced):
     (lambda: jamfam.shear(6, 0.2, 0), "phi"),
     (lambda: jamfam.trace(jamfam.Packing.from_arrays([[0.1, 0.1], [0.6, 0.6]], [0.1, 0.14], 0.0)), "certified"),
     (lambda: jamfam.trace(jamfam.jam(6, 0.1, 0).packings[0], max_step=0.0), "max_step"),
+    (lambda: jamfam.trace(jamfam.jam(128, 0.1, 0).packings[0]), "hyperstatic"),  # seed 0: 2 self-stresses
     (lambda: jamfam.Packing.from_record('{"a": 1, "a": 2}'), "twice"),
     (lambda: jamfam.Packing.from_record('{"x": 1e400}'), "range"),
     (lambda: jamfam.Packing.from_record("{not json"), "record"),
