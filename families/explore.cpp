@@ -167,7 +167,8 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
                           const std::function<void(const ExploreProgress&)>& report) {
   const auto t0 = std::chrono::steady_clock::now();
   ExploreProgress pr;
-  pr.seeded = trace_catalogue(cat, p.trace, [](const TraceProgress&) {}, p.threads);
+  pr.seeded = trace_catalogue(
+      cat, p.trace, [](const TraceProgress&) {}, p.threads);
   std::deque<FamilyRecord> fams;
   for (auto& f : read_families(cat, true)) fams.push_back(std::move(f));
   FamilyIndex index;
@@ -190,6 +191,14 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   // Link edges that did not continue, by vertex (family id, side); vertices expanded.
   std::map<std::pair<long, std::string>, std::vector<ExploreFailure>> failed_at;
   std::set<std::pair<long, std::string>> expanded;
+  // Vertices expanded by earlier runs (explored_vertices): their continuations are stored.
+  const std::set<std::string> explored = explored_vertices(cat);
+  auto vertex_name = [](long id, const std::string& side) {
+    return "family:" + std::to_string(id) + ":" + side;
+  };
+  for (const auto& f : fams)
+    for (const char* side : {"low", "high"})
+      if (explored.count(vertex_name(f.id, side))) expanded.insert({f.id, side});
   auto store = [&](FamilyRecord g, long from_id, const std::string& side, long start_packing = 0) {
     if (index.find_same(g, tol)) {
       ++pr.duplicates;
@@ -277,10 +286,13 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     std::vector<long> ids;
     std::vector<std::string> records;
     for (auto& r : cat.packings())
-      if (r.hyperstatic) ids.push_back(r.id), records.push_back(stored_record(r, cat.path()).dump());
+      if (r.hyperstatic && !explored.count("packing:" + std::to_string(r.id)))
+        ids.push_back(r.id), records.push_back(stored_record(r, cat.path()).dump());
     const auto ex = expand(records);
     std::vector<Configuration<D>> starts;
-    std::vector<std::size_t> from;  // the packing each start leaves
+    std::vector<std::size_t> from;         // the packing each start leaves
+    std::vector<long> left(ex.size(), 0);  // its starts not handled yet
+    std::vector<char> failed(ex.size(), 0);
     for (std::size_t i = 0; i < ex.size(); ++i) {
       if (!ex[i].value) {  // more than 3 contacts beyond isostatic, or its network unreadable
         ++pr.hyperstatic_skipped;
@@ -288,17 +300,26 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       }
       ++pr.hyperstatic_vertices;
       for (const auto& [c, key] : *ex[i].value)
-        if (is_new(c, key)) starts.push_back(c), from.push_back(i);
+        if (is_new(c, key)) starts.push_back(c), from.push_back(i), ++left[i];
     }
+    // A packing is marked explored once each of its starts is stored (its continuations are
+    // not stored as links: a run stopped before would lose them); one with a failed start is
+    // expanded, and its failure reported, again on the next run.
+    std::vector<std::string> done;
+    for (std::size_t i = 0; i < ex.size(); ++i)
+      if (left[i] == 0) done.push_back("packing:" + std::to_string(ids[i]));
     trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
-      const long id = ids[from[static_cast<std::size_t>(i)]];
+      const std::size_t k = from[static_cast<std::size_t>(i)];
       if (!budget_left()) return;
       if (!t.value) {
-        pr.failures.push_back({0, "", "", "a continuation of a hyperstatic packing: " + t.error, 0, id});
-        return;
+        pr.failures.push_back({0, "", "", "a continuation of a hyperstatic packing: " + t.error, 0, ids[k]});
+        failed[k] = 1;
+      } else {
+        store(std::move(*t.value), 0, "", ids[k]);
       }
-      store(std::move(*t.value), 0, "", id);
+      if (--left[k] == 0 && !failed[k]) done.push_back("packing:" + std::to_string(ids[k]));
     });
+    mark_explored(cat, done);
   }
   for (;;) {
     const auto edges = untraced();
@@ -381,6 +402,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
         have.insert(std::make_pair(key, d));
       }
       set_vertex_links(cat, fam.id, v.second, dead, added);
+      mark_explored(cat, {vertex_name(fam.id, v.second)});  // its continuations are links now
       for (auto& l : fam.links)
         if (l.side == v.second && !l.is_self &&
             std::find(dead.begin(), dead.end(), l.network_key) != dead.end())

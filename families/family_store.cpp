@@ -10,9 +10,10 @@ namespace jamfam {
 
 namespace {
 void insert_links(sqlite3* db, long id, const std::vector<FamilyLinkRow>& links) {
-  SqlStatement ln(db,
-                  "INSERT INTO family_links(family_id, side, gamma, network_key, direction, is_self, continues) "
-                  "VALUES (?,?,?,?,?,?,?)");
+  SqlStatement ln(
+      db,
+      "INSERT INTO family_links(family_id, side, gamma, network_key, direction, is_self, continues) "
+      "VALUES (?,?,?,?,?,?,?)");
   for (const auto& l : links) {
     ln.bind(1, static_cast<long long>(id)).bind(2, l.side).bind(3, l.gamma).bind(4, l.network_key);
     ln.bind(5, static_cast<long long>(l.direction)).bind(6, static_cast<long long>(l.is_self ? 1 : 0));
@@ -222,6 +223,30 @@ void set_mirrors(Catalogue& cat, const std::vector<std::pair<long, long>>& pairs
         s.step();
         s.reset();
       }
+  });
+}
+
+std::set<std::string> explored_vertices(const Catalogue& cat) {
+  std::set<std::string> out;
+  SqlStatement t(cat.sql(),
+                 "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = 'explored_vertices'");
+  if (!t.step() || t.i(0) == 0) return out;
+  SqlStatement s(cat.sql(), "SELECT vertex FROM explored_vertices");
+  while (s.step()) out.insert(s.s(0));
+  return out;
+}
+
+void mark_explored(Catalogue& cat, const std::vector<std::string>& vertices) {
+  if (vertices.empty()) return;
+  sqlite3* db = cat.sql();
+  sql_transaction(db, [&] {
+    sql_exec(db, "CREATE TABLE IF NOT EXISTS explored_vertices(vertex TEXT PRIMARY KEY)");
+    SqlStatement s(db, "INSERT OR IGNORE INTO explored_vertices(vertex) VALUES (?)");
+    for (const auto& v : vertices) {
+      s.bind(1, v);
+      s.step();
+      s.reset();
+    }
   });
 }
 

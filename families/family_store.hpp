@@ -4,6 +4,8 @@
 // (version 3; created, checked and migrated by Catalogue::open); the rows are written and read
 // here through the catalogue's SQLite access (jamfam/storage/sql.hpp).
 #pragma once
+#include <set>
+#include <string>
 #include <vector>
 
 #include "family_record.hpp"
@@ -26,7 +28,15 @@ void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& famil
 // and `added` are the networks that do (found by expanding the vertex directly); one
 // transaction.
 void set_vertex_links(Catalogue& cat, long family_id, const std::string& side,
-                      const std::vector<std::string>& not_continuing, const std::vector<FamilyLinkRow>& added);
+                      const std::vector<std::string>& not_continuing,
+                      const std::vector<FamilyLinkRow>& added);
 void set_mirrors(Catalogue& cat, const std::vector<std::pair<long, long>>& pairs);
+// The vertices `jamfam explore` has expanded, as "family:<id>:<low|high>" (a family's end) or
+// "packing:<id>" (a catalogued hyperstatic packing): their continuations are stored (as links,
+// or traced). A cache that makes a resumed explore skip them: a catalogue without the table
+// (made before it existed) reads as none, and they are expanded again.
+std::set<std::string> explored_vertices(const Catalogue& cat);
+// Adds vertices to that table (created if missing), in one transaction.
+void mark_explored(Catalogue& cat, const std::vector<std::string>& vertices);
 
 }  // namespace jamfam

@@ -233,6 +233,12 @@ TEST_CASE("explore: N = 8 vertices where two pairs close at once are expanded di
   REQUIRE(r.hyperstatic_vertices >= 1);  // the catalogue's hyperstatic packings expanded too
   REQUIRE(r.links_superseded >= 1);  // links that kept a second closing pair closed
   REQUIRE(r.failures.empty());
+  // Run again: the vertices it expanded are in explored_vertices, so nothing is expanded twice
+  // and nothing new is found.
+  const auto again = explore(cat);
+  CAPTURE(again.vertices_expanded, again.hyperstatic_vertices);
+  REQUIRE((again.closed && again.families == 0 && again.vertices_expanded == 0 && again.hyperstatic_vertices == 0));
+  REQUIRE(read_families(cat, false).size() == fa.size());
   const Graph g(cat);
   REQUIRE(g.unresolved == 0);
 }

@@ -95,6 +95,7 @@ CREATE TABLE IF NOT EXISTS family_links(
   direction INTEGER NOT NULL, is_self INTEGER NOT NULL, continues INTEGER NOT NULL DEFAULT 1);
 CREATE TABLE IF NOT EXISTS family_members(packing_id INTEGER PRIMARY KEY, family_id INTEGER NOT NULL);
 CREATE TABLE IF NOT EXISTS family_snapshots(family_id INTEGER NOT NULL, gamma REAL NOT NULL, snapshot TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS explored_vertices(vertex TEXT PRIMARY KEY);
 )SQL";
 
 // v1 -> v3: the family tables. v2 -> v3: families become curves modulo the period (window
