@@ -9,7 +9,7 @@ REPS=${2:-3}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
-for N in 10 12; do
+for N in ${BENCH_NS:-10 12}; do  # BENCH_NS="10" for one N
   "$B/jamfam" enumerate --n $N --gamma 0,0.25 --seeds 0:2000 -c "$T/seed.sqlite" -q 2>/dev/null
   "$B/jamfam" trace "$T/seed.sqlite" -q 2>/dev/null
   : > "$T/t1" ; : > "$T/t2"

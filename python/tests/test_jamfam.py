@@ -352,11 +352,16 @@ def test_ctrl_c_stops_jam_within_a_second():
         sys.exit(1)
     """)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=os.environ.copy())
-    assert proc.stdout.readline().strip() == "ready"
-    time.sleep(1.0)
-    t_sig = time.time()
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=20)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(1.0)
+        t_sig = time.time()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    finally:  # a child that ignored the signal (the bug this test is for) must not outlive the test
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert proc.returncode == 0 and out.startswith("interrupted")
     waited = float(out.split()[1]) - t_sig  # signal to KeyboardInterrupt caught, wall clock
     # idle: ~0.05 s (one poll period and the seed being solved, ~15 ms at N = 32; measured in
