@@ -6,11 +6,14 @@
 //    family of its network at its gamma: the fraction found on a traced family, the
 //    error of phi_J from the FIRE window (the paper's estimate) and after Newton, and the
 //    time of both ways.
-// Usage: bench_families [csv_out]
+// Usage: bench_families [csv_out|- [N,N,...]]  (a size list: step costs at those N only)
+// JAMFAM_BENCH_REPEAT=k traces each packing's fine branches k times (for perf: the
+// protocol-1 runs that make the packings then weigh little).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
 #include <vector>
@@ -30,32 +33,44 @@ static double median(std::vector<double> v) {
 }
 
 int main(int argc, char** argv) {
-  std::FILE* out = argc > 1 ? std::fopen(argv[1], "w") : nullptr;
+  std::FILE* out = argc > 1 && std::string(argv[1]) != "-" ? std::fopen(argv[1], "w") : nullptr;
   if (out)
     std::fprintf(out, "N,packings,median_us_per_plain_step,median_ms_per_family,median_steps_per_branch\n");
   std::printf("%5s %9s %22s %18s %14s\n", "N", "packings", "median us/plain step", "median ms/family",
               "steps/branch");
-  for (int N : {6, 16, 32, 64, 128}) {
+  std::vector<int> sizes{6, 16, 32, 64, 128};
+  const bool only = argc > 2;  // profiling one size: step costs only
+  if (only) {
+    sizes.clear();
+    for (const char* c = argv[2]; *c;) {
+      char* end = nullptr;
+      sizes.push_back(static_cast<int>(std::strtol(c, &end, 10)));
+      if (end == c) return std::fprintf(stderr, "bench_families: bad N list '%s'\n", argv[2]), 2;
+      c = *end == ',' ? end + 1 : end;
+    }
+  }
+  const char* rep_env = std::getenv("JAMFAM_BENCH_REPEAT");
+  const int repeat = rep_env ? std::max(1, std::atoi(rep_env)) : 1;
+  for (int N : sizes) {
     std::vector<double> us, steps, fam_ms;
     const int want = N <= 32 ? 20 : 5;
     for (int s = 0; static_cast<int>(us.size()) < want && s < 4 * want; ++s) {
       auto r = protocol1<2>(N, 0.1, s, Protocol1Params{});
       if (!r.certified || r.onset.cert.hyperstatic) continue;  // a vertex: no single family
-      // Plain steps: a family traced with steps of 1e-4 (many steps before any event).
+      // Plain steps: a family traced with steps of 1e-5 (many steps before any event).
       ContinuationParams fine;
       fine.initial_step = fine.max_step = 1e-5;
       long st = 0;
       double sec = 0;
-      const auto t0 = clk::now();
-      for (int dir : {-1, 1}) {
-        const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, fine);
-        st += b.steps;
-        sec += b.step_seconds;
-      }
-      (void)t0;
+      for (int rep = 0; rep < repeat; ++rep)
+        for (int dir : {-1, 1}) {
+          const auto b = trace_branch(r.onset.cfg, r.onset.net, dir, fine);
+          st += b.steps;
+          sec += b.step_seconds;
+        }
       if (st == 0) continue;
       us.push_back(1e6 * sec / st);
-      steps.push_back(st / 2.0);
+      steps.push_back(st / (2.0 * repeat));
       const auto t1 = clk::now();
       for (int dir : {-1, 1}) trace_branch(r.onset.cfg, r.onset.net, dir, ContinuationParams{});
       fam_ms.push_back(std::chrono::duration<double, std::milli>(clk::now() - t1).count());
@@ -65,6 +80,7 @@ int main(int argc, char** argv) {
       std::fprintf(out, "%d,%zu,%.2f,%.3f,%.1f\n", N, us.size(), median(us), median(fam_ms), median(steps));
   }
   if (out) std::fclose(out);
+  if (only) return 0;
 
   // 2. Protocol 1 on a grid of step 1e-3 against continuation.
   const double g0 = 0.30;

@@ -1,9 +1,12 @@
 #include "continuation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
+#include <map>
 #include <optional>
 #include <set>
 #include <tuple>
@@ -20,6 +23,12 @@ bool is_failure_end(const std::string& stored) {
   for (EndType e : {EndType::NewtonFailure, EndType::RankLoss})
     if (stored == to_string(e)) return true;
   return false;
+}
+
+bool is_graph_vertex(const std::string& stored_end, const std::string& detail) {
+  return stored_end == to_string(EndType::NewContact) ||
+         (stored_end == to_string(EndType::RattlerCage) && detail.rfind("rattler ", 0) == 0 &&
+          detail.find(" caged by (") != std::string::npos);
 }
 
 std::string to_string(EndType e) {
@@ -110,7 +119,8 @@ class GapWatch {
     }
   }
   void refresh(const Configuration<D>& c, bool force) {
-    if (!force && std::abs(c.gamma - built_gamma_) < p_.candidate_gamma && age_ < p_.candidate_steps) {
+    if (!force && std::abs(c.gamma - built_gamma_) < p_.candidate_gamma && age_ < p_.candidate_steps &&
+        !moved(c)) {
       ++age_;
       return;
     }
@@ -121,7 +131,36 @@ class GapWatch {
     for (const auto& q : pairs)
       if (q.i != q.j && !contacts_.count({q.i, q.j, q.n})) cands_.push_back({q.i, q.j, q.n});
     built_gamma_ = c.gamma;
+    built_a_ = c.a;
+    x_built_ = c.x;
     age_ = 0;
+  }
+  // Every watched pair with a rattler (rattler_pairs) or without, whose gap is below `below`.
+  std::vector<Gap> gaps_below(const Configuration<D>& c, bool rattler_pairs, double below) {
+    refresh(c, false);
+    std::vector<Gap> out;
+    const Cell<D> cell = c.cell();
+    for (const auto& q : cands_) {
+      if ((net_.rattler[q.i] || net_.rattler[q.j]) != rattler_pairs) continue;
+      const double g = (c.x[q.j] - c.x[q.i] + cell.lattice(q.n)).norm() / c.sigma(q.i, q.j) - 1.0;
+      if (g < below) out.push_back({g, q.i, q.j, q.n});
+    }
+    return out;
+  }
+  // Whether a pair outside the list may have closed: a Verlet-skin test. A pair left out was
+  // farther than reach sigma at the build; it can touch only once twice the largest particle
+  // displacement plus the image shift |d gamma| L (an image with |n_y| = 1; the cell is wider
+  // than the reach) exceeds the margin (reach - 1) sigma_min less what the diameters grew.
+  // Rattlers re-placed in their cages move far less, so a placement skips the full image
+  // search (at N = 128 that search after every placement was 27% of a step). At N >~ 100 it
+  // also rebuilds before candidate_gamma, which assumed sigma >~ 0.17 L.
+  bool moved(const Configuration<D>& c) const {
+    if (x_built_.size() != c.x.size()) return true;
+    double d2 = 0.0;
+    for (std::size_t k = 0; k < c.x.size(); ++k) d2 = std::max(d2, (c.x[k] - x_built_[k]).squaredNorm());
+    const double shat_min = *std::min_element(c.shat.begin(), c.shat.end());
+    const double margin = shat_min * ((p_.candidate_reach - 1.0) * built_a_ - std::max(0.0, c.a - built_a_));
+    return 2.0 * std::sqrt(d2) + std::abs(c.gamma - built_gamma_) * c.L >= margin;
   }
   // The smallest gap below 0.5 (else {0.5, -1, -1}) among pairs with a rattler
   // (rattler_pairs) or among backbone-backbone pairs.
@@ -148,7 +187,8 @@ class GapWatch {
   const ContinuationParams& p_;
   std::set<std::tuple<int, int, IVec<D>>> contacts_;  // both orientations
   std::vector<Cand> cands_;
-  double built_gamma_ = NAN;
+  double built_gamma_ = NAN, built_a_ = NAN;
+  std::vector<Vec<D>> x_built_;
   long age_ = 0;
 };
 
@@ -179,6 +219,38 @@ struct EventHit {
   Point<D> at;
   std::string detail;
 };
+
+// The point y equidistant in relative gap from D + 1 particles at q_k (contact distances
+// sig_k): |q_k - y| / sig_k - 1 = s for every k, by Newton on (y, s) from y. The largest
+// disk that fits between them has clearance s there; s = 0 is where that cage closes. False if
+// Newton did not converge to 1e-15 or the equations are singular (q collinear).
+template <int D>
+bool equal_gap_point(const std::array<Vec<D>, D + 1>& q, const std::array<double, D + 1>& sig, Vec<D>& y,
+                     double& s) {
+  using M = Eigen::Matrix<double, D + 1, D + 1>;
+  using V = Eigen::Matrix<double, D + 1, 1>;
+  s = 0.0;
+  for (int k = 0; k <= D; ++k) s += ((q[k] - y).norm() / sig[k] - 1.0) / (D + 1);
+  for (int it = 0; it < 50; ++it) {
+    V F;
+    M J;
+    for (int k = 0; k <= D; ++k) {
+      const Vec<D> r = q[k] - y;
+      const double rn = r.norm();
+      F[k] = rn / sig[k] - 1.0 - s;
+      J.row(k).template head<D>() = -r.transpose() / (rn * sig[k]);
+      J(k, D) = -1.0;
+    }
+    if (F.cwiseAbs().maxCoeff() <= 1e-15) return true;
+    const Eigen::FullPivLU<M> lu(J);
+    if (lu.rank() < D + 1) return false;
+    const V dz = lu.solve(F);
+    y -= dz.template head<D>();
+    s -= dz[D];
+    if (!y.allFinite()) return false;
+  }
+  return false;
+}
 
 template <int D>
 class Tracer {
@@ -256,7 +328,7 @@ class Tracer {
   bool cage_closed(Point<D>& pt) {
     if (!(watch.min_gap(pt.c, true).gap < 0)) return false;
     if (!place_rattlers(pt.c)) return true;
-    watch.refresh(pt.c, true);
+    watch.refresh(pt.c, false);  // the rattlers moved: rebuilt if they moved far (GapWatch::moved)
     return watch.min_gap(pt.c, true).gap < 0;
   }
   FamilyPoint family_point(const Point<D>& pt, double min_gap_backbone) const {
@@ -386,6 +458,122 @@ class Tracer {
         return std::nullopt;
     }
     return best;
+  }
+
+  // A rattler-cage end made exact (docs/families.md, "Rattler-cage vertices"). `end` is the
+  // last point where the rattlers fit with the exact margin (to event_tol): the caged rattler
+  // r sits in what is left of its cage, exactly D + 1 of its pairs nearly touching (relative
+  // gap < kCageNear), all with backbone particles. The cage closes where the clearance s(gamma)
+  // of r (equal_gap_point of those D + 1, the backbone on the family) is zero: found by the
+  // secant method along the family to |s| <= event_zero. There r, at the equal-gap point,
+  // touches D + 1 backbone particles and balances with positive forces on them (it lies inside
+  // their simplex): the backbone with r is one contact beyond isostatic, a vertex explore
+  // expands. On success `end` becomes that point and the detail names r and its cage; else
+  // `end` is left as located and nullopt returned, with the reason in `why`.
+  std::optional<std::string> close_cage(const Point<D>& cur, Point<D>& end, int direction, std::string& why) {
+    static constexpr double kCageNear = 1e-6;  // the margin-placed rattler sits at ~1e-9
+    watch.refresh(end.c, true);
+    std::map<int, std::vector<typename GapWatch<D>::Gap>> near;
+    for (const auto& g : watch.gaps_below(end.c, true, kCageNear)) {
+      if (net.rattler[g.i] && net.rattler[g.j]) {
+        why = "two rattlers touch in the closing cage";
+        return std::nullopt;
+      }
+      near[net.rattler[g.i] ? g.i : g.j].push_back(g);
+    }
+    struct Cage {
+      int r;
+      std::array<int, D + 1> other;
+      std::array<IVec<D>, D + 1> n;  // image of `other` seen from r
+    };
+    // The image positions of the cage particles seen from r in configuration c, and their
+    // contact distances with r (a changes along the family).
+    const auto cage_q = [](const Cage& cg, const Configuration<D>& c) {
+      std::array<Vec<D>, D + 1> q;
+      const Cell<D> cell = c.cell();
+      for (int k = 0; k <= D; ++k) q[k] = c.x[cg.other[k]] + cell.lattice(cg.n[k]);
+      return q;
+    };
+    const auto cage_sig = [](const Cage& cg, const Configuration<D>& c) {
+      std::array<double, D + 1> sig;
+      for (int k = 0; k <= D; ++k) sig[k] = c.sigma(cg.r, cg.other[k]);
+      return sig;
+    };
+    std::optional<Cage> cage;
+    double s_best = INFINITY;
+    Vec<D> y_best;
+    for (const auto& [r, gs] : near) {
+      if (static_cast<int>(gs.size()) != D + 1) continue;
+      Cage cg{r, {}, {}};
+      for (int k = 0; k <= D; ++k) {
+        const auto& g = gs[static_cast<std::size_t>(k)];
+        cg.other[k] = g.i == r ? g.j : g.i;
+        for (int d = 0; d < D; ++d) cg.n[k][d] = g.i == r ? g.n[d] : -g.n[d];
+      }
+      Vec<D> y = end.c.x[r];
+      double sc = 0;
+      if (equal_gap_point<D>(cage_q(cg, end.c), cage_sig(cg, end.c), y, sc) && std::abs(sc) < s_best)
+        s_best = std::abs(sc), y_best = y, cage = cg;
+    }
+    if (!cage) {
+      why = "no rattler has exactly D + 1 nearly touching pairs with the backbone";
+      return std::nullopt;
+    }
+    const auto clearance = [&](const Configuration<D>& c, Vec<D>& y, double& sc) {
+      return equal_gap_point<D>(cage_q(*cage, c), cage_sig(*cage, c), y, sc);
+    };
+    // Secant on s(gamma), from the located end and a point 1e-9 beyond (s ~ 1e-9 there).
+    Vec<D> y = y_best;
+    double g0 = end.c.gamma, s0 = 0, g1 = g0 + direction * 1e-9, s1 = 0;
+    clearance(end.c, y, s0);
+    Point<D> pt, last = end;
+    const auto at = [&](double g, double& sg) {
+      if (solve_at(cur, last, g, pt) != Solve::Ok) return false;
+      last = pt;
+      return clearance(pt.c, y, sg);
+    };
+    if (!at(g1, s1)) {
+      why = "the clearance of the caged rattler could not be evaluated";
+      return std::nullopt;
+    }
+    for (int it = 0; it < 30 && std::abs(s1) > p.event_zero; ++it) {
+      if (!(s1 != s0)) break;
+      const double g2 = g1 - s1 * (g1 - g0) / (s1 - s0);
+      g0 = g1, s0 = s1, g1 = g2;
+      if (std::abs(g1 - end.c.gamma) > 1e-6 || !at(g1, s1)) {
+        why = "the cage did not close within 1e-6 of the located end";
+        return std::nullopt;
+      }
+    }
+    if (!(std::abs(s1) <= p.event_zero)) {
+      why = "the clearance did not reach zero";
+      return std::nullopt;
+    }
+    // The balance of r: forces w_k >= 0 along u_k = (q_k - y) / |q_k - y| (from r towards
+    // cage particle k, the pushes on r are -w_k u_k) summing to zero: the null vector of
+    // [u_0 ... u_D], all of one sign iff y lies inside the cage's simplex.
+    const auto q = cage_q(*cage, pt.c);
+    Eigen::Matrix<double, D, D + 1> U;
+    for (int k = 0; k <= D; ++k) U.col(k) = (q[k] - y).normalized();
+    const Eigen::FullPivLU<Eigen::Matrix<double, D, D + 1>> lu(U);
+    const Eigen::Matrix<double, D + 1, 1> w = lu.kernel().col(0);
+    if (lu.rank() != D || !((w.array() > 0).all() || (w.array() < 0).all())) {
+      why = "the rattler would not be held by its D + 1 cage contacts (outside their simplex)";
+      return std::nullopt;
+    }
+    for (int k = 0; k < net.N; ++k)
+      if (net.rattler[k]) pt.c.x[k] = end.c.x[k];  // the others as placed at the located end
+    pt.c.x[cage->r] = y;
+    watch.refresh(pt.c, true);
+    for (const auto& g : watch.gaps_below(pt.c, true, 0.0))
+      if (g.gap < -kTouchTol) {
+        why = "another rattler pair overlaps where the cage closes";
+        return std::nullopt;
+      }
+    end = pt;
+    std::string who;
+    for (int k = 0; k <= D; ++k) who += (k ? "," : "") + std::to_string(cage->other[k]);
+    return "rattler " + std::to_string(cage->r) + " caged by (" + who + ")";
   }
 
   // The networks that go on from a new-contact end `end` (re-derived: J factorised there,
@@ -525,6 +713,13 @@ Branch<D> trace_branch(const Configuration<D>& start, const ContactNetwork<D>& n
         return finish(EndType::NewtonFailure, cur.c, "an event could not be located to event_tol");
       }
       Point<D>& end = hit->at;
+      if (hit->type == EndType::RattlerCage) {
+        std::string why;
+        if (auto d = tr.close_cage(cur, end, direction, why))
+          hit->detail = *d;
+        else
+          hit->detail += " (not a vertex: " + why + ")";
+      }
       tr.rederive(end);
       if (hit->type == EndType::NewContact) br.links = tr.links_at(end);
       br.points.push_back(tr.family_point(end, tr.watch.min_gap(end.c, false).gap));

@@ -11,7 +11,8 @@
 //   ForceZero   a contact force reaches 0 (the packing unjams on the far side);
 //   NewContact  a gap between two backbone particles not in contact reaches 0 (a
 //               hyperstatic point where families meet: links record which networks go on);
-//   RattlerCage a rattler can no longer be placed without overlap (its cage closed);
+//   RattlerCage a rattler can no longer be placed without overlap (its cage closed): made
+//               exact where the rattler touches D + 1 backbone particles, a vertex too;
 //   Period      the family came back to itself after |gamma - gamma_start| = gamma_span;
 // and failures, reported as such, never as ends: NewtonFailure (step below min_step),
 // RankLoss (singular contact Jacobian).
@@ -54,10 +55,10 @@ struct ContinuationParams {
   // A force zero and a gap closing within event_coincide in gamma are one event (a contact
   // swap at a hyperstatic point, classified NewContact): 10 event_tol.
   double event_coincide = 1e-11;
-  // Gap events watch every non-contact image pair within candidate_reach sigma; a pair
-  // outside has a gap > 0.5 sigma and cannot close before gamma moves by candidate_gamma
-  // (images shift by <= 0.05 L ~ 0.3 sigma at N = 32) or candidate_steps steps pass, when
-  // the list is rebuilt.
+  // Gap events watch every non-contact image pair within candidate_reach sigma. The list is
+  // rebuilt when gamma moved by candidate_gamma or candidate_steps steps passed since, and
+  // whenever twice the largest particle displacement plus the image shift |d gamma| L reaches
+  // (candidate_reach - 1) sigma_min (a Verlet skin: before that no pair left out can close).
   double candidate_reach = 1.5;
   double candidate_gamma = 0.05;
   int candidate_steps = 200;
@@ -129,6 +130,10 @@ inline bool is_failure(EndType e) { return e == EndType::NewtonFailure || e == E
 // An end as stored (to_string of an EndType, or another word such as "trace-error") is a
 // failure end iff it names a failure EndType.
 bool is_failure_end(const std::string& stored);
+// Whether an end as stored (type and detail) is a vertex of the family graph: a new-contact
+// end, or a rattler-cage end the tracer made exact (detail "rattler r caged by (...)"; ends
+// traced before that, or where the cage did not close as a simplex, are not).
+bool is_graph_vertex(const std::string& stored_end, const std::string& detail);
 
 struct FamilyPoint {
   double gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap;

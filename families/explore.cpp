@@ -235,13 +235,15 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     return out;
   };
   // A new-contact end with no link to another network (each sub-network's linear forces had a
-  // sign the link rule refused, or a force vanishes there too): expanded directly as well.
+  // sign the link rule refused, or a force vanishes there too), and a rattler-cage vertex (the
+  // tracer lists no links there): expanded directly as well.
   auto lone_vertices = [&] {
     long n = 0;
     for (const auto& f : fams)
       for (const char* side : {"low", "high"}) {
         const std::pair<long, std::string> v{f.id, side};
-        if ((v.second == "low" ? f.end_low : f.end_high) != to_string(EndType::NewContact) ||
+        if (!is_graph_vertex(v.second == "low" ? f.end_low : f.end_high,
+                             v.second == "low" ? f.detail_low : f.detail_high) ||
             expanded.count(v) || failed_at.count(v))
           continue;
         bool other = false;

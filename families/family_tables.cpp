@@ -27,9 +27,9 @@ std::ostream& csv(OutputSet& files, const std::filesystem::path& p, const std::s
 }
 double frac(double g) { return g - std::floor(g); }
 
-// The family graph: vertices are new-contact ends, merged where families meet (an end whose
-// link resolves to a family with an end at the same gamma modulo 1 and phi is one vertex with
-// that end); edges are the families. Writes vertices.csv, edges.csv, components.csv.
+// The family graph: vertices are new-contact ends and exact rattler-cage ends, merged where families meet (an
+// end whose link resolves to a family with an end at the same gamma modulo 1 and phi is one vertex with that
+// end); edges are the families. Writes vertices.csv, edges.csv, components.csv.
 nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyIndex& index, double tol,
                             OutputSet& files, const std::filesystem::path& d) {
   const std::size_t n = fams.size();
@@ -48,7 +48,8 @@ nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyI
     return e % 2 ? f.points.back().phi : f.points.front().phi;
   };
   auto is_vertex = [&](std::size_t e) {
-    return (e % 2 ? fams[e / 2].end_high : fams[e / 2].end_low) == to_string(EndType::NewContact);
+    const auto& f = fams[e / 2];
+    return e % 2 ? is_graph_vertex(f.end_high, f.detail_high) : is_graph_vertex(f.end_low, f.detail_low);
   };
   std::vector<std::set<std::size_t>> adj(n);  // families meeting at a vertex
   std::vector<long> unresolved(2 * n, 0);
@@ -124,13 +125,17 @@ nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyI
        << '\n';
   }
   for (long u : unresolved) unres_total += u;
+  long rattler_vertices = 0;
   for (const auto& f : fams)
-    rattler_ends +=
-        (f.end_low == to_string(EndType::RattlerCage)) + (f.end_high == to_string(EndType::RattlerCage));
+    for (const auto& [end, detail] :
+         {std::pair{f.end_low, f.detail_low}, std::pair{f.end_high, f.detail_high}})
+      if (end == to_string(EndType::RattlerCage))
+        ++(is_graph_vertex(end, detail) ? rattler_vertices : rattler_ends);
   nlohmann::json deg = nlohmann::json::object();
   for (const auto& [k, c] : degree_hist) deg[std::to_string(k)] = c;
-  // Closed: every link at a new-contact vertex leads to a stored family. Rattler-cage ends
-  // (a rattler joins the backbone) are not followed yet, so they are counted apart.
+  // Closed: every link at a vertex leads to a stored family. Rattler-cage ends are vertices
+  // once the tracer made them exact (the rattler joins the backbone); those it could not
+  // (or traced by an older jamfam) are not followed and are counted apart.
   return {{"vertices", vid.size()},
           {"edges", n},
           {"components", comps.size()},
@@ -138,6 +143,7 @@ nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyI
           {"degree_distribution", deg},
           {"unresolved_links", unres_total},
           {"closed_under_new_contact_vertices", unres_total == 0},
+          {"rattler_cage_vertices", rattler_vertices},
           {"rattler_cage_ends_not_followed", rattler_ends}};
 }
 }  // namespace
@@ -165,8 +171,8 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
           "origin_side");
   auto& pt =
       csv(files, d / "points.csv", "family_id,gamma,phi,dphi_dgamma,sxy_over_p,tau_over_p,min_force,min_gap");
-  auto& lk =
-      csv(files, d / "links.csv", "family_id,side,gamma,direction,is_self,key_digest,linked_family_id,continues");
+  auto& lk = csv(files, d / "links.csv",
+                 "family_id,side,gamma,direction,is_self,key_digest,linked_family_id,continues");
   FamilyIndex index;
   for (const auto& f : fams) index.add(f);
   // Links are resolved with the same membership rule as packings: the linked network's key

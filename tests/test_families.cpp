@@ -9,6 +9,7 @@
 
 #include "continuation.hpp"
 #include "enumerate.hpp"
+#include "explore.hpp"
 #include "family_store.hpp"
 #include "family_tables.hpp"
 #include "helpers.hpp"
@@ -565,7 +566,8 @@ TEST_CASE("tracing is idempotent: one pass over all gammas = a pass, more packin
   fs::remove_all(dir);
 }
 
-TEST_CASE("trace on several threads stores the families, ids and counts of one thread", "[families][catalogue]") {
+TEST_CASE("trace on several threads stores the families, ids and counts of one thread",
+          "[families][catalogue]") {
   // Packings at three gammas: batches span gamma boundaries, so a packing of a batch can lie on
   // the family an earlier packing of the same batch stores (traced, then skipped as a member).
   const fs::path dir = fs::temp_directory_path() / ("jamfam_trace_threads_" + std::to_string(::getpid()));
@@ -576,8 +578,10 @@ TEST_CASE("trace on several threads stores the families, ids and counts of one t
   auto b = Catalogue::open((dir / "b.sqlite").string(), 2, 6, true);
   enumerate(a, ep, [](const EnumerateProgress&) {});
   enumerate(b, ep, [](const EnumerateProgress&) {});
-  const auto ra = trace_catalogue(a, TraceParams{}, [](const TraceProgress&) {}, 1);
-  const auto rb = trace_catalogue(b, TraceParams{}, [](const TraceProgress&) {}, 3);
+  const auto ra = trace_catalogue(
+      a, TraceParams{}, [](const TraceProgress&) {}, 1);
+  const auto rb = trace_catalogue(
+      b, TraceParams{}, [](const TraceProgress&) {}, 3);
   CAPTURE(ra.families, ra.members, ra.duplicates, ra.failures);
   REQUIRE(ra.families > 50);
   REQUIRE(ra.members > ra.families);  // some families hold packings at two or three gammas
@@ -596,7 +600,9 @@ TEST_CASE("trace on several threads stores the families, ids and counts of one t
     REQUIRE(fa[k].end_high_record == fb[k].end_high_record);
     REQUIRE(fa[k].mirror_family_id == fb[k].mirror_family_id);
   }
-  REQUIRE_THROWS_AS(trace_catalogue(a, TraceParams{}, [](const TraceProgress&) {}, 0), InvalidArgument);
+  REQUIRE_THROWS_AS(trace_catalogue(
+                        a, TraceParams{}, [](const TraceProgress&) {}, 0),
+                    InvalidArgument);
   fs::remove_all(dir);
 }
 
@@ -785,4 +791,83 @@ TEST_CASE("families names the paper's N = 6 family only when it is traced, never
   REQUIRE(std::abs(pf["gamma0"].get<double>() - 0.35) < 0.005);
   REQUIRE(std::abs(pf["phi0"].get<double>() - 0.665) < 0.001);
   fs::remove_all(dir);
+}
+
+TEST_CASE("gap events: a candidate list kept by its Verlet test alone finds the default list's ends",
+          "[families]") {
+  // Reach 1.002 sigma and no rebuilds by gamma or step count: only GapWatch's displacement
+  // and image-shift test rebuilds the list, and a pair it left out would close unseen (the
+  // family would run past an overlap and end elsewhere).
+  ContinuationParams tight;
+  tight.candidate_reach = 1.002;
+  tight.candidate_gamma = 10.0;
+  tight.candidate_steps = 1'000'000'000;
+  int ends = 0, new_contacts = 0;
+  for (const auto& on : onsets<2>(16, 0.2, 8))
+    for (int dir : {-1, 1}) {
+      const auto a = trace_branch(on.cfg, on.net, dir, ContinuationParams{});
+      const auto b = trace_branch(on.cfg, on.net, dir, tight);
+      REQUIRE(a.end == b.end);
+      REQUIRE(std::abs(a.end_gamma - b.end_gamma) <= 1e-11);
+      ++ends;
+      new_contacts += a.end == EndType::NewContact;
+    }
+  REQUIRE(ends >= 12);
+  REQUIRE(new_contacts >= 3);
+}
+
+TEST_CASE(
+    "a rattler-cage end is an exact vertex: the rattler touches D + 1 backbone particles, and explore "
+    "expands it",
+    "[families][graph]") {
+  // N = 8 at gamma = 0.3: ~5 % of the ends are rattler-cage ends.
+  int cages = 0, exact = 0, continued = 0;
+  for (const auto& on : onsets<2>(8, 0.3, 60)) {
+    const FamilyRecord f = trace_family<2>(on.cfg, ContinuationParams{}, RederiveParams{});
+    for (int side = 0; side < 2; ++side) {
+      const std::string& end = side ? f.end_high : f.end_low;
+      const std::string& detail = side ? f.detail_high : f.detail_low;
+      const std::string& record = side ? f.end_high_record : f.end_low_record;
+      if (end != to_string(EndType::RattlerCage)) continue;
+      ++cages;
+      CAPTURE(detail);
+      if (!is_graph_vertex(end, detail)) {
+        WARN("rattler-cage end not made a vertex: " << detail);
+        continue;
+      }
+      ++exact;
+      // The vertex network read off the stored end: the family's contacts and D + 1 more, on
+      // the rattler, now in the backbone: one contact beyond isostatic.
+      const auto at = configuration_from_json<2>(nlohmann::json::parse(record));
+      const auto plus = read_network(at, ContactParams{kTouchTol});
+      const int r = std::stoi(detail.substr(8));
+      REQUIRE(on.net.rattler[r]);
+      REQUIRE_FALSE(plus.rattler[r]);
+      REQUIRE(plus.contacts.size() == on.net.contacts.size() + 3);
+      REQUIRE(static_cast<int>(plus.contacts.size()) == plus.isostatic_count() + 1);
+      int on_r = 0;
+      for (const auto& c : plus.contacts)
+        if (c.i == r || c.j == r) {
+          ++on_r;
+          const Vec<2> d = at.x[c.j] - at.x[c.i] + at.cell().lattice(c.n);
+          REQUIRE(std::abs(d.norm() / at.sigma(c.i, c.j) - 1.0) <= 1e-12);
+        }
+      REQUIRE(on_r == 3);
+      // Up to the vertex the rattler fits (the family is valid to its end).
+      REQUIRE(min_noncontact_gap(at, on.net) >= -kTouchTol);
+      // Its continuations: certified isostatic packings next to the vertex, the rattler held.
+      const auto cont = vertex_continuations<2>(record, ExploreParams{});
+      for (const auto& [c, key] : cont) {
+        const auto o = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+        REQUIRE(o.cert.certified);
+        REQUIRE_FALSE(o.net.rattler[r]);
+        REQUIRE(std::abs(c.gamma - at.gamma) <= 2 * ExploreParams{}.vertex_offset);
+      }
+      continued += !cont.empty();
+    }
+  }
+  CAPTURE(cages, exact, continued);
+  REQUIRE(cages >= 3);
+  REQUIRE(exact >= cages - 1);  // a cage that closes otherwise (two rattlers) is rare
+  REQUIRE(continued >= 1);
 }

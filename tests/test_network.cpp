@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <set>
 
 #include "continuation.hpp"
@@ -6,6 +7,7 @@
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network.hpp"
 #include "jamfam/network/network_key.hpp"
+#include "jamfam/solvers/settle.hpp"
 
 using namespace jamfam;
 
@@ -304,4 +306,66 @@ TEMPLATE_TEST_CASE_SIG("contact threshold: a plateau of thresholds reads the sam
     REQUIRE(contact_set(-1e-7).size() < ref.size());  // too strict: real contacts lost
     REQUIRE(contact_set(0.05).size() > ref.size());   // too loose: neighbours join
   }
+}
+
+TEMPLATE_TEST_CASE_SIG("settle_rattlers moving the rattlers alone = FIRE over all N with the backbone held",
+                       "[network][rattlers]", ((int D), D), 2, 3) {
+  // The brute force: the whole system in FIRE, every backbone force zeroed (as settle_rattlers
+  // did before it moved the rattlers alone). The FIRE steps must be the same ones, so the
+  // rattlers land on the same bits.
+  const int N = D == 2 ? 16 : 12;
+  int compared = 0, fits = 0, misfits = 0;
+  for (int seed = 0; seed < 80 && compared < 4; ++seed) {
+    auto r = protocol1<D>(N, 0.1, seed, Protocol1Params{});
+    if (!r.certified || r.onset.net.n_backbone() == N) continue;
+    Configuration<D> c = r.onset.cfg;
+    // Push each rattler 0.2 small diameters towards its nearest particle: FIRE has work to do.
+    const double ds = small_diameter(c);
+    const Cell<D> cell = c.cell();
+    for (int k = 0; k < N; ++k) {
+      if (!r.onset.net.rattler[k]) continue;
+      Vec<D> best = Vec<D>::Zero();
+      double bn = INFINITY;
+      for (const auto& q : all_image_pairs<D>(cell, c.x, [&](int, int) { return 0.6; }))
+        if ((q.i == k) != (q.j == k) && q.r.norm() < bn)
+          bn = q.r.norm(), best = q.i == k ? q.r : Vec<D>(-q.r);
+      c.x[k] += 0.2 * ds * best.normalized();
+    }
+    // A margin they fit with, and one too wide for most cages (FIRE then ends at an
+    // overlapping minimum, by the per-particle force test).
+    for (double margin : {1e-9, 0.3}) {
+      Configuration<D> fast = c, ref = c;
+      const FireParams fp;
+      const bool ok_fast = settle_rattlers(fast, r.onset.net, fp, 0.15, margin);
+      const double a_settle = ref.a * (1.0 + margin);
+      PairList<D> pl;
+      const auto& net = r.onset.net;
+      auto rebuild = [&](const std::vector<Vec<D>>& x) {
+        pl.build(cell, x, ref.shat, a_settle, 0.15 * ds);
+        std::erase_if(pl.pairs,
+                      [&](const ListedPair<D>& q) { return !net.rattler[q.i] && !net.rattler[q.j]; });
+      };
+      rebuild(ref.x);
+      EnergyFn<D> fn = [&](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) {
+        if (pl.stale(x, a_settle)) rebuild(x);
+        const double v = energy_gradient(pl, x, a_settle, g);
+        for (int k = 0; k < N; ++k)
+          if (!net.rattler[k]) (*g)[k].setZero();
+        return v;
+      };
+      FireParams q = fp;
+      q.energy_floor = 0.0;
+      const auto res = fire_minimise<D>(ref.x, fn, q, ds);
+      const bool ok_ref = !is_failure(res.status) && res.energy == 0.0;
+      REQUIRE(ok_fast == ok_ref);
+      fits += ok_ref, misfits += !ok_ref;
+      REQUIRE(res.iterations > 3);  // the push made FIRE work
+      if (!is_failure(res.status))
+        for (int k = 0; k < N; ++k) REQUIRE((fast.x[k] - (net.rattler[k] ? res.x[k] : c.x[k])).norm() == 0.0);
+    }
+    ++compared;
+  }
+  REQUIRE(compared == 4);
+  REQUIRE(fits >= 3);
+  REQUIRE(misfits >= 3);
 }

@@ -92,12 +92,13 @@ void fire_step(FireState<D>& s, const EnergyFn<D>& fn, const FireParams& p, doub
 }
 
 template <int D>
-FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0) {
+FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0,
+                            double n_count) {
   // t0 is also the small diameter sigma_S (m = eps = 1), the length of the force scale.
   for (const auto& xi : x)
     if (!xi.allFinite()) return {FireStatus::NonFinite, x, NAN, NAN, 0};
   FireState<D> s = fire_init<D>(std::move(x), fn, p, t0);
-  const double n = static_cast<double>(s.x.size());
+  const double n = n_count > 0.0 ? n_count : static_cast<double>(s.x.size());
   auto kinetic = [&] {
     double k = 0.0;
     for (const auto& v : s.v) k += 0.5 * v.squaredNorm();
@@ -119,10 +120,11 @@ FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const 
   }
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                          \
-  template FireState<D> fire_init(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&, double); \
-  template void fire_step(FireState<D>&, const EnergyFn<D>&, const FireParams&, double);               \
-  template FireResult<D> fire_minimise(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&, double);
+#define JAMFAM_INSTANTIATE(D)                                                                              \
+  template FireState<D> fire_init(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&, double);     \
+  template void fire_step(FireState<D>&, const EnergyFn<D>&, const FireParams&, double);                   \
+  template FireResult<D> fire_minimise(std::vector<Vec<D>>, const EnergyFn<D>&, const FireParams&, double, \
+                                       double);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)
 #undef JAMFAM_INSTANTIATE

@@ -105,8 +105,11 @@ struct FireResult {
   long iterations;
 };
 
-// Minimise from x until a convergence rule of FireParams holds.
+// Minimise from x until a convergence rule of FireParams holds. The per-particle tests
+// (energy_floor, f_tol_rel, k_tol) divide by n_count particles, x.size() if n_count is 0: a
+// caller that moves a subset of a system (settle_rattlers) passes the system's size.
 template <int D>
-FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0);
+FireResult<D> fire_minimise(std::vector<Vec<D>> x, const EnergyFn<D>& fn, const FireParams& p, double t0,
+                            double n_count = 0.0);
 
 }  // namespace jamfam

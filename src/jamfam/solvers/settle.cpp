@@ -1,6 +1,7 @@
 #include "jamfam/solvers/settle.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/geometry/pair_loops.hpp"
@@ -14,26 +15,44 @@ bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const 
   // Inflate the diameters by margin (default 1e-9) so settled rattlers keep a gap above kTouchTol.
   const double a_settle = cfg.a * (1.0 + margin);
   const Cell<D> cell = cfg.cell();
+  // FIRE moves the rattlers alone. The backbone is held at the exact onset: its forces
+  // would be zeroed and its velocities stay zero, so FIRE over the rattlers takes the same
+  // steps (the per-particle tests still count all N), at a cost per iteration that grows
+  // with the rattlers, not N (over all N this loop was ~80% of a continuation step at N = 128).
+  std::vector<int> moving;
+  for (int k = 0; k < net.N; ++k)
+    if (net.rattler[k]) moving.push_back(k);
+  std::vector<Vec<D>> full = cfg.x, grad_full, y_built;
   PairList<D> pl;
-  auto rebuild = [&](const std::vector<Vec<D>>& x) {
-    pl.build(cell, x, cfg.shat, a_settle, skin * small_diameter(cfg));
+  auto rebuild = [&] {
+    pl.build(cell, full, cfg.shat, a_settle, skin * small_diameter(cfg));
     // Only pairs with a rattler move; backbone-backbone pairs are exact.
     std::erase_if(pl.pairs, [&](const ListedPair<D>& q) { return !net.rattler[q.i] && !net.rattler[q.j]; });
+    y_built.clear();
+    for (int k : moving) y_built.push_back(full[k]);
   };
-  rebuild(cfg.x);
-  EnergyFn<D> fn = [&](const std::vector<Vec<D>>& x, std::vector<Vec<D>>* g) {
-    if (pl.stale(x, a_settle)) rebuild(x);
-    const double v = energy_gradient(pl, x, a_settle, g);
-    for (int k = 0; k < net.N; ++k)
-      if (!net.rattler[k]) (*g)[k].setZero();  // the backbone is held at the exact onset
+  rebuild();
+  EnergyFn<D> fn = [&](const std::vector<Vec<D>>& y, std::vector<Vec<D>>* g) {
+    double d2 = 0.0;  // PairList::stale over the particles that move (a is fixed here)
+    for (std::size_t k = 0; k < moving.size(); ++k) {
+      full[moving[k]] = y[k];
+      d2 = std::max(d2, (y[k] - y_built[k]).squaredNorm());
+    }
+    if (2.0 * std::sqrt(d2) >= pl.skin) rebuild();
+    const double v = energy_gradient(pl, full, a_settle, g ? &grad_full : nullptr);
+    if (g) {
+      g->resize(moving.size());
+      for (std::size_t k = 0; k < moving.size(); ++k) (*g)[k] = grad_full[moving[k]];
+    }
     return v;
   };
   FireParams q = fp;
   q.energy_floor = 0.0;  // rattlers must end with no overlap at all
-  auto r = fire_minimise<D>(cfg.x, fn, q, small_diameter(cfg));
+  std::vector<Vec<D>> y0;
+  for (int k : moving) y0.push_back(cfg.x[k]);
+  auto r = fire_minimise<D>(std::move(y0), fn, q, small_diameter(cfg), net.N);
   if (is_failure(r.status)) return false;
-  for (int k = 0; k < net.N; ++k)
-    if (net.rattler[k]) cfg.x[k] = r.x[k];
+  for (std::size_t k = 0; k < moving.size(); ++k) cfg.x[moving[k]] = r.x[k];
   return r.energy == 0.0;
 }
 
