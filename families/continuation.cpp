@@ -27,7 +27,7 @@ bool is_failure_end(const std::string& stored) {
 
 bool is_graph_vertex(const std::string& stored_end, const std::string& detail) {
   return stored_end == to_string(EndType::NewContact) ||
-         (stored_end == to_string(EndType::RattlerCage) && detail.rfind("rattler ", 0) == 0 &&
+         (stored_end == to_string(EndType::RattlerCage) && detail.rfind("rattler", 0) == 0 &&
           detail.find(" caged by (") != std::string::npos);
 }
 
@@ -220,34 +220,52 @@ struct EventHit {
   std::string detail;
 };
 
-// The point y equidistant in relative gap from D + 1 particles at q_k (contact distances
-// sig_k): |q_k - y| / sig_k - 1 = s for every k, by Newton on (y, s) from y. The largest
-// disk that fits between them has clearance s there; s = 0 is where that cage closes. False if
-// Newton did not converge to 1e-15 or the equations are singular (q collinear).
+// A closing cage: rattlers `moving` (a cluster joined by nearly touching pairs) and the
+// pairs `pairs` (i, j, image n, r = x_j - x_i + lattice(n)), D |moving| + 1 of them, each with
+// at least one end in the cluster.
 template <int D>
-bool equal_gap_point(const std::array<Vec<D>, D + 1>& q, const std::array<double, D + 1>& sig, Vec<D>& y,
-                     double& s) {
-  using M = Eigen::Matrix<double, D + 1, D + 1>;
-  using V = Eigen::Matrix<double, D + 1, 1>;
+struct CageCluster {
+  std::vector<int> moving;
+  std::vector<std::tuple<int, int, IVec<D>>> pairs;
+};
+// The positions of the cluster where every pair has the same relative gap s (r / sigma - 1 =
+// s), by Newton on (positions, s) from c's positions, the rest of c held: the largest
+// common clearance of the cage there; s = 0 is where it closes. Writes the positions into c.
+// False if Newton did not converge to 1e-15 or the system is singular.
+template <int D>
+bool equal_gap_point(const CageCluster<D>& cg, Configuration<D>& c, double& s) {
+  const int m = static_cast<int>(cg.moving.size()), n = D * m + 1;
+  std::map<int, int> slot;
+  for (int k = 0; k < m; ++k) slot[cg.moving[static_cast<std::size_t>(k)]] = k;
+  const Cell<D> cell = c.cell();
+  const auto rvec = [&](const auto& pr) {
+    const auto& [i, j, im] = pr;
+    return Vec<D>(c.x[j] - c.x[i] + cell.lattice(im));
+  };
   s = 0.0;
-  for (int k = 0; k <= D; ++k) s += ((q[k] - y).norm() / sig[k] - 1.0) / (D + 1);
+  for (const auto& pr : cg.pairs)
+    s += (rvec(pr).norm() / c.sigma(std::get<0>(pr), std::get<1>(pr)) - 1.0) / n;
   for (int it = 0; it < 50; ++it) {
-    V F;
-    M J;
-    for (int k = 0; k <= D; ++k) {
-      const Vec<D> r = q[k] - y;
-      const double rn = r.norm();
-      F[k] = rn / sig[k] - 1.0 - s;
-      J.row(k).template head<D>() = -r.transpose() / (rn * sig[k]);
-      J(k, D) = -1.0;
+    Eigen::VectorXd F(n);
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
+    for (int k = 0; k < n; ++k) {
+      const auto& pr = cg.pairs[static_cast<std::size_t>(k)];
+      const int i = std::get<0>(pr), j = std::get<1>(pr);
+      const Vec<D> r = rvec(pr);
+      const double sig = c.sigma(i, j), rn = r.norm();
+      F[k] = rn / sig - 1.0 - s;
+      const Vec<D> dr = r / (rn * sig);  // d (r / sigma) / d x_j
+      if (slot.count(j)) J.row(k).segment<D>(D * slot[j]) += dr.transpose();
+      if (slot.count(i)) J.row(k).segment<D>(D * slot[i]) -= dr.transpose();
+      J(k, n - 1) = -1.0;
     }
     if (F.cwiseAbs().maxCoeff() <= 1e-15) return true;
-    const Eigen::FullPivLU<M> lu(J);
-    if (lu.rank() < D + 1) return false;
-    const V dz = lu.solve(F);
-    y -= dz.template head<D>();
-    s -= dz[D];
-    if (!y.allFinite()) return false;
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(J);
+    if (lu.rank() < n) return false;
+    const Eigen::VectorXd dz = lu.solve(F);
+    for (int k = 0; k < m; ++k) c.x[cg.moving[static_cast<std::size_t>(k)]] -= dz.segment<D>(D * k);
+    s -= dz[n - 1];
+    if (!dz.allFinite()) return false;
   }
   return false;
 }
@@ -462,78 +480,61 @@ class Tracer {
 
   // A rattler-cage end made exact (docs/families.md, "Rattler-cage vertices"). `end` is the
   // last point where the rattlers fit with the exact margin (to event_tol): the caged rattler
-  // r sits in what is left of its cage, exactly D + 1 of its pairs nearly touching (relative
-  // gap < kCageNear), all with backbone particles. The cage closes where the clearance s(gamma)
-  // of r (equal_gap_point of those D + 1, the backbone on the family) is zero: found by the
-  // secant method along the family to |s| <= event_zero. There r, at the equal-gap point,
-  // touches D + 1 backbone particles and balances with positive forces on them (it lies inside
-  // their simplex): the backbone with r is one contact beyond isostatic, a vertex explore
-  // expands. On success `end` becomes that point and the detail names r and its cage; else
-  // `end` is left as located and nullopt returned, with the reason in `why`.
+  // sits in what is left of its cage, its nearly touching pairs (relative gap < kCageNear)
+  // closing. A cluster is a rattler, or rattlers touching each other so, with exactly
+  // D |cluster| + 1 such pairs (D + 1 for one rattler). The cage closes where the cluster's
+  // clearance s(gamma) (equal_gap_point, the backbone on the family) is zero: found by the
+  // secant method along the family to |s| <= event_zero. There the cluster touches its cage on
+  // every pair and balances with positive forces on all of them (the null vector of its
+  // equilibrium matrix has one sign): the backbone with the cluster is one contact beyond
+  // isostatic, a vertex explore expands. On success `end` becomes that point and the detail
+  // names the cluster and its cage; else `end` is left as located and nullopt returned, with
+  // the reason in `why`.
   std::optional<std::string> close_cage(const Point<D>& cur, Point<D>& end, int direction, std::string& why) {
-    static constexpr double kCageNear = 1e-6;  // the margin-placed rattler sits at ~1e-9
+    static constexpr double kCageNear = 1e-6;  // a margin-placed rattler rests at ~1e-9
     watch.refresh(end.c, true);
-    std::map<int, std::vector<typename GapWatch<D>::Gap>> near;
-    for (const auto& g : watch.gaps_below(end.c, true, kCageNear)) {
-      if (net.rattler[g.i] && net.rattler[g.j]) {
-        why = "two rattlers touch in the closing cage";
-        return std::nullopt;
-      }
-      near[net.rattler[g.i] ? g.i : g.j].push_back(g);
-    }
-    struct Cage {
-      int r;
-      std::array<int, D + 1> other;
-      std::array<IVec<D>, D + 1> n;  // image of `other` seen from r
+    const auto near = watch.gaps_below(end.c, true, kCageNear);
+    // Clusters: rattlers joined by nearly touching rattler-rattler pairs (union-find).
+    std::map<int, int> parent;
+    const auto root = [&](int r) {
+      while (parent.at(r) != r) r = parent[r] = parent[parent[r]];
+      return r;
     };
-    // The image positions of the cage particles seen from r in configuration c, and their
-    // contact distances with r (a changes along the family).
-    const auto cage_q = [](const Cage& cg, const Configuration<D>& c) {
-      std::array<Vec<D>, D + 1> q;
-      const Cell<D> cell = c.cell();
-      for (int k = 0; k <= D; ++k) q[k] = c.x[cg.other[k]] + cell.lattice(cg.n[k]);
-      return q;
-    };
-    const auto cage_sig = [](const Cage& cg, const Configuration<D>& c) {
-      std::array<double, D + 1> sig;
-      for (int k = 0; k <= D; ++k) sig[k] = c.sigma(cg.r, cg.other[k]);
-      return sig;
-    };
-    std::optional<Cage> cage;
+    for (const auto& g : near)
+      for (int q : {g.i, g.j})
+        if (net.rattler[q]) parent.emplace(q, q);
+    for (const auto& g : near)
+      if (net.rattler[g.i] && net.rattler[g.j]) parent[root(g.i)] = root(g.j);
+    std::map<int, CageCluster<D>> clusters;
+    for (const auto& [r, pr] : parent) clusters[root(r)].moving.push_back(r);
+    for (const auto& g : near) clusters[root(net.rattler[g.i] ? g.i : g.j)].pairs.emplace_back(g.i, g.j, g.n);
+    std::optional<CageCluster<D>> cage;
     double s_best = INFINITY;
-    Vec<D> y_best;
-    for (const auto& [r, gs] : near) {
-      if (static_cast<int>(gs.size()) != D + 1) continue;
-      Cage cg{r, {}, {}};
-      for (int k = 0; k <= D; ++k) {
-        const auto& g = gs[static_cast<std::size_t>(k)];
-        cg.other[k] = g.i == r ? g.j : g.i;
-        for (int d = 0; d < D; ++d) cg.n[k][d] = g.i == r ? g.n[d] : -g.n[d];
-      }
-      Vec<D> y = end.c.x[r];
+    for (const auto& [r0, cg] : clusters) {
+      if (cg.pairs.size() != D * cg.moving.size() + 1) continue;
+      Configuration<D> c = end.c;
       double sc = 0;
-      if (equal_gap_point<D>(cage_q(cg, end.c), cage_sig(cg, end.c), y, sc) && std::abs(sc) < s_best)
-        s_best = std::abs(sc), y_best = y, cage = cg;
+      if (equal_gap_point<D>(cg, c, sc) && std::abs(sc) < s_best) s_best = std::abs(sc), cage = cg;
     }
     if (!cage) {
-      why = "no rattler has exactly D + 1 nearly touching pairs with the backbone";
+      why = "no rattler or touching rattlers have D per rattler + 1 nearly touching pairs";
       return std::nullopt;
     }
-    const auto clearance = [&](const Configuration<D>& c, Vec<D>& y, double& sc) {
-      return equal_gap_point<D>(cage_q(*cage, c), cage_sig(*cage, c), y, sc);
-    };
     // Secant on s(gamma), from the located end and a point 1e-9 beyond (s ~ 1e-9 there).
-    Vec<D> y = y_best;
     double g0 = end.c.gamma, s0 = 0, g1 = g0 + direction * 1e-9, s1 = 0;
-    clearance(end.c, y, s0);
+    Configuration<D> placed = end.c;  // the cluster's positions, warm-started along the search
+    equal_gap_point<D>(*cage, placed, s0);
     Point<D> pt, last = end;
     const auto at = [&](double g, double& sg) {
       if (solve_at(cur, last, g, pt) != Solve::Ok) return false;
       last = pt;
-      return clearance(pt.c, y, sg);
+      for (int r : cage->moving) pt.c.x[r] = placed.x[r];
+      if (!equal_gap_point<D>(*cage, pt.c, sg)) return false;
+      placed = pt.c;
+      return true;
     };
     if (!at(g1, s1)) {
-      why = "the clearance of the caged rattler could not be evaluated";
+      why = "the clearance of the caged rattlers could not be evaluated";
       return std::nullopt;
     }
     for (int it = 0; it < 30 && std::abs(s1) > p.event_zero; ++it) {
@@ -549,21 +550,28 @@ class Tracer {
       why = "the clearance did not reach zero";
       return std::nullopt;
     }
-    // The balance of r: forces w_k >= 0 along u_k = (q_k - y) / |q_k - y| (from r towards
-    // cage particle k, the pushes on r are -w_k u_k) summing to zero: the null vector of
-    // [u_0 ... u_D], all of one sign iff y lies inside the cage's simplex.
-    const auto q = cage_q(*cage, pt.c);
-    Eigen::Matrix<double, D, D + 1> U;
-    for (int k = 0; k <= D; ++k) U.col(k) = (q[k] - y).normalized();
-    const Eigen::FullPivLU<Eigen::Matrix<double, D, D + 1>> lu(U);
-    const Eigen::Matrix<double, D + 1, 1> w = lu.kernel().col(0);
-    if (lu.rank() != D || !((w.array() > 0).all() || (w.array() < 0).all())) {
-      why = "the rattler would not be held by its D + 1 cage contacts (outside their simplex)";
+    // The cluster's balance: pair forces w_p >= 0 with sum over its pairs of w_p (+-u_p) = 0
+    // on each of its rattlers (u_p = r_p / |r_p|): the null vector of the equilibrium matrix
+    // (D |cluster| x pairs, rank D |cluster|), all of one sign iff it is held.
+    const int m = static_cast<int>(cage->moving.size()), np = static_cast<int>(cage->pairs.size());
+    std::map<int, int> slot;
+    for (int k = 0; k < m; ++k) slot[cage->moving[static_cast<std::size_t>(k)]] = k;
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(D * m, np);
+    const Cell<D> cell = pt.c.cell();
+    for (int k = 0; k < np; ++k) {
+      const auto& [i, j, im] = cage->pairs[static_cast<std::size_t>(k)];
+      const Vec<D> u = (pt.c.x[j] - pt.c.x[i] + cell.lattice(im)).normalized();
+      if (slot.count(i)) A.col(k).segment<D>(D * slot[i]) -= u;
+      if (slot.count(j)) A.col(k).segment<D>(D * slot[j]) += u;
+    }
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+    const Eigen::VectorXd w = lu.rank() == D * m ? Eigen::VectorXd(lu.kernel().col(0)) : Eigen::VectorXd();
+    if (w.size() != np || !((w.array() > 0).all() || (w.array() < 0).all())) {
+      why = "the caged rattlers would not be held by their contacts (no positive balance)";
       return std::nullopt;
     }
     for (int k = 0; k < net.N; ++k)
-      if (net.rattler[k]) pt.c.x[k] = end.c.x[k];  // the others as placed at the located end
-    pt.c.x[cage->r] = y;
+      if (net.rattler[k] && !slot.count(k)) pt.c.x[k] = end.c.x[k];  // the others as placed at the end
     watch.refresh(pt.c, true);
     for (const auto& g : watch.gaps_below(pt.c, true, 0.0))
       if (g.gap < -kTouchTol) {
@@ -571,9 +579,14 @@ class Tracer {
         return std::nullopt;
       }
     end = pt;
-    std::string who;
-    for (int k = 0; k <= D; ++k) who += (k ? "," : "") + std::to_string(cage->other[k]);
-    return "rattler " + std::to_string(cage->r) + " caged by (" + who + ")";
+    std::string who, cage_of;
+    for (int r : cage->moving) who += (who.empty() ? "" : "+") + std::to_string(r);
+    std::set<int> others;
+    for (const auto& [i, j, im] : cage->pairs)
+      for (int q : {i, j})
+        if (!slot.count(q)) others.insert(q);
+    for (int q : others) cage_of += (cage_of.empty() ? "" : ",") + std::to_string(q);
+    return (m == 1 ? "rattler " : "rattlers ") + who + " caged by (" + cage_of + ")";
   }
 
   // The networks that go on from a new-contact end `end` (re-derived: J factorised there,

@@ -13,10 +13,15 @@
 #include "jamfam/base/errors.hpp"
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/network/network_key.hpp"
+#include "jamfam/storage/sql.hpp"
 
 namespace jamfam {
 
 namespace {
+// Families stored per commit (SqlBatch): 64 families of ~1-3 ms each is well under a second
+// of holding the write lock, and makes a commit's cost small against the families' inserts.
+constexpr int kFamiliesPerCommit = 64;
+
 // The family through the vertex `vertex` (a new-contact end record) on the network that
 // drops one contact of the vertex's hyperstatic network and whose key is `key`, started
 // `offset` in gamma from the vertex in `direction` (where the dropped pair opens).
@@ -199,6 +204,9 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   for (const auto& f : fams)
     for (const char* side : {"low", "high"})
       if (explored.count(vertex_name(f.id, side))) expanded.insert({f.id, side});
+  // Families are committed in groups (SqlBatch), each phase's rest at its end: a kill loses
+  // at most the group in progress, which a rerun traces again.
+  SqlBatch batch(cat.sql(), kFamiliesPerCommit);
   auto store = [&](FamilyRecord g, long from_id, const std::string& side, long start_packing = 0) {
     if (index.find_same(g, tol)) {
       ++pr.duplicates;
@@ -215,6 +223,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
         if (!held.count(r.id) && on_family(g, r.gamma, w.network_key, r.phi, tol))
           g.members.push_back(r.id), held.insert(r.id);
     }
+    batch.tick();
     g.id = add_family(cat, g);
     fams.push_back(std::move(g));
     index.add(fams.back());
@@ -322,6 +331,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       if (--left[k] == 0 && !failed[k]) done.push_back("packing:" + std::to_string(ids[k]));
     });
     mark_explored(cat, done);
+    batch.commit();
   }
   for (;;) {
     const auto edges = untraced();
@@ -356,6 +366,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
           }
           store(std::move(*t.value), e.family_id, e.side);
         });
+    batch.commit();
     // Vertices whose link did not continue (several pairs closing at once, or a force zero
     // there too) and lone vertices: their continuations decided directly (in parallel), what
     // they showed stored as links, and the continuations not stored yet traced (in parallel,
@@ -422,7 +433,9 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       }
       store(std::move(*t.value), v.first, v.second);
     });
+    batch.commit();
   }
+  batch.commit();
   resolve_mirrors(cat, fams, index, tol);
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return pr;

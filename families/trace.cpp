@@ -14,6 +14,7 @@
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/statistics/stats.hpp"
 #include "jamfam/storage/packing.hpp"
+#include "jamfam/storage/sql.hpp"
 
 namespace jamfam {
 
@@ -332,6 +333,9 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
     }
   };
   const std::size_t batch = static_cast<std::size_t>(threads == 1 ? 1 : 16 * threads);
+  // Stored families are committed in groups of 64 (SqlBatch; a kill loses at most the group
+  // in progress, whose packings the next pass traces again).
+  SqlBatch group(cat.sql(), 64);
   std::size_t next = 0;
   while (next < rows.size()) {
     std::vector<const PackingRow*> todo;
@@ -363,6 +367,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
               if (q->id != r.id && !members.count(q->id) &&
                   on_family(f, q->gamma, q->network_key, q->phi, p.member_tol))
                 f.members.push_back(q->id);
+          group.tick();
           f.id = add_family(cat, f);
           for (long m : f.members) members.insert(m);
           fams.push_back(std::move(f));
@@ -374,6 +379,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
           report(pr);
         });
   }
+  group.commit();
   resolve_mirrors(cat, fams, index, p.member_tol);
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return pr;

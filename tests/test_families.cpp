@@ -820,9 +820,12 @@ TEST_CASE(
     "a rattler-cage end is an exact vertex: the rattler touches D + 1 backbone particles, and explore "
     "expands it",
     "[families][graph]") {
-  // N = 8 at gamma = 0.3: ~5 % of the ends are rattler-cage ends.
-  int cages = 0, exact = 0, continued = 0;
-  for (const auto& on : onsets<2>(8, 0.3, 60)) {
+  // N = 8 and 12 at gamma = 0.3: ~5 % of the ends are rattler-cage ends; at N = 12 some cages
+  // close on two rattlers resting on each other (a cluster, moved together).
+  int cages = 0, exact = 0, continued = 0, clusters = 0;
+  std::vector<Onset<2>> all = onsets<2>(8, 0.3, 60);
+  for (auto& o : onsets<2>(12, 0.3, 150)) all.push_back(std::move(o));
+  for (const auto& on : all) {
     const FamilyRecord f = trace_family<2>(on.cfg, ContinuationParams{}, RederiveParams{});
     for (int side = 0; side < 2; ++side) {
       const std::string& end = side ? f.end_high : f.end_low;
@@ -836,23 +839,35 @@ TEST_CASE(
         continue;
       }
       ++exact;
-      // The vertex network read off the stored end: the family's contacts and D + 1 more, on
-      // the rattler, now in the backbone: one contact beyond isostatic.
+      // The vertex network read off the stored end: the family's contacts and D m + 1 more, on
+      // the m caged rattlers ("rattler r" or "rattlers r1+r2"), now in the backbone: one
+      // contact beyond isostatic, every new contact touching to 1e-12.
       const auto at = configuration_from_json<2>(nlohmann::json::parse(record));
       const auto plus = read_network(at, ContactParams{kTouchTol});
-      const int r = std::stoi(detail.substr(8));
-      REQUIRE(on.net.rattler[r]);
-      REQUIRE_FALSE(plus.rattler[r]);
-      REQUIRE(plus.contacts.size() == on.net.contacts.size() + 3);
+      std::set<int> caged;
+      {
+        std::size_t k = detail.find(' ') + 1;
+        for (;;) {
+          std::size_t used = 0;
+          caged.insert(std::stoi(detail.substr(k), &used));
+          k += used;
+          if (detail[k] != '+') break;
+          ++k;
+        }
+      }
+      clusters += caged.size() > 1;
+      for (int r : caged) {
+        REQUIRE(on.net.rattler[r]);
+        REQUIRE_FALSE(plus.rattler[r]);
+      }
+      const int r = *caged.begin();
+      REQUIRE(plus.contacts.size() == on.net.contacts.size() + 2 * caged.size() + 1);
       REQUIRE(static_cast<int>(plus.contacts.size()) == plus.isostatic_count() + 1);
-      int on_r = 0;
       for (const auto& c : plus.contacts)
-        if (c.i == r || c.j == r) {
-          ++on_r;
+        if (caged.count(c.i) || caged.count(c.j)) {
           const Vec<2> d = at.x[c.j] - at.x[c.i] + at.cell().lattice(c.n);
           REQUIRE(std::abs(d.norm() / at.sigma(c.i, c.j) - 1.0) <= 1e-12);
         }
-      REQUIRE(on_r == 3);
       // Up to the vertex the rattler fits (the family is valid to its end).
       REQUIRE(min_noncontact_gap(at, on.net) >= -kTouchTol);
       // Its continuations: certified isostatic packings next to the vertex, the rattler held.
@@ -866,8 +881,9 @@ TEST_CASE(
       continued += !cont.empty();
     }
   }
-  CAPTURE(cages, exact, continued);
+  CAPTURE(cages, exact, continued, clusters);
   REQUIRE(cages >= 3);
-  REQUIRE(exact >= cages - 1);  // a cage that closes otherwise (two rattlers) is rare
+  REQUIRE(exact >= 0.9 * cages);  // a cage that closes otherwise is rare (N = 12, 600 x 2 seeds: 7 of 274)
   REQUIRE(continued >= 1);
+  REQUIRE(clusters >= 1);
 }

@@ -1,4 +1,8 @@
+#include <sqlite3.h>
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
+#include <filesystem>
 #include <sstream>
 
 #include "continuation.hpp"
@@ -10,6 +14,7 @@
 #include "jamfam/protocols/onset_finder.hpp"
 #include "jamfam/storage/check.hpp"
 #include "jamfam/storage/packing.hpp"
+#include "jamfam/storage/sql.hpp"
 #include "theory_tables.hpp"
 
 using namespace jamfam;
@@ -489,4 +494,53 @@ TEST_CASE("parse_record_text: duplicate keys, numbers beyond double and huge lin
   refused(std::string(1'000'000, '1'), "out of the range of double");
   refused("{\"phi\": 0.7", "not valid JSON");
   refused(std::string(1'000'000, '['), "not valid JSON");  // deep nesting: an error, not a stack overflow
+}
+
+TEST_CASE("SqlBatch: groups of k commit, a group in progress is lost on a failure, never a committed one",
+          "[io][catalogue]") {
+  namespace fs = std::filesystem;
+  const fs::path path =
+      fs::temp_directory_path() / ("jamfam_sqlbatch_" + std::to_string(::getpid()) + ".sqlite");
+  fs::remove(path);
+  sqlite3* db = nullptr;
+  sqlite3* other = nullptr;  // a second connection sees committed rows only
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  REQUIRE(sqlite3_open(path.c_str(), &other) == SQLITE_OK);
+  sql_exec(db, "PRAGMA journal_mode=WAL; CREATE TABLE t(v INTEGER)");
+  const auto rows = [&] {
+    SqlStatement q(other, "SELECT COUNT(*) FROM t");
+    REQUIRE(q.step());
+    return q.i(0);
+  };
+  const auto insert = [&](int v) {
+    sql_transaction(db, [&] {  // runs inside the batch's transaction
+      SqlStatement s(db, "INSERT INTO t VALUES (?)");
+      s.bind(1, static_cast<long long>(v));
+      s.step();
+    });
+  };
+  try {
+    SqlBatch batch(db, 3);
+    for (int v = 0; v < 5; ++v) {
+      batch.tick();
+      insert(v);
+      REQUIRE(rows() == (v < 3 ? 0 : 3));  // the first three committed when the fourth began
+    }
+    throw IoError("a write failed");  // two rows in the open group
+  } catch (const IoError&) {
+  }
+  REQUIRE(rows() == 3);
+  REQUIRE(sqlite3_get_autocommit(db) != 0);  // rolled back, no transaction left open
+  {
+    SqlBatch batch(db, 100);
+    batch.tick();
+    insert(7);
+    batch.commit();
+  }
+  REQUIRE(rows() == 4);
+  insert(8);  // no batch: its own transaction
+  REQUIRE(rows() == 5);
+  sqlite3_close(other);
+  sqlite3_close(db);
+  fs::remove(path);
 }

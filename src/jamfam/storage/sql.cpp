@@ -2,6 +2,8 @@
 
 #include <sqlite3.h>
 
+#include <exception>
+
 #include "jamfam/base/errors.hpp"
 
 namespace jamfam {
@@ -64,6 +66,10 @@ void sql_exec(sqlite3* db, const char* sql) {
 }
 
 void sql_transaction(sqlite3* db, const std::function<void()>& body) {
+  if (!sqlite3_get_autocommit(db)) {  // an SqlBatch's transaction is open
+    body();
+    return;
+  }
   sql_exec(db, "BEGIN IMMEDIATE");
   try {
     body();
@@ -72,6 +78,34 @@ void sql_transaction(sqlite3* db, const std::function<void()>& body) {
     sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
     throw;
   }
+}
+
+SqlBatch::SqlBatch(sqlite3* db, int every) : db_(db), every_(every), uncaught_(std::uncaught_exceptions()) {
+  if (every < 1) throw InvalidArgument("SqlBatch: every must be >= 1");
+}
+void SqlBatch::begin() {
+  if (!open_) sql_exec(db_, "BEGIN IMMEDIATE"), open_ = true, n_ = 0;
+}
+void SqlBatch::tick() {
+  if (open_ && n_ >= every_) commit();
+  begin();
+  ++n_;
+}
+void SqlBatch::commit() {
+  if (!open_) return;
+  open_ = false;
+  sql_exec(db_, "COMMIT");
+}
+SqlBatch::~SqlBatch() {
+  if (!open_) return;
+  if (std::uncaught_exceptions() > uncaught_) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    return;
+  }
+  // A commit failing here cannot throw out of a destructor: roll back (the group is lost,
+  // as if killed) rather than leave the transaction open.
+  if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
 }
 
 long long sql_last_insert_rowid(sqlite3* db) { return sqlite3_last_insert_rowid(db); }

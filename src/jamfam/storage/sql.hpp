@@ -50,7 +50,32 @@ class SqlStatement {
 // Runs sql (one or more statements, no results); IoError on failure.
 void sql_exec(sqlite3* db, const char* sql);
 // body() between BEGIN IMMEDIATE and COMMIT; any exception rolls back and is rethrown.
+// Inside an open transaction (an SqlBatch) body() runs in it: the batch's commit covers it.
 void sql_transaction(sqlite3* db, const std::function<void()>& body);
+
+// Group commit: one write transaction held over several sql_transaction calls. tick() before
+// each unit's writes opens the group and, once it holds `every` units, commits it first; also
+// committed by commit() and by the destructor; rolled back instead if the
+// destructor runs during an exception (a failed write). A kill loses at most the group in
+// progress, never a committed one. Why: each family's own commit rewrote its B-tree pages to
+// the WAL, 0.6 ms per family and 16% of an explore (N = 10, one thread), all of it on the
+// thread that stores in order.
+class SqlBatch {
+ public:
+  SqlBatch(sqlite3* db, int every);
+  SqlBatch(const SqlBatch&) = delete;
+  SqlBatch& operator=(const SqlBatch&) = delete;
+  ~SqlBatch();
+  void tick();    // a unit's writes follow: commits a full group, opens one
+  void commit();  // commits the open group (nothing if none)
+
+ private:
+  void begin();
+  sqlite3* db_;
+  int every_, n_ = 0;
+  bool open_ = false;
+  int uncaught_;
+};
 // The rowid of the last INSERT on db.
 long long sql_last_insert_rowid(sqlite3* db);
 
