@@ -238,7 +238,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       for (std::size_t k = 0; k < f.links.size(); ++k) {
         const auto& l = f.links[k];
         if (l.is_self || !l.continues || tried.count({f.id, l.side, k})) continue;
-        if (index.find(l.gamma, l.network_key, curve_phi(f, l.gamma), tol)) continue;
+        if (index.find_link(f, l, tol)) continue;
         out.push_back({f.id, l.side, l.network_key, l.direction, &f, k});
       }
     return out;
@@ -358,7 +358,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
         [&](long i, Attempt<FamilyRecord>&& t) {
           const auto& e = edges[static_cast<std::size_t>(i)];
           const auto& l = e.from->links[e.link];
-          if (!budget_left() || index.find(l.gamma, l.network_key, curve_phi(*e.from, l.gamma), tol)) return;
+          if (!budget_left() || index.find_link(*e.from, l, tol)) return;
           tried.insert({e.family_id, e.side, e.link});
           if (!t.value) {
             failed_at[{e.family_id, e.side}].push_back({e.family_id, e.side, e.key, t.error, e.direction});

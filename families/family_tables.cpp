@@ -57,7 +57,7 @@ nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyI
     for (const auto& l : fams[k].links) {
       if (l.is_self || !l.continues) continue;
       const std::size_t e = 2 * k + (l.side == "high" ? 1 : 0);
-      const auto* g = index.find(l.gamma, l.network_key, curve_phi(fams[k], l.gamma), tol);
+      const auto* g = index.find_link(fams[k], l, tol);
       if (!g) {
         ++unresolved[e];
         continue;
@@ -201,8 +201,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
          << q.tau_over_p << ',' << q.min_force << ',' << q.min_gap << '\n';
     for (const auto& l : f.links) {
       long other = -1;
-      const double phi_end = curve_phi(f, l.gamma);
-      if (const auto* g = index.find(l.gamma, l.network_key, phi_end, kLinkPhiTol)) other = g->id;
+      if (const auto* g = index.find_link(f, l, kLinkPhiTol)) other = g->id;
       if (!l.is_self && l.continues) ++links_other, links_unresolved += other < 0;
       lk << f.id << ',' << l.side << ',' << l.gamma << ',' << l.direction << ',' << (l.is_self ? 1 : 0) << ','
          << key_digest(l.network_key) << ',' << other << ',' << (l.continues ? 1 : 0) << '\n';

@@ -244,6 +244,14 @@ const FamilyRecord* FamilyIndex::find(double gamma, const std::string& key, doub
   return nullptr;
 }
 
+const FamilyRecord* FamilyIndex::find_link(const FamilyRecord& from, const FamilyLinkRow& l, double tol) const {
+  // (The link's gamma is one of from's ends; clamped against round-off in its frame.)
+  const double phi = curve_phi(from, std::clamp(l.gamma, from.gamma_min, from.gamma_max));
+  if (const auto* g = find(l.gamma, l.network_key, phi, tol)) return g;
+  // Off the vertex the linked curve's phi differs by |slope| kLinkOffset ~ 1e-9, within tol.
+  return find(l.gamma + l.direction * kLinkOffset, l.network_key, phi, tol);
+}
+
 namespace {
 // The family stored for a seed whose trace threw: its packing alone, so that a resumed run
 // does not retry it forever.

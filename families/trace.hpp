@@ -83,6 +83,13 @@ class FamilyIndex {
   void add(const FamilyRecord& f);
   // The first family (in the order added) the packing lies on, or nullptr.
   const FamilyRecord* find(double gamma, const std::string& key, double phi, double tol) const;
+  // The family a link of `from` leads to: one with the link's key through the vertex at phi
+  // (curve_phi of `from` there) to tol, looked up at the vertex and, failing that, kLinkOffset
+  // off it on the side the link goes: the ends of one vertex are each located to event_tol
+  // from their own family, so they differ by up to ~2e-12 in gamma and the vertex may lie
+  // just outside the other family's range. nullptr if none.
+  static constexpr double kLinkOffset = 1e-9;
+  const FamilyRecord* find_link(const FamilyRecord& from, const FamilyLinkRow& l, double tol) const;
   // The first family that is the same curve as f: f's probe point lies on it, or its probe
   // point lies on f (a family cut short by an end that another trace of the curve did not
   // meet, e.g. a rattler-cage end, docs/families.md), or nullptr.

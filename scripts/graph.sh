@@ -20,9 +20,10 @@ for N in ${GRAPH_NS:-8 10 12}; do
   [ -e "$cat" ] && fresh=0
   $J enumerate --n "$N" --gamma 0,0.25 --seeds 0:"$SEEDS" -c "$cat" -q
   t1=$SECONDS
-  $J explore "$cat" -q 2> "$out/explore.log"
+  [ $fresh -eq 1 ] && : > "$out/explore.log"
+  $J explore "$cat" -q 2>> "$out/explore.log"  # appended: a resumed run's counts add up
   t2=$SECONDS
-  grep -v "not traced" "$out/explore.log" | tail -n 1
+  grep "^explore: trace pass" "$out/explore.log" | tail -n 1
   $J families "$cat" --out "$out" 2> "$out/families.log"
   if [ $fresh -eq 1 ]; then
     echo "n$N: enumerate $((t1 - t0)) s (2 gamma x $SEEDS seeds), explore $((t2 - t1)) s" > "$out/timing.txt"

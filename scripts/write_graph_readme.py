@@ -45,15 +45,19 @@ def from_rattler_vertices(d):
     return sum(1 for r in rows if ends.get((r["origin_family_id"], r.get("origin_side", ""))) == "rattler-cage")
 
 
-def explore_line(d):
-    """explore's summary line in explore.log: vertices expanded and hyperstatic packings."""
+def explore_counts(d):
+    """Vertices expanded directly and hyperstatic packings expanded / skipped, summed over the
+    explore runs whose summary lines explore.log holds (a resumed run appends its own)."""
     log = os.path.join(d, "explore.log")
     if not os.path.exists(log):
         return None
-    m = None
+    tot = None
     for line in open(log):
-        m = re.search(r"(\d+) vertices expanded directly.*?(\d+) hyperstatic packings expanded as vertices \((\d+) skipped\)", line) or m
-    return m
+        m = re.search(r"(\d+) vertices expanded directly.*?(\d+) hyperstatic packings expanded as vertices \((\d+) skipped\)", line)
+        if m:
+            v = [int(x) for x in m.groups()]
+            tot = v if tot is None else [a + b for a, b in zip(tot, v)]
+    return tot
 
 
 def through(d, g):
@@ -108,7 +112,7 @@ def main():
         r["vertices"] = f"{g.get('vertices', '?')}"
         r["degree distribution (degree: vertices)"] = ", ".join(f"{k}: {v}" for k, v in g.get("degree_distribution", {}).items())
         r["connected components (largest)"] = f"{g.get('components', '?')} ({g.get('largest_component', '?')})"
-        r["untraced edges left"] = f"{g.get('unresolved_links', '?')}"
+        r["links the tables cannot resolve (the failed edges, and vertices within 1e-12 of an integer gamma)"] = f"{g.get('unresolved_links', '?')}"
         r["edges explore could not trace"] = (", ".join(f"{v} {k}" for k, v in fe.items()) or "0") if N != 6 else "0"
         sa = seeded_at(N, 0.0)
         r["isostatic packings seeded at gamma = 0: distinct (Chao1)"] = f"{sa[0]} ({sa[1]:.0f})" if sa else "n/a"
@@ -117,9 +121,9 @@ def main():
         r["rattler-cage vertices (expanded) / rattler-cage ends not made exact"] = (
             f"{g.get('rattler_cage_vertices', '?')} / {g.get('rattler_cage_ends_not_followed', '?')}")
         r["families reached from a rattler-cage vertex"] = f"{from_rattler_vertices(d)}"
-        ex = explore_line(d)
+        ex = explore_counts(d)
         r["hyperstatic packings expanded as vertices (skipped)"] = (
-            f"{ex.group(2)} ({ex.group(3)})" if ex else ("main job" if N == 6 else "?"))
+            f"{ex[1]} ({ex[2]})" if ex else ("main job" if N == 6 else "?"))
         r["enumerate / explore wall time (2 cores)"] = f"{timing[N][0]} s / {timing[N][1]} s" if N in timing else "main job"
         rows[N] = r
     Ns = list(ds)

@@ -887,3 +887,21 @@ TEST_CASE(
   REQUIRE(continued >= 1);
   REQUIRE(clusters >= 1);
 }
+
+TEST_CASE("find_link: a vertex located 2e-12 past the linked family's end still resolves, on its side only",
+          "[families][graph]") {
+  // The two ends of one vertex are located to event_tol from each family (N = 8 graph: 2
+  // links had the vertex 1.7e-12 outside the other family's range and stayed "unresolved").
+  const auto on = onsets<2>(6, 0.2, 4).front();
+  const FamilyRecord f = trace_family<2>(on.cfg, ContinuationParams{}, RederiveParams{});
+  REQUIRE(f.gamma_max > f.gamma_min);
+  FamilyIndex index;
+  index.add(f);
+  const double tol = TraceParams{}.member_tol;
+  FamilyRecord from = f;  // a family ending at (almost) the same vertex
+  FamilyLinkRow l{"high", f.gamma_max + 2e-12, window_key(f, f.gamma_max), -1, false, true};
+  REQUIRE(index.find(l.gamma, l.network_key, curve_phi(from, f.gamma_max), tol) == nullptr);
+  REQUIRE(index.find_link(from, l, tol) == &f);
+  l.direction = +1;  // a link going away from f's range is not f
+  REQUIRE(index.find_link(from, l, tol) == nullptr);
+}
