@@ -244,7 +244,8 @@ const FamilyRecord* FamilyIndex::find(double gamma, const std::string& key, doub
   return nullptr;
 }
 
-const FamilyRecord* FamilyIndex::find_link(const FamilyRecord& from, const FamilyLinkRow& l, double tol) const {
+const FamilyRecord* FamilyIndex::find_link(const FamilyRecord& from, const FamilyLinkRow& l,
+                                           double tol) const {
   // (The link's gamma is one of from's ends; clamped against round-off in its frame.)
   const double phi = curve_phi(from, std::clamp(l.gamma, from.gamma_min, from.gamma_max));
   if (const auto* g = find(l.gamma, l.network_key, phi, tol)) return g;
