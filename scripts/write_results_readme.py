@@ -89,10 +89,11 @@ The family graph (`jamfam explore`, docs/graph.md): of the
 {fs[6]['families']} families, {fs[6]['origin']['seeded']} were seeded by catalogued packings and
 {fs[6]['origin']['from_vertices']} reached from vertices (they lie between the 50 seeded gamma values:
 the longest spans {max_vertex_span:.4f} in gamma, the grid step is 0.02). Closed under its
-new-contact vertices: {fs[6]['graph']['unresolved_links']} untraced edges; {fs[6]['graph']['vertices']} vertices
+new-contact and rattler-cage vertices: {fs[6]['graph']['unresolved_links']} untraced edges; {fs[6]['graph']['vertices']} vertices
 (degree distribution {fs[6]['graph']['degree_distribution']}), {fs[6]['graph']['components']} connected components, the largest
 with {fs[6]['graph']['largest_component']} families (most families end at a force zero on both sides: isolated
-edges); {fs[6]['graph']['rattler_cage_ends_not_followed']} rattler-cage ends are not followed yet. `graph_map.png`: seeded
+edges); {fs[6]['graph'].get('rattler_cage_vertices', 0)} rattler-cage ends are vertices (made exact and expanded),
+{fs[6]['graph']['rattler_cage_ends_not_followed']} could not be made exact. Whether a closure is complete: results/graph/completeness.md. `graph_map.png`: seeded
 families black, vertex-found ones orange, vertices blue, and a zoom on the paper's family with
 its parabola; tables `vertices.csv`, `edges.csv`, `components.csv`.
 
