@@ -18,10 +18,6 @@
 namespace jamfam {
 
 namespace {
-// Families stored per commit (SqlBatch): 64 families of ~1-3 ms each is well under a second
-// of holding the write lock, and makes a commit's cost small against the families' inserts.
-constexpr int kFamiliesPerCommit = 64;
-
 // The family through the vertex `vertex` (a new-contact end record) on the network that
 // drops one contact of the vertex's hyperstatic network and whose key is `key`, started
 // `offset` in gamma from the vertex in `direction` (where the dropped pair opens).
@@ -136,6 +132,34 @@ FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key
   return std::move(*found);
 }
 
+// The mirror image (x -> -x, gamma -> -gamma) of family f at its interior snapshot nearest the
+// probe point: a point of the mirror family, to start its trace from (cell size and diameters
+// from the family's end record; snapshots hold unwrapped positions, valid in any frame). Not
+// an end's snapshot: an end is a vertex (hyperstatic there) or a force zero, no start. Every
+// family has one, its start point.
+template <int D>
+Configuration<D> mirror_start(const FamilyRecord& f) {
+  const auto* near = static_cast<const std::pair<double, std::string>*>(nullptr);
+  for (const auto& s : f.snapshots) {
+    const bool interior = s.first > f.gamma_min + kFrameSlack && s.first < f.gamma_max - kFrameSlack;
+    if (interior && (!near || std::abs(s.first - f.probe_gamma) < std::abs(near->first - f.probe_gamma)))
+      near = &s;
+  }
+  if (!near) throw InvalidArgument("explore: family " + std::to_string(f.id) + " has no interior snapshot");
+  Configuration<D> c = vertex_configuration<D>(f.end_low_record);
+  const auto j = nlohmann::json::parse(near->second);
+  c.gamma = -static_cast<double>(j.at("gamma"));
+  c.a = static_cast<double>(j.at("a"));
+  c.x.clear();
+  for (const auto& q : j.at("positions")) {
+    Vec<D> v;
+    for (int k = 0; k < D; ++k) v[k] = static_cast<double>(q.at(k));
+    v[0] = -v[0];
+    c.x.push_back(v);
+  }
+  return c;
+}
+
 struct Edge {
   long family_id;
   std::string side;
@@ -183,7 +207,8 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   // Edges already tried in this run that led nowhere new (a failure, or a stored curve the
   // link look-up did not find): not tried twice.
   std::set<std::tuple<long, std::string, std::size_t>> tried;
-  std::set<long> held;  // catalogued packings on a family
+  std::set<long> mirror_tried;  // families whose mirror image this run traced (or tried)
+  std::set<long> held;          // catalogued packings on a family
   for (long m : family_members(cat)) held.insert(m);
   // The isostatic packings on no family yet, by key (without their records: read once).
   struct Loose {
@@ -207,8 +232,11 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   // Families are committed in groups (SqlBatch), each phase's rest at its end: a kill loses
   // at most the group in progress, which a rerun traces again.
   SqlBatch batch(cat.sql(), kFamiliesPerCommit);
+  // A duplicate is a curve a stored family holds whole (find_containing): a trace of the
+  // same network cut short elsewhere does not hold this one's points.
   auto store = [&](FamilyRecord g, long from_id, const std::string& side, long start_packing = 0) {
-    if (index.find_same(g, tol)) {
+    const bool dup = index.find_containing(g, tol) != nullptr;
+    if (dup) {
       ++pr.duplicates;
       return;
     }
@@ -338,8 +366,48 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     pr.pending = static_cast<long>(edges.size());
     const long lone = lone_vertices();
     if (edges.empty() && lone == 0) {
-      pr.closed = true;
-      break;
+      // Closed under the vertices: now the mirror images of the families whose partner is
+      // not stored (each tried once per run), whose own edges the next rounds follow.
+      std::vector<Configuration<D>> starts;
+      std::vector<long> from;
+      if (p.mirror && budget_left()) {
+        batch.commit();
+        resolve_mirrors(cat, fams, index, tol);
+        // A family's mirror image is stored when a family of its mirror key through its
+        // mirrored probe point holds its whole reflected range [-gamma_max, -gamma_min] (the
+        // partner resolve_mirrors pairs may be a trace of that network cut short elsewhere).
+        auto mirrored = [&](const FamilyRecord& f) {
+          for (const auto* g : index.find_all(-f.probe_gamma, f.mirror_key, f.probe_phi, tol))
+            if (contains_range(*g, -f.gamma_max, -f.gamma_min)) return true;
+          return false;
+        };
+        for (const auto& f : fams)
+          if (!f.mirror_key.empty() && !mirrored(f) && mirror_tried.insert(f.id).second) {
+            auto a = attempt([&] { return mirror_start<D>(f); });
+            if (a.value)
+              starts.push_back(std::move(*a.value)), from.push_back(f.id);
+            else
+              pr.failures.push_back({f.id, "mirror", "", "its mirror image: " + a.error, 0});
+          }
+      }
+      if (starts.empty()) {
+        pr.closed = true;
+        break;
+      }
+      ++pr.mirror_rounds;
+      trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
+        const long id = from[static_cast<std::size_t>(i)];
+        if (!budget_left()) return;
+        if (!t.value) {
+          pr.failures.push_back({id, "mirror", "", "its mirror image: " + t.error, 0});
+          return;
+        }
+        const long before = pr.families;
+        store(std::move(*t.value), id, "mirror");
+        pr.mirror_families += pr.families - before;
+      });
+      batch.commit();
+      continue;
     }
     if (p.max_families > 0 && pr.families >= p.max_families) break;
     ++pr.rounds;

@@ -2,9 +2,11 @@
 // families meet, edges the families; every edge a traced family's end lists (a link: a
 // network that continues from the vertex, docs/families.md "Links") and that no stored family
 // carries is traced from the vertex, until no such edge is left (the graph is closed) or a
-// budget is spent. Uses the same continuation as `jamfam trace` (it runs a trace pass first,
-// so every catalogued packing seeds or joins a family), and the same identity: an edge is
-// traced when no stored family passes through the vertex with the link's key and phi.
+// budget is spent. Then (ExploreParams::mirror) the mirror image of every family whose
+// partner is not stored, and the edges of those, until the map is closed under both. Uses the same
+// continuation as `jamfam trace` (it runs a trace pass first, so every catalogued packing seeds or joins a
+// family), and the same identity: an edge is traced when no stored family passes through the vertex with the
+// link's key and phi.
 //
 // Order: rounds; each round takes the untraced edges present at its start in (family id,
 // side, link) order, so the families added and their ids depend only on the catalogue.
@@ -26,6 +28,12 @@ struct ExploreParams {
   // network (Newton): far enough that the dropped pair's gap (~1e-7 times its opening rate)
   // is well above the touch tolerance 1e-11, close enough that no other event intervenes.
   double vertex_offset = 1e-7;
+  // Close the map under the mirror x -> -x too (gamma -> -gamma): once no edge is left, every
+  // family whose mirror partner is not stored has its mirror image traced (from the mirrored
+  // snapshot nearest its probe point), and the new families' edges are followed in turn. The
+  // exact set is mirror symmetric; a seeding that hit a family but not its image (a small
+  // basin at -gamma) misses the image's whole component otherwise.
+  bool mirror = true;
   // Worker threads tracing the edges of a round (results are stored in edge order: the same
   // families and ids for any count).
   int threads = 1;
@@ -36,6 +44,7 @@ struct ExploreParams {
     v.nested("trace", s.trace);
     v.integer("max_families", s.max_families, ge(0));
     v.num("vertex_offset", s.vertex_offset, open(0, 1e-3));
+    v.boolean("mirror", s.mirror);
     v.integer("threads", s.threads, closed(1, 1024));
   }
   void validate() const { params_validate(*this); }
@@ -63,6 +72,8 @@ struct ExploreProgress {
   long links_superseded = 0;      // links at those vertices that did not continue
   long hyperstatic_vertices = 0;  // catalogued hyperstatic packings expanded as vertices
   long hyperstatic_skipped = 0;   // ... not expanded (more than 3 contacts beyond isostatic)
+  long mirror_rounds = 0;         // rounds of mirror images traced (ExploreParams::mirror)
+  long mirror_families = 0;       // new families traced as the mirror image of a stored one
   bool closed = false;            // no untraced edge left apart from the failed ones
   std::vector<ExploreFailure> failures;
   double elapsed_s = 0.0;

@@ -13,6 +13,11 @@
 
 namespace jamfam {
 
+// Families stored per commit when trace and explore store them in groups (SqlBatch): 64
+// families of ~1-3 ms each hold the write lock well under a second, and make a commit's cost
+// small against the families' inserts; a kill loses at most the group in progress.
+constexpr int kFamiliesPerCommit = 64;
+
 // Stores one family with its points, links, snapshots and member packings in one
 // transaction (a killed trace keeps every family stored before it); returns its id.
 long add_family(Catalogue& cat, const FamilyRecord& f);

@@ -159,10 +159,16 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
                 [](const FamilyRecord& f) { return f.end_low == "trace-error" || f.points.size() < 2; });
   nlohmann::json sum;
   sum["families"] = fams.size();
-  long explored = 0;
-  for (const auto& f : fams) explored += f.origin_family_id != 0;
-  // seeded: traced from a catalogued packing; from_vertices: reached by `jamfam explore`.
-  sum["origin"] = {{"seeded", static_cast<long>(fams.size()) - explored}, {"from_vertices", explored}};
+  long explored = 0, mirrored = 0;
+  for (const auto& f : fams) {
+    mirrored += f.origin_family_id != 0 && f.origin_side == "mirror";
+    explored += f.origin_family_id != 0 && f.origin_side != "mirror";
+  }
+  // seeded: traced from a catalogued packing; from_vertices: reached by `jamfam explore` from
+  // a vertex; from_mirror: traced by explore as the mirror image of a stored family.
+  sum["origin"] = {{"seeded", static_cast<long>(fams.size()) - explored - mirrored},
+                   {"from_vertices", explored},
+                   {"from_mirror", mirrored}};
   std::map<std::string, long> ends;
   auto& ft =
       csv(files, d / "families.csv",

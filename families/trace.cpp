@@ -230,10 +230,42 @@ const FamilyRecord* FamilyIndex::find_same(const FamilyRecord& f, double tol) co
   return nullptr;
 }
 
+const FamilyRecord* FamilyIndex::find_containing(const FamilyRecord& f, double tol) const {
+  if (f.points.empty()) return nullptr;
+  const std::string key = window_key(f, f.probe_gamma);
+  const auto it = by_key_.find(key);
+  if (it == by_key_.end()) return nullptr;
+  for (const auto* g : it->second)
+    if (!g->points.empty() && contains_range(*g, f.gamma_min, f.gamma_max) &&
+        on_family(*g, f.probe_gamma, key, f.probe_phi, tol))
+      return g;
+  return nullptr;
+}
+
 void FamilyIndex::add(const FamilyRecord& f) {
   std::set<std::string> keys;
   for (const auto& w : f.window_keys) keys.insert(w.network_key);
   for (const auto& k : keys) by_key_[k].push_back(&f);
+}
+
+std::vector<const FamilyRecord*> FamilyIndex::find_all(double gamma, const std::string& key, double phi,
+                                                       double tol) const {
+  std::vector<const FamilyRecord*> out;
+  const auto it = by_key_.find(key);
+  if (it == by_key_.end()) return out;
+  for (const auto* f : it->second)
+    if (on_family(*f, gamma, key, phi, tol)) out.push_back(f);
+  return out;
+}
+
+bool contains_range(const FamilyRecord& g, double lo, double hi) {
+  const long n0 = static_cast<long>(std::floor(g.gamma_min - hi)) - 1;
+  const long n1 = static_cast<long>(std::ceil(g.gamma_max - lo)) + 1;
+  for (long n = n0; n <= n1; ++n)
+    if (g.gamma_min - kFrameSlack <= lo + static_cast<double>(n) &&
+        hi + static_cast<double>(n) <= g.gamma_max + kFrameSlack)
+      return true;
+  return false;
 }
 
 const FamilyRecord* FamilyIndex::find(double gamma, const std::string& key, double phi, double tol) const {
@@ -342,9 +374,9 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
     }
   };
   const std::size_t batch = static_cast<std::size_t>(threads == 1 ? 1 : 16 * threads);
-  // Stored families are committed in groups of 64 (SqlBatch; a kill loses at most the group
-  // in progress, whose packings the next pass traces again).
-  SqlBatch group(cat.sql(), 64);
+  // Stored families are committed in groups (SqlBatch; a kill loses at most the group in
+  // progress, whose packings the next pass traces again).
+  SqlBatch group(cat.sql(), kFamiliesPerCommit);
   std::size_t next = 0;
   while (next < rows.size()) {
     std::vector<const PackingRow*> todo;
@@ -358,10 +390,11 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
           if (members.count(r.id)) return;  // on a family stored earlier in this batch
           if (f.end_low == "trace-error" || is_failure_end(f.end_low) || is_failure_end(f.end_high))
             ++pr.failures;  // a trace error, or traced and stored with its failure end
-          // The same curve already stored (the seed lay beyond that family's range, e.g. past a
-          // failure end, or one of the two traces met a rattler-cage end the other did not):
-          // the seed joins the stored family rather than storing the curve twice.
-          if (const auto* g = index.find_same(f, p.member_tol)) {
+          // The same curve already stored, whole (find_containing): the seed joins that family.
+          // A trace that reaches beyond every stored trace of its curve (they met a rattler-cage
+          // end of a rattler in another hole, or a failure end, that this one did not) is stored
+          // as well: its packings beyond them lie on no other family.
+          if (const auto* g = index.find_containing(f, p.member_tol)) {
             add_members(cat, {{g->id, r.id}});
             members.insert(r.id);
             ++pr.duplicates;

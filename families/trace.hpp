@@ -77,12 +77,21 @@ std::string window_key(const FamilyRecord& f, double g);
 // curve's phi there is within tol of phi.
 bool on_family(const FamilyRecord& f, double gamma, const std::string& key, double phi, double tol);
 
+// Whether g's range holds [lo, hi] shifted by some integer (gamma modulo 1), to kFrameSlack.
+// Ranges only: use it on families a look-up found through one packing (one network).
+bool contains_range(const FamilyRecord& g, double lo, double hi);
+
 // Families by window key, for membership look-ups (pointers must outlive the index).
 class FamilyIndex {
  public:
   void add(const FamilyRecord& f);
   // The first family (in the order added) the packing lies on, or nullptr.
   const FamilyRecord* find(double gamma, const std::string& key, double phi, double tol) const;
+  // Every family the packing lies on, in the order added (several where traces of one
+  // network were cut short at different ends, e.g. rattler-cage ends of a rattler in another
+  // hole).
+  std::vector<const FamilyRecord*> find_all(double gamma, const std::string& key, double phi,
+                                            double tol) const;
   // The family a link of `from` leads to: one with the link's key through the vertex at phi
   // (curve_phi of `from` there) to tol, looked up at the vertex and, failing that, kLinkOffset
   // off it on the side the link goes: the ends of one vertex are each located to event_tol
@@ -94,6 +103,11 @@ class FamilyIndex {
   // point lies on f (a family cut short by an end that another trace of the curve did not
   // meet, e.g. a rattler-cage end, docs/families.md), or nullptr.
   const FamilyRecord* find_same(const FamilyRecord& f, double tol) const;
+  // The first family that holds f's whole curve: f's probe point lies on it and its range
+  // holds f's (contains_range). A trace of the curve that reaches beyond every stored one
+  // (the other traces were cut short by a rattler-cage end of a rattler in another hole, or a
+  // failure end) is not held: stored too, its packings are on no other family. nullptr if none.
+  const FamilyRecord* find_containing(const FamilyRecord& f, double tol) const;
 
  private:
   std::map<std::string, std::vector<const FamilyRecord*>> by_key_;

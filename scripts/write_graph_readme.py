@@ -108,7 +108,8 @@ def main():
         fe = failed_edges(d)
         r = {}
         r["families"] = f"{s['families']}"
-        r["seeded / reached from vertices"] = f"{o.get('seeded', '?')} / {o.get('from_vertices', '?')}"
+        r["seeded / reached from vertices / mirror images (the mirror pass)"] = (
+            f"{o.get('seeded', '?')} / {o.get('from_vertices', '?')} / {o.get('from_mirror', 0)}")
         r["vertices"] = f"{g.get('vertices', '?')}"
         r["degree distribution (degree: vertices)"] = ", ".join(f"{k}: {v}" for k, v in g.get("degree_distribution", {}).items())
         r["connected components (largest)"] = f"{g.get('components', '?')} ({g.get('largest_component', '?')})"
@@ -168,6 +169,21 @@ def main():
     w("  lists what is left: vertices more than 3 contacts beyond isostatic.")
     w("\nFigures: `graph_map.png` in each directory (seeded families black, vertex-found orange, vertices blue;")
     w("for N = 6 a zoom on the paper's family with its parabola).")
+    ex = "results/graph/exact/summary.json"
+    if os.path.exists(ex):
+        e = json.load(open(ex))
+        w("\n## What the complete graph says (issue 16): [exact/README.md](exact/README.md)\n")
+        w("`scripts/exact_counts.sh` builds the exact sets of N = 6 and 8 (the union of closures seeded on")
+        w("a 0.005 gamma grid and on offset 0.02 grids, closed under the vertices and the mirror) and reads")
+        w("F(phi, gamma) off them, with the tests of the paper's assumption, basins against the truth and")
+        w("counts against N. Headlines:")
+        for n, d in e["N"].items():
+            c = d["count_per_gamma"]
+            h = d["homogeneity"]["exact_26_half"]
+            w(f"- N = {n}: {d['families']} families; {c['min']} to {c['max']} isostatic packings per gamma "
+              f"(gamma = 0: {c['at_0']}); gamma independence of the exact F on [0, 0.5]: chi2 / dof = "
+              f"{h['chi2']:.0f} / {h['dof']}, p = {h['p']:.2g}.")
+        w("- Read with docs/theory.md, \"What the exact counts say\".")
     open("results/graph/README.md", "w").write("\n".join(out) + "\n")
     print("results/graph/README.md written")
 

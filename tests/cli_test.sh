@@ -73,8 +73,13 @@ expect_fail 2 "max-families"   explore "$T/c8.sqlite" --max-families -1
 expect_fail 2 "threads"        explore "$T/c8.sqlite" --threads 0
 expect_fail 2 "gamma-span"     explore "$T/c8.sqlite" --gamma-span nan
 expect_fail 2 "holds dim = 3"  explore "$T/c8.sqlite" --dim 2
-ex=$("$J" explore "$T/c8.sqlite" --dim 3 -q 2>&1) || { echo "FAIL: explore --dim 3: $ex"; fail=1; }
+ex=$("$J" explore "$T/c8.sqlite" --dim 3 --no-mirror -q 2>&1) || { echo "FAIL: explore --dim 3: $ex"; fail=1; }
 grep -q "the graph is closed" <<<"$ex" || { echo "FAIL: 3D explore did not close: $ex"; fail=1; }
+grep -q " 0 mirror rounds" <<<"$ex" || { echo "FAIL: --no-mirror ran a mirror pass: $ex"; fail=1; }
+# then with the mirror pass (the default): the 3D map closed under x -> -x as well
+ex=$("$J" explore "$T/c8.sqlite" -q 2>&1) || { echo "FAIL: explore (mirror): $ex"; fail=1; }
+grep -q "the graph is closed" <<<"$ex" || { echo "FAIL: 3D explore with the mirror pass did not close: $ex"; fail=1; }
+grep -Eq " [1-9][0-9]* mirror rounds \([1-9]" <<<"$ex" || { echo "FAIL: 3D explore ran no mirror pass: $ex"; fail=1; }
 grep -q '"end_types"' "$T/f8/summary.json" || { echo "FAIL: 3D families summary"; fail=1; }
 "$J" check "$T/x8.jsonl" >/dev/null || { echo "FAIL: exported 3D records do not pass check"; fail=1; }
 "$J" export "$T/c8.sqlite" --format xyz -o "$T/x8.xyz" 2>/dev/null || { echo "FAIL: export xyz 3D"; fail=1; }

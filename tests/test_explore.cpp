@@ -68,10 +68,13 @@ struct Graph {
   }
 };
 
-ExploreProgress explore(Catalogue& cat, long max_families = 0, int threads = 1) {
+// Closed under the vertices only by default (mirror = false): a component is then what one
+// seeded family reaches; the mirror pass has its own test.
+ExploreProgress explore(Catalogue& cat, long max_families = 0, int threads = 1, bool mirror = false) {
   ExploreParams p;
   p.max_families = max_families;
   p.threads = threads;
+  p.mirror = mirror;
   return explore_catalogue(cat, p, [](const ExploreProgress&) {});
 }
 }  // namespace
@@ -231,14 +234,82 @@ TEST_CASE("explore: N = 8 vertices where two pairs close at once are expanded di
   REQUIRE(r.closed);
   REQUIRE(r.vertices_expanded >= 1);
   REQUIRE(r.hyperstatic_vertices >= 1);  // the catalogue's hyperstatic packings expanded too
-  REQUIRE(r.links_superseded >= 1);  // links that kept a second closing pair closed
+  REQUIRE(r.links_superseded >= 1);      // links that kept a second closing pair closed
   REQUIRE(r.failures.empty());
   // Run again: the vertices it expanded are in explored_vertices, so nothing is expanded twice
   // and nothing new is found.
   const auto again = explore(cat);
   CAPTURE(again.vertices_expanded, again.hyperstatic_vertices);
-  REQUIRE((again.closed && again.families == 0 && again.vertices_expanded == 0 && again.hyperstatic_vertices == 0));
+  REQUIRE((again.closed && again.families == 0 && again.vertices_expanded == 0 &&
+           again.hyperstatic_vertices == 0));
   REQUIRE(read_families(cat, false).size() == fa.size());
   const Graph g(cat);
   REQUIRE(g.unresolved == 0);
+}
+
+TEST_CASE("explore: the mirror pass closes the map under x -> -x, gamma -> -gamma", "[explore][families]") {
+  Dir dir;
+  // Seeded at gamma = 0.1 only: the mirror images (at -0.1 = 0.9 modulo 1) of most families
+  // are not seeded, and the vertices do not lead to them.
+  auto cat = Catalogue::open(dir.file("mirror.sqlite"), 2, 6, true);
+  EnumerateParams ep;
+  ep.N = 6, ep.seed_hi = 150, ep.gammas = {0.1};
+  enumerate(cat, ep, [](const EnumerateProgress&) {});
+  const auto first = explore(cat);
+  REQUIRE(first.closed);
+  REQUIRE(first.mirror_families == 0);
+  // The ends are located to event_tol = 1e-12 in gamma, phi there to the slope times that.
+  constexpr double kEndTol = 1e-9;
+  // Brute force (no index): a stored family of f's mirror key holds f's reflected curve,
+  // [-gamma_max, -gamma_min] shifted by an integer, with phi(-g) = phi(g) at the probe.
+  auto image_of = [&](const std::vector<FamilyRecord>& fams, const FamilyRecord& f) -> const FamilyRecord* {
+    for (const auto& m : fams)
+      for (long n = -2; n <= 2; ++n) {
+        const double lo = -f.gamma_max + static_cast<double>(n), hi = -f.gamma_min + static_cast<double>(n);
+        const double gp = -f.probe_gamma + static_cast<double>(n);
+        if (m.gamma_min - kEndTol <= lo && hi <= m.gamma_max + kEndTol && window_key(m, gp) == f.mirror_key &&
+            std::abs(curve_phi(m, gp) - f.probe_phi) < kEndTol)
+          return &m;
+      }
+    return nullptr;
+  };
+  long missing = 0;
+  {
+    const auto fams = read_families(cat, true);
+    for (const auto& f : fams) missing += image_of(fams, f) == nullptr;
+    INFO("families " << fams.size() << ", without their mirror image " << missing);
+    REQUIRE(missing > 0);  // the test needs some
+  }
+  // Resumed with the mirror pass: every family's image is stored, traced from its mirrored
+  // snapshot, and an image traced is the reflected curve end to end.
+  const auto r = explore(cat, 0, 1, true);
+  REQUIRE(r.closed);
+  for (const auto& f : r.failures)
+    UNSCOPED_INFO("failure: family " << f.family_id << " " << f.side << ": " << f.reason);
+  REQUIRE(r.failures.empty());
+  REQUIRE(r.mirror_rounds >= 1);
+  REQUIRE(r.mirror_families >= missing / 2);  // one image can serve a symmetric pair
+  const auto fams = read_families(cat, true);
+  std::map<long, const FamilyRecord*> by_id;
+  for (const auto& f : fams) by_id[f.id] = &f;
+  long traced = 0;
+  for (const auto& f : fams) {
+    INFO("family " << f.id << " [" << f.gamma_min << ", " << f.gamma_max << "]");
+    REQUIRE(image_of(fams, f) != nullptr);
+    if (f.origin_side != "mirror") continue;
+    ++traced;
+    const FamilyRecord& o = *by_id.at(f.origin_family_id);  // f is o's image: exactly
+    const double shift = f.gamma_min + o.gamma_max;
+    REQUIRE(std::abs(shift - std::round(shift)) < kEndTol);
+    REQUIRE(std::abs((f.gamma_max - f.gamma_min) - (o.gamma_max - o.gamma_min)) < kEndTol);
+    // phi at the ends (phi_min / phi_max are minima over sampled points, which differ)
+    REQUIRE(std::abs(f.points.front().phi - o.points.back().phi) < kEndTol);
+    REQUIRE(std::abs(f.points.back().phi - o.points.front().phi) < kEndTol);
+    REQUIRE(f.end_low == o.end_high);
+    REQUIRE(f.end_high == o.end_low);
+  }
+  REQUIRE(traced == r.mirror_families);
+  // Closed under both now: a rerun adds nothing.
+  const auto again = explore(cat, 0, 1, true);
+  REQUIRE((again.closed && again.families == 0 && again.mirror_families == 0));
 }

@@ -905,3 +905,28 @@ TEST_CASE("find_link: a vertex located 2e-12 past the linked family's end still 
   l.direction = +1;  // a link going away from f's range is not f
   REQUIRE(index.find_link(from, l, tol) == nullptr);
 }
+
+TEST_CASE("find_containing: a trace reaching beyond a stored trace of its curve is not a duplicate",
+          "[families][graph]") {
+  // Two traces of one network can end at different gammas (a rattler-cage end of a rattler in
+  // another hole, N = 8: 8 seeded packings lay beyond the family they were filed under). The
+  // longer one is not held by the shorter: find_same sees one curve, find_containing does not.
+  const auto on = onsets<2>(6, 0.2, 4).front();
+  const FamilyRecord f = trace_family<2>(on.cfg, ContinuationParams{}, RederiveParams{});
+  REQUIRE(f.points.size() > 8);
+  const double cut = f.probe_gamma + 0.5 * (f.gamma_max - f.probe_gamma);  // past the probe
+  FamilyRecord shorter = f;
+  std::erase_if(shorter.points, [&](const FamilyPointRow& q) { return q.gamma > cut; });
+  shorter.gamma_max = shorter.points.back().gamma;
+  REQUIRE(shorter.gamma_max < f.gamma_max - 1e-6);
+  const double tol = TraceParams{}.member_tol;
+  FamilyIndex index;
+  index.add(shorter);
+  REQUIRE(index.find_same(f, tol) == &shorter);       // one curve
+  REQUIRE(index.find_containing(f, tol) == nullptr);  // but f reaches beyond it
+  REQUIRE(index.find_containing(shorter, tol) == &shorter);
+  index.add(f);
+  REQUIRE(index.find_containing(f, tol) == &f);
+  REQUIRE(contains_range(f, shorter.gamma_min + 1.0, shorter.gamma_max + 1.0));  // modulo 1
+  REQUIRE_FALSE(contains_range(shorter, f.gamma_min, f.gamma_max));
+}

@@ -8,6 +8,7 @@
 #include "continuation.hpp"
 #include "ensemble.hpp"
 #include "enumerate.hpp"
+#include "explore.hpp"
 #include "helpers.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/network/network_key.hpp"
@@ -297,6 +298,16 @@ TEST_CASE("Params describe themselves: JSON round trip, bounds named, unknown fi
   params_from_json(o2, params_to_json(o));
   REQUIRE(o2.method == OnsetMethod::Ipopt);
   REQUIRE(o2.ipopt.verbose);
+  // A bool field is JSON true / false, and nothing else.
+  ExploreParams e;
+  e.mirror = false;
+  REQUIRE(params_to_json(e)["mirror"] == false);
+  ExploreParams e2;
+  params_from_json(e2, params_to_json(e));
+  REQUIRE_FALSE(e2.mirror);
+  json e_int = params_to_json(e);
+  e_int["mirror"] = 0;
+  REQUIRE_THROWS_WITH(params_from_json(e2, e_int), Catch::Contains("mirror: not true or false"));
   // Validation names the struct, the field path and the bound.
   Protocol1Params bad;
   bad.fire.f_dec = 1.5;

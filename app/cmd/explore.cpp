@@ -15,7 +15,7 @@ struct ExploreArgs {
   std::string cat;
   long max_families = 0;
   double gamma_span = 0.0, step = 0.0;
-  bool quiet = false;
+  bool quiet = false, no_mirror = false;
   int dim = 0;
   int threads = kAllCores;
 };
@@ -27,6 +27,7 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
     throw ExitError{2, "--max-families must be >= 0 (0: no limit), got " + std::to_string(a.max_families)};
   p.max_families = a.max_families;
   p.threads = resolve_threads(a.threads);
+  p.mirror = !a.no_mirror;
   auto& cp = p.trace.continuation;
   if (span_given) {
     if (!(std::isfinite(a.gamma_span) && a.gamma_span > 0 && a.gamma_span <= 10))
@@ -53,14 +54,18 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
       stderr,
       "explore: trace pass %ld new families from packings; %ld rounds, %ld new families from "
       "vertices, %ld edges led to stored curves, %ld vertices expanded directly (%ld links there did not "
-      "continue), %ld hyperstatic packings expanded as vertices (%ld skipped), %zu edges failed; %s (%ld "
-      "untraced edges left); in %.2f s\n",
+      "continue), %ld hyperstatic packings expanded as vertices (%ld skipped), %ld mirror rounds (%ld of the "
+      "new "
+      "families are mirror images), %zu edges failed; %s (%ld untraced edges left); in %.2f s\n",
       r.seeded.families, r.rounds, r.families, r.duplicates, r.vertices_expanded, r.links_superseded,
-      r.hyperstatic_vertices, r.hyperstatic_skipped, r.failures.size(),
+      r.hyperstatic_vertices, r.hyperstatic_skipped, r.mirror_rounds, r.mirror_families, r.failures.size(),
       r.closed ? "the graph is closed" : "stopped by --max-families", r.pending, r.elapsed_s);
   for (const auto& f : r.failures)
     if (f.packing_id != 0)
       std::fprintf(stderr, "explore: edge from hyperstatic packing %ld not traced: %s\n", f.packing_id,
+                   f.reason.c_str());
+    else if (f.side == "mirror")
+      std::fprintf(stderr, "explore: mirror image of family %ld not traced: %s\n", f.family_id,
                    f.reason.c_str());
     else
       std::fprintf(stderr, "explore: edge from family %ld (%s end) not traced: %s\n", f.family_id,
@@ -88,6 +93,10 @@ Command add_explore(CLI::App& app) {
   sub->add_option(
       "--threads", a->threads,
       "worker threads tracing each round's edges (default: all cores); results do not depend on it");
+  sub->add_flag(
+      "--no-mirror", a->no_mirror,
+      "do not trace the mirror images (x -> -x, gamma -> -gamma) of families whose mirror partner is "
+      "not stored (default: traced, and their edges followed, so the map is mirror closed)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress");
   sub->add_option("--dim", a->dim,
                   "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");

@@ -6,6 +6,7 @@
 //     v.integer("seed_lo", s.seed_lo, ge(0));          //   (any integer type: int, long, uint64_t)
 //     v.list("gammas", s.gammas, closed(-1e3, 1e3));   // a std::vector<double>, each element bounded
 //     v.choice("finish", s.finish, to_string, parse);  // an enum as its name
+//     v.boolean("mirror", s.mirror);                   // a bool as JSON true / false
 //     v.nested("fire", s.fire);                        // another Params
 //     v.note("time_unit", "sqrt(m sigma_S^2 / eps)");  // a constant written to JSON only
 //   }
@@ -101,6 +102,7 @@ struct Validator {
   }
   template <class E, class ToS, class Parse>
   void choice(const char*, const E&, ToS, Parse) const {}
+  void boolean(const char*, bool) const {}
   template <class P>
   void nested(const char*, const P& p) const;
   void note(const char*, const char*) const {}
@@ -118,6 +120,7 @@ struct Writer {
   void choice(const char* name, const E& e, ToS to_s, Parse) const {
     j[name] = to_s(e);
   }
+  void boolean(const char* name, bool b) const { j[name] = b; }
   template <class P>
   void nested(const char* name, const P& p) const;
   void note(const char* name, const char* text) const { j[name] = text; }
@@ -171,6 +174,12 @@ struct Reader {
       }
     }
   }
+  void boolean(const char* name, bool& b) const {
+    if (auto* x = get(name)) {
+      if (!x->is_boolean()) fail(name, "not true or false");
+      b = x->get<bool>();
+    }
+  }
   template <class P>
   void nested(const char* name, P& p) const;
   void note(const char*, const char*) const {}
@@ -189,6 +198,7 @@ struct KeyLister {
   void choice(const char* n, const E&, ToS, Parse) const {
     keys.push_back(n);
   }
+  void boolean(const char* n, bool) const { keys.push_back(n); }
   template <class P>
   void nested(const char* n, const P&) const {
     keys.push_back(n);
