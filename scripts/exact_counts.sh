@@ -12,7 +12,8 @@
 #  3. counts against N: protocol 1 at gamma = 0 and 0.123 for N = 6, 8, 10, 12, 14 (COUNT_SEEDS
 #     seeds, default 20000) into results/catalogues/counts-n<N>.sqlite;
 #  4. the N = 6 seeding check: gamma = 0 and 0.1 with SAT_SEEDS seeds (default 100000) into
-#     results/catalogues/sat-n6.sqlite: how many seeds it takes to find the exact count;
+#     results/catalogues/sat-n6.sqlite: how many seeds it takes to find the exact count (then
+#     explored: what it finds beyond joins the N = 6 set);
 #  5. scripts/exact_density.py: the tables, figures and summary.json of results/graph/exact/.
 # The main job's catalogue (results/catalogues/n6.sqlite, scripts/main.sh) joins the N = 6 union
 # when present.
@@ -22,7 +23,7 @@ cd "$(dirname "$0")/.."
 J="${JAMFAM:-build/jamfam}"
 OUT=results/graph/exact
 mkdir -p results/catalogues "$OUT"
-: > "$OUT/timing.txt.new"
+: > "$OUT/timing.txt.new"  # replaced at the end: a killed run keeps the last complete timing
 stage() { echo "$1: $2 s" | tee -a "$OUT/timing.txt.new"; }
 t=$SECONDS
 for N in 6 8; do
@@ -46,6 +47,7 @@ done
 stage "3. counts at gamma 0, 0.123, N = 6-14 (${COUNT_SEEDS:-20000} seeds)" $((SECONDS - t))
 t=$SECONDS
 $J enumerate --n 6 --gamma 0,0.1 --seeds 0:"${SAT_SEEDS:-100000}" -c results/catalogues/sat-n6.sqlite -q
+$J explore results/catalogues/sat-n6.sqlite -q 2> "$OUT/explore-sat-n6.log"  # joins the N = 6 set
 stage "4. N = 6 seeding check at gamma 0, 0.1 (${SAT_SEEDS:-100000} seeds)" $((SECONDS - t))
 t=$SECONDS
 /usr/bin/python3 scripts/exact_density.py > "$OUT/exact_density.log"

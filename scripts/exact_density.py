@@ -39,6 +39,7 @@ GENERIC_K = 123  # gamma = 0.123: on the point grid, off every seeded grid, no c
 PHI_BIN = 0.005  # phi bins of the F(phi, gamma) table and figures
 OUT = "results/graph/exact"
 EXACT = {}  # N -> Exact
+BEFORE_SAT = {}  # N -> Exact without the closure of the seeding check
 CAT = "results/catalogues"
 
 
@@ -198,6 +199,7 @@ def homogeneity(samples, rng, max_bins=9):
     cell on average (at most max_bins); with the mean total-variation distance between each
     gamma's phi distribution and the pooled one, and that distance under the null (the same
     sizes drawn from the pooled distribution), median of 200 draws."""
+    samples = [x for x in samples if len(x)]  # a gamma with no packing (an enumeration running)
     pooled = np.concatenate(samples)
     m = len(samples)
     nb = int(max(2, min(max_bins, len(pooled) // (5 * m))))
@@ -229,7 +231,8 @@ def main():
     summary = {"command": "scripts/exact_density.py", "N": {}}
     sources = {
         6: [("fine", f"{CAT}/truth-n6.sqlite"), ("main", f"{CAT}/n6.sqlite"),
-            ("grid-a", f"{CAT}/complete-n6-a.sqlite"), ("grid-b", f"{CAT}/complete-n6-b.sqlite")],
+            ("grid-a", f"{CAT}/complete-n6-a.sqlite"), ("grid-b", f"{CAT}/complete-n6-b.sqlite"),
+            ("sat", f"{CAT}/sat-n6.sqlite")],
         8: [("fine", f"{CAT}/truth-n8.sqlite"), ("deep", f"{CAT}/deep-n8.sqlite"),
             ("grid-a", f"{CAT}/complete-n8-a.sqlite"),
             ("grid-b", f"{CAT}/complete-n8-b.sqlite")],
@@ -244,6 +247,8 @@ def main():
         closures = [Closure(p, l, reg) for l, p in srcs]
         ex = Exact(closures)
         EXACT[n] = ex
+        # the set before the seeding check's own closure joined it (section 5 tests it)
+        BEFORE_SAT[n] = Exact([c for c in closures if c.label != "sat"])
         s = summary["N"][n] = {"closures": {}, "families": len(ex.fam)}
         for c in closures:
             miss = [ex.fam[u] for u in ex.fam if u not in c.fam]
@@ -271,7 +276,7 @@ def main():
             mirror_bad += bad
             counts.append(len(a))
             csv_counts.write(f"{n},{k / GRID:.3f},{len(a)},{len(b)},{bad},{hyper.get(k, '')}\n")
-            hist, edges = np.histogram(a, np.arange(0.55, 0.95 + 1e-9, PHI_BIN))
+            hist, edges = np.histogram(a, np.arange(0.45, 0.95 + 1e-9, PHI_BIN))
             for h, lo, hi in zip(hist, edges[:-1], edges[1:]):
                 if h:
                     csv_f.write(f"{n},{k / GRID:.3f},{lo:.3f},{hi:.3f},{h}\n")
@@ -395,7 +400,7 @@ def basins(ex, closures, n):
 
 def figure_density(ex, n, counts):
     """The paper's Fig. 2c from the exact set: packings per (phi, gamma) cell."""
-    phi_edges = np.arange(0.55, 0.95 + 1e-9, PHI_BIN)
+    phi_edges = np.arange(0.45, 0.95 + 1e-9, PHI_BIN)
     img = np.array([np.histogram(ex.phis(k), phi_edges)[0] for k in range(0, GRID, 5)]).T
     rows = np.where(img.sum(axis=1) > 0)[0]
     lo, hi = rows.min(), rows.max() + 1
@@ -554,13 +559,17 @@ def write_readme(S):
         L.append("")
     if "seeding_check_n6" in S:
         L += ["## 5. The N = 6 exact count reproduced by seeding\n",
-              "| gamma | seeds | exact | found | seeds needed to find all | distinct after 100 / 1000 / 10000 / 100000 seeds | never found (phi, span) |",
-              "| --- | --- | --- | --- | --- | --- | --- |"]
+              "The exact set without this check's own seeds, against protocol 1 with 100000 seeds at gamma = 0",
+              "and 0.1 (`sat-n6.sqlite`, then explored: it joins the final set, section 1).\n",
+              "| gamma | seeds | exact set before | found by seeding | first seed that completed it | distinct after 100 / 1000 / 10000 / 100000 seeds "
+              "| found by seeding, not in the set (phi, family span, ends) | final set |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
         for g, x in S["seeding_check_n6"].items():
             c = x["distinct_by_seeds"]
-            nf = "; ".join(f"{m['phi']:.4f}, {m['span']:.4f}" for m in x["never_found"]) or "none"
-            L.append(f"| {g} | {x['seeds']} | {x['exact']} | {x['found']} (+{x['seeded_not_exact']} not in the set) | "
-                     f"{fmt(x['seeds_to_find_all'])} | {c.get(100, '')} / {c.get(1000, '')} / {c.get(10000, '')} / {c.get(100000, '')} | {nf} |")
+            nf = "; ".join(f"{m['phi']:.4f}, {m['span']:.4f}, {m['ends']}" for m in x["beyond_the_set"]) or "none"
+            L.append(f"| {g} | {x['seeds']} | {x['exact']} | {x['found']} of them (+{x['seeded_not_exact']}) | "
+                     f"{fmt(x['seeds_to_find_all'])} | {c.get(100, '')} / {c.get(1000, '')} / {c.get(10000, '')} / {c.get(100000, '')} "
+                     f"| {nf} | {x['exact_with_its_closure']} |")
         L.append("")
     if os.path.exists(f"{OUT}/timing.txt"):
         L += ["## Stage times (2 cores)\n", "```"] + open(f"{OUT}/timing.txt").read().strip().splitlines() + ["```", ""]
@@ -583,7 +592,7 @@ def saturation(summary):
     for g, k in ((0.0, 0), (0.1, 100)):
         rows = con.execute("SELECT phi, first_seed FROM packings WHERE gamma = ? AND hyperstatic = 0", (g,)).fetchall()
         seeds = con.execute("SELECT COUNT(*) FROM hits WHERE gamma = ?", (g,)).fetchone()[0]
-        exact = EXACT[6].phis(k)
+        exact = BEFORE_SAT[6].phis(k)
         phis = np.sort(np.array([r[0] for r in rows]))
         first = np.array(sorted(r[1] for r in rows))
         curve = {int(x): int(np.sum(first < x)) for x in (100, 300, 1000, 3000, 6000, 10000, 30000, 100000) if x <= seeds}
@@ -591,12 +600,16 @@ def saturation(summary):
         missing = [float(x) for x in exact if match_sorted(np.array([x]), phis) == 0]
         extra = len(phis) - match_sorted(phis, exact)
         need = int(first.max()) + 1 if found == len(exact) and len(first) else None
+        # what seeding found that the set lacked: their families (in the final set, which holds
+        # this check's own closure)
         spans = []
         for u, phi, _ in EXACT[6].crossings(k):
-            if any(abs(phi - m) <= TOL_PHI for m in missing):
-                spans.append(dict(phi=phi, span=EXACT[6].fam[u]["span"]))
+            if match_sorted(np.array([phi]), exact) == 0 and match_sorted(np.array([phi]), phis) == 1:
+                f = EXACT[6].fam[u]
+                spans.append(dict(phi=phi, span=f["span"], ends=f"{f['low']} / {f['high']}"))
         out[f"{g:g}"] = dict(seeds=seeds, exact=len(exact), found=found, seeded_not_exact=extra,
-                             seeds_to_find_all=need, distinct_by_seeds=curve, never_found=spans)
+                             seeds_to_find_all=need, distinct_by_seeds=curve, beyond_the_set=spans,
+                             exact_with_its_closure=len(EXACT[6].phis(k)))
     con.close()
     summary["seeding_check_n6"] = out
 

@@ -183,6 +183,8 @@ def main():
             w(f"- N = {n}: {d['families']} families; {c['min']} to {c['max']} isostatic packings per gamma "
               f"(gamma = 0: {c['at_0']}); gamma independence of the exact F on [0, 0.5]: chi2 / dof = "
               f"{h['chi2']:.0f} / {h['dof']}, p = {h['p']:.2g}.")
+        w("- N = 6 is exact to about one packing per gamma (100000 seeds at gamma = 0.1 found one more); N = 8 is")
+        w("  a lower bound: each deeper seeding still adds families (exact/README.md, section 1).")
         w("- Read with docs/theory.md, \"What the exact counts say\".")
     open("results/graph/README.md", "w").write("\n".join(out) + "\n")
     print("results/graph/README.md written")

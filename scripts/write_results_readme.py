@@ -13,7 +13,7 @@ unm = sum(int(r['only_here']) for r in mir)
 maxd = max(float(r['max_abs_dphi']) for r in mir)
 fs = {N: json.load(open(f'results/families/n{N}/summary.json')) for N in (6, 16, 32)}
 _f6 = list(csv.DictReader(open("results/families/n6/families.csv")))
-max_vertex_span = max([float(r["gamma_max"]) - float(r["gamma_min"]) for r in _f6 if r.get("origin_family_id", "0") != "0"] or [0.0])
+max_vertex_span = max([float(r["gamma_max"]) - float(r["gamma_min"]) for r in _f6 if r.get("origin_family_id", "0") != "0" and r.get("origin_side") != "mirror"] or [0.0])
 pf = fs[6]['paper_family']  # present: the main job's catalogue holds the paper's family
 cov = {N: list(csv.DictReader(open(f'results/families/n{N}/coverage.csv'))) for N in (16, 32)}
 
@@ -82,8 +82,10 @@ Families are curves of gamma modulo 1 (docs/families.md, "Identity"): a family c
 integer gamma is one family, stored in the frame where its gamma_min lies in [0, 1).
 Mirror symmetry (x -> -x, gamma -> -gamma): {fs[6]['mirror']['matched']} of {fs[6]['mirror']['families']} families have their mirror
 partner among the traced families ({fs[6]['mirror']['symmetric']} are their own mirror image;
-{fs[6]['mirror']['families_modulo_mirror']} families modulo the mirror); the others are families whose mirror image was never
-seeded by the enumeration.
+{fs[6]['mirror']['families_modulo_mirror']} families modulo the mirror; {fs[6]['origin'].get('from_mirror', 0)} were traced by explore's
+mirror pass, as images of families whose image seeding never hit); the others have their image stored, but
+the pairing (an involution) gave it to another trace of that network, cut short at a rattler-cage end elsewhere
+(docs/graph.md, the mirror pass).
 
 The family graph (`jamfam explore`, docs/graph.md): of the
 {fs[6]['families']} families, {fs[6]['origin']['seeded']} were seeded by catalogued packings and
@@ -93,7 +95,7 @@ new-contact and rattler-cage vertices: {fs[6]['graph']['unresolved_links']} untr
 (degree distribution {fs[6]['graph']['degree_distribution']}), {fs[6]['graph']['components']} connected components, the largest
 with {fs[6]['graph']['largest_component']} families (most families end at a force zero on both sides: isolated
 edges); {fs[6]['graph'].get('rattler_cage_vertices', 0)} rattler-cage ends are vertices (made exact and expanded),
-{fs[6]['graph']['rattler_cage_ends_not_followed']} could not be made exact. Whether a closure is complete: results/graph/completeness.md. `graph_map.png`: seeded
+{fs[6]['graph']['rattler_cage_ends_not_followed']} could not be made exact. Whether a closure is complete: results/graph/completeness.md; the exact sets of N = 6, 8 and what they say about F(phi, gamma): results/graph/exact/README.md (`scripts/exact_counts.sh`). `graph_map.png`: seeded
 families black, vertex-found ones orange, vertices blue, and a zoom on the paper's family with
 its parabola; tables `vertices.csv`, `edges.csv`, `components.csv`.
 
