@@ -14,7 +14,9 @@
 #  4. the N = 6 seeding check: gamma = 0 and 0.1 with SAT_SEEDS seeds (default 100000) into
 #     results/catalogues/sat-n6.sqlite: how many seeds it takes to find the exact count (then
 #     explored: what it finds beyond joins the N = 6 set);
-#  5. scripts/exact_density.py: the tables, figures and summary.json of results/graph/exact/.
+#  5. scripts/exact_density.py: the tables, figures and summary.json of results/graph/exact/;
+#  6. the parabola on every family of N = 6-14 (scripts/parabola.py, results/graph/parabola/),
+#     on the closed graphs of scripts/graph.sh (N = 8-14, run here) and the main job (N = 6).
 # The main job's catalogue (results/catalogues/n6.sqlite, scripts/main.sh) joins the N = 6 union
 # when present.
 set -euo pipefail
@@ -52,4 +54,8 @@ stage "4. N = 6 seeding check at gamma 0, 0.1 (${SAT_SEEDS:-100000} seeds)" $((S
 t=$SECONDS
 /usr/bin/python3 scripts/exact_density.py > "$OUT/exact_density.log"
 stage "5. tables and figures (scripts/exact_density.py)" $((SECONDS - t))
+t=$SECONDS
+GRAPH_NS="8 10 12 14" scripts/graph.sh > /dev/null
+/usr/bin/python3 scripts/parabola.py > /dev/null
+stage "6. closed graphs N = 8-14 (scripts/graph.sh) and the parabola on every family (scripts/parabola.py)" $((SECONDS - t))
 mv "$OUT/timing.txt.new" "$OUT/timing.txt"
