@@ -247,7 +247,7 @@ def main():
         closures = [Closure(p, l, reg) for l, p in srcs]
         ex = Exact(closures)
         EXACT[n] = ex
-        # the set before the seeding check's own closure joined it (section 5 tests it)
+        # the set before the seeding check's own closure joined it (section 6 tests it)
         BEFORE_SAT[n] = Exact([c for c in closures if c.label != "sat"])
         s = summary["N"][n] = {"closures": {}, "families": len(ex.fam)}
         for c in closures:
@@ -319,6 +319,7 @@ def main():
             con.close()
             summary["seeded_homogeneity"][n] = homogeneity(samples, rng)
     counts_vs_n(summary)
+    basin_weight(summary)
     saturation(summary)
     distance_vs_n(summary)
     with open(f"{OUT}/summary.json", "w") as f:
@@ -557,8 +558,27 @@ def write_readme(S):
         for k, v in S["counts_vs_N"]["ln_count_fits"].items():
             L.append(f"- gamma = {k.split('/')[0]}, {k.split('/')[1]}: r = {v['rate']:.3f} +- {v['rate_err']:.3f}")
         L.append("")
+    if "basin_weight_n6" in S:
+        b = S["basin_weight_n6"]
+        L += ["## 5. P1 = F x S at N = 6\n",
+              "With F exact, S(phi, gamma) = P1 / F is the mean basin weight of a packing (the share of seeds",
+              "per packing). If S depends on phi alone, the hits in a (phi, gamma) cell are seeds x F(phi, gamma)",
+              "x S(phi): a chi-square of the main job's hits (6000 seeds at each of 50 gammas) against that, per",
+              f"phi bin of 0.02 (cells with < 5 expected pooled). Over all: chi2 / dof = {b['chi2']:.0f} / {b['dof']}, "
+              f"p = {b['p']:.2g}.\n",
+              "| phi | packings (all gammas) | hits | S(phi) (share of seeds per packing) | chi2 / dof | p |",
+              "| --- | --- | --- | --- | --- | --- |"]
+        for r in b["per_bin"]:
+            L.append(f"| {r['phi_lo']:.2f}-{r['phi_hi']:.2f} | {r['packings']} | {r['hits']} | {r['S']:.3g} | "
+                     f"{r['chi2']:.0f} / {r['dof']} | {r['p']:.2g} |")
+        L += ["", "The cells furthest from S(phi) alone (z = (hits - expected) / sqrt(expected)):\n",
+              "| z | gamma | phi bin | packings | hits | expected |", "| --- | --- | --- | --- | --- | --- |"]
+        for w in b["worst_cells"]:
+            L.append(f"| {w['z']:.1f} | {w['gamma']:.2f} | {w['phi_lo']:.2f} | {w['packings']} | {w['hits']} | {w['expected']:.0f} |")
+        L += ["", "Per cell: `basin_weight_n6.csv`. The paper's F S l also needs l, the distance protocol 1",
+              "travels, which results/theory measures for N >= 32 only.\n"]
     if "seeding_check_n6" in S:
-        L += ["## 5. The N = 6 exact count reproduced by seeding\n",
+        L += ["## 6. The N = 6 exact count reproduced by seeding\n",
               "The exact set without this check's own seeds, against protocol 1 with 100000 seeds at gamma = 0",
               "and 0.1 (`sat-n6.sqlite`, then explored: it joins the final set, section 1).\n",
               "| gamma | seeds | exact set before | found by seeding | first seed that completed it | distinct after 100 / 1000 / 10000 / 100000 seeds "
@@ -579,6 +599,71 @@ def write_readme(S):
 
 def sum_counts(n):
     return sum(len(EXACT[n].crossings(k)) for k in range(GRID))
+
+
+def basin_weight(summary):
+    """P1 = F x S (issue 16, item 3). With F exact, the mean basin weight per packing in a phi bin
+    at a gamma is S(phi, gamma) = P1(phi, gamma) / F(phi, gamma), P1 the share of protocol 1's
+    seeds there. The paper's reading (S a function of phi alone) predicts hits(phi, gamma) =
+    seeds(gamma) F(phi, gamma) S(phi), with S(phi) = sum_gamma hits / sum_gamma seeds F; a
+    Pearson chi-square of the observed hits against that, per phi bin and over all, tests it (the
+    hits are counts of seeds; cells with expectation < 5 are pooled into their phi bin's rest).
+    N = 6, the main job's seeds (6000 at each of 50 gammas) on the exact set."""
+    if 6 not in EXACT or not os.path.exists(f"{CAT}/n6.sqlite"):
+        return
+    ex = EXACT[6]
+    con = connect(f"{CAT}/n6.sqlite")
+    edges = np.arange(0.50, 0.90 + 1e-9, 0.02)
+    nb = len(edges) - 1
+    F = np.zeros((len(SEEDED_K), nb))
+    H = np.zeros((len(SEEDED_K), nb))
+    seeds = np.zeros(len(SEEDED_K))
+    for i, k in enumerate(SEEDED_K):
+        g = k / GRID
+        F[i] = np.histogram(ex.phis(k), edges)[0]
+        rows = con.execute("SELECT phi, COUNT(*) FROM hits JOIN packings USING (packing_id) WHERE hits.gamma = ? "
+                           "AND hyperstatic = 0 GROUP BY packing_id", (g,)).fetchall()
+        if rows:
+            H[i] = np.histogram([r[0] for r in rows], edges, weights=[r[1] for r in rows])[0]
+        seeds[i] = con.execute("SELECT COUNT(*) FROM hits WHERE gamma = ?", (g,)).fetchone()[0]
+    con.close()
+    S_phi = H.sum(axis=0) / np.maximum(1e-300, (seeds[:, None] * F).sum(axis=0))
+    E = seeds[:, None] * F * S_phi[None, :]
+    per_bin, chi_total, dof_total, worst = [], 0.0, 0, []
+    for j in range(nb):
+        if F[:, j].sum() == 0:
+            continue
+        o, e = H[:, j], E[:, j]
+        big = e >= 5
+        oo = list(o[big]) + ([o[~big].sum()] if (~big).any() else [])
+        ee = list(e[big]) + ([e[~big].sum()] if (~big).any() else [])
+        oo, ee = np.array(oo), np.array(ee)
+        keep = ee > 0
+        chi = float(np.sum((oo[keep] - ee[keep])**2 / ee[keep]))
+        dof = int(keep.sum()) - 1
+        if dof < 1:
+            continue
+        chi_total += chi
+        dof_total += dof
+        per_bin.append(dict(phi_lo=float(edges[j]), phi_hi=float(edges[j + 1]), packings=int(F[:, j].sum()),
+                            hits=int(H[:, j].sum()), S=float(S_phi[j]), chi2=chi, dof=dof,
+                            p=float(stats.chi2.sf(chi, dof))))
+        for i in range(len(SEEDED_K)):
+            if E[i, j] >= 5:
+                worst.append(((H[i, j] - E[i, j]) / math.sqrt(E[i, j]), SEEDED_K[i] / GRID, float(edges[j]),
+                              int(F[i, j]), int(H[i, j]), float(E[i, j])))
+    worst.sort(key=lambda w: -abs(w[0]))
+    summary["basin_weight_n6"] = dict(
+        chi2=chi_total, dof=dof_total, p=float(stats.chi2.sf(chi_total, dof_total)), per_bin=per_bin,
+        worst_cells=[dict(z=w[0], gamma=w[1], phi_lo=w[2], packings=w[3], hits=w[4], expected=w[5])
+                     for w in worst[:8]])
+    with open(f"{OUT}/basin_weight_n6.csv", "w") as f:
+        f.write("gamma,phi_lo,phi_hi,exact_packings,hits,seeds,S_cell,S_phi,expected_hits\n")
+        for i, k in enumerate(SEEDED_K):
+            for j in range(nb):
+                if F[i, j]:
+                    f.write(f"{k / GRID:.2f},{edges[j]:.2f},{edges[j + 1]:.2f},{int(F[i, j])},{int(H[i, j])},"
+                            f"{int(seeds[i])},{H[i, j] / seeds[i] / F[i, j]:.5g},{S_phi[j]:.5g},{E[i, j]:.2f}\n")
 
 
 def saturation(summary):
