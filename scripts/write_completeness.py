@@ -69,7 +69,9 @@ def main(ns):
               "or its chain crosses a gamma of A but the seeds there never landed on it (a small basin: more",
               "seeds would find it). Together they bound from below what closure A misses. Counts from a",
               "closure (issue 16's exact F) are exact only up to them; a finer grid, more seeds, or the",
-              "union of offset grids shrinks the bound."]
+              "union of offset grids shrinks the bound. Both closures include explore's mirror pass (the",
+              "image of every family; docs/graph.md). The exact sets built this way, and what they say:",
+              "[exact/README.md](exact/README.md) (`scripts/exact_counts.sh`)."]
     open("results/graph/completeness.md", "w").write("\n".join(lines) + "\n")
     print("results/graph/completeness.md written")
 
