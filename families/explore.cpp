@@ -235,8 +235,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   // A duplicate is a curve a stored family holds whole (find_containing): a trace of the
   // same network cut short elsewhere does not hold this one's points.
   auto store = [&](FamilyRecord g, long from_id, const std::string& side, long start_packing = 0) {
-    const bool dup = index.find_containing(g, tol) != nullptr;
-    if (dup) {
+    if (index.find_containing(g, tol)) {
       ++pr.duplicates;
       return;
     }
@@ -377,9 +376,8 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
         // mirrored probe point holds its whole reflected range [-gamma_max, -gamma_min] (the
         // partner resolve_mirrors pairs may be a trace of that network cut short elsewhere).
         auto mirrored = [&](const FamilyRecord& f) {
-          for (const auto* g : index.find_all(-f.probe_gamma, f.mirror_key, f.probe_phi, tol))
-            if (contains_range(*g, -f.gamma_max, -f.gamma_min)) return true;
-          return false;
+          return index.find_holding(-f.probe_gamma, f.mirror_key, f.probe_phi, -f.gamma_max, -f.gamma_min,
+                                    tol);
         };
         for (const auto& f : fams)
           if (!f.mirror_key.empty() && !mirrored(f) && mirror_tried.insert(f.id).second) {

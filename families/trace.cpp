@@ -230,32 +230,25 @@ const FamilyRecord* FamilyIndex::find_same(const FamilyRecord& f, double tol) co
   return nullptr;
 }
 
-const FamilyRecord* FamilyIndex::find_containing(const FamilyRecord& f, double tol) const {
-  if (f.points.empty()) return nullptr;
-  const std::string key = window_key(f, f.probe_gamma);
+const FamilyRecord* FamilyIndex::find_holding(double gamma, const std::string& key, double phi, double lo,
+                                              double hi, double tol) const {
   const auto it = by_key_.find(key);
   if (it == by_key_.end()) return nullptr;
   for (const auto* g : it->second)
-    if (!g->points.empty() && contains_range(*g, f.gamma_min, f.gamma_max) &&
-        on_family(*g, f.probe_gamma, key, f.probe_phi, tol))
-      return g;
+    if (!g->points.empty() && contains_range(*g, lo, hi) && on_family(*g, gamma, key, phi, tol)) return g;
   return nullptr;
+}
+
+const FamilyRecord* FamilyIndex::find_containing(const FamilyRecord& f, double tol) const {
+  if (f.points.empty()) return nullptr;
+  return find_holding(f.probe_gamma, window_key(f, f.probe_gamma), f.probe_phi, f.gamma_min, f.gamma_max,
+                      tol);
 }
 
 void FamilyIndex::add(const FamilyRecord& f) {
   std::set<std::string> keys;
   for (const auto& w : f.window_keys) keys.insert(w.network_key);
   for (const auto& k : keys) by_key_[k].push_back(&f);
-}
-
-std::vector<const FamilyRecord*> FamilyIndex::find_all(double gamma, const std::string& key, double phi,
-                                                       double tol) const {
-  std::vector<const FamilyRecord*> out;
-  const auto it = by_key_.find(key);
-  if (it == by_key_.end()) return out;
-  for (const auto* f : it->second)
-    if (on_family(*f, gamma, key, phi, tol)) out.push_back(f);
-  return out;
 }
 
 bool contains_range(const FamilyRecord& g, double lo, double hi) {

@@ -87,11 +87,11 @@ class FamilyIndex {
   void add(const FamilyRecord& f);
   // The first family (in the order added) the packing lies on, or nullptr.
   const FamilyRecord* find(double gamma, const std::string& key, double phi, double tol) const;
-  // Every family the packing lies on, in the order added (several where traces of one
-  // network were cut short at different ends, e.g. rattler-cage ends of a rattler in another
-  // hole).
-  std::vector<const FamilyRecord*> find_all(double gamma, const std::string& key, double phi,
-                                            double tol) const;
+  // The first family the packing lies on whose range holds [lo, hi] (contains_range), or
+  // nullptr: several traces of one network can pass the packing, cut short at different ends
+  // (rattler-cage ends of a rattler in another hole).
+  const FamilyRecord* find_holding(double gamma, const std::string& key, double phi, double lo, double hi,
+                                   double tol) const;
   // The family a link of `from` leads to: one with the link's key through the vertex at phi
   // (curve_phi of `from` there) to tol, looked up at the vertex and, failing that, kLinkOffset
   // off it on the side the link goes: the ends of one vertex are each located to event_tol
@@ -104,7 +104,7 @@ class FamilyIndex {
   // meet, e.g. a rattler-cage end, docs/families.md), or nullptr.
   const FamilyRecord* find_same(const FamilyRecord& f, double tol) const;
   // The first family that holds f's whole curve: f's probe point lies on it and its range
-  // holds f's (contains_range). A trace of the curve that reaches beyond every stored one
+  // holds f's (find_holding). A trace of the curve that reaches beyond every stored one
   // (the other traces were cut short by a rattler-cage end of a rattler in another hole, or a
   // failure end) is not held: stored too, its packings are on no other family. nullptr if none.
   const FamilyRecord* find_containing(const FamilyRecord& f, double tol) const;

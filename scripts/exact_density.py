@@ -13,7 +13,7 @@ traced): they are counted apart, from the seeded packings at each seeded gamma.
 
 The exact set of an N is the union of every closure of that N (the fine-grid one of
 scripts/exact_counts.sh, the offset 0.02 grids of scripts/graph_completeness.sh and, at N = 6,
-the main job's), matched family by family (network key, gamma_min modulo 1 within 1e-8); what
+the main job's), matched family by family (network key, gamma_min modulo 1 and span within 1e-8); what
 each closure misses of the union is reported: it bounds what the union itself misses."""
 import json
 import math
@@ -94,8 +94,6 @@ class Closure:
             for k, phi, sl in on_grid(np.array(sorted(p))):
                 key = wkeys.get((u, k // GRID), self.fam[u]["key"])
                 self.at.setdefault(k % GRID, {}).setdefault(u, []).append((phi, sl, key))
-        self.members = dict(con.execute("SELECT packing_id, family_id FROM family_members"))
-        self.members = {p: local.get(f) for p, f in self.members.items()}
         # seeded packings: k -> list of (packing_id, phi, hyperstatic, hits)
         hits = dict(con.execute("SELECT packing_id, COUNT(*) FROM hits GROUP BY packing_id"))
         self.packings, self.seeds = {}, {}
@@ -682,7 +680,6 @@ def saturation(summary):
         first = np.array(sorted(r[1] for r in rows))
         curve = {int(x): int(np.sum(first < x)) for x in (100, 300, 1000, 3000, 6000, 10000, 30000, 100000) if x <= seeds}
         found = match_sorted(exact, phis)
-        missing = [float(x) for x in exact if match_sorted(np.array([x]), phis) == 0]
         extra = len(phis) - match_sorted(phis, exact)
         need = int(first.max()) + 1 if found == len(exact) and len(first) else None
         # what seeding found that the set lacked: their families (in the final set, which holds
