@@ -14,6 +14,7 @@
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/storage/sql.hpp"
+#include "paths.hpp"
 
 namespace jamfam {
 
@@ -132,34 +133,35 @@ FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key
   return std::move(*found);
 }
 
-// The mirror image (x -> -x, gamma -> -gamma) of family f at its interior snapshot nearest the
-// probe point: a point of the mirror family, to start its trace from (cell size and diameters
-// from the family's end record; snapshots hold unwrapped positions, valid in any frame). Not
-// an end's snapshot: an end is a vertex (hyperstatic there) or a force zero, no start. Every
-// family has one, its start point.
+}  // namespace
+
+// Declared in explore.hpp.
 template <int D>
-Configuration<D> mirror_start(const FamilyRecord& f) {
-  const auto* near = static_cast<const std::pair<double, std::string>*>(nullptr);
+Configuration<D> snapshot_configuration(const FamilyRecord& f, double near, bool mirror) {
+  const auto* best = static_cast<const std::pair<double, std::string>*>(nullptr);
   for (const auto& s : f.snapshots) {
     const bool interior = s.first > f.gamma_min + kFrameSlack && s.first < f.gamma_max - kFrameSlack;
-    if (interior && (!near || std::abs(s.first - f.probe_gamma) < std::abs(near->first - f.probe_gamma)))
-      near = &s;
+    if (interior && (!best || std::abs(s.first - near) < std::abs(best->first - near))) best = &s;
   }
-  if (!near) throw InvalidArgument("explore: family " + std::to_string(f.id) + " has no interior snapshot");
+  if (!best) throw InvalidArgument("family " + std::to_string(f.id) + " has no interior snapshot");
   Configuration<D> c = vertex_configuration<D>(f.end_low_record);
-  const auto j = nlohmann::json::parse(near->second);
-  c.gamma = -static_cast<double>(j.at("gamma"));
+  const auto j = nlohmann::json::parse(best->second);
+  const double sign = mirror ? -1.0 : 1.0;
+  c.gamma = sign * static_cast<double>(j.at("gamma"));
   c.a = static_cast<double>(j.at("a"));
   c.x.clear();
   for (const auto& q : j.at("positions")) {
     Vec<D> v;
     for (int k = 0; k < D; ++k) v[k] = static_cast<double>(q.at(k));
-    v[0] = -v[0];
+    v[0] = sign * v[0];
     c.x.push_back(v);
   }
   return c;
 }
+template Configuration<2> snapshot_configuration<2>(const FamilyRecord&, double, bool);
+template Configuration<3> snapshot_configuration<3>(const FamilyRecord&, double, bool);
 
+namespace {
 struct Edge {
   long family_id;
   std::string side;
@@ -191,10 +193,14 @@ auto attempt(F&& f) -> Attempt<std::invoke_result_t<F&>> {
   return a;
 }
 
+// paths: explore_paths (only the edges paths need; the chosen seeds into *seeds), or nullptr
+// for the whole graph.
 template <int D>
 ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
-                          const std::function<void(const ExploreProgress&)>& report) {
+                          const std::function<void(const ExploreProgress&)>& report, const PathParams* paths,
+                          std::vector<PathSeed>* seeds) {
   const auto t0 = std::chrono::steady_clock::now();
+  const bool fwd = paths != nullptr;
   ExploreProgress pr;
   pr.seeded = trace_catalogue(
       cat, p.trace, [](const TraceProgress&) {}, p.threads);
@@ -216,8 +222,11 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     double gamma, phi;
   };
   std::map<std::string, std::vector<Loose>> loose;
-  for (const auto& r : cat.packings())
+  std::map<long, double> packing_gamma;
+  for (const auto& r : cat.packings()) {
+    packing_gamma[r.id] = r.gamma;
     if (!r.hyperstatic && !held.count(r.id)) loose[r.network_key].push_back({r.id, r.gamma, r.phi});
+  }
   // Link edges that did not continue, by vertex (family id, side); vertices expanded.
   std::map<std::pair<long, std::string>, std::vector<ExploreFailure>> failed_at;
   std::set<std::pair<long, std::string>> expanded;
@@ -259,12 +268,39 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     report(pr);
   };
+  // Paths: the earliest start (seed gamma, in the family's frame) of every family a path from
+  // the seeds reaches through stored families (forward_links), recomputed each round; the
+  // edges at a family's high end are needed while that start is less than the span behind it.
+  std::map<long, double> reach;
+  auto update_reach = [&] {
+    reach.clear();
+    std::deque<long> queue;
+    for (const auto& sd : *seeds)
+      if (!reach.count(sd.family_id) || sd.gamma < reach[sd.family_id])
+        reach[sd.family_id] = sd.gamma, queue.push_back(sd.family_id);
+    while (!queue.empty()) {
+      const FamilyRecord& f = *by_id.at(queue.front());
+      queue.pop_front();
+      const double start = reach.at(f.id);
+      if (f.gamma_max - start >= paths->span - kGammaRoundOff) continue;
+      for (const auto& [g, offset] : forward_links(f, index, tol)) {
+        const auto it = reach.find(g->id);
+        if (it == reach.end() || start - offset < it->second - kGammaRoundOff)
+          reach[g->id] = start - offset, queue.push_back(g->id);
+      }
+    }
+  };
+  auto short_of_span = [&](const FamilyRecord& f) {
+    const auto it = reach.find(f.id);
+    return it != reach.end() && f.gamma_max - it->second < paths->span - kGammaRoundOff;
+  };
   auto untraced = [&] {
     std::vector<Edge> out;
     for (const auto& f : fams)
       for (std::size_t k = 0; k < f.links.size(); ++k) {
         const auto& l = f.links[k];
         if (l.is_self || !l.continues || tried.count({f.id, l.side, k})) continue;
+        if (fwd && !(l.side == "high" && l.direction == +1 && short_of_span(f))) continue;
         if (index.find_link(f, l, tol)) continue;
         out.push_back({f.id, l.side, l.network_key, l.direction, &f, k});
       }
@@ -282,8 +318,10 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
                              v.second == "low" ? f.detail_low : f.detail_high) ||
             expanded.count(v) || failed_at.count(v))
           continue;
-        bool other = false;
-        for (const auto& l : f.links) other = other || (l.side == v.second && !l.is_self && l.continues);
+        if (fwd && !(v.second == "high" && short_of_span(f))) continue;
+        bool other = false;  // (paths: a link going on in +gamma)
+        for (const auto& l : f.links)
+          other = other || (l.side == v.second && !l.is_self && l.continues && (!fwd || l.direction == +1));
         if (!other) failed_at[v], ++n;
       }
     return n;
@@ -322,10 +360,11 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   // isostatic count are skipped (counted).
   {
     std::vector<long> ids;
+    std::vector<double> at;  // the packing's gamma
     std::vector<std::string> records;
     for (auto& r : cat.packings())
       if (r.hyperstatic && !explored.count("packing:" + std::to_string(r.id)))
-        ids.push_back(r.id), records.push_back(stored_record(r, cat.path()).dump());
+        ids.push_back(r.id), at.push_back(r.gamma), records.push_back(stored_record(r, cat.path()).dump());
     const auto ex = expand(records);
     std::vector<Configuration<D>> starts;
     std::vector<std::size_t> from;         // the packing each start leaves
@@ -337,15 +376,22 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
         continue;
       }
       ++pr.hyperstatic_vertices;
-      for (const auto& [c, key] : *ex[i].value)
+      for (const auto& [c, key] : *ex[i].value) {
+        // Paths take the continuations in +gamma only; the packing is then not marked
+        // explored (its other continuations are not stored), so `jamfam explore` expands it.
+        if (fwd && c.gamma < at[i]) {
+          failed[i] = 1;
+          continue;
+        }
         if (is_new(c, key)) starts.push_back(c), from.push_back(i), ++left[i];
+      }
     }
     // A packing is marked explored once each of its starts is stored (its continuations are
     // not stored as links: a run stopped before would lose them); one with a failed start is
     // expanded, and its failure reported, again on the next run.
     std::vector<std::string> done;
     for (std::size_t i = 0; i < ex.size(); ++i)
-      if (left[i] == 0) done.push_back("packing:" + std::to_string(ids[i]));
+      if (left[i] == 0 && !failed[i]) done.push_back("packing:" + std::to_string(ids[i]));
     trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
       const std::size_t k = from[static_cast<std::size_t>(i)];
       if (!budget_left()) return;
@@ -360,7 +406,14 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     mark_explored(cat, done);
     batch.commit();
   }
+  if (fwd) {
+    std::vector<const FamilyRecord*> all;
+    for (const auto& f : fams) all.push_back(&f);
+    *seeds = path_seeds(
+        all, [&](long id) { return packing_gamma.at(id); }, paths->max_paths);
+  }
   for (;;) {
+    if (fwd) update_reach();
     const auto edges = untraced();
     pr.pending = static_cast<long>(edges.size());
     const long lone = lone_vertices();
@@ -369,7 +422,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       // not stored (each tried once per run), whose own edges the next rounds follow.
       std::vector<Configuration<D>> starts;
       std::vector<long> from;
-      if (p.mirror && budget_left()) {
+      if (p.mirror && !fwd && budget_left()) {
         batch.commit();
         resolve_mirrors(cat, fams, index, tol);
         // A family's mirror image is stored when a family of its mirror key through its
@@ -381,7 +434,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
         };
         for (const auto& f : fams)
           if (!f.mirror_key.empty() && !mirrored(f) && mirror_tried.insert(f.id).second) {
-            auto a = attempt([&] { return mirror_start<D>(f); });
+            auto a = attempt([&] { return snapshot_configuration<D>(f, f.probe_gamma, true); });
             if (a.value)
               starts.push_back(std::move(*a.value)), from.push_back(f.id);
             else
@@ -488,7 +541,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
           l.continues = false;
       fam.links.insert(fam.links.end(), added.begin(), added.end());
       for (const auto& [c, key] : *ex[i].value)
-        if (is_new(c, key)) starts.push_back(c), from.push_back(i);
+        if (is_new(c, key) && (!fwd || c.gamma > gvr)) starts.push_back(c), from.push_back(i);
     }
     trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
       const auto& v = todo[from[static_cast<std::size_t>(i)]];
@@ -514,7 +567,18 @@ ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
   const int dim = cat.dim();
   if (dim != 2 && dim != 3)
     throw InvalidArgument("explore: catalogue dim must be 2 or 3, got " + std::to_string(dim));
-  return dim == 2 ? explore_d<2>(cat, p, report) : explore_d<3>(cat, p, report);
+  return dim == 2 ? explore_d<2>(cat, p, report, nullptr, nullptr)
+                  : explore_d<3>(cat, p, report, nullptr, nullptr);
+}
+
+ExploreProgress explore_paths(Catalogue& cat, const PathParams& p, std::vector<PathSeed>& seeds,
+                              const std::function<void(const ExploreProgress&)>& report) {
+  p.validate();
+  const int dim = cat.dim();
+  if (dim != 2 && dim != 3)
+    throw InvalidArgument("paths: catalogue dim must be 2 or 3, got " + std::to_string(dim));
+  return dim == 2 ? explore_d<2>(cat, p.explore, report, &p, &seeds)
+                  : explore_d<3>(cat, p.explore, report, &p, &seeds);
 }
 
 }  // namespace jamfam

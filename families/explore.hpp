@@ -94,4 +94,12 @@ std::vector<std::pair<Configuration<D>, std::string>> vertex_continuations(const
 ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
                                   const std::function<void(const ExploreProgress&)>& report);
 
+// A point of family f as a configuration: its interior snapshot (not an end's: an end is a
+// vertex, hyperstatic there, or a force zero) nearest gamma `near` (f's frame), with the cell
+// and diameters of f's end record; mirror: its image x -> -x at -gamma (a point of the mirror
+// family). Snapshots hold unwrapped positions, valid in any frame. Every family has one, its
+// start point; InvalidArgument if not.
+template <int D>
+Configuration<D> snapshot_configuration(const FamilyRecord& f, double near, bool mirror);
+
 }  // namespace jamfam

@@ -9,6 +9,7 @@ add_executable(jamfam_tests
   test_self_stress.cpp
   test_hyperstatic.cpp
   test_explore.cpp
+  test_paths.cpp
   test_protocol.cpp
   test_io.cpp
   test_catalogue.cpp

@@ -81,6 +81,16 @@ ex=$("$J" explore "$T/c8.sqlite" -q 2>&1) || { echo "FAIL: explore (mirror): $ex
 grep -q "the graph is closed" <<<"$ex" || { echo "FAIL: 3D explore with the mirror pass did not close: $ex"; fail=1; }
 grep -Eq " [1-9][0-9]* mirror rounds \([1-9]" <<<"$ex" || { echo "FAIL: 3D explore ran no mirror pass: $ex"; fail=1; }
 grep -q '"end_types"' "$T/f8/summary.json" || { echo "FAIL: 3D families summary"; fail=1; }
+# paths: bad input refused before the catalogue is opened; 3D paths run, certified (exit 0).
+expect_fail 4 "does not exist" paths "$T/none.sqlite"
+expect_fail 2 "span"           paths "$T/c8.sqlite" --span 0
+expect_fail 2 "span"           paths "$T/c8.sqlite" --span nan
+expect_fail 2 "max-paths"      paths "$T/c8.sqlite" --max-paths -1
+expect_fail 2 "max-branches"   paths "$T/c8.sqlite" --max-branches 0
+expect_fail 2 "holds dim = 3"  paths "$T/c8.sqlite" --dim 2
+"$J" paths "$T/c8.sqlite" --span 0.2 --max-paths 3 --out "$T/p8" -q 2>/dev/null || { echo "FAIL: paths 3D"; fail=1; }
+[ "$(grep -c . "$T/p8/paths.csv")" -gt 3 ] || { echo "FAIL: 3D paths.csv has no steps"; fail=1; }
+grep -q '"paths": 3' "$T/p8/summary.json" || { echo "FAIL: 3D paths summary"; fail=1; }
 "$J" check "$T/x8.jsonl" >/dev/null || { echo "FAIL: exported 3D records do not pass check"; fail=1; }
 "$J" export "$T/c8.sqlite" --format xyz -o "$T/x8.xyz" 2>/dev/null || { echo "FAIL: export xyz 3D"; fail=1; }
 grep -q 'pbc="T T T"' "$T/x8.xyz" || { echo "FAIL: 3D xyz without pbc T T T"; fail=1; }
