@@ -29,7 +29,8 @@ std::vector<PathSeed> path_seeds(const std::vector<const FamilyRecord*>& fams,
     const double g = packing_gamma(f.start_packing_id);
     double in = g + std::ceil(f.gamma_min - kFrameSlack - g);
     if (in > f.gamma_max + kFrameSlack) in = f.gamma_min;  // not in its range: start at its low end
-    out.push_back({f.id, std::clamp(in, f.gamma_min, f.gamma_max)});
+    in = std::clamp(in, f.gamma_min, f.gamma_max);
+    out.push_back({f.id, in, std::lround(g - in)});
   }
   return out;
 }
@@ -72,10 +73,11 @@ class Walker {
   Walker(const PathParams& p, const FamilyIndex& index, std::vector<PathStep>& out)
       : p_(p), index_(index), out_(out) {}
 
-  void walk(long path, const FamilyRecord& seed, double gamma) {
-    path_ = path, leaves_ = 0, end_ = gamma + p_.span;
+  void walk(long path, const FamilyRecord& seed, const PathSeed& s) {
+    const double from = s.gamma + static_cast<double>(s.offset);
+    path_ = path, leaves_ = 0, end_ = from + p_.span;
     prefix_.clear();
-    visit(seed, 0, gamma, curve_phi(seed, gamma));
+    visit(seed, s.offset, from, curve_phi(seed, s.gamma));
   }
 
  private:
@@ -164,11 +166,21 @@ PathResult follow_paths(Catalogue& cat, const PathParams& p,
   for (const auto& f : fams) index.add(f), by_id[f.id] = &f;
   Walker walker(p, index, r.steps);
   for (std::size_t i = 0; i < r.seeds.size(); ++i)
-    walker.walk(static_cast<long>(i), *by_id.at(r.seeds[i].family_id), r.seeds[i].gamma);
-  for (const auto& s : r.steps)
-    if (s.end == "continues")
-      r.max_vertex_dgamma = std::max(r.max_vertex_dgamma, s.vertex_dgamma),
-      r.max_vertex_dphi = std::max(r.max_vertex_dphi, s.vertex_dphi);
+    walker.walk(static_cast<long>(i), *by_id.at(r.seeds[i].family_id), r.seeds[i]);
+  std::set<std::pair<long, long>> through;
+  for (std::size_t i = 0; i + 1 < r.steps.size(); ++i) {
+    const PathStep& s = r.steps[i];
+    if (s.end != "continues") continue;
+    if (s.vertex_dgamma > PathResult::kPassesThrough) {
+      if (through.insert({s.family_id, r.steps[i + 1].family_id}).second)
+        r.passes_through.emplace_back(s.family_id, r.steps[i + 1].family_id);
+      continue;
+    }
+    ++r.vertices;
+    r.vertices_within_1e12 += s.vertex_dgamma <= 1e-12 && s.vertex_dphi <= 1e-12;
+    r.max_vertex_dgamma = std::max(r.max_vertex_dgamma, s.vertex_dgamma);
+    r.max_vertex_dphi = std::max(r.max_vertex_dphi, s.vertex_dphi);
+  }
   // The sampled check: each family on a path once, at the middle of the first stretch a path
   // runs along it (its frame).
   std::vector<std::pair<const FamilyRecord*, double>> todo;

@@ -11,8 +11,8 @@
 // explore_paths), so a rerun, or a killed run resumed, traces nothing twice and the paths are
 // part of the family graph; `jamfam explore` later closes the rest of it.
 //
-// Gammas along a path are in the path's frame: the seed family's canonical frame, with every
-// later family's gammas shifted by the integer that puts its vertex on the previous family's
+// Gammas along a path are in the path's frame: its seed at the seed packing's gamma in [0, 1),
+// every family's gammas shifted by the integer that puts its vertex on the previous family's
 // end (families are stored modulo 1, docs/families.md "Identity").
 #pragma once
 #include <functional>
@@ -57,10 +57,12 @@ struct PathParams {
 };
 
 // A path's start: a seeded family and the gamma of its seed packing in that family's frame
-// (a family traced from a catalogued hyperstatic packing starts at that vertex).
+// (a family traced from a catalogued hyperstatic packing starts at that vertex); offset: the
+// integer that takes it to the packing's own gamma in [0, 1), the path's frame.
 struct PathSeed {
   long family_id;
   double gamma;
+  long offset = 0;
 };
 
 // The seeds: the families of fams with no origin family, by id (every k-th if max_paths > 0
@@ -118,7 +120,15 @@ struct PathResult {
   std::vector<PathSeed> seeds;
   std::vector<PathStep> steps;  // by path, branch, step
   PathCheck check;
-  double max_vertex_dgamma = 0, max_vertex_dphi = 0;  // over the "continues" steps
+  // Over the "continues" steps whose next family starts at the vertex (its low end within
+  // kPassesThrough of it in gamma): the largest gaps between the two ends.
+  double max_vertex_dgamma = 0, max_vertex_dphi = 0;
+  long vertices = 0, vertices_within_1e12 = 0;  // those steps, and those meeting to 1e-12 in both
+  // Steps whose next family passes through the vertex instead (its range holds the vertex
+  // beyond kPassesThrough: an event of that family its tracer stepped over, e.g. a pair that
+  // closes and opens again within one continuation step): (family, next family) ids.
+  static constexpr double kPassesThrough = 1e-9;
+  std::vector<std::pair<long, long>> passes_through;
 };
 
 // explore_paths, then every path walked from its seed through the stored families, then the

@@ -16,7 +16,8 @@
 #     explored: what it finds beyond joins the N = 6 set);
 #  5. scripts/exact_density.py: the tables, figures and summary.json of results/graph/exact/;
 #  6. the parabola on every family of N = 6-14 (scripts/parabola.py, results/graph/parabola/),
-#     on the closed graphs of scripts/graph.sh (N = 8-14, run here) and the main job (N = 6).
+#     on the closed graphs of scripts/graph.sh (N = 8-14, run here) and the main job (N = 6);
+#  7. shear paths across the plane for N = 16 and 32 (scripts/paths.sh, results/graph/paths/).
 # The main job's catalogue (results/catalogues/n6.sqlite, scripts/main.sh) joins the N = 6 union
 # when present.
 set -euo pipefail
@@ -58,4 +59,7 @@ t=$SECONDS
 GRAPH_NS="8 10 12 14" scripts/graph.sh > /dev/null
 /usr/bin/python3 scripts/parabola.py > /dev/null
 stage "6. closed graphs N = 8-14 (scripts/graph.sh) and the parabola on every family (scripts/parabola.py)" $((SECONDS - t))
+t=$SECONDS
+scripts/paths.sh > /dev/null
+stage "7. shear paths N = 16, 32 (scripts/paths.sh)" $((SECONDS - t))
 mv "$OUT/timing.txt.new" "$OUT/timing.txt"

@@ -573,8 +573,12 @@ def write_readme(S):
               "| z | gamma | phi bin | packings | hits | expected |", "| --- | --- | --- | --- | --- | --- |"]
         for w in b["worst_cells"]:
             L.append(f"| {w['z']:.1f} | {w['gamma']:.2f} | {w['phi_lo']:.2f} | {w['packings']} | {w['hits']} | {w['expected']:.0f} |")
-        L += ["", "Per cell: `basin_weight_n6.csv`. The paper's F S l also needs l, the distance protocol 1",
-              "travels, which results/theory measures for N >= 32 only.\n"]
+        L += ["", "Per cell: `basin_weight_n6.csv`. The paper's F S l is the hazard h1 = -d ln M1 / d phi =",
+              "P1 / (1 - C1) of protocol 1 at each gamma, so its gamma dependence is P1's: rejected at N = 6",
+              f"(the main job's hits per phi bin of 0.02 across its 50 gammas: chi2 / dof = {b['p1_homogeneity']['chi2']:.0f} / "
+              f"{b['p1_homogeneity']['dof']}, p = {b['p1_homogeneity']['p']:.2g}). Splitting S from l",
+              "(the distance protocol 1 travels per unit phi) needs l at each gamma; results/theory measures l1",
+              "in protocol 2's compression pass, at gamma = 0 and N >= 32 only, so that split is left open.\n"]
     if "seeding_check_n6" in S:
         L += ["## 6. The N = 6 exact count reproduced by seeding\n",
               "The exact set without this check's own seeds, against protocol 1 with 100000 seeds at gamma = 0",
@@ -651,7 +655,12 @@ def basin_weight(summary):
                 worst.append(((H[i, j] - E[i, j]) / math.sqrt(E[i, j]), SEEDED_K[i] / GRID, float(edges[j]),
                               int(F[i, j]), int(H[i, j]), float(E[i, j])))
     worst.sort(key=lambda w: -abs(w[0]))
+    # P1 itself across gamma (a contingency table of the hits per phi bin): F S l = h1 = P1 / (1 - C1)
+    # is gamma independent only if P1 is.
+    used = H.sum(axis=0) > 0
+    c_p1, p_p1, dof_p1, _ = stats.chi2_contingency(H[:, used])
     summary["basin_weight_n6"] = dict(
+        p1_homogeneity=dict(chi2=float(c_p1), dof=int(dof_p1), p=float(p_p1)),
         chi2=chi_total, dof=dof_total, p=float(stats.chi2.sf(chi_total, dof_total)), per_bin=per_bin,
         worst_cells=[dict(z=w[0], gamma=w[1], phi_lo=w[2], packings=w[3], hits=w[4], expected=w[5])
                      for w in worst[:8]])

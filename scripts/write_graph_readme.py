@@ -186,6 +186,7 @@ def main():
         w("- N = 6 is exact to about one packing per gamma (100000 seeds at gamma = 0.1 found one more); N = 8 is")
         w("  a lower bound: each deeper seeding still adds families (exact/README.md, section 1).")
         w("- The parabola on every family of N = 6-14: [parabola/README.md](parabola/README.md) (`scripts/parabola.py`).")
+        w("- Shear paths across the plane for N = 16 and 32: [paths/README.md](paths/README.md) (`scripts/paths.sh`).")
         w("- Read with docs/theory.md, \"What the exact counts say\".")
     open("results/graph/README.md", "w").write("\n".join(out) + "\n")
     print("results/graph/README.md written")

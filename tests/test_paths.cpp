@@ -74,11 +74,14 @@ TEST_CASE("paths: N = 6 paths are chains of families meeting at vertices, ending
   std::map<std::pair<long, long>, std::vector<const PathStep*>> branches;
   for (const auto& s : r.steps) branches[{s.path, s.branch}].push_back(&s);
   std::map<std::string, long> ends;
-  long forks = 0;
+  long vertices = 0;
   for (const auto& [pb, steps] : branches) {
     const PathSeed& seed = r.seeds.at(static_cast<std::size_t>(pb.first));
     REQUIRE(steps.front()->family_id == seed.family_id);
-    REQUIRE(steps.front()->gamma_from == seed.gamma);
+    // The path's frame: the seed at its packing's gamma, in [0, 1) (here 0.1).
+    const double start = seed.gamma + static_cast<double>(seed.offset);
+    REQUIRE(steps.front()->gamma_from == start);
+    REQUIRE(std::abs(start - 0.1) < 1e-12);
     for (std::size_t k = 0; k < steps.size(); ++k) {
       const PathStep& s = *steps[k];
       const FamilyRecord& f = *by_id.at(s.family_id);
@@ -87,7 +90,7 @@ TEST_CASE("paths: N = 6 paths are chains of families meeting at vertices, ending
       REQUIRE(s.gamma_to >= s.gamma_from);
       // The step lies on its family: both ends on its curve (the path's frame minus offset).
       REQUIRE(std::abs(curve_phi(f, s.gamma_from - static_cast<double>(s.offset)) - s.phi_from) < kVertexTol);
-      REQUIRE(s.gamma_to <= seed.gamma + PathParams{}.span + kGammaRoundOff);
+      REQUIRE(s.gamma_to <= start + PathParams{}.span + kGammaRoundOff);
       const bool last = k + 1 == steps.size();
       REQUIRE((s.end == "continues") == !last);
       if (!last) {
@@ -102,12 +105,12 @@ TEST_CASE("paths: N = 6 paths are chains of families meeting at vertices, ending
         REQUIRE(found);
         REQUIRE(s.vertex_dgamma < kVertexTol);
         REQUIRE(s.vertex_dphi < kVertexTol);
-        forks += s.branch > 0 && s.step == 0;
+        ++vertices;
         continue;
       }
       ++ends[s.end];
       if (s.end == "span") {
-        REQUIRE(s.gamma_to == seed.gamma + PathParams{}.span);
+        REQUIRE(s.gamma_to == start + PathParams{}.span);
       } else if (s.end == "unjams") {
         REQUIRE(f.end_high == "force-zero");
       } else if (s.end == "fold") {
@@ -130,6 +133,8 @@ TEST_CASE("paths: N = 6 paths are chains of families meeting at vertices, ending
   // At N = 6 the components are small (docs/graph.md): every path unjams or folds within the
   // period (span ends are tested below, with a shorter span).
   REQUIRE(ends["unjams"] > 0);
+  REQUIRE(r.passes_through.empty());  // (none at N = 6; two at N = 32, results/graph/paths)
+  REQUIRE(r.vertices == vertices);
   // The sampled check: every family on a path re-derives on its curve.
   std::set<long> on_paths;
   for (const auto& s : r.steps) on_paths.insert(s.family_id);
@@ -164,12 +169,14 @@ TEST_CASE("paths: max_paths takes every k-th seeded family; a short span ends pa
   long at_span = 0;
   for (std::size_t i = 0; i < ra.steps.size(); ++i) {
     const auto& s = ra.steps[i];
-    REQUIRE(s.gamma_to <= ra.seeds[static_cast<std::size_t>(s.path)].gamma + kSpan + kGammaRoundOff);
+    const auto& sd = ra.seeds[static_cast<std::size_t>(s.path)];
+    const double start = sd.gamma + static_cast<double>(sd.offset);
+    REQUIRE(s.gamma_to <= start + kSpan + kGammaRoundOff);
     const bool last =
         i + 1 == ra.steps.size() || ra.steps[i + 1].step == 0 || ra.steps[i + 1].branch != s.branch;
     if (!last || s.end != "span") continue;
     ++at_span;
-    REQUIRE(s.gamma_to == ra.seeds[static_cast<std::size_t>(s.path)].gamma + kSpan);
+    REQUIRE(s.gamma_to == start + kSpan);
   }
   REQUIRE(at_span > 0);
   for (std::size_t i = 1; i < ra.seeds.size(); ++i)

@@ -67,7 +67,11 @@ int cmd_paths(const PathArgs& a) {
                   {"hyperstatic_vertices", r.explore.hyperstatic_vertices},
                   {"failures", r.explore.failures.size()},
                   {"elapsed_s", r.explore.elapsed_s}};
-  s["vertex_match"] = {{"max_dgamma", r.max_vertex_dgamma}, {"max_dphi", r.max_vertex_dphi}};
+  s["vertex_match"] = {{"vertices", r.vertices},
+                       {"within_1e-12", r.vertices_within_1e12},
+                       {"max_dgamma", r.max_vertex_dgamma},
+                       {"max_dphi", r.max_vertex_dphi},
+                       {"next_family_passes_through", r.passes_through}};
   s["check"] = {{"checked", r.check.checked},
                 {"passed", r.check.passed},
                 {"max_dphi", r.check.max_dphi},
@@ -80,11 +84,13 @@ int cmd_paths(const PathArgs& a) {
   std::fprintf(
       stderr,
       "paths: %zu paths (%ld branches, %zu steps) over span %g; %ld families traced from vertices in "
-      "%ld rounds (%zu edges failed); ends %s; vertices match to %.2g in gamma, %.2g in phi; check "
+      "%ld rounds (%zu edges failed); ends %s; consecutive families meet to 1e-12 at %ld of %ld vertices "
+      "(at most %.2g in gamma, %.2g in phi; %zu more where the next family passes through); check "
       "%ld of %ld families certified on their curve; wrote %s\n",
       r.seeds.size(), branches, r.steps.size(), p.span, r.explore.families, r.explore.rounds,
-      r.explore.failures.size(), nlohmann::json(ends).dump().c_str(), r.max_vertex_dgamma, r.max_vertex_dphi,
-      r.check.passed, r.check.checked, out.c_str());
+      r.explore.failures.size(), nlohmann::json(ends).dump().c_str(), r.vertices_within_1e12, r.vertices,
+      r.max_vertex_dgamma, r.max_vertex_dphi, r.passes_through.size(), r.check.passed, r.check.checked,
+      out.c_str());
   for (long id : r.check.failed)
     std::fprintf(stderr, "paths: family %ld did not re-derive on its curve at its snapshot\n", id);
   return r.check.failed.empty() ? 0 : 1;
