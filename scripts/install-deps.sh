@@ -1,7 +1,15 @@
 #!/usr/bin/env bash
 # Install jamfam's build dependencies from Debian 12 packages (apt-get), skipping
 # packages that are already present. Safe to run repeatedly.
+#   --cluster: also SLURM and munge (slurm-wlm, munge), for the one-node SLURM test
+#              (tests/slurm_test.sh, CTest label `cluster`) and scripts/slurm/.
 set -euo pipefail
+cluster=0
+case "${1:-}" in
+  "") ;;
+  --cluster) cluster=1 ;;
+  *) echo "install-deps: unknown argument '$1' (usage: install-deps.sh [--cluster])" >&2; exit 2 ;;
+esac
 pkgs=(
   build-essential cmake pkg-config
   libeigen3-dev          # Eigen 3.4: dense and sparse linear algebra
@@ -23,6 +31,7 @@ pkgs=(
   python3-pytest         # its tests (CTest test `python`)
   python3-scipy          # optional: scipy.sparse matrices from contact_matrix / hessian
 )
+[ "$cluster" -eq 1 ] && pkgs+=(slurm-wlm munge)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")

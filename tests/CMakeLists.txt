@@ -42,3 +42,11 @@ target_compile_options(fuzz_inputs PRIVATE -Wall -Wextra)
 set(JAMFAM_FUZZ_RUNS 20000 CACHE STRING "mutants the fuzz_inputs test runs")
 add_test(NAME fuzz_inputs COMMAND fuzz_inputs ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus ${JAMFAM_FUZZ_RUNS} 1
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# The SLURM recipe (scripts/slurm/) on a one-node SLURM started by the test (label `cluster`;
+# root; installs slurm-wlm and munge if missing). Release build only: it tests the recipe on a
+# real scheduler, not memory; alone (RUN_SERIAL), so its jobs get the machine's cores.
+if(NOT JAMFAM_SANITIZE)
+  add_test(NAME slurm_recipe COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:jamfam>)
+  set_tests_properties(slurm_recipe PROPERTIES LABELS cluster TIMEOUT 1200 RUN_SERIAL TRUE)
+endif()

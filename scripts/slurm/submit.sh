@@ -1,0 +1,30 @@
+#!/bin/bash
+# Submits the recipe: the enumerate job array, the merge after it (afterok), the trace after
+# the merge. Prints the three job ids ("array merge trace") on stdout.
+#   scripts/slurm/submit.sh                 every task
+#   scripts/slurm/submit.sh --tasks 3,7     only these tasks (a killed or failed task
+#                                           resubmitted: it resumes), then merge and trace again
+# Settings: scripts/slurm/config.sh (or the environment).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+# shellcheck source=config.sh
+source "$here/config.sh"
+tasks="1-$TASKS"
+if [ "${1:-}" = "--tasks" ]; then
+  tasks=${2:?--tasks needs a list, e.g. 3,7}
+  [[ $tasks =~ ^[0-9]+([-,][0-9]+)*$ ]] || { echo "submit.sh: --tasks '$tasks' is not a list like 3,7 or 2-4" >&2; exit 2; }
+elif [ -n "${1:-}" ]; then
+  echo "submit.sh: unknown argument '$1' (usage: submit.sh [--tasks LIST])" >&2; exit 2
+fi
+[ -x "$JAMFAM" ] || { echo "submit.sh: JAMFAM '$JAMFAM' is not an executable (build it: scripts/build.sh)" >&2; exit 2; }
+mkdir -p "$WORK/logs"
+common=(--parsable --export=ALL --chdir="$WORK/logs")
+[ -n "$PARTITION" ] && common+=(--partition="$PARTITION")
+[ -n "$MEM_PER_CPU" ] && common+=(--mem-per-cpu="$MEM_PER_CPU")
+a=$(sbatch "${common[@]}" --array="$tasks" --cpus-per-task="$CPUS" --time="$TIME_ENUMERATE" "$here/enumerate.sbatch")
+a=${a%%;*}
+m=$(sbatch "${common[@]}" --dependency=afterok:"$a" --cpus-per-task=1 --time="$TIME_MERGE" "$here/merge.sbatch")
+m=${m%%;*}
+t=$(sbatch "${common[@]}" --dependency=afterok:"$m" --cpus-per-task="$CPUS" --time="$TIME_TRACE" "$here/trace.sbatch")
+t=${t%%;*}
+echo "$a $m $t"
