@@ -300,7 +300,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
       for (std::size_t k = 0; k < f.links.size(); ++k) {
         const auto& l = f.links[k];
         if (l.is_self || !l.continues || tried.count({f.id, l.side, k})) continue;
-        if (fwd && !(l.side == "high" && l.direction == +1 && short_of_span(f))) continue;
+        if (fwd && !(is_forward_link(l) && short_of_span(f))) continue;
         if (index.find_link(f, l, tol)) continue;
         out.push_back({f.id, l.side, l.network_key, l.direction, &f, k});
       }
@@ -319,9 +319,9 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
             expanded.count(v) || failed_at.count(v))
           continue;
         if (fwd && !(v.second == "high" && short_of_span(f))) continue;
-        bool other = false;  // (paths: a link going on in +gamma)
+        bool other = false;  // a link going on (paths: in +gamma)
         for (const auto& l : f.links)
-          other = other || (l.side == v.second && !l.is_self && l.continues && (!fwd || l.direction == +1));
+          other = other || (fwd ? is_forward_link(l) : l.side == v.second && !l.is_self && l.continues);
         if (!other) failed_at[v], ++n;
       }
     return n;
@@ -561,24 +561,28 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
 }
 }  // namespace
 
+namespace {
+// explore_d for the catalogue's dimension (`what` names the command in the error).
+ExploreProgress explore_dim(Catalogue& cat, const ExploreParams& p,
+                            const std::function<void(const ExploreProgress&)>& report,
+                            const PathParams* paths, std::vector<PathSeed>* seeds, const char* what) {
+  const int dim = cat.dim();
+  if (dim != 2 && dim != 3)
+    throw InvalidArgument(std::string(what) + ": catalogue dim must be 2 or 3, got " + std::to_string(dim));
+  return dim == 2 ? explore_d<2>(cat, p, report, paths, seeds) : explore_d<3>(cat, p, report, paths, seeds);
+}
+}  // namespace
+
 ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
                                   const std::function<void(const ExploreProgress&)>& report) {
   p.validate();
-  const int dim = cat.dim();
-  if (dim != 2 && dim != 3)
-    throw InvalidArgument("explore: catalogue dim must be 2 or 3, got " + std::to_string(dim));
-  return dim == 2 ? explore_d<2>(cat, p, report, nullptr, nullptr)
-                  : explore_d<3>(cat, p, report, nullptr, nullptr);
+  return explore_dim(cat, p, report, nullptr, nullptr, "explore");
 }
 
 ExploreProgress explore_paths(Catalogue& cat, const PathParams& p, std::vector<PathSeed>& seeds,
                               const std::function<void(const ExploreProgress&)>& report) {
   p.validate();
-  const int dim = cat.dim();
-  if (dim != 2 && dim != 3)
-    throw InvalidArgument("paths: catalogue dim must be 2 or 3, got " + std::to_string(dim));
-  return dim == 2 ? explore_d<2>(cat, p.explore, report, &p, &seeds)
-                  : explore_d<3>(cat, p.explore, report, &p, &seeds);
+  return explore_dim(cat, p.explore, report, &p, &seeds, "paths");
 }
 
 }  // namespace jamfam

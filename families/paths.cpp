@@ -40,7 +40,7 @@ std::vector<ForwardLink> forward_links(const FamilyRecord& f, const FamilyIndex&
   if (!is_graph_vertex(f.end_high, f.detail_high)) return out;
   const double gv = f.gamma_max;
   for (const auto& l : f.links) {
-    if (l.side != "high" || l.direction != +1 || l.is_self || !l.continues) continue;
+    if (!is_forward_link(l)) continue;
     const FamilyRecord* g = index.find_link(f, l, tol);
     if (!g) continue;
     // The offset that puts the vertex nearest g's low end within g's range (a family passing
@@ -57,13 +57,12 @@ std::vector<ForwardLink> forward_links(const FamilyRecord& f, const FamilyIndex&
 }
 
 namespace {
+// How a path ends at a high end that is not a vertex (a rattler-cage end the tracer could not
+// make exact and a period end keep their names).
 std::string dead_end(const FamilyRecord& f) {
-  const std::string& e = f.end_high;
-  if (e == "force-zero") return "unjams";
-  if (e == "period") return "period";
-  if (e == "rattler-cage") return "rattler-cage";  // not a vertex (the cage did not close)
-  if (is_failure_end(e)) return "failure";
-  return e;
+  if (f.end_high == "force-zero") return "unjams";
+  if (is_failure_end(f.end_high)) return "failure";
+  return f.end_high;
 }
 
 // Walks every path from its seed through the families of the index (depth first, links in
@@ -82,8 +81,8 @@ class Walker {
 
  private:
   // A path's steps are bounded by its span; this guards against a loop of zero-length
-  // families (none seen).
-  static constexpr std::size_t kMaxSteps = 100000;
+  // families (none seen), within the depth the recursion can take.
+  static constexpr std::size_t kMaxSteps = 10000;
 
   void emit(PathStep st) {
     for (auto s : prefix_) s.branch = leaves_, out_.push_back(s);
@@ -109,9 +108,8 @@ class Walker {
     }
     const auto next = forward_links(f, index_, p_.explore.trace.member_tol);
     if (next.empty()) {
-      bool link = false;  // a +gamma link that no stored family carries: its trace failed
-      for (const auto& l : f.links)
-        link = link || (l.side == "high" && l.direction == +1 && !l.is_self && l.continues);
+      // A +gamma link that no stored family carries: its trace failed.
+      const bool link = std::any_of(f.links.begin(), f.links.end(), is_forward_link);
       st.end = link ? "untraced" : "fold";
       return emit(st);
     }
@@ -167,6 +165,8 @@ PathResult follow_paths(Catalogue& cat, const PathParams& p,
   Walker walker(p, index, r.steps);
   for (std::size_t i = 0; i < r.seeds.size(); ++i)
     walker.walk(static_cast<long>(i), *by_id.at(r.seeds[i].family_id), r.seeds[i]);
+  for (std::size_t i = 0; i < r.steps.size(); ++i)
+    if (i + 1 == r.steps.size() || r.steps[i + 1].step == 0) ++r.ends[r.steps[i].end], ++r.branches;
   std::set<std::pair<long, long>> through;
   for (std::size_t i = 0; i + 1 < r.steps.size(); ++i) {
     const PathStep& s = r.steps[i];

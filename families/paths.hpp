@@ -16,6 +16,7 @@
 // end (families are stored modulo 1, docs/families.md "Identity").
 #pragma once
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -79,6 +80,11 @@ struct ForwardLink {
   const FamilyRecord* to;
   long offset;
 };
+// Whether a link is one a path can take: at the high end, going +gamma, continuing, not the
+// family itself.
+inline bool is_forward_link(const FamilyLinkRow& l) {
+  return l.side == "high" && l.direction == +1 && !l.is_self && l.continues;
+}
 std::vector<ForwardLink> forward_links(const FamilyRecord& f, const FamilyIndex& index, double tol);
 
 // Explore restricted to paths (implemented with explore_catalogue's rounds): a trace pass, the
@@ -101,7 +107,8 @@ struct PathStep {
   // covered PathParams::span; gamma_to is there), "unjams" (a force-zero end), "fold" (a
   // vertex with no +gamma continuation), "untraced" (+gamma links no stored family carries:
   // their trace failed), "rattler-cage" (not a vertex: the cage did not close as a simplex),
-  // "failure" (a Newton or rank failure end), "period", "branch-cap".
+  // "failure" (a Newton or rank failure end), "period", "branch-cap", "step-cap" (a guard:
+  // PathParams::span bounds a path, never reached).
   std::string end;
   std::string end_detail;  // the family's high end detail (the pair, contact or failure)
   // At a "continues" end: the gap between this family's high end and the next one's low end
@@ -118,7 +125,9 @@ struct PathCheck {
 struct PathResult {
   ExploreProgress explore;
   std::vector<PathSeed> seeds;
-  std::vector<PathStep> steps;  // by path, branch, step
+  std::vector<PathStep> steps;       // by path, branch, step (each branch from step 0)
+  long branches = 0;                 // the branches walked (at least one per path)
+  std::map<std::string, long> ends;  // how they end (PathStep::end of each branch's last step)
   PathCheck check;
   // Over the "continues" steps whose next family starts at the vertex (its low end within
   // kPassesThrough of it in gamma): the largest gaps between the two ends.

@@ -216,6 +216,15 @@ def protocol2():
     return out
 
 
+def save(fig, ax, xlabel, ylabel, name, legend_size=8):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=legend_size)
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, name), dpi=130)
+    plt.close(fig)
+
+
 def main():
     all_stats, rate_rows = [], []
     p2 = protocol2()
@@ -246,24 +255,13 @@ def main():
             ph, rt, sg = (np.array([p[i] for p in pts]) for i in range(3))
             ax_r.errorbar(ph, rt, yerr=sg, fmt="s--", ms=3,
                           label=f"protocol 2 N = {n}: jamming rate per unit strain (unjammed -> jammed)")
-    ax_s.set_xlabel("strain along the path")
-    ax_s.set_ylabel("fraction of paths still jammed (Kaplan-Meier)")
     ax_s.set_yscale("log")
-    ax_s.legend(fontsize=8)
-    fig_s.tight_layout()
-    fig_s.savefig(os.path.join(OUT, "survival.png"), dpi=130)
+    save(fig_s, ax_s, "strain along the path", "fraction of paths still jammed (Kaplan-Meier)", "survival.png")
     ax_l.set_xscale("log")
-    ax_l.set_xlabel("strain between contact changes (a whole family between two vertices)")
-    ax_l.set_ylabel("density")
-    ax_l.legend(fontsize=8)
-    fig_l.tight_layout()
-    fig_l.savefig(os.path.join(OUT, "steps.png"), dpi=130)
+    save(fig_l, ax_l, "strain between contact changes (a whole family between two vertices)", "density",
+         "steps.png")
     ax_r.set_yscale("log")
-    ax_r.set_xlabel("phi")
-    ax_r.set_ylabel("events per unit strain")
-    ax_r.legend(fontsize=6)
-    fig_r.tight_layout()
-    fig_r.savefig(os.path.join(OUT, "rates.png"), dpi=130)
+    save(fig_r, ax_r, "phi", "events per unit strain", "rates.png", legend_size=6)
     keys = [k for k in all_stats[0] if k != "ends"]
     with open(os.path.join(OUT, "stats.csv"), "w") as f:
         w = csv.DictWriter(f, keys + ["ends"])

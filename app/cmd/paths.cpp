@@ -3,7 +3,6 @@
 #include "paths.hpp"
 
 #include <CLI/CLI.hpp>
-#include <map>
 #include <memory>
 
 #include "cli.hpp"
@@ -47,18 +46,13 @@ int cmd_paths(const PathArgs& a) {
   });
   fs::create_directories(out);
   write_paths_csv(r, (fs::path(out) / "paths.csv").string());
-  std::map<std::string, long> ends;  // how the paths (each branch) end
-  long branches = 0;
-  for (std::size_t i = 0; i < r.steps.size(); ++i)
-    if (i + 1 == r.steps.size() || r.steps[i + 1].step == 0 || r.steps[i + 1].branch != r.steps[i].branch)
-      ++ends[r.steps[i].end], ++branches;
   nlohmann::json s;
   s["params"] = params_to_json(p);
   s["catalogue"] = a.cat;
   s["paths"] = r.seeds.size();
-  s["branches"] = branches;
+  s["branches"] = r.branches;
   s["steps"] = r.steps.size();
-  s["path_ends"] = ends;
+  s["path_ends"] = r.ends;
   s["explore"] = {{"families_from_packings", r.explore.seeded.families},
                   {"families_from_vertices", r.explore.families},
                   {"rounds", r.explore.rounds},
@@ -87,8 +81,8 @@ int cmd_paths(const PathArgs& a) {
       "%ld rounds (%zu edges failed); ends %s; consecutive families meet to 1e-12 at %ld of %ld vertices "
       "(at most %.2g in gamma, %.2g in phi; %zu more where the next family passes through); check "
       "%ld of %ld families certified on their curve; wrote %s\n",
-      r.seeds.size(), branches, r.steps.size(), p.span, r.explore.families, r.explore.rounds,
-      r.explore.failures.size(), nlohmann::json(ends).dump().c_str(), r.vertices_within_1e12, r.vertices,
+      r.seeds.size(), r.branches, r.steps.size(), p.span, r.explore.families, r.explore.rounds,
+      r.explore.failures.size(), nlohmann::json(r.ends).dump().c_str(), r.vertices_within_1e12, r.vertices,
       r.max_vertex_dgamma, r.max_vertex_dphi, r.passes_through.size(), r.check.passed, r.check.checked,
       out.c_str());
   for (long id : r.check.failed)
