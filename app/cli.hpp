@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <utility>
@@ -74,6 +75,23 @@ inline int record_dim(const nlohmann::json& j, const std::string& where) {
   const int d = j["dim"].get<int>();
   if (d != 2 && d != 3) throw FormatError(where + ": dim must be 2 or 3, got " + std::to_string(d));
   return d;
+}
+
+// --shard k/K (enumerate, trace): the pair, with 1 <= k <= K; anything else is refused.
+inline std::pair<int, int> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  int k = 0, K = 0;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    std::size_t u1 = 0, u2 = 0;
+    k = std::stoi(text.substr(0, slash), &u1);
+    K = std::stoi(text.substr(slash + 1), &u2);
+    if (u1 != slash || u2 != text.size() - slash - 1) throw std::invalid_argument("junk");
+  } catch (const std::exception&) {
+    throw ExitError{2, "--shard must be k/K (e.g. 3/10), got '" + text + "'"};
+  }
+  if (K < 1 || k < 1 || k > K) throw ExitError{2, "--shard k/K needs 1 <= k <= K, got '" + text + "'"};
+  return {k, K};
 }
 
 // --threads: omitted (kAllCores) means every core; a given value must be in [1, 256] (0 is

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "family_store.hpp"
@@ -313,60 +314,97 @@ void resolve_mirrors(Catalogue& cat, std::deque<FamilyRecord>& fams, const Famil
   set_mirrors(cat, pairs);
 }
 
-TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
-                              const std::function<void(const TraceProgress&)>& report, int threads) {
-  p.validate();
-  if (threads < 1 || threads > 1024)
-    throw InvalidArgument("trace: threads must be in [1, 1024], got " + std::to_string(threads));
-  const int dim = cat.dim();
-  if (dim != 2 && dim != 3)
-    throw InvalidArgument("trace: catalogue dim must be 2 or 3, got " + std::to_string(dim));
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto rows = cat.packings();
+namespace {
+// What a trace pass starts from: the catalogue's packings, its stored families (indexed) and the
+// packings already on one, with the attach pass applied: packings catalogued after their family
+// was traced (a later enumerate, or one that ran during the trace) are members of that family,
+// not seeds of a second copy (`attach` lists them; the caller stores them or not).
+struct PassStart {
+  std::vector<PackingRow> rows;
   std::map<std::string, std::vector<const PackingRow*>> by_key;
-  for (const auto& r : rows) by_key[r.network_key].push_back(&r);
-  const auto mv = family_members(cat);
-  std::set<long> members(mv.begin(), mv.end());
+  std::set<long> members;
   std::deque<FamilyRecord> fams;  // stable addresses for the index
-  for (auto& f : read_families(cat, true)) fams.push_back(std::move(f));
   FamilyIndex index;
-  for (const auto& f : fams) index.add(f);
-  TraceProgress pr;
-  {
-    // Attach pass: a packing catalogued after its family was traced (a later enumerate, or
-    // one that ran during the trace) is a member of that family, not the seed of a second copy.
-    std::vector<std::pair<long, long>> attach;
+  std::vector<std::pair<long, long>> attach;
+  long vertices = 0;  // hyperstatic packings: vertices of the family graph, they seed no family
+
+  PassStart(const Catalogue& cat, const TraceParams& p) : rows(cat.packings()) {
+    for (const auto& r : rows) by_key[r.network_key].push_back(&r);
+    const auto mv = family_members(cat);
+    members.insert(mv.begin(), mv.end());
+    for (auto& f : read_families(cat, true)) fams.push_back(std::move(f));
+    for (const auto& f : fams) index.add(f);
     for (const auto& r : rows) {
+      vertices += r.hyperstatic ? 1 : 0;
       if (r.hyperstatic || members.count(r.id)) continue;
       if (const auto* f = index.find(r.gamma, r.network_key, r.phi, p.member_tol)) {
         attach.emplace_back(f->id, r.id);
         members.insert(r.id);
       }
     }
-    add_members(cat, attach);
-    pr.attached = static_cast<long>(attach.size());
   }
-  // A hyperstatic packing is a point where families meet (a vertex of the family graph), not a
-  // point on one curve: it seeds no family.
-  for (const auto& r : rows) pr.vertices += r.hyperstatic ? 1 : 0;
+  PassStart(const PassStart&) = delete;
+  PassStart& operator=(const PassStart&) = delete;
+};
+
+// The family through catalogued packing r, or, if its trace throws, its failed_family (ends
+// "trace-error": stored as such, so that a resumed run does not retry it forever). A damaged
+// record stops the pass (IoError).
+FamilyRecord trace_packing(const PackingRow& r, const std::string& catalogue, int dim,
+                           const ContinuationParams& cp) {
+  const auto j = stored_record(r, catalogue);
+  try {
+    const RederiveParams rp = rederive_params(j);
+    return dim == 2 ? trace_family<2>(configuration_from_json<2>(j), cp, rp)
+                    : trace_family<3>(configuration_from_json<3>(j), cp, rp);
+  } catch (const std::exception& e) {
+    return failed_family(r, e.what());
+  }
+}
+
+void check_pass_args(const Catalogue& cat, const TraceParams& p, int threads, const char* what) {
+  p.validate();
+  if (threads < 1 || threads > 1024)
+    throw InvalidArgument(std::string(what) + ": threads must be in [1, 1024], got " +
+                          std::to_string(threads));
+  if (cat.dim() != 2 && cat.dim() != 3)
+    throw InvalidArgument(std::string(what) + ": catalogue dim must be 2 or 3, got " +
+                          std::to_string(cat.dim()));
+}
+
+// Packings traced per batch on `threads` threads (stored in catalogue order): 16 per thread keeps
+// the threads busy while a batch, mostly one gamma whose packings lie on different families,
+// wastes few traces on packings an earlier family of the batch takes.
+std::size_t batch_size(int threads) { return static_cast<std::size_t>(threads == 1 ? 1 : 16 * threads); }
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
+                              const std::function<void(const TraceProgress&)>& report, int threads,
+                              TraceShards* shards) {
+  check_pass_args(cat, p, threads, "trace");
+  const int dim = cat.dim();
+  const auto t0 = std::chrono::steady_clock::now();
+  PassStart st(cat, p);
+  auto& rows = st.rows;
+  auto& members = st.members;
+  auto& fams = st.fams;
+  auto& index = st.index;
+  TraceProgress pr;
+  add_members(cat, st.attach);
+  pr.attached = static_cast<long>(st.attach.size());
+  pr.vertices = st.vertices;
   pr.seeds_total = static_cast<long>(rows.size()) - pr.vertices;
   pr.seeds_done = static_cast<long>(members.size());
   // The packings in catalogue order, traced in batches on `threads` threads and stored in that
   // order. A packing that an earlier family of its batch turned into a member is skipped when
   // its turn comes, as the serial loop would not have traced it: the families, their ids and
-  // every count are those of one thread (only the wasted traces differ). A batch is mostly one
-  // gamma, whose packings lie on different families, so little is wasted.
-  auto trace_one = [&](const PackingRow& r) {
-    const auto j = stored_record(r, cat.path());  // a damaged catalogue stops the trace (IoError)
-    try {
-      const RederiveParams rp = rederive_params(j);
-      return dim == 2 ? trace_family<2>(configuration_from_json<2>(j), p.continuation, rp)
-                      : trace_family<3>(configuration_from_json<3>(j), p.continuation, rp);
-    } catch (const std::exception& e) {
-      return failed_family(r, e.what());  // ends "trace-error", stored as such
-    }
-  };
-  const std::size_t batch = static_cast<std::size_t>(threads == 1 ? 1 : 16 * threads);
+  // every count are those of one thread (only the wasted traces differ). A packing a shard
+  // traced takes that record (the same trace_family result), so shards change nothing either.
+  const std::size_t batch = batch_size(threads);
   // Stored families are committed in groups (SqlBatch; a kill loses at most the group in
   // progress, whose packings the next pass traces again).
   SqlBatch group(cat.sql(), kFamiliesPerCommit);
@@ -375,12 +413,24 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
     std::vector<const PackingRow*> todo;
     for (; next < rows.size() && todo.size() < batch; ++next)
       if (!rows[next].hyperstatic && !members.count(rows[next].id)) todo.push_back(&rows[next]);
+    // Taken out of the shards here, on this thread (the workers only read `ready`).
+    std::vector<std::optional<FamilyRecord>> ready(todo.size());
+    if (shards)
+      for (std::size_t i = 0; i < todo.size(); ++i)
+        if (auto it = shards->find(todo[i]->id); it != shards->end()) {
+          ready[i] = std::move(it->second);
+          shards->erase(it);
+        }
     run_ordered(
         static_cast<long>(todo.size()), threads,
-        [&](long i) { return trace_one(*todo[static_cast<std::size_t>(i)]); },
+        [&](long i) {
+          const auto u = static_cast<std::size_t>(i);
+          return ready[u] ? std::move(*ready[u]) : trace_packing(*todo[u], cat.path(), dim, p.continuation);
+        },
         [&](long i, FamilyRecord&& f) {
           const PackingRow& r = *todo[static_cast<std::size_t>(i)];
           if (members.count(r.id)) return;  // on a family stored earlier in this batch
+          if (ready[static_cast<std::size_t>(i)]) ++pr.reused;
           if (f.end_low == "trace-error" || is_failure_end(f.end_low) || is_failure_end(f.end_high))
             ++pr.failures;  // a trace error, or traced and stored with its failure end
           // The same curve already stored, whole (find_containing): the seed joins that family.
@@ -398,7 +448,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
           std::set<std::string> keys;
           for (const auto& w : f.window_keys) keys.insert(w.network_key);
           for (const auto& key : keys)
-            for (const auto* q : by_key[key])
+            for (const auto* q : st.by_key[key])
               if (q->id != r.id && !members.count(q->id) &&
                   on_family(f, q->gamma, q->network_key, q->phi, p.member_tol))
                 f.members.push_back(q->id);
@@ -410,14 +460,142 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
           ++pr.families;
           pr.members += static_cast<long>(fams.back().members.size());
           pr.seeds_done = static_cast<long>(members.size());
-          pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          pr.elapsed_s = seconds_since(t0);
           report(pr);
         });
   }
   group.commit();
   resolve_mirrors(cat, fams, index, p.member_tol);
-  pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  pr.elapsed_s = seconds_since(t0);
   return pr;
+}
+
+namespace {
+// A shard file holds family tables only: packings in it mean it is a catalogue, not a shard.
+void require_shard_file(const Catalogue& shard, const Catalogue& src) {
+  if (shard.dim() != src.dim() || shard.N() != src.N())
+    throw InvalidArgument("trace shard '" + shard.path() + "' holds dim = " + std::to_string(shard.dim()) +
+                          ", N = " + std::to_string(shard.N()) + " but catalogue '" + src.path() +
+                          "' holds dim = " + std::to_string(src.dim()) + ", N = " + std::to_string(src.N()));
+  if (!shard.packings().empty())
+    throw InvalidArgument("'" + shard.path() +
+                          "' holds packings: a catalogue, not a trace shard file (jamfam trace --shard "
+                          "writes only family tables)");
+}
+
+// Traces made with other continuation params are other curves' samplings: a merge of them would
+// not equal one pass. (A trace error's record carries no params.)
+void require_params(const FamilyRecord& f, const std::string& params, const std::string& file) {
+  if (f.end_low != "trace-error" && f.params != params)
+    throw InvalidArgument("trace shard '" + file + "' holds a trace (start packing " +
+                          std::to_string(f.start_packing_id) +
+                          ") made with other continuation params than this run's: " + f.params);
+}
+}  // namespace
+
+TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParams& p, int k, int K,
+                          const std::function<void(const TraceProgress&)>& report, int threads) {
+  check_pass_args(src, p, threads, "trace --shard");
+  if (K < 1 || K > 100000 || k < 1 || k > K)
+    throw InvalidArgument("trace --shard k/K needs 1 <= k <= K <= 100000, got " + std::to_string(k) + "/" +
+                          std::to_string(K));
+  require_shard_file(out, src);
+  const auto t0 = std::chrono::steady_clock::now();
+  const PassStart st(src, p);
+  const std::string params = continuation_json(p.continuation).dump();
+  // This shard's traces so far (a resumed shard): their start packings are done, and a packing
+  // one of them passes through is not traced again (a pass would make it that family's member).
+  std::deque<FamilyRecord> mine;
+  FamilyIndex index;
+  std::set<long> done;
+  for (auto& f : read_families(out, true)) {
+    require_params(f, params, out.path());
+    done.insert(f.start_packing_id);
+    mine.push_back(std::move(f));
+    index.add(mine.back());
+  }
+  auto covered = [&](const PackingRow& r) {
+    return done.count(r.id) || index.find(r.gamma, r.network_key, r.phi, p.member_tol) != nullptr;
+  };
+  std::vector<const PackingRow*> share;
+  for (const auto& r : st.rows)
+    if (!r.hyperstatic && !st.members.count(r.id) && r.id % K == k - 1) share.push_back(&r);
+  TraceProgress pr;
+  pr.seeds_total = static_cast<long>(share.size());
+  pr.vertices = st.vertices;
+  const long run = out.begin_run({{"command", "trace --shard"},
+                                  {"shard", std::to_string(k) + "/" + std::to_string(K)},
+                                  {"source", src.path()},
+                                  {"source_packings", st.rows.size()},
+                                  {"params", params_to_json(p)}});
+  const std::size_t batch = batch_size(threads);
+  SqlBatch group(out.sql(), kFamiliesPerCommit);
+  std::size_t next = 0;
+  while (next < share.size()) {
+    std::vector<const PackingRow*> todo;
+    for (; next < share.size() && todo.size() < batch; ++next)
+      if (!covered(*share[next])) todo.push_back(share[next]);
+    run_ordered(
+        static_cast<long>(todo.size()), threads,
+        [&](long i) {
+          return trace_packing(*todo[static_cast<std::size_t>(i)], src.path(), src.dim(), p.continuation);
+        },
+        [&](long i, FamilyRecord&& f) {
+          const PackingRow& r = *todo[static_cast<std::size_t>(i)];
+          if (covered(r)) return;  // an earlier trace of this batch passes through it
+          if (f.end_low == "trace-error" || is_failure_end(f.end_low) || is_failure_end(f.end_high))
+            ++pr.failures;
+          f.start_packing_id = r.id;
+          group.tick();
+          f.id = add_family(out, f);
+          done.insert(r.id);
+          mine.push_back(std::move(f));
+          index.add(mine.back());
+          ++pr.families;
+          pr.seeds_done = static_cast<long>(next);
+          pr.elapsed_s = seconds_since(t0);
+          report(pr);
+        });
+  }
+  group.commit();
+  pr.seeds_done = static_cast<long>(share.size());
+  pr.elapsed_s = seconds_since(t0);
+  out.end_run(run, {{"traces", pr.families}, {"failures", pr.failures}, {"elapsed_s", pr.elapsed_s}});
+  return pr;
+}
+
+TraceShards read_trace_shards(const std::vector<const Catalogue*>& shards, const Catalogue& cat,
+                              const TraceParams& p) {
+  p.validate();
+  std::map<long, const PackingRow*> by_id;
+  const auto rows = cat.packings();
+  for (const auto& r : rows) by_id[r.id] = &r;
+  const std::string params = continuation_json(p.continuation).dump();
+  TraceShards out;
+  for (const auto* sh : shards) {
+    require_shard_file(*sh, cat);
+    for (auto& f : read_families(*sh, true)) {
+      require_params(f, params, sh->path());
+      const auto it = by_id.find(f.start_packing_id);
+      // A trace passes through its start (to the curve's interpolation error, member_tol); a
+      // trace error's record is the packing's key at its gamma modulo 1.
+      const bool on =
+          it != by_id.end() &&
+          (f.end_low == "trace-error"
+               ? f.network_key == it->second->network_key &&
+                     f.gamma_min == it->second->gamma - std::floor(it->second->gamma)
+               : on_family(f, it->second->gamma, it->second->network_key, it->second->phi, p.member_tol));
+      if (!on)
+        throw InvalidArgument("trace shard '" + sh->path() + "' holds a trace from packing " +
+                              std::to_string(f.start_packing_id) + ", which catalogue '" + cat.path() +
+                              "' does not hold or which is not on it: a shard of another catalogue");
+      const long id = f.start_packing_id;
+      f.id = 0, f.start_packing_id = 0, f.mirror_family_id = 0;
+      f.members.clear();
+      out.emplace(id, std::move(f));  // a packing traced twice (a shard run twice): one record
+    }
+  }
+  return out;
 }
 
 template FamilyRecord trace_family<2>(const Configuration<2>&, const ContinuationParams&,

@@ -48,6 +48,8 @@ struct TraceProgress {
   // vertices: hyperstatic packings, which seed no family (seeds_total counts the others).
   long families = 0, members = 0, seeds_done = 0, seeds_total = 0, failures = 0, duplicates = 0, attached = 0;
   long vertices = 0;
+  // reused: traces taken from trace shards (a merge, TraceShards), not made by this pass.
+  long reused = 0;
   double elapsed_s = 0.0;
 };
 
@@ -113,10 +115,38 @@ class FamilyIndex {
   std::map<std::string, std::vector<const FamilyRecord*>> by_key_;
 };
 
+// Traces made by trace_shard, by start packing id: what trace_family gives for that packing
+// (id, members, mirror and start left unset). A trace pass takes a packing's record from here
+// instead of tracing it, and moves it out (each is used at most once).
+using TraceShards = std::map<long, FamilyRecord>;
+
 // threads: workers tracing the packings (in batches, stored in catalogue order): the same
-// families, ids and counts for any number.
+// families, ids and counts for any number. shards: traces made beforehand (read_trace_shards);
+// the pass stores exactly what it would store without them (the same families, ids and rows),
+// tracing only the packings no shard traced.
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
-                              const std::function<void(const TraceProgress&)>& report, int threads = 1);
+                              const std::function<void(const TraceProgress&)>& report, int threads = 1,
+                              TraceShards* shards = nullptr);
+
+// One shard of a trace pass, for a cluster (`jamfam trace --shard k/K --out FILE`): the packings
+// a pass over `src` would trace (not hyperstatic, on no stored family, attaching to none) whose
+// packing id is k - 1 modulo K, each traced unless a trace this shard made already passes
+// through it, and stored with its start packing id in `out`, a catalogue of src's dim and N that
+// holds only family tables (no packings; its members empty). src is only read. Resumable: a
+// rerun into the same `out` traces only what is missing. Shards overlap a little (two shards
+// can trace one curve from different packings); a merge (trace_catalogue with the shards) keeps
+// what one pass keeps. Returns families = traces stored, seeds_total = the shard's packings.
+// InvalidArgument: k, K out of range (1 <= k <= K <= 100000), out not a shard file of src's
+// dim and N, or holding traces made with other continuation params.
+TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParams& p, int k, int K,
+                          const std::function<void(const TraceProgress&)>& report, int threads = 1);
+
+// The traces of shard files made by trace_shard from `cat` with p's continuation params, by
+// start packing id. InvalidArgument naming the file if one is not a shard file of cat (a
+// different dim or N, packings in it, or a trace whose start packing is not in cat or not on
+// it) or holds traces made with other continuation params.
+TraceShards read_trace_shards(const std::vector<const Catalogue*>& shards, const Catalogue& cat,
+                              const TraceParams& p);
 
 // Pairs every family of fams whose mirror partner is not yet known with the family of the
 // index through its mirrored probe point (itself if symmetric); stores both directions.

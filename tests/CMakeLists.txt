@@ -10,6 +10,7 @@ add_executable(jamfam_tests
   test_hyperstatic.cpp
   test_explore.cpp
   test_paths.cpp
+  test_trace_shards.cpp
   test_protocol.cpp
   test_io.cpp
   test_catalogue.cpp

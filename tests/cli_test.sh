@@ -91,6 +91,27 @@ expect_fail 2 "holds dim = 3"  paths "$T/c8.sqlite" --dim 2
 "$J" paths "$T/c8.sqlite" --span 0.2 --max-paths 3 --out "$T/p8" -q 2>/dev/null || { echo "FAIL: paths 3D"; fail=1; }
 [ "$(grep -c . "$T/p8/paths.csv")" -gt 3 ] || { echo "FAIL: 3D paths.csv has no steps"; fail=1; }
 grep -q '"paths": 3' "$T/p8/summary.json" || { echo "FAIL: 3D paths summary"; fail=1; }
+# trace --shard / --merge: bad input refused; two shards of a 3D catalogue merged give the
+# family tables of one pass (jamfam families' CSVs, byte for byte).
+"$J" enumerate --dim 3 --n 8 --gamma 0.3,0.32 --seeds 0:40 -c "$T/d8.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate d8"; fail=1; }
+expect_fail 2 "k/K"            trace "$T/d8.sqlite" --shard 2 --out "$T/sh.sqlite"
+expect_fail 2 "1 <= k <= K"    trace "$T/d8.sqlite" --shard 3/2 --out "$T/sh.sqlite"
+expect_fail 2 "go together"    trace "$T/d8.sqlite" --shard 1/2
+expect_fail 2 "cannot be given together" trace "$T/d8.sqlite" --shard 1/2 --out "$T/sh.sqlite" --merge "$T/c8.sqlite"
+expect_fail 2 "catalogue itself" trace "$T/d8.sqlite" --shard 1/2 --out "$T/d8.sqlite"
+expect_fail 4 "does not exist" trace "$T/d8.sqlite" --merge "$T/none.sqlite"
+expect_fail 2 "holds packings" trace "$T/d8.sqlite" --merge "$T/c8.sqlite"
+for k in 1 2; do
+  "$J" trace "$T/d8.sqlite" --shard $k/2 --out "$T/sh$k.sqlite" --threads 1 -q 2>/dev/null || { echo "FAIL: trace --shard $k/2"; fail=1; }
+done
+[ "$(sqlite3 "$T/d8.sqlite" 'SELECT COUNT(*) FROM families')" -eq 0 ] || { echo "FAIL: trace --shard wrote into the catalogue"; fail=1; }
+mg=$("$J" trace "$T/d8.sqlite" --merge "$T/sh1.sqlite" "$T/sh2.sqlite" -q 2>&1) || { echo "FAIL: trace --merge: $mg"; fail=1; }
+grep -Eq "[1-9][0-9]* of those traces taken from 2 shard files, 0 traced here" <<<"$mg" || { echo "FAIL: trace --merge summary: $mg"; fail=1; }
+"$J" enumerate --dim 3 --n 8 --gamma 0.3,0.32 --seeds 0:40 -c "$T/e8.sqlite" -q 2>/dev/null && "$J" trace "$T/e8.sqlite" -q 2>/dev/null || { echo "FAIL: enumerate + trace e8"; fail=1; }
+"$J" families "$T/d8.sqlite" --no-plot --out "$T/fd8" 2>/dev/null && "$J" families "$T/e8.sqlite" --no-plot --out "$T/fe8" 2>/dev/null || { echo "FAIL: families after trace --merge"; fail=1; }
+for f in families.csv points.csv links.csv; do
+  cmp -s "$T/fd8/$f" "$T/fe8/$f" || { echo "FAIL: trace --merge of 2 shards: $f differs from one pass's"; fail=1; }
+done
 "$J" check "$T/x8.jsonl" >/dev/null || { echo "FAIL: exported 3D records do not pass check"; fail=1; }
 "$J" export "$T/c8.sqlite" --format xyz -o "$T/x8.xyz" 2>/dev/null || { echo "FAIL: export xyz 3D"; fail=1; }
 grep -q 'pbc="T T T"' "$T/x8.xyz" || { echo "FAIL: 3D xyz without pbc T T T"; fail=1; }

@@ -40,18 +40,7 @@ int cmd_enumerate(const EnumArgs& a) {
   p.N = a.n;
   p.gammas = parse_gammas(a.gamma);
   std::tie(p.seed_lo, p.seed_hi) = parse_seed_range(a.seeds);
-  const auto slash = a.shard.find('/');
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
-    std::size_t u1 = 0, u2 = 0;
-    p.shard = std::stoi(a.shard.substr(0, slash), &u1);
-    p.shards = std::stoi(a.shard.substr(slash + 1), &u2);
-    if (u1 != slash || u2 != a.shard.size() - slash - 1) throw std::invalid_argument("junk");
-  } catch (const std::exception&) {
-    throw ExitError{2, "--shard must be k/K (e.g. 3/10), got '" + a.shard + "'"};
-  }
-  if (p.shards < 1 || p.shard < 1 || p.shard > p.shards)
-    throw ExitError{2, "--shard k/K needs 1 <= k <= K, got '" + a.shard + "'"};
+  std::tie(p.shard, p.shards) = parse_shard(a.shard);
   p.threads = resolve_threads(a.threads);
   if (a.finish == "fast")
     p.protocol.finish = Finish::Fast;

@@ -12,6 +12,7 @@
 : "${PARTITION:=}"                   # empty: the cluster's default partition
 : "${TIME_ENUMERATE:=02:00:00}"      # per array task
 : "${TIME_MERGE:=00:30:00}"
-: "${TIME_TRACE:=04:00:00}"
+: "${TRACE_TASKS:=1}"               # trace array tasks (trace --shard k/K); 1: one trace job
+: "${TIME_TRACE:=04:00:00}"          # the trace job (with TRACE_TASKS > 1: each shard, and the merge)
 : "${MEM_PER_CPU:=}"                 # e.g. 2G; empty: the cluster's default
-export JAMFAM WORK N GAMMAS SEEDS TASKS CPUS
+export JAMFAM WORK N GAMMAS SEEDS TASKS CPUS TRACE_TASKS

@@ -1,6 +1,8 @@
 #!/bin/bash
 # Submits the recipe: the enumerate job array, the merge after it (afterok), the trace after
-# the merge. Prints the three job ids ("array merge trace") on stdout.
+# the merge; with TRACE_TASKS > 1 the trace array after the merge and the trace (its merge)
+# after the array (afterany: what a failed shard lacks, the trace does itself). Prints the job
+# ids ("array merge trace trace-array", the last "none" when TRACE_TASKS = 1) on stdout.
 #   scripts/slurm/submit.sh                 every task
 #   scripts/slurm/submit.sh --tasks 3,7     only these tasks (a killed or failed task
 #                                           resubmitted: it resumes), then merge and trace again
@@ -25,6 +27,14 @@ a=$(sbatch "${common[@]}" --array="$tasks" --cpus-per-task="$CPUS" --time="$TIME
 a=${a%%;*}
 m=$(sbatch "${common[@]}" --dependency=afterok:"$a" --cpus-per-task=1 --time="$TIME_MERGE" "$here/merge.sbatch")
 m=${m%%;*}
-t=$(sbatch "${common[@]}" --dependency=afterok:"$m" --cpus-per-task="$CPUS" --time="$TIME_TRACE" "$here/trace.sbatch")
+[[ $TRACE_TASKS =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: TRACE_TASKS '$TRACE_TASKS' is not a positive integer" >&2; exit 2; }
+ts=none after="afterok:$m"
+if [ "$TRACE_TASKS" -gt 1 ]; then
+  ts=$(sbatch "${common[@]}" --dependency=afterok:"$m" --array="1-$TRACE_TASKS" --cpus-per-task="$CPUS" \
+    --time="$TIME_TRACE" "$here/trace_shard.sbatch")
+  ts=${ts%%;*}
+  after="afterany:$ts"
+fi
+t=$(sbatch "${common[@]}" --dependency="$after" --cpus-per-task="$CPUS" --time="$TIME_TRACE" "$here/trace.sbatch")
 t=${t%%;*}
-echo "$a $m $t"
+echo "$a $m $t $ts"

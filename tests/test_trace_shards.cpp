@@ -1,0 +1,157 @@
+// trace --shard and --merge (families/trace.hpp): a trace pass split over K shard files and
+// merged stores exactly what one pass stores.
+#include <sqlite3.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "enumerate.hpp"
+#include "family_store.hpp"
+#include "jamfam/base/errors.hpp"
+#include "jamfam/storage/catalogue.hpp"
+#include "trace.hpp"
+
+using namespace jamfam;
+namespace fs = std::filesystem;
+
+namespace {
+// Every row of every family table, in rowid order (the order rows were written), each value in
+// full: reals to 17 digits (they round-trip), NULL apart from "". Two catalogues traced alike
+// give the same text; a family stored in another order, with another id, member, point or end
+// record does not.
+std::string family_tables_dump(const Catalogue& cat) {
+  std::string out;
+  for (const char* table :
+       {"families", "family_keys", "family_points", "family_links", "family_members", "family_snapshots"}) {
+    const std::string sql = std::string("SELECT * FROM ") + table + " ORDER BY rowid";
+    sqlite3_stmt* st = nullptr;
+    REQUIRE(sqlite3_prepare_v2(cat.sql(), sql.c_str(), -1, &st, nullptr) == SQLITE_OK);
+    out += table;
+    out += '\n';
+    while (sqlite3_step(st) == SQLITE_ROW) {
+      for (int c = 0; c < sqlite3_column_count(st); ++c) {
+        char buf[64];
+        switch (sqlite3_column_type(st, c)) {
+          case SQLITE_NULL:
+            out += "NULL";
+            break;
+          case SQLITE_INTEGER:
+            std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(sqlite3_column_int64(st, c)));
+            out += buf;
+            break;
+          case SQLITE_FLOAT:
+            std::snprintf(buf, sizeof buf, "%.17g", sqlite3_column_double(st, c));
+            out += buf;
+            break;
+          default:
+            out += reinterpret_cast<const char*>(sqlite3_column_text(st, c));
+        }
+        out += '|';
+      }
+      out += '\n';
+    }
+    sqlite3_finalize(st);
+  }
+  return out;
+}
+
+auto quiet = [](const TraceProgress&) {};
+
+struct Dir {
+  fs::path path;
+  explicit Dir(const char* name)
+      : path(fs::temp_directory_path() / (std::string(name) + std::to_string(::getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~Dir() { fs::remove_all(path); }
+  std::string operator/(const char* f) const { return (path / f).string(); }
+};
+
+// N = 6 at three gammas: families hold packings of two or three gammas, so the shards (packing
+// id modulo K) trace some curves twice and the merge must keep one.
+Catalogue enumerated(const std::string& path, std::uint64_t lo, std::uint64_t hi) {
+  EnumerateParams ep;
+  ep.N = 6, ep.seed_lo = lo, ep.seed_hi = hi, ep.gammas = {0.0, 0.1, 0.25};
+  auto c = Catalogue::open(path, 2, 6, true);
+  enumerate(c, ep, [](const EnumerateProgress&) {});
+  return c;
+}
+}  // namespace
+
+TEST_CASE("trace shards merged store what one pass stores: the same families, ids and table rows",
+          "[families][catalogue][shards]") {
+  const Dir dir("jamfam_trace_shards_");
+  const TraceParams p;
+  auto one = enumerated(dir / "one.sqlite", 0, 200);
+  const auto r1 = trace_catalogue(one, p, quiet, 1);
+  CAPTURE(r1.families, r1.duplicates, r1.members);
+  REQUIRE(r1.families > 50);
+  REQUIRE(r1.members > r1.families);  // some families hold packings at two or three gammas
+  const std::string want = family_tables_dump(one);
+
+  { auto two = enumerated(dir / "two.sqlite", 0, 200); }
+  const std::string before = Catalogue::open_read_only(dir / "two.sqlite").canonical_dump();
+  long traces = 0, share = 0;
+  for (int k = 1; k <= 3; ++k) {
+    const auto src = Catalogue::open_read_only(dir / "two.sqlite");
+    auto sh = Catalogue::open(dir.path / ("shard" + std::to_string(k) + ".sqlite"), 2, 6, true);
+    const auto r = trace_shard(src, sh, p, k, 3, quiet, k == 2 ? 2 : 1);
+    REQUIRE(r.families > 0);
+    traces += r.families, share += r.seeds_total;
+  }
+  CAPTURE(traces, share);
+  REQUIRE(traces >= r1.families);
+  // A shard does not trace a packing one of its own traces passes through.
+  REQUIRE(traces < share);
+  {
+    // A shard run again (a resubmitted array task) adds nothing; the catalogue was only read.
+    const auto src = Catalogue::open_read_only(dir / "two.sqlite");
+    auto sh = Catalogue::open(dir / "shard1.sqlite", 2, 6, true);
+    REQUIRE(trace_shard(src, sh, p, 1, 3, quiet).families == 0);
+    REQUIRE(src.canonical_dump() == before);
+    REQUIRE(read_families(src, false).empty());
+  }
+  const auto s1 = Catalogue::open_read_only(dir / "shard1.sqlite");
+  const auto s2 = Catalogue::open_read_only(dir / "shard2.sqlite");
+  const auto s3 = Catalogue::open_read_only(dir / "shard3.sqlite");
+
+  SECTION("all shards: nothing is traced in the merge") {
+    auto two = Catalogue::open(dir / "two.sqlite", 2, 6, false);
+    auto shards = read_trace_shards({&s1, &s2, &s3}, two, p);
+    REQUIRE(static_cast<long>(shards.size()) == traces);
+    const auto r = trace_catalogue(two, p, quiet, 2, &shards);
+    CAPTURE(r.reused, r.families, r.duplicates);
+    REQUIRE(r.families == r1.families);
+    REQUIRE(r.reused == r.families + r.duplicates);
+    REQUIRE(family_tables_dump(two) == want);
+  }
+  SECTION("a shard missing: the merge traces its packings, the same rows") {
+    auto two = Catalogue::open(dir / "two.sqlite", 2, 6, false);
+    auto shards = read_trace_shards({&s1, &s3}, two, p);
+    const auto r = trace_catalogue(two, p, quiet, 1, &shards);
+    CAPTURE(r.reused, r.families, r.duplicates);
+    REQUIRE(r.reused > 0);
+    REQUIRE(r.reused < r.families + r.duplicates);
+    REQUIRE(family_tables_dump(two) == want);
+  }
+  SECTION("what is not a shard of this catalogue, with these params, is refused") {
+    const auto two = Catalogue::open_read_only(dir / "two.sqlite");
+    REQUIRE_THROWS_AS(read_trace_shards({&s1, &one}, two, p), InvalidArgument);  // holds packings
+    TraceParams coarse;
+    coarse.continuation.max_step = 0.02;
+    REQUIRE_THROWS_AS(read_trace_shards({&s2}, two, coarse), InvalidArgument);
+    {
+      auto sh = Catalogue::open(dir / "shard2.sqlite", 2, 6, false);
+      REQUIRE_THROWS_AS(trace_shard(two, sh, coarse, 2, 3, quiet), InvalidArgument);
+      REQUIRE_THROWS_AS(trace_shard(two, sh, p, 4, 3, quiet), InvalidArgument);
+    }
+    // The same packing ids, other packings: each trace must pass through its start packing.
+    const auto other = enumerated(dir / "other.sqlite", 1000, 1100);
+    auto osh = Catalogue::open(dir / "other_shard.sqlite", 2, 6, true);
+    REQUIRE(trace_shard(other, osh, p, 1, 1, quiet).families > 0);
+    REQUIRE_THROWS_AS(read_trace_shards({&osh}, two, p), InvalidArgument);
+  }
+}
