@@ -110,7 +110,10 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
   return id;
 }
 
-std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) {
+namespace {
+enum class Read { rows, curves, full };
+std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what) {
+  const bool with_points = what != Read::rows, records = what != Read::curves;
   sqlite3* db = cat.sql();
   {
     // A file opened read-only is not migrated: families of schema 2 (keyed by the start
@@ -125,7 +128,11 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
   std::string sql =
       "SELECT family_id, network_key, start_packing_id, gamma_min, gamma_max, phi_min, phi_max, end_low, "
       "end_high, detail_low, detail_high, fit_ok, A, gamma0, phi0, fit_rms, fit_max_residual, sigma_A, "
-      "sigma_gamma0, sigma_phi0, params, end_low_record, end_high_record, probe_gamma, probe_phi, "
+      "sigma_gamma0, sigma_phi0, ";
+  // The end records (two packing records a family) are most of a row: read when asked for.
+  sql += records ? "params, end_low_record, end_high_record, " : "params, NULL, NULL, ";
+  sql +=
+      "probe_gamma, probe_phi, "
       "mirror_key, mirror_family_id, ";
   // A version-3 file read as it is has no origin columns: every family was seeded.
   SqlStatement has_origin(db, "SELECT 1 FROM pragma_table_info('families') WHERE name = 'origin_family_id'");
@@ -166,6 +173,8 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
     while (p.step())
       by[static_cast<long>(p.i(0))]->points.push_back(
           {p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
+  }
+  if (what == Read::full) {
     SqlStatement has_cont(db, "SELECT 1 FROM pragma_table_info('family_links') WHERE name = 'continues'");
     const std::string q = std::string("SELECT family_id, side, gamma, network_key, direction, is_self, ") +
                           (has_cont.step() ? "continues" : "1") + " FROM family_links ORDER BY rowid";
@@ -179,6 +188,20 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
     while (m.step()) by[static_cast<long>(m.i(1))]->members.push_back(static_cast<long>(m.i(0)));
   }
   return out;
+}
+}  // namespace
+
+std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) {
+  return read_impl(cat, with_points ? Read::full : Read::rows);
+}
+
+std::vector<FamilyRecord> read_family_curves(const Catalogue& cat) { return read_impl(cat, Read::curves); }
+
+void trim_to_curve(FamilyRecord& f) {
+  for (auto* s : {&f.end_low_record, &f.end_high_record}) std::string().swap(*s);
+  std::vector<FamilyLinkRow>().swap(f.links);
+  std::vector<long>().swap(f.members);
+  std::vector<std::pair<double, std::string>>().swap(f.snapshots);
 }
 
 void add_members(Catalogue& cat, const std::vector<std::pair<long, long>>& family_packing) {

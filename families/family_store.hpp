@@ -23,6 +23,12 @@ constexpr int kFamiliesPerCommit = 64;
 long add_family(Catalogue& cat, const FamilyRecord& f);
 // Every family, by id; with_points: also its points, links, snapshots and members.
 std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points = true);
+// Every family as a curve only: its row without the end records, its window keys and
+// points (no links, snapshots or members): what membership look-ups (FamilyIndex) and mirror
+// pairing need, in a small part of the memory (a trace pass holds every family).
+std::vector<FamilyRecord> read_family_curves(const Catalogue& cat);
+// Drops from f what read_family_curves does not read (after f is stored).
+void trim_to_curve(FamilyRecord& f);
 // The packing ids already on a family.
 std::vector<long> family_members(const Catalogue& cat);
 // Records packings as members of families already stored, (family id, packing id) pairs, in

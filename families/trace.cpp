@@ -320,7 +320,7 @@ namespace {
 // was traced (a later enumerate, or one that ran during the trace) are members of that family,
 // not seeds of a second copy (`attach` lists them; the caller stores them or not).
 struct PassStart {
-  std::vector<PackingRow> rows;
+  std::vector<PackingRow> rows;  // without their records (read a batch at a time: with_records)
   std::map<std::string, std::vector<const PackingRow*>> by_key;
   std::set<long> members;
   std::deque<FamilyRecord> fams;  // stable addresses for the index
@@ -328,11 +328,11 @@ struct PassStart {
   std::vector<std::pair<long, long>> attach;
   long vertices = 0;  // hyperstatic packings: vertices of the family graph, they seed no family
 
-  PassStart(const Catalogue& cat, const TraceParams& p) : rows(cat.packings()) {
+  PassStart(const Catalogue& cat, const TraceParams& p) : rows(cat.packings(std::nullopt, "", false)) {
     for (const auto& r : rows) by_key[r.network_key].push_back(&r);
     const auto mv = family_members(cat);
     members.insert(mv.begin(), mv.end());
-    for (auto& f : read_families(cat, true)) fams.push_back(std::move(f));
+    for (auto& f : read_family_curves(cat)) fams.push_back(std::move(f));
     for (const auto& f : fams) index.add(f);
     for (const auto& r : rows) {
       vertices += r.hyperstatic ? 1 : 0;
@@ -347,9 +347,21 @@ struct PassStart {
   PassStart& operator=(const PassStart&) = delete;
 };
 
-// The family through catalogued packing r, or, if its trace throws, its failed_family (ends
-// "trace-error": stored as such, so that a resumed run does not retry it forever). A damaged
-// record stops the pass (IoError).
+// The rows of a batch with their records, read on the calling thread (the workers do not
+// touch the database).
+std::vector<PackingRow> with_records(const Catalogue& cat, const std::vector<const PackingRow*>& rows) {
+  std::vector<PackingRow> out;
+  out.reserve(rows.size());
+  for (const auto* r : rows) {
+    out.push_back(*r);
+    out.back().record = cat.record_text(r->id);
+  }
+  return out;
+}
+
+// The family through catalogued packing r (its record read), or, if its trace throws, its
+// failed_family (ends "trace-error": stored as such, so that a resumed run does not retry it
+// forever). A damaged record stops the pass (IoError).
 FamilyRecord trace_packing(const PackingRow& r, const std::string& catalogue, int dim,
                            const ContinuationParams& cp) {
   const auto j = stored_record(r, catalogue);
@@ -421,11 +433,18 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
           ready[i] = std::move(it->second);
           shards->erase(it);
         }
+    std::vector<const PackingRow*> to_trace;
+    for (std::size_t i = 0; i < todo.size(); ++i)
+      if (!ready[i]) to_trace.push_back(todo[i]);
+    const auto recs = with_records(cat, to_trace);
+    std::vector<const PackingRow*> rec(todo.size(), nullptr);
+    for (std::size_t i = 0, j = 0; i < todo.size(); ++i)
+      if (!ready[i]) rec[i] = &recs[j++];
     run_ordered(
         static_cast<long>(todo.size()), threads,
         [&](long i) {
           const auto u = static_cast<std::size_t>(i);
-          return ready[u] ? std::move(*ready[u]) : trace_packing(*todo[u], cat.path(), dim, p.continuation);
+          return ready[u] ? std::move(*ready[u]) : trace_packing(*rec[u], cat.path(), dim, p.continuation);
         },
         [&](long i, FamilyRecord&& f) {
           const PackingRow& r = *todo[static_cast<std::size_t>(i)];
@@ -455,10 +474,11 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
           group.tick();
           f.id = add_family(cat, f);
           for (long m : f.members) members.insert(m);
+          pr.members += static_cast<long>(f.members.size());
+          trim_to_curve(f);  // stored: the index needs only the curve
           fams.push_back(std::move(f));
           index.add(fams.back());
           ++pr.families;
-          pr.members += static_cast<long>(fams.back().members.size());
           pr.seeds_done = static_cast<long>(members.size());
           pr.elapsed_s = seconds_since(t0);
           report(pr);
@@ -508,7 +528,7 @@ TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParam
   std::deque<FamilyRecord> mine;
   FamilyIndex index;
   std::set<long> done;
-  for (auto& f : read_families(out, true)) {
+  for (auto& f : read_family_curves(out)) {
     require_params(f, params, out.path());
     done.insert(f.start_packing_id);
     mine.push_back(std::move(f));
@@ -535,10 +555,11 @@ TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParam
     std::vector<const PackingRow*> todo;
     for (; next < share.size() && todo.size() < batch; ++next)
       if (!covered(*share[next])) todo.push_back(share[next]);
+    const auto recs = with_records(src, todo);
     run_ordered(
         static_cast<long>(todo.size()), threads,
         [&](long i) {
-          return trace_packing(*todo[static_cast<std::size_t>(i)], src.path(), src.dim(), p.continuation);
+          return trace_packing(recs[static_cast<std::size_t>(i)], src.path(), src.dim(), p.continuation);
         },
         [&](long i, FamilyRecord&& f) {
           const PackingRow& r = *todo[static_cast<std::size_t>(i)];
@@ -549,6 +570,7 @@ TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParam
           group.tick();
           f.id = add_family(out, f);
           done.insert(r.id);
+          trim_to_curve(f);
           mine.push_back(std::move(f));
           index.add(mine.back());
           ++pr.families;
@@ -568,7 +590,7 @@ TraceShards read_trace_shards(const std::vector<const Catalogue*>& shards, const
                               const TraceParams& p) {
   p.validate();
   std::map<long, const PackingRow*> by_id;
-  const auto rows = cat.packings();
+  const auto rows = cat.packings(std::nullopt, "", false);
   for (const auto& r : rows) by_id[r.id] = &r;
   const std::string params = continuation_json(p.continuation).dump();
   TraceShards out;

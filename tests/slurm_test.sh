@@ -4,11 +4,12 @@
 # slurmctld and slurmd as root in a scratch directory (proctrack/linuxproc, task/none, one
 # node with this machine's cores, one partition), submits the recipe unchanged apart from its
 # sizes (config.sh variables: N = 6, 4 array tasks, then merge, then 2 trace shards and their
-# merge), waits (bounded), and compares with one local run: the same catalogue content (export,
-# every seed's hit) and family tables. Then a second run in which one array task is cancelled
-# mid-run (scancel) and resubmitted (submit.sh --tasks k): compared again; then that task
-# resubmitted once more (enumerate, merge and trace again add nothing): compared again. Every daemon it started is stopped by pid on exit;
-# if they cannot start, it fails with their logs (never a silent skip).
+# merge, then explore), waits (bounded), and compares with one local run: the same catalogue
+# content (export, every seed's hit) and family tables. Then a second run in which one array
+# task is cancelled mid-run (scancel) and resubmitted (submit.sh --tasks k): compared again;
+# then that task resubmitted once more (enumerate, merge, trace and explore again add
+# nothing): compared again. Every daemon it started is stopped by pid on exit; if they cannot
+# start, it fails with their logs (never a silent skip).
 #   tests/slurm_test.sh JAMFAM_EXECUTABLE
 set -u
 J="$(realpath "${1:?usage: slurm_test.sh path/to/jamfam}")"
@@ -96,8 +97,8 @@ echo "slurm: node up ($(sinfo -h -o '%n %c CPUs %t'))"
 # The recipe's sizes for the test (config.sh reads them from the environment).
 # Each task is a few seconds of protocol 1 (N = 6, 2 gammas x 5000 seeds), long enough to be
 # cancelled mid-run.
-export JAMFAM="$J" N=6 GAMMAS=0,0.25 SEEDS=0:20000 TASKS=4 CPUS=1 PARTITION=test TRACE_TASKS=2
-export TIME_ENUMERATE=00:10:00 TIME_MERGE=00:10:00 TIME_TRACE=00:10:00
+export JAMFAM="$J" N=6 GAMMAS=0,0.25 SEEDS=0:20000 TASKS=4 CPUS=1 PARTITION=test TRACE_TASKS=2 EXPLORE=1
+export TIME_ENUMERATE=00:10:00 TIME_MERGE=00:10:00 TIME_TRACE=00:10:00 TIME_EXPLORE=00:10:00
 wait_jobs() {  # wait_jobs TIMEOUT_S ids...: until none is queued or running
   local limit=$1; shift
   local t0=$SECONDS
@@ -134,22 +135,23 @@ compare() {  # compare WORK: its catalogue (packings and every seed's hit) and f
 mkdir -p "$T/local"
 "$J" enumerate --n 6 --gamma "$GAMMAS" --seeds "$SEEDS" -c "$T/local/n6.sqlite" -q 2>/dev/null || fail "local enumerate"
 "$J" trace "$T/local/n6.sqlite" -q 2>/dev/null || fail "local trace"
+"$J" explore "$T/local/n6.sqlite" -q 2>/dev/null || fail "local explore"
 "$J" families "$T/local/n6.sqlite" --no-plot --out "$T/local/families-n6" 2>/dev/null || fail "local families"
 "$J" export "$T/local/n6.sqlite" -o "$T/local/export.jsonl" 2>/dev/null || fail "local export"
 hits_of "$T/local/n6.sqlite" > "$T/local/hits.txt" || fail "local hits"
 
 # 1. The recipe as a user submits it.
 export WORK="$T/run1"
-read -r A M TR TS < <("$ROOT/scripts/slurm/submit.sh") || fail "submit.sh"
-echo "slurm: run 1 submitted: array $A, merge $M, trace array $TS, trace $TR"
-run_completes "run 1" "$A" "$M" "$TS" "$TR"
+read -r A M TR TS EX < <("$ROOT/scripts/slurm/submit.sh") || fail "submit.sh"
+echo "slurm: run 1 submitted: array $A, merge $M, trace array $TS, trace $TR, explore $EX"
+run_completes "run 1" "$A" "$M" "$TS" "$TR" "$EX"
 [ -s "$WORK/traces/trace-1.sqlite" ] && [ -s "$WORK/traces/trace-2.sqlite" ] || fail "run 1: no trace shard files"
 compare "$T/run1"
-echo "slurm: run 1 (4 tasks, merge, 2 trace shards, their merge) equals the local run"
+echo "slurm: run 1 (4 tasks, merge, 2 trace shards, their merge, explore) equals the local run"
 
 # 2. One array task cancelled mid-run, then resubmitted: the same result.
 export WORK="$T/run2"
-read -r A M TR TS < <("$ROOT/scripts/slurm/submit.sh") || fail "submit.sh (run 2)"
+read -r A M TR TS EX < <("$ROOT/scripts/slurm/submit.sh") || fail "submit.sh (run 2)"
 k=2
 t0=$SECONDS
 until squeue -h -j "${A}_$k" -o '%T' 2>/dev/null | grep -q RUNNING; do
@@ -166,15 +168,15 @@ while squeue -h -j "$A" 2>/dev/null | grep -q .; do
 done
 [ ! -e "$WORK/shards/n6-$k.done" ] || fail "run 2: task $k finished before it was cancelled (no mid-run cancel tested)"
 held=$(sqlite3 "$WORK/shards/n6-$k.sqlite" 'SELECT COUNT(*) FROM hits' 2>/dev/null || echo 0)
-scancel "$M" "$TS" "$TR"
+scancel "$M" "$TS" "$TR" "$EX"
 echo "slurm: run 2: task $k cancelled mid-run with $held seeds committed; resubmitting it"
-read -r A2 M2 TR2 TS2 < <("$ROOT/scripts/slurm/submit.sh" --tasks "$k") || fail "submit.sh --tasks $k"
-run_completes "run 2" "$A2" "$M2" "$TS2" "$TR2"
+read -r A2 M2 TR2 TS2 EX2 < <("$ROOT/scripts/slurm/submit.sh" --tasks "$k") || fail "submit.sh --tasks $k"
+run_completes "run 2" "$A2" "$M2" "$TS2" "$TR2" "$EX2"
 compare "$T/run2"
 echo "slurm: run 2 (task $k cancelled and resubmitted) equals the local run"
 # 3. The same task resubmitted once more: enumerate, merge and trace again add nothing.
-read -r A3 M3 TR3 TS3 < <("$ROOT/scripts/slurm/submit.sh" --tasks "$k") || fail "submit.sh --tasks $k (run 3)"
-run_completes "run 3" "$A3" "$M3" "$TS3" "$TR3"
+read -r A3 M3 TR3 TS3 EX3 < <("$ROOT/scripts/slurm/submit.sh" --tasks "$k") || fail "submit.sh --tasks $k (run 3)"
+run_completes "run 3" "$A3" "$M3" "$TS3" "$TR3" "$EX3"
 compare "$T/run2"
 runs=$(sqlite3 "$WORK/n6.sqlite" 'SELECT COUNT(*) FROM runs')
 echo "slurm: run 3 (task $k resubmitted again: $runs runs merged) equals the local run"

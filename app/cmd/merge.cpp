@@ -70,9 +70,9 @@ class NewCatalogueFile {
 };
 
 void report_merge(std::size_t inputs, const std::string& out) {
-  const Catalogue dst = Catalogue::open_read_only(out);
-  std::fprintf(stderr, "merge: %zu catalogues into '%s': %zu packings, %zu hits, %zu failures\n", inputs,
-               out.c_str(), dst.packings().size(), dst.hits().size(), dst.failures().size());
+  const auto n = Catalogue::open_read_only(out).row_counts();
+  std::fprintf(stderr, "merge: %zu catalogues into '%s': %ld packings, %ld hits, %ld failures\n", inputs,
+               out.c_str(), n.packings, n.hits, n.failures);
 }
 
 // All or nothing: an existing output takes every input in one transaction; a new one is built
@@ -106,6 +106,10 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
     NewCatalogueFile file(target);
     {
       Catalogue dst = Catalogue::open(file.temp().string(), in.front().dim(), in.front().N(), true);
+      // The file is private until published: in rollback-journal mode the merge's one
+      // transaction writes its pages once into the file (in WAL mode every page went to the log
+      // first, as large as the catalogue, then was copied in: 2x the disk and the writes).
+      dst.fold_journal();
       dst.merge_from(srcs);
       dst.fold_journal();  // the file alone is the catalogue: nothing left in a -wal beside it
     }

@@ -14,5 +14,7 @@
 : "${TIME_MERGE:=00:30:00}"
 : "${TRACE_TASKS:=1}"               # trace array tasks (trace --shard k/K); 1: one trace job
 : "${TIME_TRACE:=04:00:00}"          # the trace job (with TRACE_TASKS > 1: each shard, and the merge)
+: "${EXPLORE:=0}"                   # 1: close the family graph after the trace (explore.sbatch)
+: "${TIME_EXPLORE:=04:00:00}"
 : "${MEM_PER_CPU:=}"                 # e.g. 2G; empty: the cluster's default
-export JAMFAM WORK N GAMMAS SEEDS TASKS CPUS TRACE_TASKS
+export JAMFAM WORK N GAMMAS SEEDS TASKS CPUS TRACE_TASKS EXPLORE

@@ -1,8 +1,9 @@
 #!/bin/bash
 # Submits the recipe: the enumerate job array, the merge after it (afterok), the trace after
 # the merge; with TRACE_TASKS > 1 the trace array after the merge and the trace (its merge)
-# after the array (afterany: what a failed shard lacks, the trace does itself). Prints the job
-# ids ("array merge trace trace-array", the last "none" when TRACE_TASKS = 1) on stdout.
+# after the array (afterany: what a failed shard lacks, the trace does itself); with EXPLORE=1
+# the explore after the trace (afterok). Prints the job ids ("array merge trace trace-array
+# explore", "none" for a stage not submitted) on stdout.
 #   scripts/slurm/submit.sh                 every task
 #   scripts/slurm/submit.sh --tasks 3,7     only these tasks (a killed or failed task
 #                                           resubmitted: it resumes), then merge and trace again
@@ -19,6 +20,8 @@ elif [ -n "${1:-}" ]; then
   echo "submit.sh: unknown argument '$1' (usage: submit.sh [--tasks LIST])" >&2; exit 2
 fi
 [ -x "$JAMFAM" ] || { echo "submit.sh: JAMFAM '$JAMFAM' is not an executable (build it: scripts/build.sh)" >&2; exit 2; }
+[[ $TRACE_TASKS =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: TRACE_TASKS '$TRACE_TASKS' is not a positive integer" >&2; exit 2; }
+[ "$EXPLORE" = 0 ] || [ "$EXPLORE" = 1 ] || { echo "submit.sh: EXPLORE must be 0 or 1, got '$EXPLORE'" >&2; exit 2; }
 mkdir -p "$WORK/logs"
 common=(--parsable --export=ALL --chdir="$WORK/logs")
 [ -n "$PARTITION" ] && common+=(--partition="$PARTITION")
@@ -27,7 +30,6 @@ a=$(sbatch "${common[@]}" --array="$tasks" --cpus-per-task="$CPUS" --time="$TIME
 a=${a%%;*}
 m=$(sbatch "${common[@]}" --dependency=afterok:"$a" --cpus-per-task=1 --time="$TIME_MERGE" "$here/merge.sbatch")
 m=${m%%;*}
-[[ $TRACE_TASKS =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: TRACE_TASKS '$TRACE_TASKS' is not a positive integer" >&2; exit 2; }
 ts=none after="afterok:$m"
 if [ "$TRACE_TASKS" -gt 1 ]; then
   ts=$(sbatch "${common[@]}" --dependency=afterok:"$m" --array="1-$TRACE_TASKS" --cpus-per-task="$CPUS" \
@@ -37,4 +39,9 @@ if [ "$TRACE_TASKS" -gt 1 ]; then
 fi
 t=$(sbatch "${common[@]}" --dependency="$after" --cpus-per-task="$CPUS" --time="$TIME_TRACE" "$here/trace.sbatch")
 t=${t%%;*}
-echo "$a $m $t $ts"
+ex=none
+if [ "$EXPLORE" = 1 ]; then
+  ex=$(sbatch "${common[@]}" --dependency=afterok:"$t" --cpus-per-task="$CPUS" --time="$TIME_EXPLORE" "$here/explore.sbatch")
+  ex=${ex%%;*}
+fi
+echo "$a $m $t $ts $ex"

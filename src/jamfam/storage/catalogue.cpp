@@ -443,7 +443,7 @@ void Catalogue::insert_rows(const std::vector<SeedResult>& batch) {
             .bind(5, r.sxy_over_p);
         add_packing.bind(6, seed)
             .bind(7, static_cast<long long>(any_same_key ? 1 : 0))
-            .bind(8, r.record.dump())
+            .bind(8, r.record_text.empty() ? r.record.dump() : r.record_text)
             .bind(9, static_cast<long long>(r.hyperstatic ? 1 : 0))
             .bind(10, static_cast<long long>(r.n_self_stresses));
         add_packing.step();
@@ -460,7 +460,7 @@ void Catalogue::insert_rows(const std::vector<SeedResult>& batch) {
             .bind(2, r.phi)
             .bind(3, r.tau_over_p)
             .bind(4, r.sxy_over_p)
-            .bind(5, r.record.dump());
+            .bind(5, r.record_text.empty() ? r.record.dump() : r.record_text);
         lower_seed.bind(6, static_cast<long long>(match));
         lower_seed.step();
         lower_seed.reset();
@@ -486,13 +486,34 @@ std::vector<double> Catalogue::gammas() const {
 const char* kNumbered =
     "(SELECT p.*, ROW_NUMBER() OVER (ORDER BY p.gamma, p.phi, p.network_key, p.first_seed) AS number "
     "FROM packings p)";
+const char* kNumberedLight =
+    "(SELECT p.packing_id, p.gamma, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.first_seed, "
+    "p.flagged, "
+    "p.hyperstatic, p.n_self_stresses, "
+    "ROW_NUMBER() OVER (ORDER BY p.gamma, p.phi, p.network_key, p.first_seed) AS number FROM packings p)";
+const char* kNumberedLightV1 =  // a file read as it is, made before the hyperstatic columns
+    "(SELECT p.packing_id, p.gamma, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.first_seed, "
+    "p.flagged, "
+    "ROW_NUMBER() OVER (ORDER BY p.gamma, p.phi, p.network_key, p.first_seed) AS number FROM packings p)";
 
-std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const std::string& key) const {
+std::string Catalogue::record_text(long id) const {
+  Stmt s(impl_->db, "SELECT record FROM packings WHERE packing_id = ?");
+  s.bind(1, static_cast<long long>(id));
+  if (!s.step()) throw CorruptError("catalogue '" + path_ + "' holds no packing " + std::to_string(id));
+  return s.s(0);
+}
+
+std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const std::string& key,
+                                            bool with_records) const {
   std::string sql =
       "SELECT p.packing_id, p.gamma, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.first_seed, "
-      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, p.record, p.number, ";
+      "(SELECT COUNT(*) FROM hits h WHERE h.packing_id = p.packing_id), p.flagged, ";
+  sql += with_records ? "p.record" : "''";
+  sql += ", p.number, ";
   sql += impl_->hyper_columns ? "p.hyperstatic, p.n_self_stresses FROM " : "0, 1 FROM ";
-  sql += kNumbered;
+  // Without records the numbering runs over the other columns only (the window's sort would
+  // copy every record otherwise).
+  sql += with_records ? kNumbered : impl_->hyper_columns ? kNumberedLight : kNumberedLightV1;
   sql += " p WHERE 1";
   if (gamma) sql += " AND p.gamma = ?1";
   if (!key.empty()) sql += " AND p.network_key = ?2";
@@ -506,6 +527,14 @@ std::vector<PackingRow> Catalogue::packings(std::optional<double> gamma, const s
                    static_cast<std::uint64_t>(s.i(6)), static_cast<long>(s.i(7)), s.i(8) != 0, s.s(9),
                    static_cast<long>(s.i(10)), s.i(11) != 0, static_cast<int>(s.i(12))});
   return out;
+}
+
+Catalogue::RowCounts Catalogue::row_counts() const {
+  Stmt s(
+      impl_->db,
+      "SELECT (SELECT COUNT(*) FROM packings), (SELECT COUNT(*) FROM hits), (SELECT COUNT(*) FROM failures)");
+  s.step();
+  return {static_cast<long>(s.i(0)), static_cast<long>(s.i(1)), static_cast<long>(s.i(2))};
 }
 
 std::vector<HitRow> Catalogue::hits(std::optional<double> gamma) const {
@@ -569,51 +598,79 @@ void Catalogue::merge_from(const std::vector<const Catalogue*>& others) {
                         ", N = " + std::to_string(o->N_) + " packings; '" + path_ +
                         "' holds dim = " + std::to_string(dim_) + ", N = " + std::to_string(N_));
   }
+  // A page cache of up to 256 MiB while merging (SQLite's default is 2 MiB): the look-ups of
+  // every row (seen, same key) otherwise go to the file through a read() each, and the pages
+  // of the one transaction spill to the log before its commit.
+  exec(impl_->db, "PRAGMA cache_size = -262144");
   // One transaction: a merge killed part-way leaves this catalogue as it was.
   sql_transaction(impl_->db, [&] {
     for (const Catalogue* o : others) merge_one(*o);
   });
+  exec(impl_->db, "PRAGMA cache_size = -2000");
 }
 
 void Catalogue::merge_one(const Catalogue& other) {
   const ReadSnapshot view(other);  // a shard still being written is read as of one moment
-  // Each packing's first-seed hit carries its record; insert those first, then the rest.
-  const auto rows = other.packings();
-  std::map<long, const PackingRow*> by_id;
-  for (const auto& p : rows) by_id[p.id] = &p;
-  std::vector<SeedResult> first, rest;
-  for (const auto& h : other.hits()) {
-    const auto it = by_id.find(h.packing_id);
-    if (it == by_id.end())
+  sqlite3* src = other.impl_->db;
+  {
+    Stmt orphan(
+        src, "SELECT packing_id FROM hits WHERE packing_id NOT IN (SELECT packing_id FROM packings) LIMIT 1");
+    if (orphan.step())
       throw CorruptError("catalogue '" + other.path_ + "' is damaged: a hit names packing " +
-                         std::to_string(h.packing_id) + ", which it does not hold");
-    const PackingRow& p = *it->second;
-    SeedResult r;
-    r.gamma = h.gamma;
-    r.seed = h.seed;
-    r.certified = true;
-    r.network_key = p.network_key;
-    r.phi = p.phi;
-    r.tau_over_p = p.tau_over_p;
-    r.sxy_over_p = p.sxy_over_p;
-    r.hyperstatic = p.hyperstatic;
-    r.n_self_stresses = p.n_self_stresses;
-    if (h.seed == p.first_seed) {
-      r.record = stored_record(p, other.path_);
-      first.push_back(std::move(r));
-    } else {
-      rest.push_back(std::move(r));
-    }
+                         std::to_string(orphan.i(0)) + ", which it does not hold");
   }
+  // Streamed in chunks, so that a shard's records need not fit in memory (10^6 N = 32 rows are
+  // ~7.5 GB): first each packing's first-seed hit, which carries its record (copied as stored),
+  // then the other hits, in (gamma, seed) order each.
+  constexpr std::size_t kChunk = 4096;
+  auto stream = [&](bool first) {
+    std::string sql =
+        "SELECT h.gamma, h.seed, p.network_key, p.phi, p.tau_over_p, p.sxy_over_p, p.hyperstatic, "
+        "p.n_self_stresses, p.packing_id";
+    sql += first ? ", p.record" : "";
+    // CROSS JOIN: hits outer, scanned in (gamma, seed) order by their primary key, each packing
+    // found by its id: no sort (which would copy every record to a temporary file).
+    sql += " FROM hits h CROSS JOIN packings p ON p.packing_id = h.packing_id WHERE h.seed ";
+    sql += first ? "=" : "!=";
+    sql += " p.first_seed ORDER BY h.gamma, h.seed";
+    Stmt s(src, sql.c_str());
+    std::vector<SeedResult> chunk;
+    while (s.step()) {
+      SeedResult r;
+      r.gamma = s.d(0);
+      r.seed = static_cast<std::uint64_t>(s.i(1));
+      r.certified = true;
+      r.network_key = s.s(2);
+      r.phi = s.d(3), r.tau_over_p = s.d(4), r.sxy_over_p = s.d(5);
+      r.hyperstatic = s.i(6) != 0;
+      r.n_self_stresses = static_cast<int>(s.i(7));
+      if (first) {
+        r.record_text = s.s(9);
+        // A record cut short (a damaged page, a truncated write) is refused here; its content is
+        // not re-parsed (that was half the merge's time at N = 32): `jamfam check` and the
+        // catalogue's integrity check read every record.
+        const auto b = r.record_text.find_first_not_of(" \t\r\n");
+        const auto e = r.record_text.find_last_not_of(" \t\r\n");
+        if (b == std::string::npos || r.record_text[b] != '{' || r.record_text[e] != '}')
+          throw CorruptError("catalogue '" + other.path_ + "' is damaged: the record of packing " +
+                             std::to_string(s.i(8)) + " is not a valid record (not a JSON object)");
+      }
+      chunk.push_back(std::move(r));
+      if (chunk.size() == kChunk) insert_rows(chunk), chunk.clear();
+    }
+    insert_rows(chunk);
+  };
+  stream(true);
+  stream(false);
+  std::vector<SeedResult> failed;
   for (const auto& f : other.failures()) {
     SeedResult r;
     r.gamma = f.gamma;
     r.seed = f.seed;
     r.failure = f.reason;
-    rest.push_back(std::move(r));
+    failed.push_back(std::move(r));
   }
-  insert_rows(first);
-  insert_rows(rest);
+  insert_rows(failed);
   // Keep the shard's run history, each run once: a run already here (the same run_uid; for
   // runs recorded before run_uid, the same info apart from merged_from and the same start and
   // end) is not added again, so re-running a merge adds nothing.

@@ -34,6 +34,7 @@ struct SeedResult {
   std::string network_key;  // when certified
   double phi = 0.0, tau_over_p = 0.0, sxy_over_p = 0.0;
   nlohmann::json record;     // the full packing record (packing-format.md)
+  std::string record_text;   // or its JSON text, stored as it is when not empty (a merge copies rows)
   bool hyperstatic = false;  // certified with Nc > D N' - D + 1 (a vertex of the family graph)
   int n_self_stresses = 1;   // Nc - rank of the rigidity matrix
 };
@@ -108,9 +109,18 @@ class Catalogue {
   void insert(const std::vector<SeedResult>& batch);
 
   std::vector<double> gammas() const;
-  std::vector<PackingRow> packings(std::optional<double> gamma = std::nullopt,
-                                   const std::string& key = "") const;
+  // Packing rows in number order; with_records = false leaves each `record` empty (a pass over
+  // 10^6 rows then holds ~100 bytes a row, not its record: record_text reads one when needed).
+  std::vector<PackingRow> packings(std::optional<double> gamma = std::nullopt, const std::string& key = "",
+                                   bool with_records = true) const;
+  // The stored record text of packing `id`; CorruptError if the catalogue holds no such row.
+  std::string record_text(long id) const;
   std::vector<HitRow> hits(std::optional<double> gamma = std::nullopt) const;
+  // How many packing, hit and failure rows it holds (counted, not read).
+  struct RowCounts {
+    long packings = 0, hits = 0, failures = 0;
+  };
+  RowCounts row_counts() const;
   std::vector<FailureRow> failures() const;
   nlohmann::json runs() const;
 
