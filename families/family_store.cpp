@@ -112,7 +112,15 @@ long add_family(Catalogue& cat, const FamilyRecord& f) {
 
 namespace {
 enum class Read { rows, curves, full };
-std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what) {
+// ids: only these families (nullptr: all), read through the tables' family_id keys (and the
+// indexes add_lookup_indexes makes for links and snapshots).
+std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what, const std::vector<long>* ids = nullptr) {
+  std::string only;  // "" or " WHERE family_id IN (...)"
+  if (ids) {
+    only = " WHERE family_id IN (";
+    for (std::size_t k = 0; k < ids->size(); ++k) only += (k ? "," : "") + std::to_string((*ids)[k]);
+    only += ")";
+  }
   const bool with_points = what != Read::rows, records = what != Read::curves;
   sqlite3* db = cat.sql();
   {
@@ -137,7 +145,7 @@ std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what) {
   // A version-3 file read as it is has no origin columns: every family was seeded.
   SqlStatement has_origin(db, "SELECT 1 FROM pragma_table_info('families') WHERE name = 'origin_family_id'");
   sql += has_origin.step() ? "origin_family_id, origin_side" : "NULL, NULL";
-  sql += " FROM families ORDER BY family_id";
+  sql += " FROM families" + only + " ORDER BY family_id";
   SqlStatement s(db, sql.c_str());
   auto opt = [&](int c) { return s.null(c) ? NAN : s.d(c); };
   while (s.step()) {
@@ -161,15 +169,17 @@ std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what) {
   for (auto& f : out) by[f.id] = &f;
   {
     // Window keys are needed for membership, so they are read even without the points.
-    SqlStatement w(db, "SELECT family_id, k, network_key FROM family_keys ORDER BY family_id, k");
+    SqlStatement w(
+        db, ("SELECT family_id, k, network_key FROM family_keys" + only + " ORDER BY family_id, k").c_str());
     while (w.step())
       by[static_cast<long>(w.i(0))]->window_keys.push_back({static_cast<long>(w.i(1)), w.s(2)});
   }
   if (with_points) {
     SqlStatement p(
-        db,
-        "SELECT family_id, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM "
-        "family_points ORDER BY family_id, k");
+        db, ("SELECT family_id, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM "
+             "family_points" +
+             only + " ORDER BY family_id, k")
+                .c_str());
     while (p.step())
       by[static_cast<long>(p.i(0))]->points.push_back(
           {p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
@@ -177,14 +187,18 @@ std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what) {
   if (what == Read::full) {
     SqlStatement has_cont(db, "SELECT 1 FROM pragma_table_info('family_links') WHERE name = 'continues'");
     const std::string q = std::string("SELECT family_id, side, gamma, network_key, direction, is_self, ") +
-                          (has_cont.step() ? "continues" : "1") + " FROM family_links ORDER BY rowid";
+                          (has_cont.step() ? "continues" : "1") + " FROM family_links" + only +
+                          " ORDER BY rowid";
     SqlStatement l(db, q.c_str());
     while (l.step())
       by[static_cast<long>(l.i(0))]->links.push_back(
           {l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0, l.i(6) != 0});
-    SqlStatement sn(db, "SELECT family_id, gamma, snapshot FROM family_snapshots ORDER BY family_id, gamma");
+    SqlStatement sn(
+        db, ("SELECT family_id, gamma, snapshot FROM family_snapshots" + only + " ORDER BY family_id, gamma")
+                .c_str());
     while (sn.step()) by[static_cast<long>(sn.i(0))]->snapshots.emplace_back(sn.d(1), sn.s(2));
-    SqlStatement m(db, "SELECT packing_id, family_id FROM family_members ORDER BY packing_id");
+    SqlStatement m(
+        db, ("SELECT packing_id, family_id FROM family_members" + only + " ORDER BY packing_id").c_str());
     while (m.step()) by[static_cast<long>(m.i(1))]->members.push_back(static_cast<long>(m.i(0)));
   }
   return out;
@@ -196,6 +210,17 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points) 
 }
 
 std::vector<FamilyRecord> read_family_curves(const Catalogue& cat) { return read_impl(cat, Read::curves); }
+
+std::vector<FamilyRecord> read_families_by_id(const Catalogue& cat, const std::vector<long>& ids) {
+  if (ids.empty()) return {};
+  return read_impl(cat, Read::full, &ids);
+}
+
+void add_lookup_indexes(Catalogue& cat) {
+  sql_exec(cat.sql(),
+           "CREATE INDEX IF NOT EXISTS family_links_by_family ON family_links(family_id); "
+           "CREATE INDEX IF NOT EXISTS family_snapshots_by_family ON family_snapshots(family_id);");
+}
 
 void trim_to_curve(FamilyRecord& f) {
   for (auto* s : {&f.end_low_record, &f.end_high_record}) std::string().swap(*s);

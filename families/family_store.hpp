@@ -27,6 +27,11 @@ std::vector<FamilyRecord> read_families(const Catalogue& cat, bool with_points =
 // points (no links, snapshots or members): what membership look-ups (FamilyIndex) and mirror
 // pairing need, in a small part of the memory (a trace pass holds every family).
 std::vector<FamilyRecord> read_family_curves(const Catalogue& cat);
+// The families with these ids, whole (as read_families), by id; ids not stored are left out.
+std::vector<FamilyRecord> read_families_by_id(const Catalogue& cat, const std::vector<long>& ids);
+// Indexes on family_links and family_snapshots by family, so that read_families_by_id reads a few families of
+// a large file without scanning it (trace shard files have them; made if missing).
+void add_lookup_indexes(Catalogue& cat);
 // Drops from f what read_family_curves does not read (after f is stored).
 void trim_to_curve(FamilyRecord& f);
 // The packing ids already on a family.

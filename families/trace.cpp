@@ -416,7 +416,9 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   // its turn comes, as the serial loop would not have traced it: the families, their ids and
   // every count are those of one thread (only the wasted traces differ). A packing a shard
   // traced takes that record (the same trace_family result), so shards change nothing either.
-  const std::size_t batch = batch_size(threads);
+  // With shards, at least 256 a batch: their records are read a batch at a time (one query per
+  // table), and a batch's size changes nothing stored.
+  const std::size_t batch = shards ? std::max<std::size_t>(256, batch_size(threads)) : batch_size(threads);
   // Stored families are committed in groups (SqlBatch; a kill loses at most the group in
   // progress, whose packings the next pass traces again).
   SqlBatch group(cat.sql(), kFamiliesPerCommit);
@@ -427,12 +429,11 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
       if (!rows[next].hyperstatic && !members.count(rows[next].id)) todo.push_back(&rows[next]);
     // Taken out of the shards here, on this thread (the workers only read `ready`).
     std::vector<std::optional<FamilyRecord>> ready(todo.size());
-    if (shards)
+    if (shards) {
+      auto got = shards->take(todo);
       for (std::size_t i = 0; i < todo.size(); ++i)
-        if (auto it = shards->find(todo[i]->id); it != shards->end()) {
-          ready[i] = std::move(it->second);
-          shards->erase(it);
-        }
+        if (auto it = got.find(todo[i]->id); it != got.end()) ready[i] = std::move(it->second);
+    }
     std::vector<const PackingRow*> to_trace;
     for (std::size_t i = 0; i < todo.size(); ++i)
       if (!ready[i]) to_trace.push_back(todo[i]);
@@ -520,6 +521,7 @@ TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParam
     throw InvalidArgument("trace --shard k/K needs 1 <= k <= K <= 100000, got " + std::to_string(k) + "/" +
                           std::to_string(K));
   require_shard_file(out, src);
+  add_lookup_indexes(out);  // a merge reads its traces a batch at a time
   const auto t0 = std::chrono::steady_clock::now();
   const PassStart st(src, p);
   const std::string params = continuation_json(p.continuation).dump();
@@ -586,37 +588,60 @@ TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParam
   return pr;
 }
 
-TraceShards read_trace_shards(const std::vector<const Catalogue*>& shards, const Catalogue& cat,
-                              const TraceParams& p) {
+TraceShards::TraceShards(const std::vector<const Catalogue*>& shards, const Catalogue& cat,
+                         const TraceParams& p)
+    : files_(shards), member_tol_(p.member_tol) {
   p.validate();
-  std::map<long, const PackingRow*> by_id;
-  const auto rows = cat.packings(std::nullopt, "", false);
-  for (const auto& r : rows) by_id[r.id] = &r;
+  std::set<long> ids;
+  for (const auto& r : cat.packings(std::nullopt, "", false)) ids.insert(r.id);
   const std::string params = continuation_json(p.continuation).dump();
-  TraceShards out;
-  for (const auto* sh : shards) {
-    require_shard_file(*sh, cat);
-    for (auto& f : read_families(*sh, true)) {
-      require_params(f, params, sh->path());
-      const auto it = by_id.find(f.start_packing_id);
-      // A trace passes through its start (to the curve's interpolation error, member_tol); a
-      // trace error's record is the packing's key at its gamma modulo 1.
-      const bool on =
-          it != by_id.end() &&
-          (f.end_low == "trace-error"
-               ? f.network_key == it->second->network_key &&
-                     f.gamma_min == it->second->gamma - std::floor(it->second->gamma)
-               : on_family(f, it->second->gamma, it->second->network_key, it->second->phi, p.member_tol));
-      if (!on)
-        throw InvalidArgument("trace shard '" + sh->path() + "' holds a trace from packing " +
-                              std::to_string(f.start_packing_id) + ", which catalogue '" + cat.path() +
-                              "' does not hold or which is not on it: a shard of another catalogue");
-      const long id = f.start_packing_id;
-      f.id = 0, f.start_packing_id = 0, f.mirror_family_id = 0;
-      f.members.clear();
-      out.emplace(id, std::move(f));  // a packing traced twice (a shard run twice): one record
+  for (std::size_t k = 0; k < shards.size(); ++k) {
+    const Catalogue& sh = *shards[k];
+    require_shard_file(sh, cat);
+    SqlStatement s(sh.sql(),
+                   "SELECT family_id, start_packing_id, end_low, params FROM families ORDER BY family_id");
+    while (s.step()) {
+      const long fid = static_cast<long>(s.i(0)), start = static_cast<long>(s.i(1));
+      FamilyRecord f;  // what require_params reads
+      f.start_packing_id = start, f.end_low = s.s(2), f.params = s.s(3);
+      require_params(f, params, sh.path());
+      if (!ids.count(start))
+        throw InvalidArgument("trace shard '" + sh.path() + "' holds a trace from packing " +
+                              std::to_string(start) + ", which catalogue '" + cat.path() +
+                              "' does not hold: a shard of another catalogue");
+      where_.emplace(start,
+                     std::make_pair(k, fid));  // a packing traced twice (a shard run twice): one record
     }
   }
+}
+
+std::map<long, FamilyRecord> TraceShards::take(const std::vector<const PackingRow*>& rows) {
+  std::map<std::size_t, std::vector<long>> wanted;  // file -> family ids
+  std::map<std::pair<std::size_t, long>, const PackingRow*> start_of;
+  for (const auto* r : rows) {
+    const auto it = where_.find(r->id);
+    if (it == where_.end()) continue;
+    wanted[it->second.first].push_back(it->second.second);
+    start_of[it->second] = r;
+    where_.erase(it);
+  }
+  std::map<long, FamilyRecord> out;
+  for (const auto& [k, fids] : wanted)
+    for (auto& f : read_families_by_id(*files_[k], fids)) {
+      const PackingRow& r = *start_of.at({k, f.id});
+      // A trace passes through its start (to the curve's interpolation error, member_tol); a
+      // trace error's record is the packing's key at its gamma modulo 1.
+      const bool on = f.end_low == "trace-error"
+                          ? f.network_key == r.network_key && f.gamma_min == r.gamma - std::floor(r.gamma)
+                          : on_family(f, r.gamma, r.network_key, r.phi, member_tol_);
+      if (!on)
+        throw InvalidArgument("trace shard '" + files_[k]->path() + "' holds a trace from packing " +
+                              std::to_string(r.id) +
+                              " that does not pass through that packing: a shard of another catalogue");
+      f.id = 0, f.start_packing_id = 0, f.mirror_family_id = 0;
+      f.members.clear();
+      out.emplace(r.id, std::move(f));
+    }
   return out;
 }
 

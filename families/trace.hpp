@@ -115,13 +115,31 @@ class FamilyIndex {
   std::map<std::string, std::vector<const FamilyRecord*>> by_key_;
 };
 
-// Traces made by trace_shard, by start packing id: what trace_family gives for that packing
-// (id, members, mirror and start left unset). A trace pass takes a packing's record from here
-// instead of tracing it, and moves it out (each is used at most once).
-using TraceShards = std::map<long, FamilyRecord>;
+// The traces of shard files made by trace_shard from a catalogue, looked up by start packing
+// id. Opening checks each file and reads only which packing each trace starts from; a batch's
+// records are read when the pass asks for them (a merge of 10^6 traces does not hold them all).
+class TraceShards {
+ public:
+  TraceShards() = default;
+  // The shard files of `cat` made with p's continuation params. InvalidArgument naming the file
+  // if one is not a shard file of cat (a different dim or N, packings in it, a trace whose start
+  // packing cat does not hold) or holds traces made with other continuation params.
+  TraceShards(const std::vector<const Catalogue*>& shards, const Catalogue& cat, const TraceParams& p);
+  // The records traced from these packings (what trace_family gives; id, members, mirror and
+  // start unset), each once: a record taken is gone. Packings no shard traced are left out.
+  // InvalidArgument if a record does not pass through its start packing (rows: cat's,
+  // by id; a shard of another catalogue).
+  std::map<long, FamilyRecord> take(const std::vector<const PackingRow*>& rows);
+  std::size_t size() const { return where_.size(); }
+
+ private:
+  std::vector<const Catalogue*> files_;
+  std::map<long, std::pair<std::size_t, long>> where_;  // start packing id -> (file, family id)
+  double member_tol_ = 0;
+};
 
 // threads: workers tracing the packings (in batches, stored in catalogue order): the same
-// families, ids and counts for any number. shards: traces made beforehand (read_trace_shards);
+// families, ids and counts for any number. shards: traces made beforehand (TraceShards);
 // the pass stores exactly what it would store without them (the same families, ids and rows),
 // tracing only the packings no shard traced.
 TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
@@ -140,13 +158,6 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
 // dim and N, or holding traces made with other continuation params.
 TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParams& p, int k, int K,
                           const std::function<void(const TraceProgress&)>& report, int threads = 1);
-
-// The traces of shard files made by trace_shard from `cat` with p's continuation params, by
-// start packing id. InvalidArgument naming the file if one is not a shard file of cat (a
-// different dim or N, packings in it, or a trace whose start packing is not in cat or not on
-// it) or holds traces made with other continuation params.
-TraceShards read_trace_shards(const std::vector<const Catalogue*>& shards, const Catalogue& cat,
-                              const TraceParams& p);
 
 // Pairs every family of fams whose mirror partner is not yet known with the family of the
 // index through its mirrored probe point (itself if symmetric); stores both directions.

@@ -146,6 +146,8 @@ read -r A M TR TS EX < <("$ROOT/scripts/slurm/submit.sh") || fail "submit.sh"
 echo "slurm: run 1 submitted: array $A, merge $M, trace array $TS, trace $TR, explore $EX"
 run_completes "run 1" "$A" "$M" "$TS" "$TR" "$EX"
 [ -s "$WORK/traces/trace-1.sqlite" ] && [ -s "$WORK/traces/trace-2.sqlite" ] || fail "run 1: no trace shard files"
+grep -Eq "[1-9][0-9]* of those traces taken from 2 shard files, 0 traced here" "$WORK/logs/slurm-jamfam-trace-$TR.out" ||
+  fail "run 1: the trace did not take its families from the 2 shards: $(cat "$WORK/logs/slurm-jamfam-trace-$TR.out")"
 compare "$T/run1"
 echo "slurm: run 1 (4 tasks, merge, 2 trace shards, their merge, explore) equals the local run"
 

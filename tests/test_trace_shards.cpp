@@ -120,7 +120,7 @@ TEST_CASE("trace shards merged store what one pass stores: the same families, id
 
   SECTION("all shards: nothing is traced in the merge") {
     auto two = Catalogue::open(dir / "two.sqlite", 2, 6, false);
-    auto shards = read_trace_shards({&s1, &s2, &s3}, two, p);
+    TraceShards shards({&s1, &s2, &s3}, two, p);
     REQUIRE(static_cast<long>(shards.size()) == traces);
     const auto r = trace_catalogue(two, p, quiet, 2, &shards);
     CAPTURE(r.reused, r.families, r.duplicates);
@@ -130,7 +130,7 @@ TEST_CASE("trace shards merged store what one pass stores: the same families, id
   }
   SECTION("a shard missing: the merge traces its packings, the same rows") {
     auto two = Catalogue::open(dir / "two.sqlite", 2, 6, false);
-    auto shards = read_trace_shards({&s1, &s3}, two, p);
+    TraceShards shards({&s1, &s3}, two, p);
     const auto r = trace_catalogue(two, p, quiet, 1, &shards);
     CAPTURE(r.reused, r.families, r.duplicates);
     REQUIRE(r.reused > 0);
@@ -138,11 +138,11 @@ TEST_CASE("trace shards merged store what one pass stores: the same families, id
     REQUIRE(family_tables_dump(two) == want);
   }
   SECTION("what is not a shard of this catalogue, with these params, is refused") {
-    const auto two = Catalogue::open_read_only(dir / "two.sqlite");
-    REQUIRE_THROWS_AS(read_trace_shards({&s1, &one}, two, p), InvalidArgument);  // holds packings
+    auto two = Catalogue::open_read_only(dir / "two.sqlite");
+    REQUIRE_THROWS_AS(TraceShards({&s1, &one}, two, p), InvalidArgument);  // holds packings
     TraceParams coarse;
     coarse.continuation.max_step = 0.02;
-    REQUIRE_THROWS_AS(read_trace_shards({&s2}, two, coarse), InvalidArgument);
+    REQUIRE_THROWS_AS(TraceShards({&s2}, two, coarse), InvalidArgument);
     {
       auto sh = Catalogue::open(dir / "shard2.sqlite", 2, 6, false);
       REQUIRE_THROWS_AS(trace_shard(two, sh, coarse, 2, 3, quiet), InvalidArgument);
@@ -152,6 +152,10 @@ TEST_CASE("trace shards merged store what one pass stores: the same families, id
     const auto other = enumerated(dir / "other.sqlite", 1000, 1100);
     auto osh = Catalogue::open(dir / "other_shard.sqlite", 2, 6, true);
     REQUIRE(trace_shard(other, osh, p, 1, 1, quiet).families > 0);
-    REQUIRE_THROWS_AS(read_trace_shards({&osh}, two, p), InvalidArgument);
+    // (Found when a trace is read: the packing ids exist in both.)
+    auto w = Catalogue::open(dir / "two.sqlite", 2, 6, false);
+    TraceShards foreign({&osh}, w, p);
+    REQUIRE(foreign.size() > 0);
+    REQUIRE_THROWS_AS(trace_catalogue(w, p, quiet, 1, &foreign), InvalidArgument);
   }
 }

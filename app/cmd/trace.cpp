@@ -105,7 +105,7 @@ int cmd_trace(const TraceArgs& a, std::optional<double> max_step) {
   if (!shard_files.empty()) {
     std::vector<const Catalogue*> ptrs;
     for (const auto& c : shard_files) ptrs.push_back(&c);
-    shards = read_trace_shards(ptrs, Catalogue::open_read_only(a.cat), p);
+    shards = TraceShards(ptrs, Catalogue::open_read_only(a.cat), p);
   }
   Catalogue cat = Catalogue::open(a.cat, 0, 0, false);
   const auto r =
