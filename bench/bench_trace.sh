@@ -4,7 +4,8 @@
 # target: >= 1.7x with 2 threads, issue 18; exit 1 below it); (2) as K = 1, 2, 4 shards
 # (`trace --shard k/K`, one thread each, two at a time on the 2 cores), then `trace --merge`
 # (2 threads): traces made (against the one pass's families), each shard's wall time, the
-# merge's. Every run must store the one pass's families (ids, starts, ends, members: a hash).
+# merge's. Every run must store the one pass's families (ids, starts, ends, members: a hash;
+# it differs between runs of the script, as packing ids follow enumerate's insertion order).
 # Usage: bench/bench_trace.sh [build dir] [reps]    (BENCH_N=16, BENCH_SEEDS=0:2000 to change)
 set -euo pipefail
 B=$(cd "${1:-build}" && pwd)

@@ -45,7 +45,7 @@ std::function<void(const TraceProgress&)> progress(bool quiet, const char* what)
   auto last = std::make_shared<double>(-1e9);
   return [=](const TraceProgress& t) {
     if (quiet) return;
-    const double rate = t.elapsed_s > 0 ? t.families / t.elapsed_s : 0.0;
+    const double rate = t.elapsed_s > 0 ? static_cast<double>(t.families) / t.elapsed_s : 0.0;
     if (tty) {
       std::fprintf(stderr, "\r%s: %ld families, %ld/%ld packings done, %.0f families/s   ", what, t.families,
                    t.seeds_done, t.seeds_total, rate);
