@@ -434,18 +434,15 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
       for (std::size_t i = 0; i < todo.size(); ++i)
         if (auto it = got.find(todo[i]->id); it != got.end()) ready[i] = std::move(it->second);
     }
-    std::vector<const PackingRow*> to_trace;
+    // The records of the packings to trace, read on this thread too.
+    std::vector<PackingRow> rec(todo.size());
     for (std::size_t i = 0; i < todo.size(); ++i)
-      if (!ready[i]) to_trace.push_back(todo[i]);
-    const auto recs = with_records(cat, to_trace);
-    std::vector<const PackingRow*> rec(todo.size(), nullptr);
-    for (std::size_t i = 0, j = 0; i < todo.size(); ++i)
-      if (!ready[i]) rec[i] = &recs[j++];
+      if (!ready[i]) rec[i] = *todo[i], rec[i].record = cat.record_text(todo[i]->id);
     run_ordered(
         static_cast<long>(todo.size()), threads,
         [&](long i) {
           const auto u = static_cast<std::size_t>(i);
-          return ready[u] ? std::move(*ready[u]) : trace_packing(*rec[u], cat.path(), dim, p.continuation);
+          return ready[u] ? std::move(*ready[u]) : trace_packing(rec[u], cat.path(), dim, p.continuation);
         },
         [&](long i, FamilyRecord&& f) {
           const PackingRow& r = *todo[static_cast<std::size_t>(i)];
