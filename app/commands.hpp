@@ -26,6 +26,7 @@ Command add_stats(CLI::App& app);
 Command add_export(CLI::App& app);
 Command add_trace(CLI::App& app);
 Command add_explore(CLI::App& app);
+Command add_explore_work(CLI::App& app);  // in cmd/explore.cpp
 Command add_paths(CLI::App& app);
 Command add_families(CLI::App& app);
 Command add_shear(CLI::App& app);

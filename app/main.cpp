@@ -21,10 +21,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", JAMFAM_VERSION);
   const std::vector<cli::Command> commands = {
-      cli::add_jam(app),      cli::add_check(app), cli::add_relax(app),    cli::add_enumerate(app),
-      cli::add_merge(app),    cli::add_stats(app), cli::add_export(app),   cli::add_trace(app),
-      cli::add_explore(app),  cli::add_paths(app), cli::add_families(app), cli::add_shear(app),
-      cli::add_ensemble(app), cli::add_theory(app)};
+      cli::add_jam(app),     cli::add_check(app),        cli::add_relax(app),  cli::add_enumerate(app),
+      cli::add_merge(app),   cli::add_stats(app),        cli::add_export(app), cli::add_trace(app),
+      cli::add_explore(app), cli::add_explore_work(app), cli::add_paths(app),  cli::add_families(app),
+      cli::add_shear(app),   cli::add_ensemble(app),     cli::add_theory(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,15 +3,19 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <deque>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
 #include <tuple>
 
+#include "explore_work.hpp"
 #include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/base/parallel.hpp"
+#include "jamfam/base/params.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/storage/sql.hpp"
 #include "paths.hpp"
@@ -100,7 +104,7 @@ template std::vector<std::pair<Configuration<2>, std::string>> vertex_continuati
 template std::vector<std::pair<Configuration<3>, std::string>> vertex_continuations<3>(const std::string&,
                                                                                        const ExploreParams&);
 
-namespace {
+// Declared in explore.hpp.
 template <int D>
 FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key, int direction,
                                const ExploreParams& p) {
@@ -132,8 +136,8 @@ FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key
                        std::to_string(plus.contacts.size()) + " contacts) has the link's key");
   return std::move(*found);
 }
-
-}  // namespace
+template FamilyRecord trace_from_vertex<2>(const std::string&, const std::string&, int, const ExploreParams&);
+template FamilyRecord trace_from_vertex<3>(const std::string&, const std::string&, int, const ExploreParams&);
 
 // Declared in explore.hpp.
 template <int D>
@@ -195,13 +199,16 @@ auto attempt(F&& f) -> Attempt<std::invoke_result_t<F&>> {
 
 // paths: explore_paths (only the edges paths need; the chosen seeds into *seeds), or nullptr
 // for the whole graph.
+// Thrown by explore_d when it has written a plan (ExploreWork): the explore stops there.
+struct PlanStop {};
+
+// work: ExploreWork or nullptr. pr: the progress (also when a plan stops the explore).
 template <int D>
-ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
-                          const std::function<void(const ExploreProgress&)>& report, const PathParams* paths,
-                          std::vector<PathSeed>* seeds) {
+void explore_d(Catalogue& cat, const ExploreParams& p,
+               const std::function<void(const ExploreProgress&)>& report, const PathParams* paths,
+               std::vector<PathSeed>* seeds, const ExploreWork* work, ExploreProgress& pr) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool fwd = paths != nullptr;
-  ExploreProgress pr;
   pr.seeded = trace_catalogue(
       cat, p.trace, [](const TraceProgress&) {}, p.threads);
   std::deque<FamilyRecord> fams;
@@ -239,8 +246,13 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     for (const char* side : {"low", "high"})
       if (explored.count(vertex_name(f.id, side))) expanded.insert({f.id, side});
   // Families are committed in groups (SqlBatch), each phase's rest at its end: a kill loses
-  // at most the group in progress, which a rerun traces again.
-  SqlBatch batch(cat.sql(), kFamiliesPerCommit);
+  // at most the group in progress, which a rerun traces again. With a plan (ExploreWork) a
+  // round is one transaction instead, which a plan stop within it rolls back: the next run
+  // replays the round from its start (its earlier batches from the results), as one run would
+  // do it. (A round stopped half stored would not resume as one run goes on: the vertices its
+  // edges failed at would be expanded after the next round's edges, not before.)
+  const bool planning = work && !work->plan.empty();
+  SqlBatch batch(cat.sql(), planning ? std::numeric_limits<int>::max() : kFamiliesPerCommit);
   // A duplicate is a curve a stored family holds whole (find_containing): a trace of the
   // same network cut short elsewhere does not hold this one's points.
   auto store = [&](FamilyRecord g, long from_id, const std::string& side, long start_packing = 0) {
@@ -328,13 +340,72 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   };
   const auto budget_left = [&] { return p.max_families == 0 || pr.families < p.max_families; };
   using Continuations = std::vector<std::pair<Configuration<D>, std::string>>;
+  // With a plan (ExploreWork): at least plan_min items no results file holds are written to it
+  // and the explore stops (the round in progress rolled back: `batch` above).
+  auto plan_or_go = [&](std::vector<ExploreItem>&& missing) {
+    if (!planning || missing.empty() || static_cast<long>(missing.size()) < work->plan_min) return;
+    pr.planned = static_cast<long>(missing.size());
+    write_explore_plan(work->plan, ExplorePlan{D, cat.N(), params_to_json(p), std::move(missing)});
+    throw PlanStop{};
+  };
+  // A batch of n items of one kind (explore_work.hpp): input(i) is item i's input. Without
+  // ExploreWork each is compute(i) on p.threads threads; with it, an item the results files
+  // hold is taken from them (decoded: what compute(i) gives), and with a plan a batch of at
+  // least plan_min items they lack is written to the plan and the explore stopped before it
+  // (PlanStop, after committing). done(i, result) in item order: ids do not depend on threads.
+  auto run_items = [&](const char* kind, long n, auto&& input, auto&& compute, auto&& decode, auto&& done) {
+    using R = std::decay_t<decltype(compute(0L))>;
+    std::vector<std::optional<R>> have(work ? static_cast<std::size_t>(n) : 0);
+    if (work) {
+      std::vector<ExploreItem> missing;
+      for (long i = 0; i < n; ++i) {
+        ExploreItem it{kind, input(i)};
+        if (work->results)
+          if (auto r = work->results->find(it)) {
+            have[static_cast<std::size_t>(i)].emplace(decode(std::move(*r)));
+            ++pr.from_results;
+            continue;
+          }
+        missing.push_back(std::move(it));
+      }
+      plan_or_go(std::move(missing));
+    }
+    run_ordered(
+        n, p.threads,
+        [&](long i) -> R {
+          if (work) {
+            auto& h = have[static_cast<std::size_t>(i)];
+            if (h) return std::move(*h);
+          }
+          return compute(i);
+        },
+        done);
+  };
+  auto decode_family = [](ExploreResults::Result&& r) {
+    Attempt<FamilyRecord> a;
+    a.error = std::move(r.error);
+    if (a.error.empty()) a.value = std::move(r.family);
+    return a;
+  };
   // Each vertex record's continuations (vertex_continuations), on p.threads threads.
   auto expand = [&](const std::vector<std::string>& records) {
     std::vector<Attempt<Continuations>> out(records.size());
-    run_ordered(
-        static_cast<long>(records.size()), p.threads,
+    run_items(
+        "continuations", static_cast<long>(records.size()),
+        [&](long i) {
+          return nlohmann::json{{"vertex", records[static_cast<std::size_t>(i)]}};
+        },
         [&](long i) {
           return attempt([&] { return vertex_continuations<D>(records[static_cast<std::size_t>(i)], p); });
+        },
+        [](ExploreResults::Result&& r) {
+          Attempt<Continuations> a;
+          a.error = std::move(r.error);
+          if (!a.error.empty()) return a;
+          a.value.emplace();
+          for (const auto& c : r.continuations)
+            a.value->emplace_back(configuration_exact<D>(c.at("start")), c.at("key").get<std::string>());
+          return a;
         },
         [&](long i, Attempt<Continuations>&& r) { out[static_cast<std::size_t>(i)] = std::move(r); });
     return out;
@@ -342,14 +413,17 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   // Continuations off vertices that no stored family carries, traced on p.threads threads;
   // done(i, family or error) in start order, so ids do not depend on the thread count.
   auto trace_starts = [&](const std::vector<Configuration<D>>& starts, auto&& done) {
-    run_ordered(
-        static_cast<long>(starts.size()), p.threads,
+    run_items(
+        "trace", static_cast<long>(starts.size()),
+        [&](long i) {
+          return nlohmann::json{{"start", configuration_exact_json(starts[static_cast<std::size_t>(i)])}};
+        },
         [&](long i) {
           return attempt([&] {
             return trace_family(starts[static_cast<std::size_t>(i)], p.trace.continuation, RederiveParams{});
           });
         },
-        done);
+        decode_family, done);
   };
   auto is_new = [&](const Configuration<D>& c, const std::string& key) {
     return !index.find(c.gamma, key, packing_fraction(D, c.shat, c.a, c.L), tol);
@@ -465,15 +539,21 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     // Link edges: traced on p.threads threads, stored in edge order (ids do not depend on the
     // thread count). An edge whose link a family stored earlier in this round now carries is
     // skipped, as a serial run would skip it before tracing.
-    run_ordered(
-        static_cast<long>(edges.size()), p.threads,
+    if (planning) batch.tick();  // the round's transaction, which the vertices' links join
+    const auto vertex_of = [](const Edge& e) -> const std::string& {
+      return e.side == "low" ? e.from->end_low_record : e.from->end_high_record;
+    };
+    run_items(
+        "vertex_trace", static_cast<long>(edges.size()),
         [&](long i) {
           const auto& e = edges[static_cast<std::size_t>(i)];
-          return attempt([&] {
-            return trace_from_vertex<D>(e.side == "low" ? e.from->end_low_record : e.from->end_high_record,
-                                        e.key, e.direction, p);
-          });
+          return nlohmann::json{{"vertex", vertex_of(e)}, {"key", e.key}, {"direction", e.direction}};
         },
+        [&](long i) {
+          const auto& e = edges[static_cast<std::size_t>(i)];
+          return attempt([&] { return trace_from_vertex<D>(vertex_of(e), e.key, e.direction, p); });
+        },
+        decode_family,
         [&](long i, Attempt<FamilyRecord>&& t) {
           const auto& e = edges[static_cast<std::size_t>(i)];
           const auto& l = e.from->links[e.link];
@@ -485,7 +565,7 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
           }
           store(std::move(*t.value), e.family_id, e.side);
         });
-    batch.commit();
+    if (!planning) batch.commit();
     // Vertices whose link did not continue (several pairs closing at once, or a force zero
     // there too) and lone vertices: their continuations decided directly (in parallel), what
     // they showed stored as links, and the continuations not stored yet traced (in parallel,
@@ -498,8 +578,15 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
     for (const auto& [id, side] : todo)
       records.push_back(side == "low" ? by_id.at(id)->end_low_record : by_id.at(id)->end_high_record);
     const auto ex = expand(records);
+    // The continuations not stored yet, traced after the vertices' links are stored.
     std::vector<Configuration<D>> starts;
     std::vector<std::size_t> from;  // the vertex (index into todo) each start leaves
+    for (std::size_t i = 0; i < todo.size(); ++i) {
+      if (!ex[i].value) continue;
+      const double gvr = nlohmann::json::parse(records[i])["gamma"];
+      for (const auto& [c, key] : *ex[i].value)
+        if (is_new(c, key) && (!fwd || c.gamma > gvr)) starts.push_back(c), from.push_back(i);
+    }
     for (std::size_t i = 0; i < todo.size(); ++i) {
       const auto& v = todo[i];
       expanded.insert(v);
@@ -540,8 +627,6 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
             std::find(dead.begin(), dead.end(), l.network_key) != dead.end())
           l.continues = false;
       fam.links.insert(fam.links.end(), added.begin(), added.end());
-      for (const auto& [c, key] : *ex[i].value)
-        if (is_new(c, key) && (!fwd || c.gamma > gvr)) starts.push_back(c), from.push_back(i);
     }
     trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
       const auto& v = todo[from[static_cast<std::size_t>(i)]];
@@ -557,7 +642,6 @@ ExploreProgress explore_d(Catalogue& cat, const ExploreParams& p,
   batch.commit();
   resolve_mirrors(cat, fams, index, tol);
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return pr;
 }
 }  // namespace
 
@@ -565,18 +649,34 @@ namespace {
 // explore_d for the catalogue's dimension (`what` names the command in the error).
 ExploreProgress explore_dim(Catalogue& cat, const ExploreParams& p,
                             const std::function<void(const ExploreProgress&)>& report,
-                            const PathParams* paths, std::vector<PathSeed>* seeds, const char* what) {
+                            const PathParams* paths, std::vector<PathSeed>* seeds, const char* what,
+                            const ExploreWork* work = nullptr) {
   const int dim = cat.dim();
   if (dim != 2 && dim != 3)
     throw InvalidArgument(std::string(what) + ": catalogue dim must be 2 or 3, got " + std::to_string(dim));
-  return dim == 2 ? explore_d<2>(cat, p, report, paths, seeds) : explore_d<3>(cat, p, report, paths, seeds);
+  const auto t0 = std::chrono::steady_clock::now();
+  ExploreProgress pr;
+  try {
+    if (dim == 2)
+      explore_d<2>(cat, p, report, paths, seeds, work, pr);
+    else
+      explore_d<3>(cat, p, report, paths, seeds, work, pr);
+  } catch (const PlanStop&) {
+    pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return pr;
 }
 }  // namespace
 
 ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
-                                  const std::function<void(const ExploreProgress&)>& report) {
+                                  const std::function<void(const ExploreProgress&)>& report,
+                                  const ExploreWork* work) {
   p.validate();
-  return explore_dim(cat, p, report, nullptr, nullptr, "explore");
+  if (work && work->plan_min < 1)
+    throw InvalidArgument("explore: plan_min must be >= 1, got " + std::to_string(work->plan_min));
+  // A plan left from an earlier run is stale: only a run that stops for a batch writes one.
+  if (work && !work->plan.empty()) std::remove(work->plan.c_str());
+  return explore_dim(cat, p, report, nullptr, nullptr, "explore", work);
 }
 
 ExploreProgress explore_paths(Catalogue& cat, const PathParams& p, std::vector<PathSeed>& seeds,

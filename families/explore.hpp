@@ -75,6 +75,8 @@ struct ExploreProgress {
   long mirror_rounds = 0;         // rounds of mirror images traced (ExploreParams::mirror)
   long mirror_families = 0;       // new families traced as the mirror image of a stored one
   bool closed = false;            // no untraced edge left apart from the failed ones
+  long planned = 0;               // items written to the plan (ExploreWork): stopped for them
+  long from_results = 0;          // items whose results came from the results files (ExploreWork)
   std::vector<ExploreFailure> failures;
   double elapsed_s = 0.0;
 };
@@ -91,8 +93,34 @@ template <int D>
 std::vector<std::pair<Configuration<D>, std::string>> vertex_continuations(const std::string& vertex,
                                                                            const ExploreParams& p);
 
+// The family off the vertex `vertex` (a new-contact end record, as stored) on the
+// sub-network of its network whose key is `key`, traced from p.vertex_offset off the vertex in
+// `direction` (+1: increasing gamma). NumericError if no sub-network has the key, Newton fails
+// there, or the start re-derives another network.
+template <int D>
+FamilyRecord trace_from_vertex(const std::string& vertex, const std::string& key, int direction,
+                               const ExploreParams& p);
+
+class ExploreResults;  // explore_work.hpp
+
+// Explore across nodes (docs/cluster.md "Explore"): every piece of an explore's work is a pure
+// item (explore_work.hpp), a function of its input and the params only. With `results`, an
+// item a results file holds is taken from it, not computed (the catalogue gets what it would
+// get computing it). With a plan path, the first batch of items with at least plan_min items
+// no results file holds is written there (write_explore_plan) and the explore stops before it
+// (ExploreProgress::planned; everything before is committed): `jamfam explore-work` computes
+// the plan's items in shards, and explore is run again with their results. A run that closes
+// the graph writes no plan.
+struct ExploreWork {
+  const ExploreResults* results = nullptr;
+  std::string plan;   // "" : compute every missing item here
+  long plan_min = 1;  // a batch with fewer missing items is computed here
+};
+
+// work: see ExploreWork; nullptr: compute everything here.
 ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
-                                  const std::function<void(const ExploreProgress&)>& report);
+                                  const std::function<void(const ExploreProgress&)>& report,
+                                  const ExploreWork* work = nullptr);
 
 // A point of family f as a configuration: its interior snapshot (not an end's: an end is a
 // vertex, hyperstatic there, or a force zero) nearest gamma `near` (f's frame), with the cell

@@ -11,6 +11,7 @@ add_executable(jamfam_tests
   test_explore.cpp
   test_paths.cpp
   test_trace_shards.cpp
+  test_explore_work.cpp
   test_protocol.cpp
   test_io.cpp
   test_catalogue.cpp

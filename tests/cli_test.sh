@@ -112,6 +112,38 @@ grep -Eq "[1-9][0-9]* of those traces taken from 2 shard files, 0 traced here" <
 for f in families.csv points.csv links.csv; do
   cmp -s "$T/fd8/$f" "$T/fe8/$f" || { echo "FAIL: trace --merge of 2 shards: $f differs from one pass's"; fail=1; }
 done
+# explore across nodes (--plan, explore-work, --results): bad input refused; the loop a cluster
+# runs, 2 shards per plan, on the traced d8 closes its graph with the family tables one explore
+# of e8 stores (CSVs byte for byte).
+expect_fail 2 "plan-min"        explore "$T/d8.sqlite" --plan "$T/plan.jsonl" --plan-min 0
+expect_fail 2 "needs --plan"    explore "$T/d8.sqlite" --plan-min 4
+expect_fail 2 "is a directory"  explore "$T/d8.sqlite" --plan "$T"
+expect_fail 4 "do not exist"    explore "$T/d8.sqlite" --results "$T/none.sqlite"
+expect_fail 2 "catalogue itself" explore "$T/d8.sqlite" --results "$T/d8.sqlite"
+expect_fail 2 "holds packings"  explore "$T/d8.sqlite" --results "$T/e8.sqlite"
+expect_fail 2 "no explore results" explore "$T/d8.sqlite" --results "$T/sh1.sqlite"
+expect_fail 4 "does not exist"  explore-work "$T/none.jsonl" --shard 1/2 --out "$T/r.sqlite"
+printf '{"format":"jamfam-explore-plan-1","dim":3,"N":8,"params":{},"items":2}\n{"kind":"trace","input":{}}\n' >"$T/cut.jsonl"
+expect_fail 2 "cut short"       explore-work "$T/cut.jsonl" --shard 1/2 --out "$T/r.sqlite"
+expect_fail 2 "k/K"             explore-work "$T/cut.jsonl" --shard 2 --out "$T/r.sqlite"
+"$J" explore "$T/e8.sqlite" -q 2>/dev/null || { echo "FAIL: explore e8"; fail=1; }
+rounds=0
+for R in $(seq 1 40); do
+  res=()
+  for f in "$T"/res-*.sqlite; do [ -e "$f" ] && res+=("$f"); done
+  ex=$("$J" explore "$T/d8.sqlite" --plan "$T/plan-$R.jsonl" --plan-min 4 ${res[0]:+--results "${res[@]}"} -q 2>&1) || { echo "FAIL: explore --plan round $R: $ex"; fail=1; break; }
+  [ -s "$T/plan-$R.jsonl" ] || break
+  grep -q "plan written to" <<<"$ex" || { echo "FAIL: explore --plan summary: $ex"; fail=1; }
+  rounds=$R
+  for k in 1 2; do
+    "$J" explore-work "$T/plan-$R.jsonl" --shard $k/2 --out "$T/res-$R-$k.sqlite" --threads 1 -q || { echo "FAIL: explore-work round $R shard $k"; fail=1; }
+  done
+done
+grep -q "the graph is closed" <<<"$ex" && [ "$rounds" -gt 3 ] || { echo "FAIL: explore across nodes did not close in $rounds rounds: $ex"; fail=1; }
+"$J" families "$T/d8.sqlite" --no-plot --out "$T/fd8x" 2>/dev/null && "$J" families "$T/e8.sqlite" --no-plot --out "$T/fe8x" 2>/dev/null || { echo "FAIL: families after explore"; fail=1; }
+for f in families.csv points.csv links.csv; do
+  cmp -s "$T/fd8x/$f" "$T/fe8x/$f" || { echo "FAIL: explore across nodes: $f differs from one explore's"; fail=1; }
+done
 "$J" check "$T/x8.jsonl" >/dev/null || { echo "FAIL: exported 3D records do not pass check"; fail=1; }
 "$J" export "$T/c8.sqlite" --format xyz -o "$T/x8.xyz" 2>/dev/null || { echo "FAIL: export xyz 3D"; fail=1; }
 grep -q 'pbc="T T T"' "$T/x8.xyz" || { echo "FAIL: 3D xyz without pbc T T T"; fail=1; }

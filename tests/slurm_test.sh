@@ -4,7 +4,8 @@
 # slurmctld and slurmd as root in a scratch directory (proctrack/linuxproc, task/none, one
 # node with this machine's cores, one partition), submits the recipe unchanged apart from its
 # sizes (config.sh variables: N = 6, 4 array tasks, then merge, then 2 trace shards and their
-# merge, then explore), waits (bounded), and compares with one local run: the same catalogue
+# merge, then explore in rounds of 2 explore-work array tasks, each round's driver job
+# submitting the next), waits (bounded), and compares with one local run: the same catalogue
 # content (export, every seed's hit) and family tables. Then a second run in which one array
 # task is cancelled mid-run (scancel) and resubmitted (submit.sh --tasks k): compared again;
 # then that task resubmitted once more (enumerate, merge, trace and explore again add
@@ -98,7 +99,8 @@ echo "slurm: node up ($(sinfo -h -o '%n %c CPUs %t'))"
 # Each task is a few seconds of protocol 1 (N = 6, 2 gammas x 5000 seeds), long enough to be
 # cancelled mid-run.
 export JAMFAM="$J" N=6 GAMMAS=0,0.25 SEEDS=0:20000 TASKS=4 CPUS=1 PARTITION=test TRACE_TASKS=2 EXPLORE=1
-export TIME_ENUMERATE=00:10:00 TIME_MERGE=00:10:00 TIME_TRACE=00:10:00 TIME_EXPLORE=00:10:00
+export EXPLORE_TASKS=2 EXPLORE_PLAN_MIN=4
+export TIME_ENUMERATE=00:10:00 TIME_MERGE=00:10:00 TIME_TRACE=00:10:00 TIME_EXPLORE=00:10:00 TIME_EXPLORE_WORK=00:10:00
 wait_jobs() {  # wait_jobs TIMEOUT_S ids...: until none is queued or running
   local limit=$1; shift
   local t0=$SECONDS
@@ -115,6 +117,18 @@ run_completes() {  # run_completes LABEL ids...: they finish (bounded) and every
   for j in "$@"; do
     [ "$(job_state "$j")" = "JobState=COMPLETED " ] || fail "$label: job $j ended $(job_state "$j")"
   done
+}
+explore_rounds_complete() {  # explore_rounds_complete LABEL FROM: the rounds the explore job drove after line FROM of
+  # rounds.txt (each submits the next) end with "closed" (bounded); every job they name COMPLETED
+  local label=$1 from=$2 t0=$SECONDS f="$WORK/explore/rounds.txt"
+  until [ -e "$f" ] && tail -n +"$((from + 1))" "$f" | grep -q "closed the graph"; do
+    [ $((SECONDS - t0)) -lt 900 ] || fail "$label: explore rounds did not close: $(cat "$f" 2>&1)"
+    sleep 1
+  done
+  local ids
+  ids=$(tail -n +"$((from + 1))" "$f" | grep -Eo "(job|array) [0-9]+" | grep -Eo "[0-9]+$" | sort -u)
+  # shellcheck disable=SC2086
+  run_completes "$label (explore rounds)" $ids
 }
 hits_of() {  # every seed's outcome: gamma, seed, the packing's key and phi_J (not its row id)
   sqlite3 "$1" "SELECT h.gamma, h.seed, p.network_key, printf('%.17g', p.phi) FROM hits h
@@ -145,11 +159,14 @@ export WORK="$T/run1"
 read -r A M TR TS EX < <("$ROOT/scripts/slurm/submit.sh") || fail "submit.sh"
 echo "slurm: run 1 submitted: array $A, merge $M, trace array $TS, trace $TR, explore $EX"
 run_completes "run 1" "$A" "$M" "$TS" "$TR" "$EX"
+explore_rounds_complete "run 1" 0
+planned=$(grep -c "work array" "$WORK/explore/rounds.txt" || true)
+[ "$planned" -ge 2 ] || fail "run 1: explore ran $planned explore-work arrays (wanted rounds across nodes): $(cat "$WORK/explore/rounds.txt")"
 [ -s "$WORK/traces/trace-1.sqlite" ] && [ -s "$WORK/traces/trace-2.sqlite" ] || fail "run 1: no trace shard files"
 grep -Eq "[1-9][0-9]* of those traces taken from 2 shard files, 0 traced here" "$WORK/logs/slurm-jamfam-trace-$TR.out" ||
   fail "run 1: the trace did not take its families from the 2 shards: $(cat "$WORK/logs/slurm-jamfam-trace-$TR.out")"
 compare "$T/run1"
-echo "slurm: run 1 (4 tasks, merge, 2 trace shards, their merge, explore) equals the local run"
+echo "slurm: run 1 (4 tasks, merge, 2 trace shards, their merge, explore in $planned rounds of 2 explore-work tasks) equals the local run"
 
 # 2. One array task cancelled mid-run, then resubmitted: the same result.
 export WORK="$T/run2"
@@ -174,11 +191,17 @@ scancel "$M" "$TS" "$TR" "$EX"
 echo "slurm: run 2: task $k cancelled mid-run with $held seeds committed; resubmitting it"
 read -r A2 M2 TR2 TS2 EX2 < <("$ROOT/scripts/slurm/submit.sh" --tasks "$k") || fail "submit.sh --tasks $k"
 run_completes "run 2" "$A2" "$M2" "$TS2" "$TR2" "$EX2"
+explore_rounds_complete "run 2" 0
 compare "$T/run2"
 echo "slurm: run 2 (task $k cancelled and resubmitted) equals the local run"
 # 3. The same task resubmitted once more: enumerate, merge and trace again add nothing.
+lines=$(wc -l <"$WORK/explore/rounds.txt")
 read -r A3 M3 TR3 TS3 EX3 < <("$ROOT/scripts/slurm/submit.sh" --tasks "$k") || fail "submit.sh --tasks $k (run 3)"
 run_completes "run 3" "$A3" "$M3" "$TS3" "$TR3" "$EX3"
+explore_rounds_complete "run 3" "$lines"
+# Every item is in the results files: the explore closes in its first round, planning nothing.
+[ "$(tail -n +"$((lines + 1))" "$WORK/explore/rounds.txt" | wc -l)" -eq 1 ] ||
+  fail "run 3: explore planned again: $(tail -n +"$((lines + 1))" "$WORK/explore/rounds.txt")"
 compare "$T/run2"
 runs=$(sqlite3 "$WORK/n6.sqlite" 'SELECT COUNT(*) FROM runs')
 echo "slurm: run 3 (task $k resubmitted again: $runs runs merged) equals the local run"

@@ -8,6 +8,7 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
+#include "explore_work.hpp"
 
 namespace jamfam::cli {
 namespace {
@@ -18,6 +19,15 @@ struct ExploreArgs {
   bool quiet = false, no_mirror = false;
   int dim = 0;
   int threads = kAllCores;
+  std::string plan;                  // --plan FILE
+  std::vector<std::string> results;  // --results FILE...
+  long plan_min = 1;
+};
+
+struct ExploreWorkArgs {
+  std::string plan, shard, out;
+  int threads = kAllCores;
+  bool quiet = false;
 };
 
 int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
@@ -41,15 +51,51 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
     cp.initial_step = std::min(cp.initial_step, a.step);
   }
   p.validate();
-  require_dim(Catalogue::open_read_only(a.cat), a.dim, a.cat);
+  if (a.plan_min < 1) throw ExitError{2, "--plan-min must be >= 1, got " + std::to_string(a.plan_min)};
+  if (a.plan_min != 1 && a.plan.empty()) throw ExitError{2, "--plan-min needs --plan FILE"};
+  if (!a.plan.empty() && fs::exists(a.plan) && fs::is_directory(a.plan))
+    throw ExitError{2, "--plan '" + a.plan + "' is a directory"};
+  const Catalogue ro = Catalogue::open_read_only(a.cat);
+  require_dim(ro, a.dim, a.cat);
+  std::vector<Catalogue> result_files;
+  for (const auto& f : a.results) {
+    if (!fs::exists(f)) throw ExitError{4, "--results: explore results '" + f + "' do not exist"};
+    if (fs::equivalent(f, a.cat)) throw ExitError{2, "--results: '" + f + "' is the catalogue itself"};
+    result_files.push_back(Catalogue::open_read_only(f));
+  }
+  ExploreResults results;
+  ExploreWork work;
+  if (!result_files.empty()) {
+    std::vector<const Catalogue*> ptrs;
+    for (const auto& c : result_files) ptrs.push_back(&c);
+    results = ExploreResults(ptrs, ro.dim(), ro.N(), p);
+    work.results = &results;
+  }
+  work.plan = a.plan;
+  work.plan_min = a.plan_min;
+  const bool with_work = !a.plan.empty() || !result_files.empty();
   Catalogue cat = Catalogue::open(a.cat, 0, 0, false);
   double last = -1e9;
-  const auto r = explore_catalogue(cat, p, [&](const ExploreProgress& e) {
-    if (a.quiet || e.elapsed_s - last < 10.0) return;
-    last = e.elapsed_s;
-    std::fprintf(stderr, "explore: round %ld, %ld families from vertices, %.0f s\n", e.rounds, e.families,
-                 e.elapsed_s);
-  });
+  const auto r = explore_catalogue(
+      cat, p,
+      [&](const ExploreProgress& e) {
+        if (a.quiet || e.elapsed_s - last < 10.0) return;
+        last = e.elapsed_s;
+        std::fprintf(stderr, "explore: round %ld, %ld families from vertices, %.0f s\n", e.rounds, e.families,
+                     e.elapsed_s);
+      },
+      with_work ? &work : nullptr);
+  if (with_work)
+    std::fprintf(stderr, "explore: %ld items taken from %zu results files (of the %zu results they hold)\n",
+                 r.from_results, result_files.size(), results.size());
+  if (r.planned > 0) {
+    std::fprintf(stderr,
+                 "explore: stopped before a batch of %ld items no results file holds (%ld families stored by "
+                 "this run, in %.2f s): plan written to '%s'; compute it with jamfam explore-work, then run "
+                 "explore again with their results (docs/cluster.md)\n",
+                 r.planned, r.families + r.seeded.families, r.elapsed_s, a.plan.c_str());
+    return 0;
+  }
   std::fprintf(
       stderr,
       "explore: trace pass %ld new families from packings; %ld rounds, %ld new families from "
@@ -73,6 +119,22 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
   return 0;
 }
 }  // namespace
+
+int cmd_explore_work(const ExploreWorkArgs& a) {
+  if (!fs::exists(a.plan)) throw ExitError{4, "explore plan '" + a.plan + "' does not exist"};
+  const auto [k, K] = parse_shard(a.shard);
+  if (fs::exists(a.out) && fs::equivalent(a.out, a.plan)) throw ExitError{2, "--out is the plan itself"};
+  const ExplorePlan plan = read_explore_plan(a.plan);
+  const int threads = resolve_threads(a.threads);
+  const auto r = explore_work(plan, a.out, k, K, threads);
+  if (!a.quiet)
+    std::fprintf(
+        stderr,
+        "explore-work --shard %d/%d: %ld of the plan's %ld items in the shard, %ld already in '%s', %ld "
+        "computed (%ld of them failed, stored as such) in %.2f s\n",
+        k, K, r.share, r.items, r.present, a.out.c_str(), r.computed, r.failed, r.elapsed_s);
+  return 0;
+}
 
 Command add_explore(CLI::App& app) {
   auto a = std::make_shared<ExploreArgs>();
@@ -100,7 +162,32 @@ Command add_explore(CLI::App& app) {
   sub->add_flag("-q,--quiet", a->quiet, "no progress");
   sub->add_option("--dim", a->dim,
                   "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
+  sub->add_option("--plan", a->plan,
+                  "explore across nodes: stop before the first batch with --plan-min items or more that no "
+                  "results file holds, and write them to this plan file for jamfam explore-work (no plan "
+                  "written: the graph is closed or the budget spent; docs/cluster.md)");
+  sub->add_option("--results", a->results,
+                  "results files of jamfam explore-work: an item they hold is taken from them, not computed "
+                  "(the catalogue gets what computing it gives)");
+  sub->add_option("--plan-min", a->plan_min,
+                  "with --plan: a batch with fewer missing items than this is computed here (default 1)");
   return {sub, [a, span, step] { return cmd_explore(*a, span->count() > 0, step->count() > 0); }};
+}
+
+Command add_explore_work(CLI::App& app) {
+  auto a = std::make_shared<ExploreWorkArgs>();
+  auto* sub =
+      app.add_subcommand("explore-work",
+                         "compute one shard of an explore plan (jamfam explore --plan) into a results "
+                         "file, for explore --results (resumable; docs/cluster.md)");
+  sub->add_option("PLAN", a->plan, "plan file written by jamfam explore --plan")->required();
+  sub->add_option("--shard", a->shard, "k/K: the plan's items whose index is k - 1 modulo K")->required();
+  sub->add_option("--out", a->out, "results file (created if missing; a rerun computes only what it lacks)")
+      ->required();
+  sub->add_option("--threads", a->threads,
+                  "worker threads (default: all cores); results do not depend on it");
+  sub->add_flag("-q,--quiet", a->quiet, "no summary");
+  return {sub, [a] { return cmd_explore_work(*a); }};
 }
 
 }  // namespace jamfam::cli

@@ -15,6 +15,10 @@
 : "${TRACE_TASKS:=1}"               # trace array tasks (trace --shard k/K); 1: one trace job
 : "${TIME_TRACE:=04:00:00}"          # the trace job (with TRACE_TASKS > 1: each shard, and the merge)
 : "${EXPLORE:=0}"                   # 1: close the family graph after the trace (explore.sbatch)
-: "${TIME_EXPLORE:=04:00:00}"
+: "${TIME_EXPLORE:=04:00:00}"        # each explore job (with EXPLORE_TASKS > 1: each round's driver)
+: "${EXPLORE_TASKS:=1}"             # explore-work array tasks per round; 1: one explore job
+: "${EXPLORE_PLAN_MIN:=64}"          # a round's batch with fewer items than this: computed in the driver
+: "${TIME_EXPLORE_WORK:=01:00:00}"   # per explore-work array task
 : "${MEM_PER_CPU:=}"                 # e.g. 2G; empty: the cluster's default
-export JAMFAM WORK N GAMMAS SEEDS TASKS CPUS TRACE_TASKS EXPLORE
+export JAMFAM WORK N GAMMAS SEEDS TASKS CPUS TRACE_TASKS EXPLORE EXPLORE_TASKS EXPLORE_PLAN_MIN
+export PARTITION MEM_PER_CPU TIME_EXPLORE TIME_EXPLORE_WORK

@@ -2,7 +2,8 @@
 # Submits the recipe: the enumerate job array, the merge after it (afterok), the trace after
 # the merge; with TRACE_TASKS > 1 the trace array after the merge and the trace (its merge)
 # after the array (afterany: what a failed shard lacks, the trace does itself); with EXPLORE=1
-# the explore after the trace (afterok). Prints the job ids ("array merge trace trace-array
+# the explore after the trace (afterok; with EXPLORE_TASKS > 1 it drives rounds of explore-work
+# arrays itself, explore.sbatch). Prints the job ids ("array merge trace trace-array
 # explore", "none" for a stage not submitted) on stdout.
 #   scripts/slurm/submit.sh                 every task
 #   scripts/slurm/submit.sh --tasks 3,7     only these tasks (a killed or failed task
@@ -10,8 +11,9 @@
 # Settings: scripts/slurm/config.sh (or the environment).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
-# shellcheck source=config.sh
-source "$here/config.sh"
+export RECIPE="$here"
+# shellcheck source=common.sh
+source "$here/common.sh"
 tasks="1-$TASKS"
 if [ "${1:-}" = "--tasks" ]; then
   tasks=${2:?--tasks needs a list, e.g. 3,7}
@@ -22,26 +24,22 @@ fi
 [ -x "$JAMFAM" ] || { echo "submit.sh: JAMFAM '$JAMFAM' is not an executable (build it: scripts/build.sh)" >&2; exit 2; }
 [[ $TRACE_TASKS =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: TRACE_TASKS '$TRACE_TASKS' is not a positive integer" >&2; exit 2; }
 [ "$EXPLORE" = 0 ] || [ "$EXPLORE" = 1 ] || { echo "submit.sh: EXPLORE must be 0 or 1, got '$EXPLORE'" >&2; exit 2; }
+[[ $EXPLORE_TASKS =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: EXPLORE_TASKS '$EXPLORE_TASKS' is not a positive integer" >&2; exit 2; }
+[[ $EXPLORE_PLAN_MIN =~ ^[1-9][0-9]*$ ]] || { echo "submit.sh: EXPLORE_PLAN_MIN '$EXPLORE_PLAN_MIN' is not a positive integer" >&2; exit 2; }
 mkdir -p "$WORK/logs"
-common=(--parsable --export=ALL --chdir="$WORK/logs")
-[ -n "$PARTITION" ] && common+=(--partition="$PARTITION")
-[ -n "$MEM_PER_CPU" ] && common+=(--mem-per-cpu="$MEM_PER_CPU")
-a=$(sbatch "${common[@]}" --array="$tasks" --cpus-per-task="$CPUS" --time="$TIME_ENUMERATE" "$here/enumerate.sbatch")
-a=${a%%;*}
-m=$(sbatch "${common[@]}" --dependency=afterok:"$a" --cpus-per-task=1 --time="$TIME_MERGE" "$here/merge.sbatch")
-m=${m%%;*}
+a=$(jamfam_sbatch --array="$tasks" --cpus-per-task="$CPUS" --time="$TIME_ENUMERATE" "$here/enumerate.sbatch")
+m=$(jamfam_sbatch --dependency=afterok:"$a" --cpus-per-task=1 --time="$TIME_MERGE" "$here/merge.sbatch")
 ts=none after="afterok:$m"
 if [ "$TRACE_TASKS" -gt 1 ]; then
-  ts=$(sbatch "${common[@]}" --dependency=afterok:"$m" --array="1-$TRACE_TASKS" --cpus-per-task="$CPUS" \
+  ts=$(jamfam_sbatch --dependency=afterok:"$m" --array="1-$TRACE_TASKS" --cpus-per-task="$CPUS" \
     --time="$TIME_TRACE" "$here/trace_shard.sbatch")
-  ts=${ts%%;*}
   after="afterany:$ts"
 fi
-t=$(sbatch "${common[@]}" --dependency="$after" --cpus-per-task="$CPUS" --time="$TIME_TRACE" "$here/trace.sbatch")
-t=${t%%;*}
+t=$(jamfam_sbatch --dependency="$after" --cpus-per-task="$CPUS" --time="$TIME_TRACE" "$here/trace.sbatch")
 ex=none
 if [ "$EXPLORE" = 1 ]; then
-  ex=$(sbatch "${common[@]}" --dependency=afterok:"$t" --cpus-per-task="$CPUS" --time="$TIME_EXPLORE" "$here/explore.sbatch")
-  ex=${ex%%;*}
+  # The first round (EXPLORE_TASKS > 1: each round's driver submits the next; explore.sbatch).
+  ex=$(EXPLORE_ROUND=1 jamfam_sbatch --dependency=afterok:"$t" --cpus-per-task="$CPUS" --time="$TIME_EXPLORE" \
+    "$here/explore.sbatch")
 fi
 echo "$a $m $t $ts $ex"
