@@ -25,7 +25,7 @@ tables() {
 "$B/jamfam" enumerate --n "$N" --gamma 0,0.25 --seeds "0:$SEEDS" -c "$T/seed.sqlite" -q 2>/dev/null
 "$B/jamfam" trace "$T/seed.sqlite" -q 2>/dev/null
 : >"$T/t_one"; : >"$T/t_loop"; : >"$T/t_drv"; : >"$T/t_work"; : >"$T/rounds"
-for r in $(seq "$REPS"); do
+for _ in $(seq "$REPS"); do
   rm -f "$T/c.sqlite"*; cp "$T/seed.sqlite" "$T/c.sqlite"
   s=$(now); "$B/jamfam" explore "$T/c.sqlite" --threads 2 -q 2>/dev/null; e=$(now)
   dt "$s" "$e" >>"$T/t_one"; echo >>"$T/t_one"

@@ -18,7 +18,7 @@ if [ "${EXPLORE_TASKS:-1}" -le 1 ]; then
   "$JAMFAM" families "$cat" --no-plot --out "$WORK/families-n$N"
   exit 0
 fi
-# shellcheck source=common.sh
+# shellcheck source=scripts/slurm/common.sh
 source "$RECIPE/common.sh"
 R=${EXPLORE_ROUND:?EXPLORE_ROUND is set by submit.sh and by the round before}
 d="$WORK/explore"

@@ -12,7 +12,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 export RECIPE="$here"
-# shellcheck source=common.sh
+# shellcheck source=scripts/slurm/common.sh
 source "$here/common.sh"
 tasks="1-$TASKS"
 if [ "${1:-}" = "--tasks" ]; then
