@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <deque>
+#include <filesystem>
 #include <limits>
 #include <map>
 #include <optional>
@@ -674,8 +674,14 @@ ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
   p.validate();
   if (work && work->plan_min < 1)
     throw InvalidArgument("explore: plan_min must be >= 1, got " + std::to_string(work->plan_min));
-  // A plan left from an earlier run is stale: only a run that stops for a batch writes one.
-  if (work && !work->plan.empty()) std::remove(work->plan.c_str());
+  // A plan left from an earlier run is stale: only a run that stops for a batch writes one. A
+  // file there that is not a plan (the catalogue named by mistake) is not touched.
+  if (work && !work->plan.empty() && std::filesystem::exists(work->plan)) {
+    if (!is_explore_plan(work->plan))
+      throw InvalidArgument("explore: the plan file '" + work->plan +
+                            "' exists and is not an explore plan (not overwritten)");
+    std::filesystem::remove(work->plan);
+  }
   return explore_dim(cat, p, report, nullptr, nullptr, "explore", work);
 }
 

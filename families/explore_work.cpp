@@ -89,6 +89,14 @@ void write_explore_plan(const std::string& path, const ExplorePlan& plan) {
   if (ec) throw IoError("explore plan '" + path + "': cannot be renamed into place: " + ec.message());
 }
 
+bool is_explore_plan(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  if (!in || !std::getline(in, line)) return false;
+  const auto j = nlohmann::json::parse(line, nullptr, false);
+  return j.is_object() && j.contains("format") && j["format"] == kExplorePlanFormat;
+}
+
 ExplorePlan read_explore_plan(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw IoError("explore plan '" + path + "': cannot be read");

@@ -59,6 +59,8 @@ struct ExplorePlan {
 // Writes a plan (a JSON Lines file: a header {"format", "dim", "N", "params", "items"}, then one
 // {"kind", "input"} per item) whole or not at all (a temporary file renamed over `path`).
 void write_explore_plan(const std::string& path, const ExplorePlan& plan);
+// Whether the file at path starts with a plan's header line (explore replaces only such a file).
+bool is_explore_plan(const std::string& path);
 // Reads one; FormatError naming the file and line for anything malformed, or a count that is not
 // the header's (a plan cut short).
 ExplorePlan read_explore_plan(const std::string& path);

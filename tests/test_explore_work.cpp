@@ -138,6 +138,14 @@ TEST_CASE("explore across nodes: plan, shards, results, repeated, store what one
     ExplorePlan other = pl;
     other.params = params_to_json(coarse);
     REQUIRE_THROWS_AS(explore_work(other, dir / "res-0-1.sqlite", 1, 2, 1), InvalidArgument);
+    // --plan naming a file that is not a plan (here the other catalogue): refused, not replaced.
+    {
+      auto m = Catalogue::open(dir / "multi.sqlite", 2, 8, false);
+      ExploreWork work;
+      work.plan = dir / "one.sqlite";
+      REQUIRE_THROWS_AS(explore_catalogue(m, p, quiet, &work), InvalidArgument);
+      REQUIRE(Catalogue::open_read_only(dir / "one.sqlite").packings().size() > 0);
+    }
     // A plan cut short (its last line lost), or not a plan.
     std::ifstream in(dir / "plan-0.jsonl");
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
