@@ -280,37 +280,30 @@ ExploreResults::ExploreResults(const std::vector<const Catalogue*>& files, int d
   }
 }
 
-const std::pair<std::size_t, long long>* ExploreResults::locate(const std::string& text) const {
+std::optional<ExploreResults::Result> ExploreResults::find(const ExploreItem& item) const {
+  const std::string text = item.text();
   const auto range = where_.equal_range(explore_item_hash(text));
   for (auto it = range.first; it != range.second; ++it) {
-    SqlStatement s(files_[it->second.first]->sql(),
-                   "SELECT kind, input FROM explore_results WHERE rowid = ?");
+    const Catalogue& c = *files_[it->second.first];
+    SqlStatement s(
+        c.sql(), "SELECT kind, input, family_id, continuations, error FROM explore_results WHERE rowid = ?");
     s.bind(1, it->second.second);
-    if (s.step() && s.s(0) + "\n" + s.s(1) == text) return &it->second;  // else a hash collision
+    if (!s.step() || s.s(0) + "\n" + s.s(1) != text) continue;  // a hash collision
+    Result r;
+    r.error = s.s(4);
+    if (!s.null(3)) r.continuations = nlohmann::json::parse(s.s(3));
+    if (!s.null(2)) {
+      auto fs = read_families_by_id(c, {static_cast<long>(s.i(2))});
+      if (fs.size() != 1)
+        throw FormatError("explore results '" + c.path() + "': the family of a result (id " +
+                          std::to_string(s.i(2)) + ") is missing");
+      r.family = std::move(fs.front());
+      r.family->id = 0, r.family->start_packing_id = 0, r.family->mirror_family_id = 0;
+      r.family->members.clear();
+    }
+    return r;
   }
-  return nullptr;
-}
-
-std::optional<ExploreResults::Result> ExploreResults::find(const ExploreItem& item) const {
-  const auto* at = locate(item.text());
-  if (!at) return std::nullopt;
-  const Catalogue& c = *files_[at->first];
-  SqlStatement s(c.sql(), "SELECT family_id, continuations, error FROM explore_results WHERE rowid = ?");
-  s.bind(1, at->second);
-  if (!s.step()) throw FormatError("explore results '" + c.path() + "': a result row vanished while read");
-  Result r;
-  r.error = s.s(2);
-  if (!s.null(1)) r.continuations = nlohmann::json::parse(s.s(1));
-  if (!s.null(0)) {
-    auto fs = read_families_by_id(c, {static_cast<long>(s.i(0))});
-    if (fs.size() != 1)
-      throw FormatError("explore results '" + c.path() + "': the family of a result (id " +
-                        std::to_string(s.i(0)) + ") is missing");
-    r.family = std::move(fs.front());
-    r.family->id = 0, r.family->start_packing_id = 0, r.family->mirror_family_id = 0;
-    r.family->members.clear();
-  }
-  return r;
+  return std::nullopt;
 }
 
 }  // namespace jamfam

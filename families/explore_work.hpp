@@ -100,8 +100,6 @@ class ExploreResults {
   std::size_t size() const { return where_.size(); }
 
  private:
-  // The (file, rowid) of the result of the item with this text, or nullptr.
-  const std::pair<std::size_t, long long>* locate(const std::string& text) const;
   std::vector<const Catalogue*> files_;
   std::multimap<std::string, std::pair<std::size_t, long long>> where_;  // hash -> (file, rowid)
 };

@@ -1,16 +1,30 @@
-// Test helper: every row of a catalogue's family tables as text, to compare two catalogues
-// that must hold the same families (trace shards merged, explore across nodes).
+// Test helpers for comparing catalogues that must hold the same families (trace shards merged,
+// explore across nodes): every row of the family tables as text, and a scratch directory.
 #pragma once
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 #include "jamfam/storage/catalogue.hpp"
 
 namespace jamfam::testing {
+
+// A scratch directory <tmp>/<name><pid>, emptied when made and removed with the object.
+struct Dir {
+  std::filesystem::path path;
+  explicit Dir(const char* name)
+      : path(std::filesystem::temp_directory_path() / (std::string(name) + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(path);
+    std::filesystem::create_directories(path);
+  }
+  ~Dir() { std::filesystem::remove_all(path); }
+  std::string operator/(const std::string& f) const { return (path / f).string(); }
+};
 // Every row of every family table, in rowid order (the order rows were written), each value in
 // full: reals to 17 digits (they round-trip), NULL apart from "". Two catalogues traced alike
 // give the same text; a family stored in another order, with another id, member, point or end

@@ -14,20 +14,11 @@
 #include "jamfam/storage/catalogue.hpp"
 
 using namespace jamfam;
+using jamfam::testing::Dir;
 using jamfam::testing::family_tables_dump;
 namespace fs = std::filesystem;
 
 namespace {
-struct Dir {
-  fs::path path;
-  explicit Dir(const char* name)
-      : path(fs::temp_directory_path() / (std::string(name) + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() { fs::remove_all(path); }
-  std::string operator/(const std::string& f) const { return (path / f).string(); }
-};
 
 // N = 8 at gamma 0 and 0.25, 20 seeds: hyperstatic packings (expanded as vertices), vertices
 // whose links do not continue (expanded directly), a mirror round: every kind of item.

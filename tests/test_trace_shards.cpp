@@ -13,22 +13,12 @@
 #include "trace.hpp"
 
 using namespace jamfam;
+using jamfam::testing::Dir;
 using jamfam::testing::family_tables_dump;
 namespace fs = std::filesystem;
 
 namespace {
 auto quiet = [](const TraceProgress&) {};
-
-struct Dir {
-  fs::path path;
-  explicit Dir(const char* name)
-      : path(fs::temp_directory_path() / (std::string(name) + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Dir() { fs::remove_all(path); }
-  std::string operator/(const char* f) const { return (path / f).string(); }
-};
 
 // N = 6 at three gammas: families hold packings of two or three gammas, so the shards (packing
 // id modulo K) trace some curves twice and the merge must keep one.
