@@ -1,5 +1,7 @@
 add_executable(bench_jam bench_jam.cpp)
 target_link_libraries(bench_jam PRIVATE jamfam_core)
+add_executable(bench_lockstep bench_lockstep.cpp)
+target_link_libraries(bench_lockstep PRIVATE jamfam_core)
 add_executable(bench_catalogue bench_catalogue.cpp)
 target_link_libraries(bench_catalogue PRIVATE jamfam_enumerate)
 add_executable(bench_families bench_families.cpp)

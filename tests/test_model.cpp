@@ -201,3 +201,47 @@ TEST_CASE("bidisperse mixture: N odd or < 2 is rejected; phi and a are inverse",
   // 2D: N = 6 at phi = 0.77 -> large disks ~0.47 L (the figure).
   REQUIRE(1.4 * scale_for_phi(2, s, 0.77, 1.0) == Approx(0.466).margin(0.005));
 }
+
+// PairList::stale (the fast path, four running maxima) against its rule written out per particle,
+// and the guarantee it stands for: while it says fresh, every pair in contact is in the list.
+TEMPLATE_TEST_CASE_SIG(
+    "pair list: stale exactly when a particle moved half the skin; fresh lists hold every contact",
+    "[model][cell]", ((int D), D), 2, 3) {
+  for (int N : {6, 8, 10, 34}) {  // N mod 4 = 2, 0, 2, 2: the tail after the blocks of four
+    auto c = test::random_cfg<D>(N, 0.3, 0.8, 5 + N);
+    const double skin = 0.1 * c.a;
+    PairList<D> pl;
+    pl.build(c.cell(), c.x, c.shat, c.a, skin);
+    REQUIRE_FALSE(pl.stale(c.x, c.a));
+    Rng rng(N);
+    for (int k = 0; k < N; ++k) {
+      Vec<D> u;
+      for (int d = 0; d < D; ++d) u[d] = rng.uniform() - 0.5;
+      u.normalize();
+      for (double f : {1.0 - 1e-6, 1.0 + 1e-6}) {
+        auto x = c.x;
+        x[k] += 0.5 * skin * f * u;
+        double d2 = 0.0;  // the rule, one particle at a time
+        for (int q = 0; q < N; ++q) d2 = std::max(d2, (x[q] - c.x[q]).squaredNorm());
+        CAPTURE(N, k, f);
+        REQUIRE(pl.stale(x, c.a) == (2.0 * std::sqrt(d2) >= skin));
+        REQUIRE(pl.stale(x, c.a) == (f > 1.0));
+        if (pl.stale(x, c.a)) continue;
+        auto moved = c;
+        moved.x = x;
+        PairList<D> exact;
+        exact.build(moved.cell(), x, c.shat, c.a, 0.0);
+        for (const auto& e : exact.pairs) {
+          const bool listed = std::any_of(pl.pairs.begin(), pl.pairs.end(), [&](const auto& p) {
+            return p.i == e.i && p.j == e.j && p.image == e.image;
+          });
+          CAPTURE(e.i, e.j);
+          REQUIRE(listed);
+        }
+      }
+    }
+    // Growth of the diameters counts against the skin too.
+    REQUIRE_FALSE(pl.stale(c.x, c.a + 0.99 * skin / pl.shat_max));
+    REQUIRE(pl.stale(c.x, c.a + 1.01 * skin / pl.shat_max));
+  }
+}

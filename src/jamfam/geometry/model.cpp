@@ -60,8 +60,15 @@ void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const
 template <int D>
 bool PairList<D>::stale(const std::vector<Vec<D>>& x, double a) const {
   if (x.size() != x_built.size()) return true;
-  double d2 = 0.0;
-  for (std::size_t k = 0; k < x.size(); ++k) d2 = std::max(d2, (x[k] - x_built[k]).squaredNorm());
+  // Four independent running maxima: max is exact in any order, and four chains do not wait
+  // on each other (this check runs at every energy evaluation: ~6% of protocol 1, perf).
+  double m[4] = {0.0, 0.0, 0.0, 0.0};
+  const std::size_t n = x.size();
+  std::size_t k = 0;
+  for (; k + 4 <= n; k += 4)
+    for (int c = 0; c < 4; ++c) m[c] = std::max(m[c], (x[k + c] - x_built[k + c]).squaredNorm());
+  for (; k < n; ++k) m[0] = std::max(m[0], (x[k] - x_built[k]).squaredNorm());
+  const double d2 = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
   return 2.0 * std::sqrt(d2) + std::max(0.0, a - a_built) * shat_max >= skin;
 }
 
