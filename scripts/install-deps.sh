@@ -29,7 +29,7 @@ pkgs=(
   python3-pybind11
   python3-numpy          # numpy in and out
   python3-pytest         # its tests (CTest test `python`)
-  python3-scipy          # optional: scipy.sparse matrices from contact_matrix / hessian
+  python3-scipy          # scipy.sparse matrices from contact_matrix / hessian; bench/compare_hits.py
 )
 [ "$cluster" -eq 1 ] && pkgs+=(slurm-wlm munge)
 missing=()

@@ -232,6 +232,19 @@ no_leftovers "merges"
 cp "$T/t1.sqlite" "$T/t1.copy"
 expect 2 "protocol/finish" enumerate --n 8 --gamma 0.1,0.2 --seeds 0:80 -c "$T/t1.sqlite" -q --finish bisection
 same_bytes "a refused resume" "$T/t1.sqlite" "$T/t1.copy"
+expect 2 "protocol/dphi0 = 0.001, now 0.002" enumerate --n 8 --gamma 0.1,0.2 --seeds 0:80 -c "$T/t1.sqlite" -q --protocol '{"dphi0": 0.002}'
+same_bytes "a resume refused for --protocol" "$T/t1.sqlite" "$T/t1.copy"
+# --protocol: params over the defaults; bad ones name the field, nothing is created.
+expect 2 "unknown field 'dphi'" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"dphi": 0.002}'
+expect 2 "protocol.fire: FireParams: n_delay must be >= 0" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"fire": {"n_delay": -1}}'
+expect 2 "not a JSON object" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"dphi0": '
+expect 4 "cannot read" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol @"$T/none.json"
+expect 2 "but --finish is 'fast'" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --finish fast --protocol '{"finish": "bisection"}'
+[ ! -e "$T/p.sqlite" ] || { echo "FAIL: a refused --protocol created a catalogue"; fail=1; }
+echo '{"dphi0": 0.002}' > "$T/p.json"
+"$J" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol @"$T/p.json" 2>/dev/null || { echo "FAIL: --protocol @file"; fail=1; }
+expect 0 "" enumerate --n 6 --gamma 0.1 --seeds 0:8 -c "$T/p.sqlite" -q --protocol '{"dphi0": 0.002}'
+expect 2 "protocol/dphi0 = 0.002, now 0.001" enumerate --n 6 --gamma 0.1 --seeds 0:8 -c "$T/p.sqlite" -q
 
 # A refused trace leaves the file as it was: not even switched to WAL (header bytes 18-19).
 wal_bytes() { od -An -tu1 -j18 -N2 "$1" | tr -s ' '; }

@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <fstream>
+#include <iterator>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -29,6 +31,8 @@ namespace {
 struct EnumArgs {
   int n = 0;
   std::string gamma, seeds, catalogue, shard = "1/1", finish = "fast";
+  bool finish_given = false;
+  std::string protocol;  // Protocol1Params fields as a JSON object, or @FILE holding one
   int threads = kAllCores;
   bool quiet = false;
   int dim = 2;
@@ -48,6 +52,23 @@ int cmd_enumerate(const EnumArgs& a) {
     p.protocol.finish = Finish::Bisection;
   else
     throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
+  if (!a.protocol.empty()) {
+    std::string text = a.protocol;
+    if (text[0] == '@') {
+      std::ifstream in(text.substr(1));
+      if (!in) throw ExitError{4, "--protocol: cannot read '" + text.substr(1) + "'"};
+      text.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw ExitError{2, std::string("--protocol: not a JSON object: ") + e.what()};
+    }
+    if (a.finish_given && j.is_object() && j.contains("finish") && j["finish"] != a.finish)
+      throw ExitError{2, "--protocol sets finish to " + j["finish"].dump() + " but --finish is '" + a.finish + "'"};
+    params_from_json(p.protocol, j, "--protocol");  // unknown or out-of-range fields: FormatError, exit 2
+  }
   p.validate();
   const fs::path cp(a.catalogue);
   if (cp.has_parent_path() && !fs::is_directory(cp.parent_path()))
@@ -105,7 +126,13 @@ Command add_enumerate(CLI::App& app) {
   en->add_option("--threads", ea->threads,
                  "worker threads (default: all cores); results do not depend on it");
   en->add_option("--dim", ea->dim, "dimension: 2 (disks) or 3 (spheres)")->capture_default_str();
-  en->add_option("--finish", ea->finish, "onset finish: fast or bisection")->capture_default_str();
+  en->add_option("--finish", ea->finish, "onset finish: fast or bisection")
+      ->capture_default_str()
+      ->each([ea](const std::string&) { ea->finish_given = true; });
+  en->add_option("--protocol", ea->protocol,
+                 "protocol 1's params over the defaults, a JSON object of Protocol1Params fields or @FILE "
+                 "holding one, e.g. '{\"dphi0\": 0.002, \"fire\": {\"n_delay\": 2}}' (docs/core.md); "
+                 "recorded in the catalogue, which refuses a resume with other params");
   en->add_flag("-q,--quiet", ea->quiet, "no progress bar and no summary table");
   return {en, [ea] { return cmd_enumerate(*ea); }};
 }
