@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# shellcheck disable=SC2015  # "cond && check || fail": fail runs when either fails, as meant
 # bench/compare_hits.py, the chi-square of two catalogues' hit frequencies: two halves of one
 # protocol are indistinguishable (exit 0), a coarser compression step is not (exit 1, the
 # N = 6 basin statistics depend on dphi0: results/bench/protocol1_sensitivity.txt), and a

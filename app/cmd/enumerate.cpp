@@ -3,9 +3,9 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <fstream>
 #include <iterator>
-#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -66,7 +66,8 @@ int cmd_enumerate(const EnumArgs& a) {
       throw ExitError{2, std::string("--protocol: not a JSON object: ") + e.what()};
     }
     if (a.finish_given && j.is_object() && j.contains("finish") && j["finish"] != a.finish)
-      throw ExitError{2, "--protocol sets finish to " + j["finish"].dump() + " but --finish is '" + a.finish + "'"};
+      throw ExitError{
+          2, "--protocol sets finish to " + j["finish"].dump() + " but --finish is '" + a.finish + "'"};
     params_from_json(p.protocol, j, "--protocol");  // unknown or out-of-range fields: FormatError, exit 2
   }
   p.validate();
