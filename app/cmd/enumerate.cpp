@@ -53,22 +53,28 @@ int cmd_enumerate(const EnumArgs& a) {
   else
     throw ExitError{2, "--finish must be 'fast' or 'bisection', got '" + a.finish + "'"};
   if (!a.protocol.empty()) {
-    std::string text = a.protocol;
+    std::string text = a.protocol, ctx = "--protocol";
     if (text[0] == '@') {
-      std::ifstream in(text.substr(1));
-      if (!in) throw ExitError{4, "--protocol: cannot read '" + text.substr(1) + "'"};
+      const std::string path = text.substr(1);
+      if (path.empty()) throw ExitError{2, "--protocol @FILE: the file name is missing"};
+      ctx = "--protocol @" + path;
+      std::error_code ec;
+      if (!fs::is_regular_file(path, ec)) throw ExitError{4, ctx + ": not a readable file"};
+      std::ifstream in(path);
       text.assign(std::istreambuf_iterator<char>(in), {});
+      if (!in && !in.eof()) throw ExitError{4, ctx + ": cannot read it"};
     }
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
-      throw ExitError{2, std::string("--protocol: not a JSON object: ") + e.what()};
+      throw ExitError{2, ctx + ": not a JSON object: " + e.what()};
     }
-    if (a.finish_given && j.is_object() && j.contains("finish") && j["finish"] != a.finish)
-      throw ExitError{
-          2, "--protocol sets finish to " + j["finish"].dump() + " but --finish is '" + a.finish + "'"};
-    params_from_json(p.protocol, j, "--protocol");  // unknown or out-of-range fields: FormatError, exit 2
+    const Finish given = p.protocol.finish;
+    params_from_json(p.protocol, j, ctx);  // unknown or out-of-range fields: FormatError, exit 2
+    if (a.finish_given && p.protocol.finish != given)
+      throw ExitError{2, ctx + " sets finish to '" + to_string(p.protocol.finish) + "' but --finish is '" +
+                             a.finish + "'"};
   }
   p.validate();
   const fs::path cp(a.catalogue);

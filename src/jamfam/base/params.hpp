@@ -182,7 +182,12 @@ struct Reader {
   }
   template <class P>
   void nested(const char* name, P& p) const;
-  void note(const char*, const char*) const {}
+  // A note is a constant of this jamfam (e.g. FIRE's variant): a record may repeat it, but a
+  // different value asks for something this jamfam does not do.
+  void note(const char* name, const char* value) const {
+    if (auto* x = get(name); x && (!x->is_string() || x->get<std::string>() != value))
+      fail(name, std::string("is fixed to \"") + value + "\" in this jamfam, got " + x->dump());
+  }
 };
 
 // Every key of j must be a field (or note) of P: a misspelt field is not silently ignored.
