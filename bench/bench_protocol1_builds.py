@@ -15,12 +15,11 @@ import argparse
 import json
 import os
 import resource
-import statistics
 import subprocess
 import sys
 import tempfile
 
-PHI_TOL = 1e-12  # issue 19: "phi_J to 1e-12"
+from bench_protocol1_ab import compare, report  # the same criterion and report as the params A/B
 
 
 def cpu_children():
@@ -43,7 +42,8 @@ def run(binary, n, gamma, lo, count, extra):
             for line in f:
                 r = json.loads(line)
                 got[r["provenance"]["seed"]] = (r["network_key"], r["phi"])
-    return got, cpu
+    # a seed without a record failed (jam writes certified packings only)
+    return got, {s: "not certified" for s in range(lo, lo + count) if s not in got}, cpu
 
 
 def main():
@@ -59,35 +59,10 @@ def main():
     a = ap.parse_args()
     gammas = [float(g) for g in a.gammas.split(",")]
     extra = a.extra.split()
-    same = total = 0
-    differ = []
-    ta, tb = [], []
-    for gamma in gammas:
-        for blk, lo in enumerate(range(0, a.seeds, a.block)):
-            count = min(a.block, a.seeds - lo)
-            order = [("a", a.a), ("b", a.b)]
-            if blk % 2:
-                order.reverse()
-            out = {name: run(binary, a.n, gamma, lo, count, extra) for name, binary in order}
-            ta.append(out["a"][1] / count)
-            tb.append(out["b"][1] / count)
-            pa, pb = out["a"][0], out["b"][0]
-            for s in range(lo, lo + count):
-                total += 1
-                if s in pa and s in pb and pa[s][0] == pb[s][0] and abs(pa[s][1] - pb[s][1]) <= PHI_TOL:
-                    same += 1
-                elif s not in pa and s not in pb:
-                    same += 1  # both fail: the same outcome
-                else:
-                    differ.append((gamma, s, pa.get(s, ("failed", float("nan"))), pb.get(s, ("failed", float("nan")))))
-    ma, mb = statistics.median(ta), statistics.median(tb)
-    pct = 100.0 * same / total
-    print(f"N = {a.n}, gammas {gammas} x {a.seeds} seeds: same packing {same}/{total} ({pct:.2f}%); "
-          f"CPU per seed (median over blocks of {a.block}) {1e3 * ma:.3f} ms -> {1e3 * mb:.3f} ms = {ma / mb:.2f}x")
-    for gamma, s, da, db in differ:
-        print(f"  differs: gamma {gamma} seed {s}: phi_J {da[1]:.15f} -> {db[1]:.15f}"
-              f"{' (same key)' if da[0] == db[0] else ''}")
-    return 0 if pct >= a.need else 1
+    result = compare(a.n, gammas, a.seeds, a.block,
+                     lambda g, seeds: run(a.a, a.n, g, seeds.start, len(seeds), extra),
+                     lambda g, seeds: run(a.b, a.n, g, seeds.start, len(seeds), extra))
+    return 0 if report(a.n, gammas, a.seeds, a.block, result) >= a.need else 1
 
 
 if __name__ == "__main__":

@@ -237,13 +237,16 @@ same_bytes "a resume refused for --protocol" "$T/t1.sqlite" "$T/t1.copy"
 # --protocol: params over the defaults; bad ones name the field, nothing is created.
 expect 2 "unknown field 'dphi'" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"dphi": 0.002}'
 expect 2 "protocol.fire: FireParams: n_delay must be >= 0" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"fire": {"n_delay": -1}}'
-expect 2 "not a JSON object" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"dphi0": '
+expect 2 "protocol: not valid JSON" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"dphi0": '
 expect 4 "protocol @$T/none.json: not a readable file" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol @"$T/none.json"
 expect 4 "protocol @$T: not a readable file" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol @"$T"
 expect 2 "file name is missing" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol @
 echo '{"dphi0": }' > "$T/bad.json"
-expect 2 "protocol @$T/bad.json: not a JSON object" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol @"$T/bad.json"
+expect 2 "protocol @$T/bad.json: not valid JSON" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol @"$T/bad.json"
 expect 2 "but --finish is 'fast'" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --finish fast --protocol '{"finish": "bisection"}'
+expect 2 "key 'dphi0' appears twice" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"dphi0": 0.002, "dphi0": 0.003}'
+expect 2 "out of the range of double" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"dphi0": 1e400}'
+expect 2 "protocol: not an object" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '[0.002]'
 expect 2 "finish must be 'bisection' or 'fast'" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --finish fast --protocol '{"finish": "Fast"}'
 expect 2 "fire.variant: is fixed to" enumerate --n 6 --gamma 0.1 --seeds 0:4 -c "$T/p.sqlite" -q --protocol '{"fire": {"variant": "FIRE 1.0"}}'
 [ ! -e "$T/p.sqlite" ] || { echo "FAIL: a refused --protocol created a catalogue"; fail=1; }

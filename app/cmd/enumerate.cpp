@@ -23,6 +23,7 @@
 #include "jamfam/statistics/stats.hpp"
 #include "jamfam/storage/check.hpp"
 #include "jamfam/storage/export.hpp"
+#include "jamfam/storage/packing.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
 
@@ -64,12 +65,8 @@ int cmd_enumerate(const EnumArgs& a) {
       text.assign(std::istreambuf_iterator<char>(in), {});
       if (!in && !in.eof()) throw ExitError{4, ctx + ": cannot read it"};
     }
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw ExitError{2, ctx + ": not a JSON object: " + e.what()};
-    }
+    // Strictly, as records are read: a duplicate key or a number beyond double is refused.
+    const nlohmann::json j = parse_record_text(text, ctx);
     const Finish given = p.protocol.finish;
     params_from_json(p.protocol, j, ctx);  // unknown or out-of-range fields: FormatError, exit 2
     if (a.finish_given && p.protocol.finish != given)
