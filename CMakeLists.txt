@@ -76,6 +76,7 @@ endif()
 add_library(jamfam_core
   src/jamfam/geometry/cell.cpp
   src/jamfam/geometry/model.cpp
+  src/jamfam/geometry/pair_kernel_avx2.cpp
   src/jamfam/solvers/fire.cpp
   src/jamfam/solvers/settle.cpp
   src/jamfam/network/sparse_lu.cpp

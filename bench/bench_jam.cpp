@@ -13,23 +13,15 @@
 #include <string>
 #include <vector>
 
+#include "bench_util.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 
 namespace {
-double thread_cpu_ms() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using bench::median;
+using bench::thread_cpu_ms;
 struct Run {
   bool ok;
   double ms, phi;

@@ -11,13 +11,21 @@
 // pair lists; a lane whose minimisation ends starts its next compression step at once. Checks
 // that every seed's final positions and iteration counts are identical, and times both.
 //
-// usage: bench_lockstep N B SEEDS STEPS   (e.g. 32 8 64 300: phi 0.4 -> 0.7, below jamming)
+// With "avx2" (B = 4 only), the lane loop of the pair loop is explicit AVX2, one seed per lane.
+//
+// usage: bench_lockstep N B SEEDS STEPS [avx2]   (e.g. 32 8 64 300: phi 0.4 -> 0.7, below jamming)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#define JAMFAM_LOCKSTEP_AVX2 1
+#endif
 
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/protocols/protocol.hpp"
@@ -166,6 +174,13 @@ struct Lockstep {
     pack();
     double vsum[kB] = {};
     const std::size_t kmax = npairs;
+#ifdef JAMFAM_LOCKSTEP_AVX2
+    if constexpr (kB == 4)
+      if (use_avx2) {
+        pairs_avx2(vsum);
+        goto summed;
+      }
+#endif
     for (std::size_t k = 0; k < kmax; ++k) {
       const std::size_t c = k * kB;
       for (int l = 0; l < kB; ++l) {
@@ -184,6 +199,9 @@ struct Lockstep {
         f[oi] -= gx, f[oi + kB] -= gy;
       }
     }
+#ifdef JAMFAM_LOCKSTEP_AVX2
+  summed:
+#endif
     // Negate and sum, lane-innermost (each lane's sums in particle order, as eval_forces).
     double m[kB] = {}, s2[kB] = {}, pw[kB] = {}, vv[kB] = {};
     for (int q = 0; q < N; ++q) {
@@ -201,6 +219,61 @@ struct Lockstep {
     for (int l = 0; l < kB; ++l)
       energy[l] = vsum[l], fmax[l] = std::sqrt(m[l]), f2[l] = s2[l], power[l] = pw[l], v2[l] = vv[l];
   }
+
+#ifdef JAMFAM_LOCKSTEP_AVX2
+  bool use_avx2 = false;
+  // The lane loop of eval()'s pair loop in AVX2 for kB = 4 (one lane per seed, four seeds per
+  // instruction): the same operations in the same order per lane, no FMA (target avx2 only), so
+  // every lane's bits are its scalar twin's; the scatter into f stays scalar (no AVX2 scatter),
+  // lane by lane in the scalar loop's order.
+  __attribute__((target("avx2"))) void pairs_avx2(double* vsum) {
+    static_assert(D == 2);
+    const __m256d va = _mm256_loadu_pd(a), vinv_a = _mm256_loadu_pd(inv_a);
+    const __m256d one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5), sign = _mm256_set1_pd(-0.0);
+    const __m128i lane = _mm_set_epi32(3, 2, 1, 0);
+    __m256d vs = _mm256_setzero_pd();
+    const double* xp = x.data();
+    double* fp = f.data();
+    alignas(32) double gx[4], gy[4];
+    alignas(16) int oi[4], oj[4];
+    for (std::size_t k = 0; k < npairs; ++k) {
+      const std::size_t c = k * kB;
+      const __m128i I = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pi.data() + c));
+      const __m128i J = _mm_loadu_si128(reinterpret_cast<const __m128i*>(pj.data() + c));
+      // x[(q D + c) kB + l]: component 0 of particle q in lane l at q * 8 + l, component 1 at + 4.
+      const __m128i Oi = _mm_add_epi32(_mm_slli_epi32(I, 3), lane),
+                    Oj = _mm_add_epi32(_mm_slli_epi32(J, 3), lane);
+      _mm_store_si128(reinterpret_cast<__m128i*>(oi), Oi);
+      _mm_store_si128(reinterpret_cast<__m128i*>(oj), Oj);
+      // Four scalar loads per vector: cheaper than vgatherdpd here (measured).
+      const __m256d xix = _mm256_set_pd(xp[oi[3]], xp[oi[2]], xp[oi[1]], xp[oi[0]]);
+      const __m256d xiy = _mm256_set_pd(xp[oi[3] + kB], xp[oi[2] + kB], xp[oi[1] + kB], xp[oi[0] + kB]);
+      const __m256d xjx = _mm256_set_pd(xp[oj[3]], xp[oj[2]], xp[oj[1]], xp[oj[0]]);
+      const __m256d xjy = _mm256_set_pd(xp[oj[3] + kB], xp[oj[2] + kB], xp[oj[1] + kB], xp[oj[0] + kB]);
+      const __m256d rx = _mm256_add_pd(_mm256_sub_pd(xjx, xix), _mm256_loadu_pd(psx.data() + c));
+      const __m256d ry = _mm256_add_pd(_mm256_sub_pd(xjy, xiy), _mm256_loadu_pd(psy.data() + c));
+      const __m256d sigma = _mm256_mul_pd(va, _mm256_loadu_pd(pshat.data() + c));
+      const __m256d r2 = _mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry));
+      const __m256d touch = _mm256_cmp_pd(r2, _mm256_mul_pd(sigma, sigma), _CMP_LT_OQ);
+      const __m256d rn = _mm256_sqrt_pd(r2);
+      const __m256d inv_sigma = _mm256_mul_pd(vinv_a, _mm256_loadu_pd(pinv.data() + c));
+      const __m256d xi = _mm256_sub_pd(one, _mm256_mul_pd(rn, inv_sigma));
+      const __m256d e = _mm256_mul_pd(_mm256_mul_pd(half, xi), xi);
+      const __m256d dvr = _mm256_div_pd(_mm256_mul_pd(_mm256_xor_pd(xi, sign), inv_sigma), rn);
+      vs = _mm256_add_pd(vs, _mm256_and_pd(e, touch));
+      const __m256d other = _mm256_castsi256_pd(
+          _mm256_cvtepi32_epi64(_mm_xor_si128(_mm_cmpeq_epi32(I, J), _mm_set1_epi32(-1))));
+      const __m256d w = _mm256_and_pd(dvr, _mm256_and_pd(touch, other));
+      _mm256_store_pd(gx, _mm256_mul_pd(w, rx));
+      _mm256_store_pd(gy, _mm256_mul_pd(w, ry));
+      for (int l = 0; l < 4; ++l) {
+        fp[oj[l]] += gx[l], fp[oj[l] + kB] += gy[l];
+        fp[oi[l]] -= gx[l], fp[oi[l] + kB] -= gy[l];
+      }
+    }
+    _mm256_storeu_pd(vsum, vs);
+  }
+#endif
 
   void start_minimisation(int l) {
     for (int q = 0; q < N; ++q)
@@ -328,7 +401,7 @@ double now() {
 }  // namespace
 
 template <int B>
-void bench(int N, int S, int T) {
+void bench(int N, int S, int T, bool avx2) {
   const Protocol1Params p;
   std::vector<Configuration<D>> starts;
   for (int s = 0; s < S; ++s) starts.push_back(random_configuration<D>(N, 0.1, p.phi0, s));
@@ -343,6 +416,9 @@ void bench(int N, int S, int T) {
     same = 0, its = 0;
     for (int g = 0; g < S; g += B) {
       Lockstep<B> ls({starts.begin() + g, starts.begin() + g + B}, p, T);
+#ifdef JAMFAM_LOCKSTEP_AVX2
+      ls.use_avx2 = avx2;
+#endif
       ls.run();
       for (int l = 0; l < B; ++l) {
         bool eq = ls.it_total[l] == ref[g + l].iterations;
@@ -357,14 +433,16 @@ void bench(int N, int S, int T) {
   std::sort(ta.begin(), ta.end()), std::sort(tb.begin(), tb.end());
   const double ma = ta[ta.size() / 2], mb = tb[tb.size() / 2];
   std::printf(
-      "N = %d, B = %d, %d seeds x %d steps: reference %.3f ms/seed, lockstep %.3f ms/seed (medians of 5) = "
+      "N = %d, B = %d%s, %d seeds x %d steps: reference %.3f ms/seed, lockstep %.3f ms/seed (medians of 5) = "
       "%.2fx; %d/%d seeds bit-identical; %.0f FIRE iterations/seed\n",
-      N, B, S, T, 1e3 * ma / S, 1e3 * mb / S, ma / mb, same, S, static_cast<double>(its) / S);
+      N, B, avx2 ? " (AVX2 pair loop)" : "", S, T, 1e3 * ma / S, 1e3 * mb / S, ma / mb, same, S,
+      static_cast<double>(its) / S);
 }
 
 int main(int argc, char** argv) {
-  if (argc != 5) {
-    std::fprintf(stderr, "usage: bench_lockstep N B SEEDS STEPS\n");
+  const bool avx2 = argc == 6 && std::string(argv[5]) == "avx2";
+  if (argc != 5 && !avx2) {
+    std::fprintf(stderr, "usage: bench_lockstep N B SEEDS STEPS [avx2]\n");
     return 2;
   }
   const int N = std::atoi(argv[1]), B = std::atoi(argv[2]), S = std::atoi(argv[3]), T = std::atoi(argv[4]);
@@ -373,9 +451,20 @@ int main(int argc, char** argv) {
                  "bench_lockstep: need N >= 2, B in {1, 2, 4, 8}, SEEDS a multiple of B, STEPS >= 1\n");
     return 2;
   }
-  if (B == 1) bench<1>(N, S, T);
-  if (B == 2) bench<2>(N, S, T);
-  if (B == 4) bench<4>(N, S, T);
-  if (B == 8) bench<8>(N, S, T);
+#ifdef JAMFAM_LOCKSTEP_AVX2
+  if (avx2 && (B != 4 || !__builtin_cpu_supports("avx2"))) {
+    std::fprintf(stderr, "bench_lockstep: avx2 needs B = 4 and a CPU with AVX2\n");
+    return 2;
+  }
+#else
+  if (avx2) {
+    std::fprintf(stderr, "bench_lockstep: avx2 is not compiled in (x86-64 with GCC or Clang only)\n");
+    return 2;
+  }
+#endif
+  if (B == 1) bench<1>(N, S, T, avx2);
+  if (B == 2) bench<2>(N, S, T, avx2);
+  if (B == 4) bench<4>(N, S, T, avx2);
+  if (B == 8) bench<8>(N, S, T, avx2);
   return 0;
 }

@@ -155,6 +155,10 @@ N = 32:
 - `pairs.txt`, `pairs.csv` — `build/bench/bench_pairs results/bench/pairs.csv`;
 - `families.txt`, `families_step_cost.csv`, `families_step_cost.png` — `build/bench/bench_families
   results/bench/families_step_cost.csv` then `scripts/plot_bench.py`.
+- `pair_kernel.txt`, `cpu_per_packing.csv`, `cpu_per_packing.png` — protocol 1 with the scalar pair
+  loop and the AVX2 pair kernel side by side, bit for bit: `build/bench/bench_pair_kernel 200 0.1 6 8
+  12 16 24 32 48 64 csv=results/bench/cpu_per_packing.csv` then `scripts/plot_cpu_per_packing.py`;
+  `protocol1_sensitivity.txt` — what moves protocol 1's packings (issue 19).
 """
 open('results/README.md', 'w').write(text)
 print("results/README.md written")

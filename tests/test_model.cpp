@@ -1,8 +1,13 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
 
 #include "helpers.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/geometry/model.hpp"
+#include "jamfam/geometry/pair_loops.hpp"
+#include "jamfam/protocols/protocol.hpp"
 
 using namespace jamfam;
 using test::energy_of;
@@ -243,5 +248,111 @@ TEMPLATE_TEST_CASE_SIG(
     // Growth of the diameters counts against the skin too.
     REQUIRE_FALSE(pl.stale(c.x, c.a + 0.99 * skin / pl.shat_max));
     REQUIRE(pl.stale(c.x, c.a + 1.01 * skin / pl.shat_max));
+  }
+}
+
+namespace {
+// Bitwise equality of doubles (== would call -0.0 and +0.0 equal).
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(const std::vector<Vec<2>>& a, const std::vector<Vec<2>>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec<2>)) == 0;
+}
+}  // namespace
+
+// The AVX2 kernel's promise is the scalar loop's bits (protocol 1 is chaotic at round-off:
+// results/bench/protocol1_sensitivity.txt), not closeness: compared bit for bit.
+TEST_CASE("AVX2 pair kernel returns the scalar loop's bits", "[model][kernel]") {
+  if (!pair_kernel_available(PairKernel::Avx2)) {
+    WARN("this CPU has no AVX2: the kernel is not used here, nothing to compare");
+    REQUIRE_THROWS_AS(use_pair_kernel(PairKernel::Avx2), InvalidArgument);
+    return;
+  }
+  REQUIRE(pair_kernel() == PairKernel::Avx2);  // the default where the CPU has it
+  int lists = 0, self_pairs = 0, tails[4] = {0, 0, 0, 0};
+  for (int N : {2, 4, 6, 8, 16, 32, 64})
+    for (double gamma : {0.0, 0.37, -0.8})
+      for (double phi : {0.5, 0.9, 1.5})  // 1.5 at N = 2: a large disk overlaps its own image
+        for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+          const auto c = test::random_cfg<2>(N, gamma, phi, seed * 100 + N);
+          PairList<2> pl;
+          pl.build(c.cell(), c.x, c.shat, c.a, 0.15 * c.a);
+          REQUIRE(pl.indexed_pairs == pl.size());
+          std::vector<Vec<2>> g0, g1;
+          const double v0 = energy_gradient_scalar<2, HarmonicPair>(pl, c.x, c.a, &g0);
+          const double v1 = energy_gradient_harmonic2_avx2(pl, c.x, c.a, &g1);
+          CAPTURE(N, gamma, phi, seed, pl.size());
+          REQUIRE(same_bits(v0, v1));
+          REQUIRE(same_bits(g0, g1));
+          REQUIRE(same_bits(v0, energy_gradient_harmonic2_avx2(pl, c.x, c.a, nullptr)));
+          ++lists, ++tails[pl.size() % 4];
+          for (const auto& p : pl.pairs) self_pairs += p.i == p.j;
+        }
+  // The cases the kernel treats apart were met: every tail length, self-image pairs.
+  CAPTURE(lists, self_pairs, tails[0], tails[1], tails[2], tails[3]);
+  REQUIRE(self_pairs > 0);
+  REQUIRE(std::all_of(std::begin(tails), std::end(tails), [](int t) { return t > 0; }));
+}
+
+TEST_CASE("AVX2 pair kernel: NaN spreads as in the scalar loop; a list changed in place falls back",
+          "[model][kernel]") {
+  if (!pair_kernel_available(PairKernel::Avx2)) {
+    WARN("this CPU has no AVX2: nothing to compare");
+    return;
+  }
+  const auto c = test::random_cfg<2>(16, 0.2, 0.9, 7);
+  PairList<2> pl;
+  pl.build(c.cell(), c.x, c.shat, c.a, 0.15 * c.a);
+  {
+    auto x = c.x;
+    x[3][1] = NAN;  // a NaN separation is an overlap for the scalar test r2 >= sigma^2 (false)
+    std::vector<Vec<2>> g0, g1;
+    const double v0 = energy_gradient_scalar<2, HarmonicPair>(pl, x, c.a, &g0);
+    const double v1 = energy_gradient_harmonic2_avx2(pl, x, c.a, &g1);
+    REQUIRE(std::isnan(v0));
+    REQUIRE(std::isnan(v1));
+    for (std::size_t k = 0; k < g0.size(); ++k) {
+      CAPTURE(k);
+      for (int d = 0; d < 2; ++d) {
+        REQUIRE(std::isnan(g0[k][d]) == std::isnan(g1[k][d]));
+        if (!std::isnan(g0[k][d])) REQUIRE(same_bits(g0[k][d], g1[k][d]));
+      }
+    }
+  }
+  // erase_if re-indexes: the kernel still runs, with the scalar loop's bits.
+  const auto keep_half = [](const ListedPair<2>& q) { return (q.i + q.j) % 2 == 0; };
+  PairList<2> erased = pl;
+  erased.erase_if(keep_half);
+  REQUIRE(erased.size() < pl.size());
+  REQUIRE(erased.indexed_pairs == erased.size());
+  std::vector<Vec<2>> g0, g1, g2;
+  const double v0 = energy_gradient_scalar<2, HarmonicPair>(erased, c.x, c.a, &g0);
+  REQUIRE(same_bits(v0, energy_gradient_harmonic2_avx2(erased, c.x, c.a, &g1)));
+  REQUIRE(same_bits(g0, g1));
+  // Pairs removed behind the index's back: energy_gradient must not read a stale index.
+  PairList<2> raw = pl;
+  std::erase_if(raw.pairs, keep_half);
+  REQUIRE(raw.indexed_pairs != raw.size());
+  REQUIRE(same_bits(v0, energy_gradient<2>(raw, c.x, c.a, &g2)));
+  REQUIRE(same_bits(g0, g2));
+}
+
+TEST_CASE("pair kernel choice: scalar and AVX2 give one protocol-1 packing, bit for bit", "[model][kernel]") {
+  if (!pair_kernel_available(PairKernel::Avx2)) {
+    WARN("this CPU has no AVX2: nothing to compare");
+    return;
+  }
+  for (int N : {6, 16}) {
+    use_pair_kernel(PairKernel::Scalar);
+    const auto a = protocol1<2>(N, 0.1, 3, Protocol1Params{});
+    use_pair_kernel(PairKernel::Avx2);
+    const auto b = protocol1<2>(N, 0.1, 3, Protocol1Params{});
+    CAPTURE(N);
+    REQUIRE(a.certified);
+    REQUIRE(a.fire_iterations == b.fire_iterations);
+    // FIRE's last minimum (round-off shows here; Newton's onset may absorb it) and the onset.
+    REQUIRE(same_bits(a.v_fire, b.v_fire));
+    REQUIRE(same_bits(a.fire_packing.x, b.fire_packing.x));
+    REQUIRE(same_bits(a.onset.phi, b.onset.phi));
+    REQUIRE(same_bits(a.onset.cfg.x, b.onset.cfg.x));
   }
 }

@@ -55,6 +55,32 @@ void PairList<D>::build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const
     const double s = pair_shat(shat, p.i, p.j);
     pairs.push_back({p.i, p.j, s, 1.0 / s, cell.lattice(p.n), p.n});
   }
+  index();
+}
+
+template <int D>
+void PairList<D>::index() {
+  incidence.clear();
+  incidence_k = 0;
+  indexed_pairs = static_cast<std::size_t>(-1);
+  if constexpr (D == 2) {  // only the 2D kernel reads it
+    const std::size_t n = pairs.size(), N = x_built.size() + x_built.size() % 2;
+    std::vector<int> count(N, 0);
+    for (const auto& q : pairs)
+      if (q.i != q.j) ++count[static_cast<std::size_t>(q.i)], ++count[static_cast<std::size_t>(q.j)];
+    for (int c : count) incidence_k = std::max(incidence_k, c);
+    const int K = incidence_k, zero = static_cast<int>(4 * n);
+    incidence.assign(N * static_cast<std::size_t>(K), zero);
+    std::fill(count.begin(), count.end(), 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& q = pairs[k];
+      if (q.i == q.j) continue;  // a self-image pair exerts no force
+      const auto i = static_cast<std::size_t>(q.i), j = static_cast<std::size_t>(q.j);
+      incidence[j * K + count[j]++] = static_cast<int>(2 * k);
+      incidence[i * K + count[i]++] = static_cast<int>(2 * n + 2 * k);
+    }
+    indexed_pairs = n;
+  }
 }
 
 template <int D>
@@ -84,6 +110,8 @@ StressInvariants<D> stress_invariants(const Mat<D>& sigma) {
   template struct PairList<D>;                                                                             \
   template double energy_gradient<D, HarmonicPair>(const PairList<D>&, const std::vector<Vec<D>>&, double, \
                                                    std::vector<Vec<D>>*);                                  \
+  template double energy_gradient_scalar<D, HarmonicPair>(const PairList<D>&, const std::vector<Vec<D>>&,  \
+                                                          double, std::vector<Vec<D>>*);                   \
   template Eigen::SparseMatrix<double> hessian<D, HarmonicPair>(const PairList<D>&,                        \
                                                                 const std::vector<Vec<D>>&, double);       \
   template Mat<D> virial_stress<D, HarmonicPair>(const Cell<D>&, const PairList<D>&,                       \

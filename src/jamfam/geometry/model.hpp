@@ -11,6 +11,8 @@
 // instantiation of the loops.
 #pragma once
 #include <Eigen/Sparse>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "jamfam/geometry/cell.hpp"
@@ -83,11 +85,27 @@ struct PairList {
   std::vector<ListedPair<D>> pairs;
   std::vector<Vec<D>> x_built;
   double a_built = 0.0, skin = 0.0, shat_max = 0.0;
+  // Each particle's pairs in list order, for the AVX2 energy kernel (D = 2; pair_loops.hpp):
+  // slots p K .. p K + K - 1 (K = incidence_k, N rounded up to even) hold, for pair k of the
+  // list, 2k where p is its j, 2n + 2k where p is its i (n = size()), and 4n for an unused slot:
+  // offsets into the kernel's array [F_0 .. F_{n-1} | -F_0 .. -F_{n-1} | 0] of pair forces.
+  // Written by build() and erase_if(); a list changed in any other way must call index() (a
+  // list whose size differs from indexed_pairs is evaluated by the scalar loop).
+  std::vector<int> incidence;
+  int incidence_k = 0;
+  std::size_t indexed_pairs = static_cast<std::size_t>(-1);
 
   void build(const Cell<D>& cell, const std::vector<Vec<D>>& x, const std::vector<double>& shat, double a,
              double skin);
   bool stale(const std::vector<Vec<D>>& x, double a) const;
   std::size_t size() const { return pairs.size(); }
+  // Remove the pairs for which pred(pair) holds, keeping the others' order; re-indexes.
+  template <class Pred>
+  void erase_if(Pred&& pred) {
+    std::erase_if(pairs, std::forward<Pred>(pred));
+    index();
+  }
+  void index();  // rebuild incidence from pairs (x_built.size() particles)
 };
 
 // The pair loops, with the pair law a type parameter (definitions in pair_loops.hpp; the
@@ -97,6 +115,22 @@ struct PairList {
 template <int D, class Law = HarmonicPair>
 double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
                        std::vector<Vec<D>>* grad);
+
+// The same loop, always the plain scalar code (the twin every fast path is tested against).
+template <int D, class Law = HarmonicPair>
+double energy_gradient_scalar(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
+                              std::vector<Vec<D>>* grad);
+
+// How energy_gradient runs for D = 2 and the harmonic law (other D and laws: always Scalar).
+// Avx2 does the per-pair arithmetic four pairs per instruction and keeps every sum in pair
+// order, so it returns the same bits as Scalar (tests/test_model.cpp checks them); it is the
+// default where the CPU has AVX2. The choice is process-wide; results never depend on it.
+enum class PairKernel { Scalar, Avx2 };
+std::string to_string(PairKernel k);
+bool pair_kernel_available(PairKernel k);
+PairKernel pair_kernel();
+// Throws InvalidArgument if k is not available on this CPU (nothing falls back silently).
+void use_pair_kernel(PairKernel k);
 
 // Sparse Hessian d^2V/dx dx (D N x D N, coordinate-major index D*i + k), analytic:
 // block K = V'' n n^T + (V'/r)(I - n n^T) for each overlapping pair.

@@ -11,15 +11,35 @@
 // Energies in eps, forces in eps/L; dV/dr <= 0 for a repulsive law.
 #pragma once
 #include <Eigen/Sparse>
+#include <type_traits>
 #include <vector>
 
 #include "jamfam/geometry/model.hpp"
 
 namespace jamfam {
 
+// The AVX2 twin of energy_gradient_scalar<2, HarmonicPair> (pair_kernel_avx2.cpp), bit-identical
+// because it changes neither an operation nor the order of any sum: each pair's r, r^2, sqrt,
+// V and (dV/dr)/r are the scalar expressions evaluated per lane without FMA (each IEEE
+// operation is correctly rounded, lane by lane), V is summed in pair order, and each particle's
+// gradient over its own pairs in pair order through pl.incidence. Requires
+// pair_kernel_available(Avx2) and pl.indexed_pairs == pl.size().
+double energy_gradient_harmonic2_avx2(const PairList<2>& pl, const std::vector<Vec<2>>& x, double a,
+                                      std::vector<Vec<2>>* grad);
+
 template <int D, class Law>
 double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
                        std::vector<Vec<D>>* grad) {
+  if constexpr (D == 2 && std::is_same_v<Law, HarmonicPair>)
+    if (pair_kernel() == PairKernel::Avx2 && pl.indexed_pairs == pl.pairs.size() &&
+        pl.x_built.size() == x.size())
+      return energy_gradient_harmonic2_avx2(pl, x, a, grad);
+  return energy_gradient_scalar<D, Law>(pl, x, a, grad);
+}
+
+template <int D, class Law>
+double energy_gradient_scalar(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
+                              std::vector<Vec<D>>* grad) {
   if (grad) grad->assign(x.size(), Vec<D>::Zero());
   const double inv_a = 1.0 / a;
   double v = 0.0;

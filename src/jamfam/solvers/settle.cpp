@@ -27,7 +27,7 @@ bool settle_rattlers(Configuration<D>& cfg, const ContactNetwork<D>& net, const 
   auto rebuild = [&] {
     pl.build(cell, full, cfg.shat, a_settle, skin * small_diameter(cfg));
     // Only pairs with a rattler move; backbone-backbone pairs are exact.
-    std::erase_if(pl.pairs, [&](const ListedPair<D>& q) { return !net.rattler[q.i] && !net.rattler[q.j]; });
+    pl.erase_if([&](const ListedPair<D>& q) { return !net.rattler[q.i] && !net.rattler[q.j]; });
     y_built.clear();
     for (int k : moving) y_built.push_back(full[k]);
   };
