@@ -99,6 +99,12 @@ add_library(jamfam_core
 )
 target_include_directories(jamfam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(jamfam_core PRIVATE -Wall -Wextra -Wpedantic)
+# No contraction of a * b + c into FMA anywhere (PUBLIC: the pair-loop templates are also
+# instantiated in tests and the Python module). The baseline x86-64 target has no FMA, so this
+# changes nothing there; with -march=native it keeps the AVX2 pair kernel and the scalar loop
+# bit-identical (src/jamfam/geometry/pair_kernel_avx2.cpp), which GCC's default
+# -ffp-contract=fast would not.
+target_compile_options(jamfam_core PUBLIC -ffp-contract=off)
 target_compile_definitions(jamfam_core PUBLIC JAMFAM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(jamfam_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json

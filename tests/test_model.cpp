@@ -257,7 +257,13 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 bool same_bits(const std::vector<Vec<2>>& a, const std::vector<Vec<2>>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec<2>)) == 0;
 }
+// Restores the process-wide kernel choice when a test ends (a failed REQUIRE included).
+struct KernelChoice {
+  PairKernel saved = pair_kernel();
+  ~KernelChoice() { use_pair_kernel(saved); }
+};
 }  // namespace
+
 
 // The AVX2 kernel's promise is the scalar loop's bits (protocol 1 is chaotic at round-off:
 // results/bench/protocol1_sensitivity.txt), not closeness: compared bit for bit.
@@ -268,15 +274,16 @@ TEST_CASE("AVX2 pair kernel returns the scalar loop's bits", "[model][kernel]") 
     return;
   }
   REQUIRE(pair_kernel() == PairKernel::Avx2);  // the default where the CPU has it
-  int lists = 0, self_pairs = 0, tails[4] = {0, 0, 0, 0};
+  int lists = 0, self_pairs = 0, empty = 0, tails[4] = {0, 0, 0, 0};
   for (int N : {2, 4, 6, 8, 16, 32, 64})
     for (double gamma : {0.0, 0.37, -0.8})
-      for (double phi : {0.5, 0.9, 1.5})  // 1.5 at N = 2: a large disk overlaps its own image
+      // 1.5 at N = 2: a large disk overlaps its own image; 0.02: lists with no pair at all
+      for (double phi : {0.02, 0.5, 0.9, 1.5})
         for (std::uint64_t seed = 1; seed <= 3; ++seed) {
           const auto c = test::random_cfg<2>(N, gamma, phi, seed * 100 + N);
           PairList<2> pl;
           pl.build(c.cell(), c.x, c.shat, c.a, 0.15 * c.a);
-          REQUIRE(pl.indexed_pairs == pl.size());
+          REQUIRE(energy_gradient_uses_avx2(pl, c.x));  // what energy_gradient runs
           std::vector<Vec<2>> g0, g1;
           const double v0 = energy_gradient_scalar<2, HarmonicPair>(pl, c.x, c.a, &g0);
           const double v1 = energy_gradient_harmonic2_avx2(pl, c.x, c.a, &g1);
@@ -284,12 +291,13 @@ TEST_CASE("AVX2 pair kernel returns the scalar loop's bits", "[model][kernel]") 
           REQUIRE(same_bits(v0, v1));
           REQUIRE(same_bits(g0, g1));
           REQUIRE(same_bits(v0, energy_gradient_harmonic2_avx2(pl, c.x, c.a, nullptr)));
-          ++lists, ++tails[pl.size() % 4];
+          ++lists, ++tails[pl.size() % 4], empty += pl.size() == 0;
           for (const auto& p : pl.pairs) self_pairs += p.i == p.j;
         }
   // The cases the kernel treats apart were met: every tail length, self-image pairs.
-  CAPTURE(lists, self_pairs, tails[0], tails[1], tails[2], tails[3]);
+  CAPTURE(lists, self_pairs, empty, tails[0], tails[1], tails[2], tails[3]);
   REQUIRE(self_pairs > 0);
+  REQUIRE(empty > 0);
   REQUIRE(std::all_of(std::begin(tails), std::end(tails), [](int t) { return t > 0; }));
 }
 
@@ -328,12 +336,34 @@ TEST_CASE("AVX2 pair kernel: NaN spreads as in the scalar loop; a list changed i
   const double v0 = energy_gradient_scalar<2, HarmonicPair>(erased, c.x, c.a, &g0);
   REQUIRE(same_bits(v0, energy_gradient_harmonic2_avx2(erased, c.x, c.a, &g1)));
   REQUIRE(same_bits(g0, g1));
-  // Pairs removed behind the index's back: energy_gradient must not read a stale index.
+  // Pairs removed behind the index's back: energy_gradient must not read a stale index, and
+  // the kernel itself refuses it.
   PairList<2> raw = pl;
   std::erase_if(raw.pairs, keep_half);
-  REQUIRE(raw.indexed_pairs != raw.size());
+  REQUIRE_FALSE(energy_gradient_uses_avx2(raw, c.x));
   REQUIRE(same_bits(v0, energy_gradient<2>(raw, c.x, c.a, &g2)));
   REQUIRE(same_bits(g0, g2));
+  REQUIRE_THROWS_AS(energy_gradient_harmonic2_avx2(raw, c.x, c.a, &g2), InvalidArgument);
+  // Pairs changed in place (same size): index() brings the index back to them.
+  PairList<2> moved = pl;
+  std::reverse(moved.pairs.begin(), moved.pairs.end());
+  moved.index();
+  REQUIRE(same_bits(energy_gradient_scalar<2, HarmonicPair>(moved, c.x, c.a, &g0),
+                    energy_gradient_harmonic2_avx2(moved, c.x, c.a, &g1)));
+  REQUIRE(same_bits(g0, g1));
+  // An odd particle count (the kernel sums two particles per register): 5 disks.
+  const Cell<2> cell(1.0, 0.3);
+  std::vector<Vec<2>> x5;
+  Rng rng(5);
+  for (int k = 0; k < 5; ++k) x5.push_back(cell.to_cartesian(Vec<2>(rng.uniform(), rng.uniform())));
+  const std::vector<double> shat5{1.0, 1.0, 1.4, 1.4, 1.4};
+  PairList<2> pl5;
+  pl5.build(cell, x5, shat5, 0.45, 0.05);
+  REQUIRE(pl5.size() > 0);
+  const double v5 = energy_gradient_scalar<2, HarmonicPair>(pl5, x5, 0.45, &g0);
+  REQUIRE(v5 > 0.0);
+  REQUIRE(same_bits(v5, energy_gradient_harmonic2_avx2(pl5, x5, 0.45, &g1)));
+  REQUIRE(same_bits(g0, g1));
 }
 
 TEST_CASE("pair kernel choice: scalar and AVX2 give one protocol-1 packing, bit for bit", "[model][kernel]") {
@@ -341,6 +371,7 @@ TEST_CASE("pair kernel choice: scalar and AVX2 give one protocol-1 packing, bit 
     WARN("this CPU has no AVX2: nothing to compare");
     return;
   }
+  const KernelChoice restore;
   for (int N : {6, 16}) {
     use_pair_kernel(PairKernel::Scalar);
     const auto a = protocol1<2>(N, 0.1, 3, Protocol1Params{});

@@ -18,6 +18,7 @@ namespace jamfam {
 namespace {
 bool cpu_has_avx2() {
 #ifdef JAMFAM_HAVE_AVX2_KERNEL
+  __builtin_cpu_init();  // may run during static initialisation, before the runtime's own init
   return __builtin_cpu_supports("avx2");
 #else
   return false;
@@ -56,6 +57,12 @@ __attribute__((target("avx2"))) inline void split(const double* p0, const double
 __attribute__((target("avx2"))) double energy_gradient_harmonic2_avx2(const PairList<2>& pl,
                                                                       const std::vector<Vec<2>>& x, double a,
                                                                       std::vector<Vec<2>>* grad) {
+  // Checked here too: a stale index would read out of bounds (two compares per call).
+  if (!avx2_kernel_applies(pl, x))
+    throw InvalidArgument("AVX2 pair kernel: the pair list's incidence index is stale (" +
+                          std::to_string(pl.indexed_pairs) + " indexed, " + std::to_string(pl.size()) +
+                          " pairs) or x has " + std::to_string(x.size()) + " particles, the list " +
+                          std::to_string(pl.x_built.size()));
   const std::size_t n = pl.size(), N = x.size();
   // Two passes. 1: each pair's force F_k = (dV/dr)/r r_k (+0.0 for a pair that does not
   // overlap) into [F | -F | 0], and V summed in pair order. 2: each

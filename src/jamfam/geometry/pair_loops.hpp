@@ -22,18 +22,26 @@ namespace jamfam {
 // because it changes neither an operation nor the order of any sum: each pair's r, r^2, sqrt,
 // V and (dV/dr)/r are the scalar expressions evaluated per lane without FMA (each IEEE
 // operation is correctly rounded, lane by lane), V is summed in pair order, and each particle's
-// gradient over its own pairs in pair order through pl.incidence. Requires
-// pair_kernel_available(Avx2) and pl.indexed_pairs == pl.size().
+// gradient over its own pairs in pair order through pl.incidence. (A NaN gradient entry is NaN
+// in the same places; its sign bit may differ.) Throws InvalidArgument unless
+// avx2_kernel_applies(pl, x); call only where pair_kernel_available(PairKernel::Avx2).
 double energy_gradient_harmonic2_avx2(const PairList<2>& pl, const std::vector<Vec<2>>& x, double a,
                                       std::vector<Vec<2>>* grad);
+// Whether the kernel can evaluate this list at x: its incidence index is current (built by
+// build() or erase_if(), pairs not resized since) and x has the particles the list was built for.
+inline bool avx2_kernel_applies(const PairList<2>& pl, const std::vector<Vec<2>>& x) {
+  return pl.indexed_pairs == pl.pairs.size() && pl.x_built.size() == x.size();
+}
+// Whether energy_gradient<2, HarmonicPair> runs the AVX2 kernel for this list and x.
+inline bool energy_gradient_uses_avx2(const PairList<2>& pl, const std::vector<Vec<2>>& x) {
+  return pair_kernel() == PairKernel::Avx2 && avx2_kernel_applies(pl, x);
+}
 
 template <int D, class Law>
 double energy_gradient(const PairList<D>& pl, const std::vector<Vec<D>>& x, double a,
                        std::vector<Vec<D>>* grad) {
   if constexpr (D == 2 && std::is_same_v<Law, HarmonicPair>)
-    if (pair_kernel() == PairKernel::Avx2 && pl.indexed_pairs == pl.pairs.size() &&
-        pl.x_built.size() == x.size())
-      return energy_gradient_harmonic2_avx2(pl, x, a, grad);
+    if (energy_gradient_uses_avx2(pl, x)) return energy_gradient_harmonic2_avx2(pl, x, a, grad);
   return energy_gradient_scalar<D, Law>(pl, x, a, grad);
 }
 
