@@ -174,14 +174,12 @@ struct Lockstep {
     pack();
     double vsum[kB] = {};
     const std::size_t kmax = npairs;
+    bool summed = false;
 #ifdef JAMFAM_LOCKSTEP_AVX2
     if constexpr (kB == 4)
-      if (use_avx2) {
-        pairs_avx2(vsum);
-        goto summed;
-      }
+      if (use_avx2) pairs_avx2(vsum), summed = true;
 #endif
-    for (std::size_t k = 0; k < kmax; ++k) {
+    for (std::size_t k = 0; !summed && k < kmax; ++k) {
       const std::size_t c = k * kB;
       for (int l = 0; l < kB; ++l) {
         const std::size_t oi = static_cast<std::size_t>(pi[c + l]) * D * kB + l;
@@ -199,9 +197,6 @@ struct Lockstep {
         f[oi] -= gx, f[oi + kB] -= gy;
       }
     }
-#ifdef JAMFAM_LOCKSTEP_AVX2
-  summed:
-#endif
     // Negate and sum, lane-innermost (each lane's sums in particle order, as eval_forces).
     double m[kB] = {}, s2[kB] = {}, pw[kB] = {}, vv[kB] = {};
     for (int q = 0; q < N; ++q) {

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <string>
 #include <vector>
 
@@ -92,7 +91,6 @@ int main(int argc, char** argv) {
                 seeds);
     if (out) std::fprintf(out, "%d,%.10g,%d,%d,%d,%.4f,%.4f\n", N, gamma, seeds, ok, same, a, b);
   }
-  use_pair_kernel(PairKernel::Avx2);
   if (out) std::fclose(out);
   return 0;
 }

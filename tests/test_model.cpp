@@ -264,7 +264,6 @@ struct KernelChoice {
 };
 }  // namespace
 
-
 // The AVX2 kernel's promise is the scalar loop's bits (protocol 1 is chaotic at round-off:
 // results/bench/protocol1_sensitivity.txt), not closeness: compared bit for bit.
 TEST_CASE("AVX2 pair kernel returns the scalar loop's bits", "[model][kernel]") {
