@@ -5,8 +5,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -62,6 +64,15 @@ class Output {
   std::unique_ptr<OutputFile> file_;
 };
 
+// An optional '-' and decimal digits, within long long (what an integer option may be given).
+inline bool plain_integer(const std::string& s) {
+  const std::size_t start = !s.empty() && s[0] == '-' ? 1 : 0;
+  if (s.size() == start || s.find_first_not_of("0123456789", start) != std::string::npos) return false;
+  errno = 0;
+  (void)std::strtoll(s.c_str(), nullptr, 10);
+  return errno != ERANGE;
+}
+
 inline std::vector<nlohmann::json> read_records(const std::string& path) {
   if (fs::is_directory(path)) throw ExitError{2, "'" + path + "' is a directory, not a packing file"};
   std::ifstream in(path);
@@ -82,7 +93,9 @@ inline std::pair<int, int> parse_shard(const std::string& text) {
   const auto slash = text.find('/');
   int k = 0, K = 0;
   try {
-    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    // Digits only on both sides: std::stoi would also take " 1" and "+1" (but not "1 ").
+    if (slash == std::string::npos || text.find_first_not_of("0123456789/") != std::string::npos)
+      throw std::invalid_argument("not k/K");
     std::size_t u1 = 0, u2 = 0;
     k = std::stoi(text.substr(0, slash), &u1);
     K = std::stoi(text.substr(slash + 1), &u2);
@@ -150,11 +163,17 @@ inline std::vector<double> parse_number_list(const std::string& spec, const std:
   // Rounded to 1e-12 so that 0.1 and 0.1000000000000001 are one gamma; + 0.0 stores -0 as 0
   // (a record's text must not depend on how the value was typed).
   auto canon = [](double v) { return std::round(v * 1e12) / 1e12 + 0.0; };
+  // getline drops a trailing empty item: "0.1," is refused as ",0.1" is.
+  if (!spec.empty() && spec.back() == ',') throw ExitError{2, opt + ": empty item in '" + spec + "'"};
   while (std::getline(ss, item, ',')) {
     if (item.empty()) throw ExitError{2, opt + ": empty item in '" + spec + "'"};
     const auto c1 = item.find(':');
     if (c1 == std::string::npos) {
-      out.push_back(canon(num(item)));
+      // A value is stored to 1e-12; one given finer would be stored as another (5e-13 as 1e-12).
+      const double v = num(item);
+      if (std::abs(canon(v) - v) > 1e-13 * std::max(1.0, std::abs(v)))
+        throw ExitError{2, opt + ": '" + item + "' has more than 12 decimals (values are stored to 1e-12)"};
+      out.push_back(canon(v));
       continue;
     }
     const auto c2 = item.find(':', c1 + 1);

@@ -29,18 +29,33 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
+    // --help and --version print to standard output: it must have arrived (`> /dev/full`).
+    std::cout.flush();
+    if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      std::cerr << "jamfam: I/O error: write failed on standard output\n";
+      return 4;
+    }
     return rc == 0 ? 0 : 2;
   }
-  // An option given an empty value ("--gamma ''") is bad input, never a silent 0.
+  // An option given an empty value ("--gamma ''") is bad input, never a silent 0; an integer
+  // option takes a plain integer in range (CLI11 reads "1e20" and "99999999999999999999" as
+  // 2^63 - 1: a clamp, never what was meant).
   for (const auto& c : commands)
     if (*c.sub)
       for (const CLI::Option* opt : c.sub->get_options())
         if (opt->get_type_size() > 0)
-          for (const auto& r : opt->results())
+          for (const auto& r : opt->results()) {
             if (r.empty()) {
               std::cerr << "jamfam: error: option " << opt->get_name() << " was given an empty value\n";
               return 2;
             }
+            const std::string type = opt->get_type_name();
+            if ((type == "INT" || type == "UINT") && !cli::plain_integer(r)) {
+              std::cerr << "jamfam: error: option " << opt->get_name()
+                        << " takes an integer in [-2^63, 2^63), got '" << bounded_message(r) << "'\n";
+              return 2;
+            }
+          }
   try {
     for (const auto& c : commands)
       if (*c.sub) {

@@ -39,7 +39,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   std::map<double, std::vector<const PackingRow*>> by_gamma;
   for (const auto& p : packings) by_gamma[p.gamma].push_back(&p);
 
-  OutputSet files;
+  OutputSet files({cat.path()});  // a table linked to the catalogue is refused
   nlohmann::json summary;
   summary["N"] = cat.N();
   summary["catalogue"] = cat.path();
@@ -102,6 +102,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   long total_distinct = static_cast<long>(packings.size());
   const int G = std::max<int>(1, static_cast<int>(gammas.size()));
   int nb = opt.phi_bins > 0 ? opt.phi_bins : std::clamp(static_cast<int>(total_distinct / (5L * G)), 2, 40);
+  if (packings.empty()) phi_lo = phi_hi = 0.5;  // every seed failed: empty histograms, not an error
   if (!(phi_hi > phi_lo)) phi_lo -= 1e-3, phi_hi += 1e-3;
   const double lo = phi_lo, hi = phi_hi + 1e-12 * (phi_hi - phi_lo + 1.0);
   auto& ph = open_csv(files, d / "phi_hist.csv", "gamma,phi_lo,phi_hi,seeds,distinct");
@@ -180,6 +181,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
                      {"max_abs_dphi", maxd}});
   }
   summary["mirror"] = {{"pairs", mrows}, {"max_abs_dphi", worst}, {"unmatched", unmatched}};
+  files.open(d / "summary.json") << summary.dump(2) << '\n';
   files.commit();
   return summary;
 }

@@ -15,9 +15,9 @@ struct StatsOptions {
 };
 
 // Writes saturation.csv, completeness.csv, hits.csv, phi_hist.csv, points.csv,
-// gamma_independence.csv, mirror.csv, mirror_unmatched.csv into dir (created if missing).
-// Returns a summary (per gamma: seeds, distinct, Chao1, coverage; the chi-square test; the
-// mirror check) for printing.
+// gamma_independence.csv, mirror.csv, mirror_unmatched.csv and summary.json into dir (created
+// if missing), all or none (OutputSet). Returns the summary (per gamma: seeds, distinct, Chao1, coverage; the
+// chi-square test; the mirror check) for printing.
 nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const StatsOptions& opt);
 
 }  // namespace jamfam

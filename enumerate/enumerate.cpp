@@ -44,6 +44,40 @@ std::string format_gamma(double g) {
   return buf;
 }
 
+namespace {
+// The protocol params of each enumerate run of cat, (run id, params), read as this jamfam
+// reads params: a field an older run did not record has its default.
+std::vector<std::pair<std::string, nlohmann::json>> enumerate_protocols(const Catalogue& cat) {
+  std::vector<std::pair<std::string, nlohmann::json>> out;
+  for (const auto& run : cat.runs()) {
+    const auto& info = run["info"];
+    if (!info.is_object() || info.value("command", "") != "enumerate" || !info.contains("protocol")) continue;
+    try {
+      Protocol1Params old;
+      params_from_json(old, info["protocol"], "protocol");
+      out.emplace_back(run["run_id"].dump(), params_to_json(old));
+    } catch (const FormatError& e) {
+      throw InvalidArgument("catalogue '" + cat.path() +
+                            "' was enumerated with protocol params this jamfam " + "cannot compare (run " +
+                            run["run_id"].dump() + ": " + e.what() + "); use another catalogue");
+    }
+  }
+  return out;
+}
+
+// "protocol/FIELD = OLD, now NEW" for the first field in which two params differ (a JSON
+// pointer such as /finish or /fire/f_tol).
+std::string first_difference(const nlohmann::json& was, const nlohmann::json& now) {
+  const nlohmann::json d = nlohmann::json::diff(was, now);
+  const std::string field = d.empty() ? std::string("?") : d[0].value("path", std::string("?"));
+  const auto at = [&](const nlohmann::json& j) {
+    return j.contains(nlohmann::json::json_pointer(field)) ? j[nlohmann::json::json_pointer(field)]
+                                                           : nlohmann::json("(absent)");
+  };
+  return "protocol" + field + " = " + at(was).dump() + ", now " + at(now).dump();
+}
+}  // namespace
+
 void require_same_protocol(const Catalogue& cat, const EnumerateParams& p) {
   // One cell, one gamma: a catalogue holding -0.05 and 0.95 would count that cell twice.
   const auto [a, b] = same_cell_gammas(p.gammas, cat.gammas());
@@ -52,34 +86,34 @@ void require_same_protocol(const Catalogue& cat, const EnumerateParams& p) {
                           ", the same cell as --gamma " + format_gamma(a) +
                           " (the cell at gamma + 1 is the cell at gamma): use " + format_gamma(b));
   const nlohmann::json now = params_to_json(p.protocol);
-  for (const auto& run : cat.runs()) {
-    const auto& info = run["info"];
-    if (!info.is_object() || info.value("command", "") != "enumerate" || !info.contains("protocol")) continue;
-    // Read as this jamfam reads params: a field an older run did not record has its default.
-    nlohmann::json was;
-    try {
-      Protocol1Params old;
-      params_from_json(old, info["protocol"], "protocol");
-      was = params_to_json(old);
-    } catch (const FormatError& e) {
-      throw InvalidArgument("catalogue '" + cat.path() +
-                            "' was enumerated with protocol params this jamfam " + "cannot compare (run " +
-                            run["run_id"].dump() + ": " + e.what() + "); use another catalogue");
+  for (const auto& [run, was] : enumerate_protocols(cat))
+    if (was != now)
+      throw InvalidArgument("catalogue '" + cat.path() + "' was enumerated with other protocol params (run " +
+                            run + ": " + first_difference(was, now) +
+                            "); use another catalogue for another protocol");
+}
+
+void require_mergeable(const std::vector<const Catalogue*>& cats) {
+  const Catalogue* first = nullptr;  // the first catalogue with an enumerate run
+  nlohmann::json proto;
+  for (const Catalogue* c : cats)
+    for (const auto& [run, was] : enumerate_protocols(*c)) {
+      if (!first) {
+        first = c, proto = was;
+      } else if (was != proto) {
+        throw InvalidArgument("merge: catalogue '" + c->path() + "' (run " + run +
+                              ") was enumerated with other protocol params than '" + first->path() +
+                              "': " + first_difference(proto, was) + "; one catalogue holds one protocol");
+      }
     }
-    if (was == now) continue;
-    // The first differing field, as a JSON pointer (e.g. /finish, /fire/f_tol).
-    const nlohmann::json d = nlohmann::json::diff(was, now);
-    const std::string field = d.empty() ? std::string("?") : d[0].value("path", std::string("?"));
-    const nlohmann::json old_v = was.contains(nlohmann::json::json_pointer(field))
-                                     ? was[nlohmann::json::json_pointer(field)]
-                                     : nlohmann::json("(absent)");
-    const nlohmann::json new_v = now.contains(nlohmann::json::json_pointer(field))
-                                     ? now[nlohmann::json::json_pointer(field)]
-                                     : nlohmann::json("(absent)");
-    throw InvalidArgument("catalogue '" + cat.path() + "' was enumerated with other protocol params (run " +
-                          run["run_id"].dump() + ": protocol" + field + " = " + old_v.dump() + ", now " +
-                          new_v.dump() + "); use another catalogue for another protocol");
-  }
+  for (std::size_t i = 0; i < cats.size(); ++i)
+    for (std::size_t j = i + 1; j < cats.size(); ++j) {
+      const auto [a, b] = same_cell_gammas(cats[i]->gammas(), cats[j]->gammas());
+      if (a != b)
+        throw InvalidArgument("merge: '" + cats[i]->path() + "' holds gamma = " + format_gamma(a) + " and '" +
+                              cats[j]->path() + "' gamma = " + format_gamma(b) +
+                              ", the same cell (gamma + 1 is gamma): one cell is stored under one gamma");
+    }
 }
 
 template <int D>

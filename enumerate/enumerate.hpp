@@ -87,6 +87,12 @@ struct EnumerateSummary {
 // stored under one gamma, or every count would see it twice.
 void require_same_protocol(const Catalogue& cat, const EnumerateParams& p);
 
+// Refuses (InvalidArgument naming the catalogues and the first field that differs) to merge
+// catalogues whose enumerate runs used different protocol params, or that hold one cell under
+// two gammas (0 in one, 1 in another): the merge would leave a file that every resume refuses
+// and whose statistics count that cell twice. `cats` includes an existing merge output.
+void require_mergeable(const std::vector<const Catalogue*>& cats);
+
 // Runs the work not yet in the catalogue. `report` is called from the calling thread
 // after each batch (and at the end).
 EnumerateSummary enumerate(Catalogue& cat, const EnumerateParams& p,

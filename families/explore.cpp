@@ -484,7 +484,18 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
     std::vector<const FamilyRecord*> all;
     for (const auto& f : fams) all.push_back(&f);
     *seeds = path_seeds(
-        all, [&](long id) { return packing_gamma.at(id); }, paths->max_paths);
+        all,
+        [&](long id) {
+          const auto it = packing_gamma.find(id);
+          if (it == packing_gamma.end())
+            throw CorruptError("catalogue '" + cat.path() + "': a family starts from packing " +
+                               std::to_string(id) +
+                               ", which is not in table packings (the family tables are "
+                               "damaged; `jamfam check " +
+                               cat.path() + "` lists what is wrong)");
+          return it->second;
+        },
+        paths->max_paths);
   }
   for (;;) {
     if (fwd) update_reach();
@@ -654,6 +665,7 @@ ExploreProgress explore_dim(Catalogue& cat, const ExploreParams& p,
   const int dim = cat.dim();
   if (dim != 2 && dim != 3)
     throw InvalidArgument(std::string(what) + ": catalogue dim must be 2 or 3, got " + std::to_string(dim));
+  const FamilyWriterLock lock(cat, what);
   const auto t0 = std::chrono::steady_clock::now();
   ExploreProgress pr;
   try {

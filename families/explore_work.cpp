@@ -89,7 +89,18 @@ void write_explore_plan(const std::string& path, const ExplorePlan& plan) {
   if (ec) throw IoError("explore plan '" + path + "': cannot be renamed into place: " + ec.message());
 }
 
+namespace {
+// A plan is a regular file: a FIFO or device would block the read or never end (IoError).
+void require_regular_plan(const std::string& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw IoError("explore plan '" + path + "' is not a regular file (a directory, FIFO or device)");
+}
+}  // namespace
+
 bool is_explore_plan(const std::string& path) {
+  require_regular_plan(path);
   std::ifstream in(path);
   std::string line;
   if (!in || !std::getline(in, line)) return false;
@@ -98,6 +109,7 @@ bool is_explore_plan(const std::string& path) {
 }
 
 ExplorePlan read_explore_plan(const std::string& path) {
+  require_regular_plan(path);
   std::ifstream in(path);
   if (!in) throw IoError("explore plan '" + path + "': cannot be read");
   ExplorePlan plan;

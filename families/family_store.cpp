@@ -1,12 +1,64 @@
 #include "family_store.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <map>
+#include <mutex>
 
 #include "jamfam/base/errors.hpp"
 #include "jamfam/storage/sql.hpp"
 
 namespace jamfam {
+
+namespace {
+// The locks this process holds: lock file -> (descriptor, holders).
+std::mutex g_locks_mutex;
+std::map<std::string, std::pair<int, int>>& held_locks() {
+  static std::map<std::string, std::pair<int, int>> m;
+  return m;
+}
+}  // namespace
+
+FamilyWriterLock::FamilyWriterLock(const Catalogue& cat, const std::string& what) {
+  std::error_code ec;
+  const auto canon = std::filesystem::weakly_canonical(cat.path(), ec);
+  key_ = (ec ? std::filesystem::path(cat.path()) : canon).string() + ".lock";
+  const std::lock_guard<std::mutex> g(g_locks_mutex);
+  auto& held = held_locks();
+  if (const auto it = held.find(key_); it != held.end()) {
+    ++it->second.second;
+    return;
+  }
+  const int fd = ::open(key_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw IoError(what + ": cannot open the writer lock '" + key_ + "' of catalogue '" + cat.path() +
+                  "': " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd);
+    if (err == EWOULDBLOCK)
+      throw IoError(what + ": catalogue '" + cat.path() +
+                    "' is in use by another writer of its families (a trace, explore or paths run holds '" +
+                    key_ + "'); run this when it has ended (it resumes where that one stopped)");
+    throw IoError(what + ": cannot lock '" + key_ + "': " + std::strerror(err));
+  }
+  held.emplace(key_, std::make_pair(fd, 1));
+}
+
+FamilyWriterLock::~FamilyWriterLock() {
+  const std::lock_guard<std::mutex> g(g_locks_mutex);
+  auto& held = held_locks();
+  const auto it = held.find(key_);
+  if (it == held.end() || --it->second.second > 0) return;
+  ::close(it->second.first);  // releases the flock
+  held.erase(it);
+}
 
 namespace {
 void insert_links(sqlite3* db, long id, const std::vector<FamilyLinkRow>& links) {
@@ -167,12 +219,23 @@ std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what, const std::
   }
   std::map<long, FamilyRecord*> by;
   for (auto& f : out) by[f.id] = &f;
+  // The family a child row names: a row of a family that is not stored (an edited or damaged
+  // file) is refused by name, never dereferenced.
+  auto owner = [&](long long id, const char* table) -> FamilyRecord& {
+    const auto it = by.find(static_cast<long>(id));
+    if (it == by.end())
+      throw CorruptError("catalogue '" + cat.path() + "': table " + table + " has rows of family " +
+                         std::to_string(id) +
+                         ", which is not in table families (the family tables are "
+                         "damaged; `jamfam check " +
+                         cat.path() + "` lists what is wrong)");
+    return *it->second;
+  };
   {
     // Window keys are needed for membership, so they are read even without the points.
     SqlStatement w(
         db, ("SELECT family_id, k, network_key FROM family_keys" + only + " ORDER BY family_id, k").c_str());
-    while (w.step())
-      by[static_cast<long>(w.i(0))]->window_keys.push_back({static_cast<long>(w.i(1)), w.s(2)});
+    while (w.step()) owner(w.i(0), "family_keys").window_keys.push_back({static_cast<long>(w.i(1)), w.s(2)});
   }
   if (with_points) {
     SqlStatement p(
@@ -181,9 +244,18 @@ std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what, const std::
              only + " ORDER BY family_id, k")
                 .c_str());
     while (p.step())
-      by[static_cast<long>(p.i(0))]->points.push_back(
-          {p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
+      owner(p.i(0), "family_points")
+          .points.push_back({p.d(1), p.d(2), p.d(3), p.d(4), p.d(5), p.d(6), p.d(7)});
   }
+  // A curve has at least two points; only a failed trace ("trace-error") is stored without.
+  if (with_points)
+    for (const auto& f : out)
+      if (f.end_low != "trace-error" && f.points.size() < 2)
+        throw CorruptError("catalogue '" + cat.path() + "': family " + std::to_string(f.id) + " has " +
+                           std::to_string(f.points.size()) +
+                           " points in table family_points (a curve has at "
+                           "least 2; the family tables are damaged: `jamfam check " +
+                           cat.path() + "` lists what is wrong)");
   if (what == Read::full) {
     SqlStatement has_cont(db, "SELECT 1 FROM pragma_table_info('family_links') WHERE name = 'continues'");
     const std::string q = std::string("SELECT family_id, side, gamma, network_key, direction, is_self, ") +
@@ -191,15 +263,15 @@ std::vector<FamilyRecord> read_impl(const Catalogue& cat, Read what, const std::
                           " ORDER BY rowid";
     SqlStatement l(db, q.c_str());
     while (l.step())
-      by[static_cast<long>(l.i(0))]->links.push_back(
-          {l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0, l.i(6) != 0});
+      owner(l.i(0), "family_links")
+          .links.push_back({l.s(1), l.d(2), l.s(3), static_cast<int>(l.i(4)), l.i(5) != 0, l.i(6) != 0});
     SqlStatement sn(
         db, ("SELECT family_id, gamma, snapshot FROM family_snapshots" + only + " ORDER BY family_id, gamma")
                 .c_str());
-    while (sn.step()) by[static_cast<long>(sn.i(0))]->snapshots.emplace_back(sn.d(1), sn.s(2));
+    while (sn.step()) owner(sn.i(0), "family_snapshots").snapshots.emplace_back(sn.d(1), sn.s(2));
     SqlStatement m(
         db, ("SELECT packing_id, family_id FROM family_members" + only + " ORDER BY packing_id").c_str());
-    while (m.step()) by[static_cast<long>(m.i(1))]->members.push_back(static_cast<long>(m.i(0)));
+    while (m.step()) owner(m.i(1), "family_members").members.push_back(static_cast<long>(m.i(0)));
   }
   return out;
 }

@@ -13,6 +13,26 @@
 
 namespace jamfam {
 
+// The one writer of a catalogue's family tables at a time (trace, explore, paths, a trace
+// shard's output): an exclusive flock(2) on "<catalogue>.lock" beside it, held while the
+// object lives and released by the kernel when the process ends, kill -9 included (so a
+// resumed run never waits for a dead one). Two writers would each trace what the other is
+// tracing and store every family twice; the second is refused at once with IoError ("in use
+// by another writer", exit 4), before it reads or writes anything. Nested holders in one
+// process (explore runs a trace pass) share the lock. The lock file is left in place
+// (removing it would race with a writer opening it); it holds nothing. Readers and enumerate
+// do not take it: SQLite serialises their transactions, and enumerate writes no family.
+class FamilyWriterLock {
+ public:
+  FamilyWriterLock(const Catalogue& cat, const std::string& what);
+  ~FamilyWriterLock();
+  FamilyWriterLock(const FamilyWriterLock&) = delete;
+  FamilyWriterLock& operator=(const FamilyWriterLock&) = delete;
+
+ private:
+  std::string key_;
+};
+
 // Families stored per commit when trace and explore store them in groups (SqlBatch): 64
 // families of ~1-3 ms each hold the write lock well under a second, and make a commit's cost
 // small against the families' inserts; a kill loses at most the group in progress.

@@ -149,8 +149,8 @@ nlohmann::json graph_tables(const std::vector<FamilyRecord>& fams, const FamilyI
 }  // namespace
 
 nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir) {
-  const ReadSnapshot view(cat);  // families and packings as of one moment
-  OutputSet files;
+  const ReadSnapshot view(cat);   // families and packings as of one moment
+  OutputSet files({cat.path()});  // a table linked to the catalogue is refused
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   const fs::path d(dir);
@@ -337,6 +337,7 @@ nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir)
     j["family_id"] = longest[k]->id;
     pics << j.dump() << '\n';
   }
+  files.open(d / "summary.json") << sum.dump(2) << '\n';
   files.commit();
   return sum;
 }

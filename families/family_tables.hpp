@@ -11,8 +11,8 @@ namespace jamfam {
 
 // Writes families.csv, points.csv (the columns first), links.csv, protocol2.csv,
 // coverage.csv, mirror.csv and pictures.jsonl (records of the start packings of the longest
-// families) into dir. Returns a summary for printing (counts, end types, the paper-family
-// comparison, the mirror check).
+// families) and summary.json into dir, all or none (OutputSet). Returns the summary for printing (counts, end
+// types, the paper-family comparison, the mirror check).
 nlohmann::json write_family_tables(const Catalogue& cat, const std::string& dir);
 
 }  // namespace jamfam

@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 
+#include "family_check.hpp"
 #include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
 #include "jamfam/base/output_file.hpp"
@@ -141,17 +142,6 @@ class Walker {
   double end_ = 0;
 };
 
-// Re-derives family f at its snapshot nearest gamma `near` (its frame): passes when it
-// certifies isostatic and lies on f (its key in that window, phi_J on the curve to tol).
-template <int D>
-std::pair<bool, double> check_family(const FamilyRecord& f, double near, double tol) {
-  const Configuration<D> c = snapshot_configuration<D>(f, near, false);
-  const auto on = exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
-  const double dphi = std::abs(on.phi - curve_phi(f, on.cfg.gamma));
-  if (!on.cert.certified || on.cert.hyperstatic) return {false, dphi};
-  const std::string key = network_key(on.net, on.cfg.shat, on.cfg.gamma);
-  return {on_family(f, on.cfg.gamma, key, on.phi, tol), dphi};
-}
 }  // namespace
 
 PathResult follow_paths(Catalogue& cat, const PathParams& p,
@@ -215,9 +205,11 @@ PathResult follow_paths(Catalogue& cat, const PathParams& p,
   return r;
 }
 
-void write_paths_csv(const PathResult& r, const std::string& path) {
-  OutputFile out(path);
-  auto& o = out.out();
+void write_paths_tables(const PathResult& r, const nlohmann::json& summary, const std::string& dir,
+                        const std::vector<std::string>& inputs) {
+  std::filesystem::create_directories(dir);
+  OutputSet files(std::vector<std::filesystem::path>(inputs.begin(), inputs.end()));
+  auto& o = files.open(std::filesystem::path(dir) / "paths.csv");
   o.precision(17);
   o << "path,branch,step,family_id,offset,gamma_from,phi_from,gamma_to,phi_to,end,vertex_dgamma,vertex_dphi,"
        "end_detail\n";
@@ -228,7 +220,8 @@ void write_paths_csv(const PathResult& r, const std::string& path) {
       << s.gamma_from << ',' << s.phi_from << ',' << s.gamma_to << ',' << s.phi_to << ',' << s.end << ','
       << s.vertex_dgamma << ',' << s.vertex_dphi << ",\"" << d << "\"\n";
   }
-  out.commit();
+  files.open(std::filesystem::path(dir) / "summary.json") << summary.dump(2) << '\n';
+  files.commit();
 }
 
 }  // namespace jamfam

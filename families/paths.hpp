@@ -17,6 +17,7 @@
 #pragma once
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -145,7 +146,10 @@ struct PathResult {
 PathResult follow_paths(Catalogue& cat, const PathParams& p,
                         const std::function<void(const ExploreProgress&)>& report);
 
-// Writes r.steps as CSV (header: the PathStep fields) to `path` (atomically).
-void write_paths_csv(const PathResult& r, const std::string& path);
+// Writes paths.csv (r.steps; header: the PathStep fields) and summary.json into dir (created
+// if missing), both or neither (OutputSet); a target that is a link to one of `inputs` (the
+// catalogue) is refused with InvalidArgument.
+void write_paths_tables(const PathResult& r, const nlohmann::json& summary, const std::string& dir,
+                        const std::vector<std::string>& inputs);
 
 }  // namespace jamfam

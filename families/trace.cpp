@@ -398,6 +398,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                               const std::function<void(const TraceProgress&)>& report, int threads,
                               TraceShards* shards) {
   check_pass_args(cat, p, threads, "trace");
+  const FamilyWriterLock lock(cat, "trace");
   const int dim = cat.dim();
   const auto t0 = std::chrono::steady_clock::now();
   PassStart st(cat, p);
@@ -518,6 +519,7 @@ TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParam
     throw InvalidArgument("trace --shard k/K needs 1 <= k <= K <= 100000, got " + std::to_string(k) + "/" +
                           std::to_string(K));
   require_shard_file(out, src);
+  const FamilyWriterLock lock(out, "trace --shard");
   add_lookup_indexes(out);  // a merge reads its traces a batch at a time
   const auto t0 = std::chrono::steady_clock::now();
   const PassStart st(src, p);

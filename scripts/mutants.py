@@ -16,6 +16,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 T = "build/tests/jamfam_tests"
+FG = ["ctest", "--test-dir", "build", "-R", "cli_fault_graph"]
 
 # id, [(file, old, new), ...], command that must FAIL with the mutant, what it plants.
 MUTANTS = [
@@ -86,6 +87,39 @@ MUTANTS = [
      [T, "check re-derives a record with the params recorded*"], "check ignores the params a record was made with"),
     ("params-nested-unchecked", [("src/jamfam/base/params.hpp", "  params_validate(p, prefix + name + \".\");", "  (void)p, (void)name;")],
      [T, "[params]"], "nested Params are not validated"),
+    # Hardening, round 2 (issue 32): each fix undone, caught by tests/cli_fault_graph_test.sh.
+    ("outputset-no-inputs", [("src/jamfam/base/output_file.hpp", ": inputs_(std::move(inputs)) {}", "{ (void)inputs; }")],
+     FG, "a directory output writes through a link to its catalogue"),
+    ("family-orphan-deref", [("families/family_store.cpp", "    if (it == by.end())\n      throw CorruptError(",
+                              "    if (false)\n      throw CorruptError(")], FG, "a row of a missing family dereferenced"),
+    ("family-no-points", [("families/family_store.cpp", 'if (f.end_low != "trace-error" && f.points.size() < 2)\n        throw',
+                           "if (false)\n        throw")], FG, "a family without points read as a curve"),
+    ("paths-start-unchecked", [("families/explore.cpp", "if (it == packing_gamma.end())\n            throw",
+                                "if (false)\n            throw")], FG, "paths reads the gamma of a packing not stored"),
+    ("writer-lock-noop", [("families/family_store.cpp", "  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {", "  if (false) {")],
+     FG, "two family writers at once"),
+    ("check-no-family-tables", [("app/cmd/check.cpp", "const auto fam_problems = family_table_problems(cat, fp);",
+                                 "const std::vector<std::string> fam_problems;")], FG, "check skips the family tables"),
+    ("check-no-duplicates", [("families/family_check.cpp", "if (std::abs(v[a]->gamma_min - v[b]->gamma_min) <= p.range_tol &&",
+                              "if (false &&")], FG, "check misses a family stored twice"),
+    ("check-middle-only", [("families/family_check.cpp", "if (!(g > f.gamma_min + p.range_tol && g < f.gamma_max - p.range_tol)) continue;",
+                            "if (!(g > f.gamma_min + p.range_tol && g < f.gamma_max - p.range_tol) || "
+                            "std::abs(g - 0.5 * (f.gamma_min + f.gamma_max)) > 0.02) continue;")],
+     FG, "check re-derives a family near its middle only"),
+    ("wal-left", [("src/jamfam/storage/catalogue.cpp", "impl->writer = !read_only;", "impl->writer = false;")],
+     FG, "a writer closes without folding the write-ahead log"),
+    ("plan-fifo", [("families/explore_work.cpp", "!std::filesystem::is_regular_file(st))\n    throw IoError(\"explore plan",
+                    "false)\n    throw IoError(\"explore plan")], FG, "a FIFO read as a plan (blocks)"),
+    ("integer-clamped", [("app/main.cpp", "&& !cli::plain_integer(r)", "&& false")], FG, "integer options clamped by CLI11"),
+    ("help-full-ok", [("app/main.cpp", "    if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {\n      std::cerr",
+                       "    if (false) {\n      std::cerr")], FG, "--help > /dev/full exits 0"),
+    ("dangling-link-replaced", [("src/jamfam/base/output_file.cpp", "  target_ = follow_links(target);",
+                                 "  target_ = fs::is_symlink(fs::symlink_status(target, ec)) ? fs::weakly_canonical(target, ec) : target;")],
+     FG, "-o a dangling symlink replaces the link"),
+    ("csv-copy-file", [("app/cmd/families.cpp", "if (!csvdir.empty() && !fs::equivalent(csvdir, outdir, ec))", "if (!csvdir.empty())"),
+                       ("app/cmd/families.cpp", "copies.open(fs::path(csvdir) / f) << in.rdbuf();",
+                        "fs::copy_file(fs::path(outdir) / f, fs::path(csvdir) / f, fs::copy_options::overwrite_existing);")],
+     FG, "families --csv copies with copy_file (through links, and onto itself)"),
     # Broken test inputs: each must make its own test fail for the reason the test names.
     ("wrong-network-noop", [("tests/test_stability.cpp", "wrong.contacts[0] = Contact<D>{q.i, q.j, q.n, 0.0};",
                              "wrong.contacts[0] = wrong.contacts[0];")],

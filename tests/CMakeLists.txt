@@ -33,6 +33,8 @@ catch_discover_tests(jamfam_tests)
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:jamfam>)
 add_test(NAME cli_enumerate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_enumerate_test.sh $<TARGET_FILE:jamfam>)
 add_test(NAME cli_faults COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_fault_test.sh $<TARGET_FILE:jamfam>)
+# Round 2 (issue 32): directory outputs, damaged family tables, one family writer at a time.
+add_test(NAME cli_fault_graph COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_fault_graph_test.sh $<TARGET_FILE:jamfam>)
 # bench/compare_hits.py (chi-square of two catalogues' hit frequencies) on a null case and a
 # coarser protocol; needs /usr/bin/python3 with scipy (scripts/install-deps.sh).
 add_test(NAME compare_hits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/compare_hits_test.sh $<TARGET_FILE:jamfam>)

@@ -117,7 +117,7 @@ done
 # of e8 stores (CSVs byte for byte).
 expect_fail 2 "plan-min"        explore "$T/d8.sqlite" --plan "$T/plan.jsonl" --plan-min 0
 expect_fail 2 "needs --plan"    explore "$T/d8.sqlite" --plan-min 4
-expect_fail 2 "is a directory"  explore "$T/d8.sqlite" --plan "$T"
+expect_fail 4 "is a directory"  explore "$T/d8.sqlite" --plan "$T"
 expect_fail 2 "not an explore plan" explore "$T/d8.sqlite" --plan "$T/d8.sqlite"
 expect_fail 4 "do not exist"    explore "$T/d8.sqlite" --results "$T/none.sqlite"
 expect_fail 2 "catalogue itself" explore "$T/d8.sqlite" --results "$T/d8.sqlite"

@@ -11,6 +11,7 @@
 
 #include "ensemble_schema.hpp"
 #include "jamfam/base/errors.hpp"
+#include "jamfam/protocols/protocol.hpp"
 #include "jamfam/statistics/stats.hpp"
 #include "jamfam/statistics/survival.hpp"
 
@@ -114,9 +115,18 @@ Run read_run(const std::string& dir) {
     auto at = [&](std::size_t k) { return t.cols.index(kP1Columns[k]); };
     const std::size_t gamma = at(column_of(kP1Columns, "gamma")), phi_j = at(column_of(kP1Columns, "phi_j")),
                       status = at(column_of(kP1Columns, "status"));
-    for (const auto& f : t.rows)
-      r.p1.push_back(
-          {dnum(f[gamma], "p1.csv gamma"), dnum(f[phi_j], "p1.csv phi_j"), f[status] == "certified"});
+    for (std::size_t k = 0; k < t.rows.size(); ++k) {
+      const auto& f = t.rows[k];
+      // A status ensemble does not write, or a certified row without its onset, is not a row
+      // to skip or to count as a failure: the table is not an ensemble's.
+      const std::string where = "'" + f1.string() + "' data row " + std::to_string(k + 1);
+      if (f[status] != "certified" && f[status] != "failed")
+        throw FormatError(where + ": status must be certified or failed, got '" + f[status] + "'");
+      const double phi = dnum(f[phi_j], "p1.csv phi_j");
+      if (f[status] == "certified" && !std::isfinite(phi))
+        throw FormatError(where + ": a certified row with phi_j = " + f[phi_j]);
+      r.p1.push_back({dnum(f[gamma], "p1.csv gamma"), phi, f[status] == "certified"});
+    }
   }
   for (const auto& [file, rows] : {std::pair{f2, &r.p2}, std::pair{f3, &r.p3}})
     if (fs::exists(file)) {
@@ -131,6 +141,18 @@ Run read_run(const std::string& dir) {
                         l1_steps = at(column_of(kP2Columns, "l1_steps")),
                         l1_sum = at(column_of(kP2Columns, "l1_sum")),
                         slope = at(column_of(kP2Columns, "slope"));
+      static const std::set<std::string> kStatuses = [] {
+        std::set<std::string> s;
+        for (auto st :
+             {Protocol2Status::Jammed, Protocol2Status::JammedByCompression, Protocol2Status::Censored,
+              Protocol2Status::CensoredSelfImage, Protocol2Status::Failed})
+          s.insert(to_string(st));
+        return s;
+      }();
+      for (std::size_t k = 0; k < t.rows.size(); ++k)
+        if (!kStatuses.count(t.rows[k][status]))
+          throw FormatError("'" + file.string() + "' data row " + std::to_string(k + 1) + ": status '" +
+                            t.rows[k][status] + "' is not one an ensemble writes");
       for (const auto& f : t.rows)
         rows->push_back({std::stoull(f[seed]), dnum(f[phi], "phi"), dnum(f[gamma_end], "gamma_end"),
                          dnum(f[l2_sum], "l2_sum"), dnum(f[l2na_sum], "l2na_sum"), dnum(f[l1_sum], "l1_sum"),
@@ -202,7 +224,10 @@ nlohmann::json write_theory_tables(const std::vector<std::string>& run_dirs, con
   fs::create_directories(outdir, ec);
   if (!fs::is_directory(outdir)) throw IoError("cannot create '" + outdir + "'");
   const fs::path out(outdir);
-  OutputSet files;
+  std::vector<fs::path> inputs;  // the run tables: a table of outdir linked to one is refused
+  for (const auto& d : run_dirs)
+    for (const char* f : {"p1.csv", "p2.csv", "p3.csv"}) inputs.push_back(fs::path(d) / f);
+  OutputSet files(std::move(inputs));
   nlohmann::json summary;
   summary["dim"] = runs.empty() ? 2 : runs.begin()->second.dim;
   summary["params"] = params_to_json(p);  // every field (c1_phis included)

@@ -20,6 +20,7 @@
 #include "cli.hpp"
 #include "commands.hpp"
 #include "ensemble.hpp"
+#include "family_check.hpp"
 #include "family_tables.hpp"
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
@@ -137,6 +138,11 @@ int check_catalogue(const std::string& path, int threads, int dim, long sample, 
   std::cout << "check: " << path << ": integrity " << (problems.empty() ? "ok" : "FAILED") << '\n';
   if (!problems.empty()) return 1;
   const Catalogue& cat = *opened;
+  FamilyCheckParams fp;
+  fp.sample = sample, fp.seed = sample_seed, fp.threads = resolve_threads(threads);
+  const auto fam_problems = family_table_problems(cat, fp);
+  for (const auto& pr : fam_problems) std::cout << "FAIL " << path << ": " << pr << '\n';
+  std::cout << "check: " << path << ": family tables " << (fam_problems.empty() ? "ok" : "FAILED") << '\n';
   auto rows = cat.packings();
   const std::size_t all = rows.size();
   if (sample > 0 && static_cast<std::size_t>(sample) < rows.size()) {
@@ -159,7 +165,7 @@ int check_catalogue(const std::string& path, int threads, int dim, long sample, 
   std::cout << "check: " << static_cast<long>(rows.size()) - bad << "/" << rows.size()
             << " re-derived packings certified and consistent with their rows (" << all
             << " in the catalogue)\n";
-  return bad > 0 ? 1 : 0;
+  return bad > 0 || !fam_problems.empty() ? 1 : 0;
 }
 
 int cmd_check(const std::string& path, int threads, int dim, std::optional<long> sample_opt,

@@ -54,7 +54,7 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
   if (a.plan_min < 1) throw ExitError{2, "--plan-min must be >= 1, got " + std::to_string(a.plan_min)};
   if (a.plan_min != 1 && a.plan.empty()) throw ExitError{2, "--plan-min needs --plan FILE"};
   if (!a.plan.empty() && fs::exists(a.plan) && fs::is_directory(a.plan))
-    throw ExitError{2, "--plan '" + a.plan + "' is a directory"};
+    throw ExitError{4, "--plan '" + a.plan + "' is a directory"};
   const Catalogue ro = Catalogue::open_read_only(a.cat);
   require_dim(ro, a.dim, a.cat);
   std::vector<Catalogue> result_files;
@@ -124,6 +124,7 @@ int cmd_explore_work(const ExploreWorkArgs& a) {
   if (!fs::exists(a.plan)) throw ExitError{4, "explore plan '" + a.plan + "' does not exist"};
   const auto [k, K] = parse_shard(a.shard);
   if (fs::exists(a.out) && fs::equivalent(a.out, a.plan)) throw ExitError{2, "--out is the plan itself"};
+  if (fs::is_directory(a.out)) throw ExitError{4, "--out '" + a.out + "' is a directory, not a results file"};
   const ExplorePlan plan = read_explore_plan(a.plan);
   const int threads = resolve_threads(a.threads);
   const auto r = explore_work(plan, a.out, k, K, threads);

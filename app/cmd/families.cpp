@@ -35,15 +35,17 @@ int cmd_families(const std::string& catalogue, std::string outdir, const std::st
   if (outdir.find('\'') != std::string::npos)
     throw ExitError{2, "--out: a directory name with a quote is not supported"};
   const auto s = write_family_tables(cat, outdir);
-  if (!csvdir.empty()) {
+  std::error_code ec;
+  if (!csvdir.empty() && !fs::equivalent(csvdir, outdir, ec)) {  // one directory for both: written already
     fs::create_directories(csvdir);
-    for (const char* f : {"families.csv", "points.csv"})
-      fs::copy_file(fs::path(outdir) / f, fs::path(csvdir) / f, fs::copy_options::overwrite_existing);
-  }
-  {
-    OutputFile js(fs::path(outdir) / "summary.json");
-    js.out() << s.dump(2) << '\n';
-    js.commit();
+    OutputSet copies(
+        {catalogue});  // the copies under the output policy, never through a link to the catalogue
+    for (const char* f : {"families.csv", "points.csv"}) {
+      std::ifstream in(fs::path(outdir) / f, std::ios::binary);
+      if (!in) throw IoError("cannot read '" + (fs::path(outdir) / f).string() + "' to copy it");
+      copies.open(fs::path(csvdir) / f) << in.rdbuf();  // never empty (a header); checked by commit
+    }
+    copies.commit();
   }
   if (s["families"].get<std::size_t>() == 0)
     std::fprintf(stderr, "families: '%s' holds no traced families: run `jamfam trace %s` first\n",

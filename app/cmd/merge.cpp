@@ -97,9 +97,16 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
   for (const auto& c : in) srcs.push_back(&c);
   if (fs::exists(out)) {
     if (!fs::is_regular_file(out)) throw ExitError{4, "merge: output '" + out + "' is not a regular file"};
+    {
+      const Catalogue existing = Catalogue::open_read_only(out);
+      std::vector<const Catalogue*> all{&existing};
+      all.insert(all.end(), srcs.begin(), srcs.end());
+      require_mergeable(all);  // before the output is opened for writing: refused = untouched
+    }
     Catalogue dst = Catalogue::open(out, in.front().dim(), in.front().N(), false);
     dst.merge_from(srcs);
   } else {
+    require_mergeable(srcs);
     const fs::path target(out);
     if (target.has_parent_path() && !fs::is_directory(target.parent_path()))
       throw ExitError{4, "merge: output directory '" + target.parent_path().string() + "' does not exist"};

@@ -44,8 +44,6 @@ int cmd_paths(const PathArgs& a) {
     std::fprintf(stderr, "paths: round %ld, %ld families traced from vertices, %.0f s\n", e.rounds,
                  e.families, e.elapsed_s);
   });
-  fs::create_directories(out);
-  write_paths_csv(r, (fs::path(out) / "paths.csv").string());
   nlohmann::json s;
   s["params"] = params_to_json(p);
   s["catalogue"] = a.cat;
@@ -70,11 +68,7 @@ int cmd_paths(const PathArgs& a) {
                 {"passed", r.check.passed},
                 {"max_dphi", r.check.max_dphi},
                 {"failed_family_ids", r.check.failed}};
-  {
-    OutputFile js(fs::path(out) / "summary.json");
-    js.out() << s.dump(2) << '\n';
-    js.commit();
-  }
+  write_paths_tables(r, s, out, {a.cat});
   std::fprintf(
       stderr,
       "paths: %zu paths (%ld branches, %zu steps) over span %g; %ld families traced from vertices in "

@@ -48,11 +48,6 @@ int cmd_stats(const std::string& catalogue, std::string outdir, int phi_bins, bo
   std::fprintf(stderr,
                "mirror check: %zu gamma pairs, %ld packings without a mirror partner, max |dphi_J| = %.2e\n",
                m["pairs"].size(), m["unmatched"].get<long>(), m["max_abs_dphi"].get<double>());
-  {
-    OutputFile js(fs::path(outdir) / "summary.json");
-    js.out() << s.dump(2) << '\n';
-    js.commit();
-  }
   std::fprintf(stderr, "stats: CSV tables and summary.json in %s\n", outdir.c_str());
   if (plot) run_plot_script("plot_stats.py", outdir, cat.N(), cat.dim());
   return 0;

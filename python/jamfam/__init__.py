@@ -84,17 +84,22 @@ class Packing:
         diameters: (N,) actual diameters; gamma: shear strain; L: cell side. phi is computed
         from the diameters. Use it as input to :func:`relax`, :func:`energy`, :func:`hessian`.
         """
+        for name, v in (("positions", positions), ("diameters", diameters)):
+            if np.iscomplexobj(v):  # float64 would drop the imaginary part in silence
+                raise ValueError(f"{name} must be real, got complex values")
         x = np.array(positions, dtype=np.float64, copy=True)
         d = np.asarray(diameters, dtype=np.float64)
         if x.ndim != 2 or x.shape[1] not in (2, 3):
             raise ValueError(f"positions must have shape (N, 2) or (N, 3), got {x.shape}")
         if d.shape != (x.shape[0],):
             raise ValueError(f"diameters must have shape ({x.shape[0]},), got {d.shape}")
-        for name, v in (("gamma", gamma), ("L", L)):
-            if not math.isfinite(float(v)):
-                raise ValueError(f"{name} must be a finite number, got {v}")
+        gamma, L = _number("gamma", gamma), _number("L", L)
+        if not L > 0:
+            raise ValueError(f"L (the cell side) must be > 0, got {L}")
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(d))):
             raise ValueError("positions and diameters must be finite")
+        if not np.all(d > 0):
+            raise ValueError(f"diameters must be > 0, got {d[~(d > 0)][0]} (particle {int(np.argmin(d > 0))})")
         n, dim = x.shape
         gamma, L = float(gamma) + 0.0, float(L)
         # Affine coordinates s = h^-1 x, y first (the Lees-Edwards order), then x with the tilt.
@@ -185,6 +190,14 @@ class Packing:
 
     def __repr__(self) -> str:
         c = self._get("certificate", {})
+        end = self._get("family_end")
+        if end is not None:  # a family's end: a vertex of the graph, not a jammed packing
+            what = {"new-contact": "a vertex: hyperstatic by one contact",
+                    "rattler-cage": "a vertex: a rattler touches its cage",
+                    "force-zero": "a contact force is 0: it unjams past here"}.get(end.get("type"), "an end")
+            return (f"<Packing dim={self.dim} N={self.n} gamma={self.gamma:g} phi={self.phi:.12f} "
+                    f"family end {end.get('type')} ({what}; {end.get('detail')}); positions only, "
+                    f"no contacts stored>")
         return (f"<Packing dim={self.dim} N={self.n} gamma={self.gamma:g} phi={self.phi:.12f} "
                 f"contacts={len(self._get('contacts', []))} certified={bool(c.get('certified', False))}>")
 
@@ -261,10 +274,18 @@ def _dim(dim: Any) -> int:
     return int(dim)
 
 
-def _count(name: str, v: Any) -> int:
+def _count(name: str, v: Any, lo: int = -2**63, hi: int = 2**63 - 1) -> int:
+    """v as an int: an integer type (never a float: 1.9 is not 1) within [lo, hi]."""
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
         raise ValueError(f"{name} must be an integer, got {v!r}")
+    if not lo <= int(v) <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], got {v}")
     return int(v)
+
+
+def _row_id(name: str, v: Any) -> int:
+    """A row id of a catalogue table (packing_id, family_id): an integer >= 1 that SQLite holds."""
+    return _count(name, v, 1, 2**63 - 1)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -301,7 +322,7 @@ def jam(n: int, gamma: float, seeds: Union[int, Iterable[int]], finish: str = "f
 
     Returns JamResult(packings, failures). The records equal the CLI's byte for byte.
     """
-    n = _count("n", n)
+    n = _count("n", n, 2, 1024)
     gamma = _number("gamma", gamma)
     if not isinstance(finish, str):
         raise ValueError(f"finish must be 'fast', 'bisection' or 'ipopt', got {finish!r}")
@@ -322,7 +343,7 @@ def shear(n: int, phi: float, seeds: Union[int, Iterable[int]], pure: bool = Fal
     (censored), "not-jammed-before-self-image" (pure shear) or "failed: <reason>". Each record's ``protocol2`` field holds gamma_j
     and the strain steps.
     """
-    n = _count("n", n)
+    n = _count("n", n, 2, 1024)
     phi = _number("phi", phi)
     out = _jamfam.shear(n, phi, _seeds(seeds), bool(pure), _dim(dim), _threads(threads), _params(params))
     return _split(out)
@@ -513,13 +534,20 @@ class Catalogue:
         self.path = path
         uri = "file:" + urllib.parse.quote(os.path.abspath(path))
         try:
-            self._db = sqlite3.connect(uri + "?mode=ro", uri=True)
+            # check_same_thread=False: a reader used from another thread (a thread pool, a GUI)
+            # is safe, SQLite serialises its connections' calls
+            self._db = sqlite3.connect(uri + "?mode=ro", uri=True, check_same_thread=False)
             self._db.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchall()
         except sqlite3.DatabaseError as e:
             if "not a database" in str(e):
                 raise ValueError(f"'{path}' is not a jamfam catalogue ({e})") from None
-            # read-only media: SQLite cannot create the -shm of a WAL file; read it as immutable
-            self._db = sqlite3.connect(uri + "?immutable=1", uri=True)
+            # read-only media: SQLite cannot create the -shm of a WAL file; read it as immutable,
+            # unless a -wal with committed pages lies beside it (immutable would not see them)
+            wal = path + "-wal"
+            if os.path.exists(wal) and os.path.getsize(wal) > 0:
+                raise OSError(f"cannot read catalogue '{path}' on read-only media: its journal '{wal}' "
+                              "holds pages not yet in the file (open it once where it can be written)") from None
+            self._db = sqlite3.connect(uri + "?immutable=1", uri=True, check_same_thread=False)
         try:
             self.meta = dict(self._db.execute("SELECT key, value FROM meta"))
         except sqlite3.DatabaseError as e:
@@ -528,11 +556,20 @@ class Catalogue:
             raise ValueError(f"'{path}' is not a jamfam catalogue ({e})") from None
         if self.meta.get("format") != "jamfam.catalogue":
             raise ValueError(f"'{path}' is not a jamfam catalogue (meta.format missing)")
-        self.schema_version = int(self.meta.get("schema_version", "0"))
-        if self.schema_version > 4:
-            raise ValueError(f"catalogue '{path}' has schema version {self.schema_version}; this jamfam reads <= 4")
-        self.dim = int(self.meta.get("dim", "2"))
-        self.n = int(self.meta["N"])
+        def meta_int(key: str, default: Optional[str] = None) -> int:
+            v = self.meta.get(key, default)
+            if v is None or not str(v).lstrip("-").isdigit():
+                raise ValueError(f"catalogue '{path}': meta.{key} must be an integer, got {v!r}")
+            return int(v)
+        self.schema_version = meta_int("schema_version", "0")
+        if not 1 <= self.schema_version <= 4:
+            raise ValueError(f"catalogue '{path}' has schema version {self.schema_version}; this jamfam reads 1 to 4")
+        self.dim = meta_int("dim", "2")
+        if self.dim not in (2, 3):
+            raise ValueError(f"catalogue '{path}': meta.dim must be 2 or 3, got {self.dim}")
+        self.n = meta_int("N")
+        if not (2 <= self.n <= 1024 and self.n % 2 == 0):
+            raise ValueError(f"catalogue '{path}': meta.N must be even, in [2, 1024], got {self.n}")
         cols = {r[1] for r in self._db.execute("PRAGMA table_info(packings)")}
         self._hyper = "hyperstatic" in cols
         tables = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
@@ -580,7 +617,7 @@ class Catalogue:
 
     def packing(self, packing_id: int) -> Packing:
         """The record of one packing (by packing_id, the stable row id the family tables use)."""
-        rows = self._rows("SELECT record FROM packings WHERE packing_id = ?", (int(packing_id),))
+        rows = self._rows("SELECT record FROM packings WHERE packing_id = ?", (_row_id("packing_id", packing_id),))
         if not rows:
             raise ValueError(f"catalogue '{self.path}' has no packing_id {packing_id}")
         return Packing.from_record(rows[0][0])
@@ -611,8 +648,11 @@ class Catalogue:
         out = []
         for rid, info, started, ended, summary in self._rows(
                 "SELECT run_id, info, started, ended, summary FROM runs ORDER BY run_id"):
-            out.append(dict(run_id=rid, info=json.loads(info), started=started, ended=ended,
-                            summary=json.loads(summary) if summary else None))
+            try:
+                out.append(dict(run_id=rid, info=json.loads(info), started=started, ended=ended,
+                                summary=json.loads(summary) if summary else None))
+            except json.JSONDecodeError as e:  # as the CLI: a run row that is not JSON is damage
+                raise OSError(f"catalogue '{self.path}' is damaged: runs row {rid} is not JSON ({e})") from None
         return out
 
     def _need_families(self) -> None:
@@ -641,7 +681,7 @@ class Catalogue:
         min_force, min_gap (the rows of ``families --out`` points.csv)."""
         self._need_families()
         rows = self._rows("SELECT gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap "
-                          "FROM family_points WHERE family_id = ? ORDER BY k", (int(family_id),))
+                          "FROM family_points WHERE family_id = ? ORDER BY k", (_row_id("family_id", family_id),))
         return self._structured(rows, [(c, np.float64) for c in
                                        ("gamma", "phi", "dphi_dgamma", "sxy_over_p", "tau_over_p", "min_force",
                                         "min_gap")])
@@ -654,7 +694,7 @@ class Catalogue:
         args: tuple = ()
         if family_id is not None:
             sql += " WHERE family_id = ?"
-            args = (int(family_id),)
+            args = (_row_id("family_id", family_id),)
         sql += " ORDER BY family_id, side, gamma, network_key"
         return self._structured(self._rows(sql, args), [
             ("family_id", np.int64), ("side", object), ("gamma", np.float64), ("network_key", object),
@@ -664,7 +704,8 @@ class Catalogue:
         """packing_ids of the catalogued packings lying on a family."""
         self._need_families()
         return np.array([r[0] for r in self._rows(
-            "SELECT packing_id FROM family_members WHERE family_id = ? ORDER BY packing_id", (int(family_id),))],
+            "SELECT packing_id FROM family_members WHERE family_id = ? ORDER BY packing_id",
+            (_row_id("family_id", family_id),))],
             dtype=np.int64)
 
     def __repr__(self) -> str:

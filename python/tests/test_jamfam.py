@@ -286,6 +286,12 @@ def test_family_end_packings_lie_in_their_cell(n6):
     (lambda: jamfam.hessian(jamfam.Packing.from_arrays([[0.1, 0.1]], [-0.1], 0.0)), "diameters"),
     (lambda: jamfam.contact_matrix(jamfam.jam(6, 0.1, 0).packings[0], sparse="dense"), "sparse"),
     (lambda: jamfam.defaults("fire"), "fire"),
+    # issue 32: refused by name, never clamped, truncated or raised as another error type
+    (lambda: jamfam.Packing.from_arrays([[0.1, 0.1], [0.6, 0.6]], [0.1, 0.14], 0.0, L=0), "L"),
+    (lambda: jamfam.Packing.from_arrays([[0.1, 0.1], [0.6, 0.6]], [0.1, 0.14], 0.0, L=-1), "L"),
+    (lambda: jamfam.Packing.from_arrays([[0.1, 0.1], [0.6, 0.6]], [-0.1, 0.14], 0.0), "diameters"),
+    (lambda: jamfam.Packing.from_arrays([[0.1 + 1j, 0.1], [0.6, 0.6]], [0.1, 0.14], 0.0), "positions"),
+    (lambda: jamfam.jam(2**70, 0.1, 0), "n"),
 ])
 def test_bad_input_raises_value_error_naming_it(call, word):
     with pytest.raises(ValueError, match=word):
@@ -305,6 +311,47 @@ def test_damaged_catalogue_is_os_error(traced, tmp_path):
         with jamfam.Catalogue(bad) as c:
             c.packings()
             c.families()
+
+
+def test_catalogue_refuses_bad_meta_and_ids(traced, tmp_path):
+    """Issue 32: impossible meta values and ids that are not row ids are refused by name; a
+    runs row that is not JSON is damage (OSError, as the CLI's exit 4); a reader works from
+    another thread."""
+    import shutil
+    import sqlite3 as sq
+    cat, _ = traced
+    for key, value, word in [("N", "7", "meta.N"), ("N", "abc", "meta.N"), ("dim", "5", "meta.dim"),
+                             ("schema_version", "4x", "meta.schema_version")]:
+        bad = tmp_path / f"meta_{key}_{value}.sqlite"
+        shutil.copy(cat, bad)
+        with sq.connect(bad) as db:
+            db.execute("UPDATE meta SET value = ? WHERE key = ?", (value, key))
+        with pytest.raises(ValueError, match=word):
+            jamfam.Catalogue(bad)
+    with jamfam.Catalogue(cat) as c:
+        with pytest.raises(ValueError, match="packing_id"):
+            c.packing(1.9)  # not packing 1
+        with pytest.raises(ValueError, match="packing_id"):
+            c.packing(2**70)
+        with pytest.raises(ValueError, match="family_id"):
+            c.points(0)
+        out = []
+        t = threading.Thread(target=lambda: out.append(len(c.packings())))
+        t.start()
+        t.join()
+        assert out == [len(c.packings())]
+    bad = tmp_path / "runs.sqlite"
+    shutil.copy(cat, bad)
+    with sq.connect(bad) as db:
+        db.execute("UPDATE runs SET info = 'nonjson'")
+    with jamfam.Catalogue(bad) as c, pytest.raises(OSError, match="runs row"):
+        c.runs()
+
+
+def test_end_packing_says_what_it_is(n6):
+    lo, hi = jamfam.trace(n6.packings[0]).ends
+    for e in (lo, hi):
+        assert f"family end {e.type}" in repr(e.packing) and "certified=False" not in repr(e.packing)
 
 
 def test_catalogue_errors(tmp_path):

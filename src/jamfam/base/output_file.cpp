@@ -38,13 +38,27 @@ fs::path make_temp_beside(const fs::path& target) {
   return tmpl;
 }
 
-OutputFile::OutputFile(const fs::path& target) : target_(target) {
-  if (target.empty()) throw IoError("output path is empty");
+namespace {
+// The file a chain of symlinks names, dangling or not (weakly_canonical would stop at a
+// dangling link and the rename would replace the link itself). Loops are refused.
+fs::path follow_links(const fs::path& target) {
+  fs::path t = target;
   std::error_code ec;
-  if (fs::is_symlink(fs::symlink_status(target, ec))) {
-    target_ = fs::weakly_canonical(target, ec);  // the file the link names (kept as a link)
-    if (ec) throw IoError("cannot resolve the symlink " + quoted(target) + ": " + ec.message());
+  for (int hop = 0; fs::is_symlink(fs::symlink_status(t, ec)); ++hop) {
+    if (hop == 40) throw IoError("too many levels of symlinks at " + quoted(target));
+    const fs::path next = fs::read_symlink(t, ec);
+    if (ec) throw IoError("cannot resolve the symlink " + quoted(t) + ": " + ec.message());
+    t = next.is_absolute() ? next : t.parent_path() / next;
   }
+  return t;
+}
+}  // namespace
+
+OutputFile::OutputFile(const fs::path& target, const std::vector<fs::path>& inputs) : target_(target) {
+  if (target.empty()) throw IoError("output path is empty");
+  refuse_same_file(target, inputs);
+  std::error_code ec;
+  target_ = follow_links(target);  // the file the link names (the link is kept)
   const auto st = fs::status(target_, ec);
   if (fs::exists(st) && !fs::is_regular_file(st))
     throw IoError("refusing to replace " + quoted(target_) + ": it exists and is not a regular file");
@@ -82,7 +96,7 @@ void OutputFile::commit() {
 }
 
 std::ostream& OutputSet::open(const fs::path& target) {
-  files_.push_back(std::make_unique<OutputFile>(target));
+  files_.push_back(std::make_unique<OutputFile>(target, inputs_));
   return files_.back()->out();
 }
 

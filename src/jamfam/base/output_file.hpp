@@ -6,8 +6,9 @@
 // an exception) the temporary is removed; only a kill -9 can leave one behind, never a
 // half-written target. Refused with IoError naming the path: a target that exists and is
 // not a regular file (device, FIFO, socket, directory: replacing /dev/null or a FIFO is never
-// what was meant), and a directory that does not exist. A symlink as target is followed:
-// the regular file it names is replaced and the link kept (the user pointed the link there).
+// what was meant), and a directory that does not exist. A symlink as target is followed, a
+// dangling one and a chain of links included: the file it names is replaced (or created) and
+// the link kept (the user pointed the link there).
 #pragma once
 #include <filesystem>
 #include <fstream>
@@ -23,7 +24,10 @@ std::filesystem::path make_temp_beside(const std::filesystem::path& target);
 
 class OutputFile {
  public:
-  explicit OutputFile(const std::filesystem::path& target);
+  // `inputs`: files the command reads; a target that is one of them, by a link or not, is
+  // refused with InvalidArgument before anything is written (it would destroy the input).
+  explicit OutputFile(const std::filesystem::path& target,
+                      const std::vector<std::filesystem::path>& inputs = {});
   ~OutputFile();
   OutputFile(const OutputFile&) = delete;
   OutputFile& operator=(const OutputFile&) = delete;
@@ -41,16 +45,21 @@ class OutputFile {
   bool committed_ = false;
 };
 
-// Several files a command writes together (its tables): each under the output policy above,
-// and all renamed by commit() only once every one was written, so a failure (disk full, an
-// exception) leaves none of them half-written. open() returns the file's stream (valid until
-// the set is destroyed).
+// Several files a command writes together into a directory (its tables and summary.json):
+// each under the output policy above, and all renamed by commit() only once every one was
+// written, so a failure (disk full, an exception, a FIFO among the targets) leaves none of
+// them, old files untouched. open() returns the file's stream (valid until the set is
+// destroyed). Every target is checked against the set's `inputs` (the catalogue or the run
+// files the tables are computed from): a table in the directory that is a link to an input
+// is refused (InvalidArgument), never written through.
 class OutputSet {
  public:
+  explicit OutputSet(std::vector<std::filesystem::path> inputs = {}) : inputs_(std::move(inputs)) {}
   std::ostream& open(const std::filesystem::path& target);
   void commit();
 
  private:
+  std::vector<std::filesystem::path> inputs_;
   std::vector<std::unique_ptr<OutputFile>> files_;
 };
 

@@ -171,8 +171,16 @@ void migrate_to_v4(sqlite3* db) {
 struct Catalogue::Impl {
   sqlite3* db = nullptr;
   bool hyper_columns = true;  // false: a version <= 3 file opened read-only (no hyperstatic rows)
+  bool writer = false;
   ~Impl() {
-    if (db) sqlite3_close(db);
+    if (!db) return;
+    // A writer folds the write-ahead log into the file before it closes: SQLite does so only
+    // when the last connection closes, and a reader still open in this or another process
+    // would leave a -wal that a plain copy of the catalogue, or an immutable reader on
+    // read-only media, does not see. TRUNCATE leaves it empty; busy (a reader mid-read) is no
+    // error: the next writer's close folds it.
+    if (writer) sqlite3_exec(db, "PRAGMA wal_checkpoint(TRUNCATE)", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
   }
 };
 
@@ -291,6 +299,7 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
                     "' cannot be written (SQLite keeps its journal there): " + std::strerror(errno));
   }
   auto impl = std::make_unique<Impl>();
+  impl->writer = !read_only;
   const int flags =
       (read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | (create ? SQLITE_OPEN_CREATE : 0)) |
       SQLITE_OPEN_NOMUTEX;
