@@ -65,16 +65,8 @@ std::vector<std::pair<std::string, nlohmann::json>> enumerate_protocols(const Ca
   return out;
 }
 
-// "protocol/FIELD = OLD, now NEW" for the first field in which two params differ (a JSON
-// pointer such as /finish or /fire/f_tol).
 std::string first_difference(const nlohmann::json& was, const nlohmann::json& now) {
-  const nlohmann::json d = nlohmann::json::diff(was, now);
-  const std::string field = d.empty() ? std::string("?") : d[0].value("path", std::string("?"));
-  const auto at = [&](const nlohmann::json& j) {
-    return j.contains(nlohmann::json::json_pointer(field)) ? j[nlohmann::json::json_pointer(field)]
-                                                           : nlohmann::json("(absent)");
-  };
-  return "protocol" + field + " = " + at(was).dump() + ", now " + at(now).dump();
+  return "protocol" + params_difference(was, now);
 }
 }  // namespace
 

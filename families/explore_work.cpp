@@ -9,6 +9,8 @@
 
 #include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
+#include "jamfam/base/output_file.hpp"
+#include "jamfam/geometry/model.hpp"
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/base/params.hpp"
 #include "jamfam/storage/sql.hpp"
@@ -68,10 +70,9 @@ template Configuration<2> configuration_exact<2>(const nlohmann::json&);
 template Configuration<3> configuration_exact<3>(const nlohmann::json&);
 
 void write_explore_plan(const std::string& path, const ExplorePlan& plan) {
-  const std::string tmp = path + ".tmp";
+  OutputFile file(path);  // the output policy: a temporary renamed into place, none left on failure
   {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw IoError("explore plan '" + tmp + "': cannot be written");
+    std::ostream& out = file.out();
     out << nlohmann::json{{"format", kExplorePlanFormat},
                           {"dim", plan.dim},
                           {"N", plan.N},
@@ -81,12 +82,8 @@ void write_explore_plan(const std::string& path, const ExplorePlan& plan) {
         << '\n';
     for (const auto& it : plan.items)
       out << nlohmann::json{{"kind", it.kind}, {"input", it.input}}.dump() << '\n';
-    out.flush();
-    if (!out) throw IoError("explore plan '" + tmp + "': write failed (disk full?)");
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw IoError("explore plan '" + path + "': cannot be renamed into place: " + ec.message());
+  file.commit();
 }
 
 namespace {
@@ -96,6 +93,38 @@ void require_regular_plan(const std::string& path) {
   const auto st = std::filesystem::status(path, ec);
   if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
     throw IoError("explore plan '" + path + "' is not a regular file (a directory, FIFO or device)");
+}
+}  // namespace
+
+namespace {
+// An item's input as compute_item will read it, checked when the plan is read: a malformed
+// item is the plan's fault (FormatError naming its line), not a result to store or a crash.
+// nlohmann's exceptions (a field missing or mistyped, a vertex that is not JSON) are turned
+// into FormatError by the caller.
+void check_item_input(const ExploreItem& it, int dim, int N, const std::string& where) {
+  const auto wrong = [&](const std::string& what) {
+    return FormatError(where + ": " + what + " (the header says dim = " + std::to_string(dim) +
+                       ", N = " + std::to_string(N) + ")");
+  };
+  if (it.kind == "trace") {
+    const auto& s = it.input.at("start");
+    if (!s.is_object() || !s.contains("x") || !s["x"].is_array() || s["x"].size() != static_cast<std::size_t>(N))
+      throw wrong("the start is not a configuration of N particles");
+    if (dim == 2)
+      (void)configuration_exact<2>(s);
+    else
+      (void)configuration_exact<3>(s);
+    return;
+  }
+  const auto v = nlohmann::json::parse(it.input.at("vertex").get<std::string>());
+  if (!v.is_object() || v.value("dim", 0) != dim || !v.contains("positions") || !v["positions"].is_array() ||
+      v["positions"].size() != static_cast<std::size_t>(N))
+    throw wrong("the vertex is not a packing record of this dim and N");
+  if (it.kind == "vertex_trace") {
+    (void)it.input.at("key").get<std::string>();
+    const int d = it.input.at("direction").get<int>();
+    if (d != 1 && d != -1) throw FormatError(where + ": direction must be 1 or -1, got " + std::to_string(d));
+  }
 }
 }  // namespace
 
@@ -128,12 +157,13 @@ ExplorePlan read_explore_plan(const std::string& path) {
         plan.dim = j.at("dim").get<int>(), plan.N = j.at("N").get<int>();
         plan.params = j.at("params");
         count = j.at("items").get<long>();
-        if ((plan.dim != 2 && plan.dim != 3) || plan.N < 1 || count < 0)
-          throw FormatError(where + ": dim must be 2 or 3, N and items positive");
+        if ((plan.dim != 2 && plan.dim != 3) || !is_valid_particle_count(plan.N) || count < 0)
+          throw FormatError(where + ": dim must be 2 or 3, N an even particle count, items >= 0");
         continue;
       }
       ExploreItem it{j.at("kind").get<std::string>(), j.at("input")};
       if (!kinds.count(it.kind)) throw FormatError(where + ": unknown item kind '" + it.kind + "'");
+      check_item_input(it, plan.dim, plan.N, where);
       plan.items.push_back(std::move(it));
     } catch (const nlohmann::json::exception& e) {
       throw FormatError(where + ": " + e.what());
@@ -207,6 +237,12 @@ Computed compute_item(const ExploreItem& it, const ExploreParams& p) {
 }
 }  // namespace
 
+namespace {
+ExploreWorkProgress explore_work_into(const ExplorePlan& plan, const ExploreParams& p, const std::string& params,
+                                      const std::string& out_path, int k, int K, int threads,
+                                      std::chrono::steady_clock::time_point t0);
+}  // namespace
+
 ExploreWorkProgress explore_work(const ExplorePlan& plan, const std::string& out_path, int k, int K,
                                  int threads) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -219,6 +255,36 @@ ExploreWorkProgress explore_work(const ExplorePlan& plan, const std::string& out
   params_from_json(p, plan.params);
   p.validate();
   const std::string params = explore_result_params(p).dump();
+  std::error_code ec;
+  const bool existed = std::filesystem::exists(out_path, ec);
+  try {
+    return explore_work_into(plan, p, params, out_path, k, K, threads, t0);
+  } catch (...) {
+    // A results file this run created and left without a result (it failed before its first
+    // commit: a full disk, a bad item) is removed: it would read as a shard with nothing to give.
+    if (!existed && std::filesystem::exists(out_path, ec)) {
+      bool empty = true;
+      try {
+        const Catalogue c = Catalogue::open_read_only(out_path);
+        if (has_results_table(c)) {
+          SqlStatement s(c.sql(), "SELECT COUNT(*) FROM explore_results");
+          empty = s.step() && s.i(0) == 0;
+        }
+      } catch (const std::exception&) {  // not even a catalogue: nothing of value in it
+      }
+      if (empty) {
+        for (const char* ext : {"-wal", "-shm", "-journal"}) std::filesystem::remove(out_path + ext, ec);
+        std::filesystem::remove(out_path, ec);
+      }
+    }
+    throw;
+  }
+}
+
+namespace {
+ExploreWorkProgress explore_work_into(const ExplorePlan& plan, const ExploreParams& p, const std::string& params,
+                                      const std::string& out_path, int k, int K, int threads,
+                                      std::chrono::steady_clock::time_point t0) {
   Catalogue out = Catalogue::open(out_path, plan.dim, plan.N, true);
   require_results_file(out, plan.dim, plan.N);
   sql_exec(out.sql(), kResultsTable);
@@ -276,6 +342,7 @@ ExploreWorkProgress explore_work(const ExplorePlan& plan, const std::string& out
   pr.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return pr;
 }
+}  // namespace
 
 ExploreResults::ExploreResults(const std::vector<const Catalogue*>& files, int dim, int N,
                                const ExploreParams& p)
@@ -303,7 +370,18 @@ std::optional<ExploreResults::Result> ExploreResults::find(const ExploreItem& it
     if (!s.step() || s.s(0) + "\n" + s.s(1) != text) continue;  // a hash collision
     Result r;
     r.error = s.s(4);
-    if (!s.null(3)) r.continuations = nlohmann::json::parse(s.s(3));
+    if (!s.null(3)) {
+      // What the explore decodes (each continuation's start and key), checked: a damaged row
+      // is named, not a crash.
+      r.continuations = nlohmann::json::parse(s.s(3), nullptr, false);
+      bool ok = r.continuations.is_array();
+      for (const auto& c : ok ? r.continuations : nlohmann::json::array())
+        ok = ok && c.is_object() && c.contains("start") && c["start"].is_object() && c.contains("key") &&
+             c["key"].is_string();
+      if (!ok)
+        throw FormatError("explore results '" + c.path() + "' row " + std::to_string(it->second.second) +
+                          ": continuations is not a list of {start, key}");
+    }
     if (!s.null(2)) {
       auto fs = read_families_by_id(c, {static_cast<long>(s.i(2))});
       if (fs.size() != 1)

@@ -374,6 +374,33 @@ FamilyRecord trace_packing(const PackingRow& r, const std::string& catalogue, in
   }
 }
 
+// One catalogue, one sampling of its curves: a pass with other continuation params (trace
+// --max-step, explore --gamma-span) would store curves sampled, and ended, differently beside
+// the old ones, and a family of one would not be recognised as the family of the other.
+// Stored params are read as this jamfam reads params (fields an older run lacked: defaults).
+void require_family_params(const Catalogue& cat, const ContinuationParams& now, const char* what) {
+  const nlohmann::json want = continuation_json(now);
+  SqlStatement s(cat.sql(), "SELECT MIN(family_id), params FROM families WHERE end_low != 'trace-error' GROUP BY params");
+  while (s.step()) {
+    const std::string fam = std::to_string(s.i(0));
+    const auto j = nlohmann::json::parse(s.s(1), nullptr, false);
+    if (j.is_discarded())
+      throw CorruptError("catalogue '" + cat.path() + "': family " + fam + ": params is not JSON");
+    ContinuationParams old;
+    try {
+      params_from_json(old, j, "params");
+    } catch (const FormatError& e) {
+      throw InvalidArgument(std::string(what) + ": catalogue '" + cat.path() + "': family " + fam +
+                            " was traced with continuation params this jamfam cannot compare: " + e.what());
+    }
+    const nlohmann::json was = continuation_json(old);
+    if (was != want)
+      throw InvalidArgument(std::string(what) + ": catalogue '" + cat.path() + "' holds families traced with " +
+                            "other continuation params (family " + fam + ": " + params_difference(was, want) +
+                            "): give the options they were traced with, or trace into a copy");
+  }
+}
+
 void check_pass_args(const Catalogue& cat, const TraceParams& p, int threads, const char* what) {
   p.validate();
   if (threads < 1 || threads > 1024)
@@ -399,6 +426,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
                               TraceShards* shards) {
   check_pass_args(cat, p, threads, "trace");
   const FamilyWriterLock lock(cat, "trace");
+  require_family_params(cat, p.continuation, "trace");
   const int dim = cat.dim();
   const auto t0 = std::chrono::steady_clock::now();
   PassStart st(cat, p);

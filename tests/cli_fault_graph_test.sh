@@ -225,5 +225,80 @@ for edit in 's/,certified,/,bogus,/' 's/,certified,[^,]*,/,certified,nan,/'; do
   expect 2 "p1.csv' data row 1" theory "$T/e2" --out "$T/th" --no-plot
 done
 
+# [4] Impossible meta values are refused by every reader and writer (exit 2, naming the field);
+# check fails on them (exit 1).
+for kv in "N:7" "N:abc" "dim:5"; do
+  cp "$T/c6.copy" "$T/meta"
+  sqlite3 "$T/meta" "UPDATE meta SET value = '${kv#*:}' WHERE key = '${kv%%:*}'"
+  for cmd in "stats $T/meta --out $T/ms --no-plot" "export $T/meta -o $T/m.jsonl" "families $T/meta --out $T/mf --no-plot" \
+             "trace $T/meta -q" "enumerate --n 6 --gamma 0 --seeds 0:2 -c $T/meta -q"; do
+    # shellcheck disable=SC2086
+    expect 2 "meta.${kv%%:*}" $cmd
+  done
+  expect 1 "meta.${kv%%:*}" check "$T/meta"
+done
+
+# [13] One catalogue, one set of continuation params: a trace or explore with others is
+# refused (exit 2, naming the field), the families left as they were.
+expect 2 "max_step = 0.01, now 0.005" trace "$C" --max-step 0.005 -q
+expect 2 "gamma_span = 1.0, now 0.5" explore "$C" --gamma-span 0.5 -q
+unchanged "a refused trace with other params" "$C" "$T/c6.copy"
+
+# [9] [14] Malformed plan items are bad input naming the line (exit 2), never exit 5 or a
+# results file; a header N the items do not have is refused too.
+cp "$C8" "$T/c8p" && rm -f "$T/c8p.lock"
+sqlite3 "$T/c8p" "DELETE FROM family_points; DELETE FROM family_keys; DELETE FROM family_links; \
+DELETE FROM family_snapshots; DELETE FROM family_members; DELETE FROM families; DELETE FROM explored_vertices"
+expect 0 "plan written" explore "$T/c8p" --plan "$T/plan.jsonl" -q
+[ -s "$T/plan.jsonl" ] || { echo "FAIL: no plan written"; fail=1; }
+plan_edit() {  # plan_edit LABEL PYTHON-EXPRESSION-ON-item "pattern"
+  /usr/bin/python3 - "$T/plan.jsonl" "$T/bad.jsonl" "$2" <<'PY'
+import json, sys
+src, dst, expr = sys.argv[1:]
+lines = open(src).read().splitlines()
+head, items = json.loads(lines[0]), [json.loads(l) for l in lines[1:]]
+item = items[0]
+exec(expr)
+items[0] = item
+open(dst, "w").write("\n".join([json.dumps(head)] + [json.dumps(i) for i in items]) + "\n")
+PY
+  rm -f "$T/res.sqlite"
+  expect 2 "$3" explore-work "$T/bad.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
+  [ ! -e "$T/res.sqlite" ] || { echo "FAIL: $1: a refused explore-work left '$T/res.sqlite'"; fail=1; }
+}
+plan_edit "vertex not JSON" "item = {'kind': 'continuations', 'input': {'vertex': '{not json'}}" "line 2"
+plan_edit "vertex missing" "item = {'kind': 'continuations', 'input': {}}" "line 2"
+plan_edit "input a number" "item = {'kind': 'trace', 'input': 5}" "line 2"
+/usr/bin/python3 - "$T/plan.jsonl" "$T/bad.jsonl" <<'PY'
+import json, sys
+lines = open(sys.argv[1]).read().splitlines()
+head = json.loads(lines[0]); head["N"] = 6
+open(sys.argv[2], "w").write("\n".join([json.dumps(head)] + lines[1:]) + "\n")
+PY
+expect 2 "the header says dim = 2, N = 6" explore-work "$T/bad.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
+expect 0 "" explore-work "$T/plan.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
+cp "$T/plan.jsonl" "$T/plan.keep"  # explore --plan removes a stale plan before it runs
+sqlite3 "$T/res.sqlite" "UPDATE explore_results SET continuations = 'garbage' WHERE continuations IS NOT NULL"
+expect 2 "continuations is not a list" explore "$T/c8p" --plan "$T/plan.jsonl" --results "$T/res.sqlite" -q
+
+# [11] [10] A full disk leaves nothing behind: no plan temporary, no 0-byte catalogue, no empty
+# results file, no part of a directory output (needs mount permission, else skipped).
+mkdir "$T/small"
+if mount -t tmpfs -o size=256k tmpfs "$T/small" 2>/dev/null; then
+  trap 'umount "$T/small" 2>/dev/null; rm -rf "$T"' EXIT
+  dd if=/dev/zero of="$T/small/fill" bs=1k count=236 2>/dev/null  # ~20 KiB left: some tables fit
+  expect 4 "write failed\|disk full\|No space" stats "$C" --out "$T/small/s" --no-plot
+  expect 4 "write failed\|disk full\|No space" explore "$T/c8p" --plan "$T/small/p.jsonl" -q
+  dd if=/dev/zero of="$T/small/fill2" bs=1k count=64 2>/dev/null  # now full
+  expect 4 "full\|No space\|I/O" enumerate --n 6 --gamma 0.1 --seeds 0:10 -c "$T/small/new.sqlite" -q
+  expect 4 "full\|No space\|I/O" trace "$C8" --shard 1/2 --out "$T/small/sh.sqlite" -q
+  expect 4 "full\|No space\|I/O" explore-work "$T/plan.keep" --shard 1/1 --out "$T/small/r.sqlite" -q
+  left=$(find "$T/small" ! -name 'fill*' ! -path "$T/small" ! -path "$T/small/s")
+  [ -z "$left" ] && [ -z "$(ls -A "$T/small/s" 2>/dev/null)" ] || { echo "FAIL: a full disk left: $left $(ls -A "$T/small/s")"; fail=1; }
+  umount "$T/small"
+else
+  echo "skipped: cannot mount a tmpfs here (full-disk cases)"
+fi
+
 [ $fail -eq 0 ] && echo "cli_fault_graph: all cases passed"
 exit $fail

@@ -84,11 +84,15 @@ void OutputFile::check() const {
   if (!file_) throw IoError("write failed on " + quoted(target_) + " (disk full?)");
 }
 
-void OutputFile::commit() {
+void OutputFile::finish() {
+  if (!file_.is_open()) return;  // finished already
   file_.flush();
   check();
   file_.close();
   if (file_.fail()) throw IoError("closing " + quoted(target_) + " failed (disk full?)");
+}
+
+void OutputFile::publish() {
   std::error_code ec;
   fs::rename(temp_, target_, ec);
   if (ec) throw IoError("cannot rename " + quoted(temp_) + " to " + quoted(target_) + ": " + ec.message());
@@ -101,8 +105,10 @@ std::ostream& OutputSet::open(const fs::path& target) {
 }
 
 void OutputSet::commit() {
-  for (const auto& f : files_) f->check();
-  for (const auto& f : files_) f->commit();
+  // Every file written to the end first (a full disk shows in the last buffer's write), and
+  // only then any renamed: a failure leaves none of the set.
+  for (const auto& f : files_) f->finish();
+  for (const auto& f : files_) f->publish();
 }
 
 void refuse_same_file(const fs::path& output, const std::vector<fs::path>& inputs) {

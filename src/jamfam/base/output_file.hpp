@@ -36,7 +36,14 @@ class OutputFile {
   // Throws IoError if a write has failed so far (for long outputs: fail early).
   void check() const;
   // Flush, close, rename over the target. Throws IoError (the temporary is then removed).
-  void commit();
+  void commit() {
+    finish();
+    publish();
+  }
+  // The two halves of commit(): flush and close, checking that every byte arrived (a full
+  // disk often shows only here, when the buffer is written); then the rename.
+  void finish();
+  void publish();
   const std::filesystem::path& target() const { return target_; }
 
  private:

@@ -246,6 +246,19 @@ void params_from_json(P& p, const nlohmann::json& j, const std::string& ctx = P:
   }
 }
 
+// "FIELD = OLD, now NEW" for the first field in which two params objects (params_to_json)
+// differ, FIELD a JSON pointer such as /finish or /fire/f_tol: for messages refusing a run
+// whose params differ from those a file was made with.
+inline std::string params_difference(const nlohmann::json& was, const nlohmann::json& now) {
+  const nlohmann::json d = nlohmann::json::diff(was, now);
+  const std::string field = d.empty() ? std::string("?") : d[0].value("path", std::string("?"));
+  const auto at = [&](const nlohmann::json& j) {
+    const nlohmann::json::json_pointer ptr(field == "?" ? "" : field);
+    return j.contains(ptr) ? j[ptr] : nlohmann::json("(absent)");
+  };
+  return field + " = " + at(was).dump() + ", now " + at(now).dump();
+}
+
 namespace params_detail {
 template <class P>
 void Validator::nested(const char* name, const P& p) const {

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "jamfam/base/errors.hpp"
+#include "jamfam/geometry/model.hpp"
 #include "jamfam/storage/sql.hpp"
 
 namespace jamfam {
@@ -193,7 +194,20 @@ Catalogue::~Catalogue() = default;
 Catalogue Catalogue::open_read_only(const std::string& path) { return open_impl(path, 0, 0, false, true); }
 
 Catalogue Catalogue::open(const std::string& path, int dim, int N, bool create) {
-  return open_impl(path, dim, N, create, false);
+  std::error_code ec;
+  const bool existed = fs::exists(path, ec);
+  try {
+    return open_impl(path, dim, N, create, false);
+  } catch (...) {
+    // A file this call created and could not make a catalogue of (a full disk) is removed
+    // while it is still empty: no 0-byte "catalogue" is left behind. (Size 0: no concurrent
+    // creator has written its schema into it.)
+    if (create && !existed && fs::exists(path, ec) && fs::file_size(path, ec) == 0) {
+      for (const char* ext : {"-wal", "-shm", "-journal"}) fs::remove(path + ext, ec);
+      fs::remove(path, ec);
+    }
+    throw;
+  }
 }
 
 namespace {
@@ -343,7 +357,17 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
                       ", newer than this jamfam (" + std::to_string(kCatalogueSchema) + "): upgrade jamfam");
   if (version != kCatalogueSchema && version != 1 && version != 2 && version != 3)
     throw FormatError("catalogue '" + path + "' has unknown schema version '" + meta["schema_version"] + "'");
-  const int fdim = std::atoi(meta["dim"].c_str()), fN = std::atoi(meta["N"].c_str());
+  // meta.dim and meta.N exactly as jamfam writes them: an edited or damaged value (N = 7 or
+  // 'abc', dim = 5) is refused by every reader and writer, never read as 0 or as its digits.
+  const std::string sdim = meta.count("dim") ? meta["dim"] : std::string("2");  // before 3D: disks
+  if (sdim != "2" && sdim != "3")
+    throw FormatError("catalogue '" + path + "': meta.dim must be 2 or 3, got '" + sdim + "'");
+  const std::string sN = meta["N"];
+  const bool digits = !sN.empty() && sN.size() <= 6 && sN.find_first_not_of("0123456789") == std::string::npos;
+  const int fdim = sdim == "3" ? 3 : 2, fN = digits ? std::stoi(sN) : -1;
+  if (!is_valid_particle_count(fN))
+    throw FormatError("catalogue '" + path + "': meta.N must be an even number of particles in [2, " +
+                      std::to_string(kMaxParticles) + "], got '" + sN + "'");
   if (dim != 0 && fdim != dim)
     throw FormatError("catalogue '" + path + "' holds dim = " + std::to_string(fdim) +
                       " packings, not dim = " + std::to_string(dim));
