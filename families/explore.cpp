@@ -603,7 +603,10 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
       expanded.insert(v);
       auto& fails = failed_at[v];
       if (!ex[i].value) {
-        for (auto& f : fails) f.reason += "; the vertex's own expansion: " + ex[i].error;
+        if (fails.empty())  // a lone vertex (no link there failed): its expansion is the failure
+          fails.push_back({v.first, v.second, "", "the vertex's own expansion: " + ex[i].error, 0});
+        else
+          for (auto& f : fails) f.reason += "; the vertex's own expansion: " + ex[i].error;
         pr.failures.insert(pr.failures.end(), fails.begin(), fails.end());
         continue;
       }

@@ -17,6 +17,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 T = "build/tests/jamfam_tests"
 FG = ["ctest", "--test-dir", "build", "-R", "cli_fault_graph"]
+PY = ["ctest", "--test-dir", "build", "-R", "^python$"]
+ED = ["/usr/bin/python3", "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests/test_exact_density.py"]
 
 # id, [(file, old, new), ...], command that must FAIL with the mutant, what it plants.
 MUTANTS = [
@@ -151,6 +153,34 @@ MUTANTS = [
      FG, "--gamma '0.1,' accepted"),
     ("gamma-too-fine", [("app/cli.hpp", "if (std::abs(canon(v) - v) > 1e-13 * std::max(1.0, std::abs(v)))", "if (false)")],
      FG, "--gamma 5e-13 stored as 1e-12"),
+    ("vertex-merge-phi", [("families/family_tables.cpp", "if (dg < 1e-9 && std::abs(end_phi(eg) - end_phi(e)) < 1e-9)",
+                           "if (dg < 1e-9 && std::abs(end_phi(eg) - end_phi(e)) < 1e-7)")],
+     [T, "two families' ends are one vertex*"], "graph vertices merged to 1e-7 in phi"),
+    ("vertex-merge-gamma", [("families/family_tables.cpp", "if (dg < 1e-9 && std::abs(end_phi(eg) - end_phi(e)) < 1e-9)",
+                             "if (dg < 1e-13 && std::abs(end_phi(eg) - end_phi(e)) < 1e-9)")],
+     [T, "two families' ends are one vertex*"], "graph vertices merged only to 1e-13 in gamma"),
+    ("rattler-vertex-any", [("families/continuation.cpp", 'detail.rfind("rattler", 0) == 0 &&\n          detail.find(" caged by (") != std::string::npos)',
+                             "true)")],
+     [T, "is_graph_vertex*"], "an inexact rattler-cage end counted as a vertex"),
+    ("lone-vertex-dropped", [("families/explore.cpp", "        if (fails.empty())  // a lone vertex", "        if (false)  // a lone vertex")],
+     [T, "explore reports a lone vertex*"], "a lone vertex's expansion error dropped"),
+    ("force-zero-names-max", [("families/continuation.cpp", "std::min_element(at->f.data(), at->f.data() + at->f.size())",
+                               "std::max_element(at->f.data(), at->f.data() + at->f.size())")],
+     [T, "ends: force zero within 1e-10*"], "a force-zero end names the contact with the largest force"),
+    ("py-columns-swapped", [("python/jamfam/__init__.py", 'names = ("gamma", "phi", "dphi_dgamma", "sxy_over_p", "tau_over_p", "min_force", "min_gap")',
+                             'names = ("gamma", "phi", "dphi_dgamma", "tau_over_p", "sxy_over_p", "min_force", "min_gap")')],
+     PY, "Family's sxy_over_p and tau_over_p columns swapped"),
+    ("py-links-self", [("python/jamfam/__init__.py", "network_key=k, direction=dr, is_self=bool(i))",
+                        "network_key=k, direction=dr, is_self=not bool(i))")], PY, "Family.links with is_self inverted"),
+    ("ed-hermite", [("scripts/exact_density.py", "h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2",
+                     "h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 + t**2")],
+     ED, "exact_density: a wrong Hermite basis function"),
+    ("ed-overlap", [("scripts/exact_density.py", "phi - out[-1][1] <= TOL_PHI:", "phi - out[-1][1] < 0:")],
+     ED, "exact_density: one packing on two families counted twice"),
+    ("ed-period", [("scripts/exact_density.py", "if min(abs(g - h), 1 - abs(g - h)) < TOL_GAMMA_MIN", "if abs(g - h) < TOL_GAMMA_MIN")],
+     ED, "exact_density: family identity not modulo the period"),
+    ("ed-chao1", [("scripts/exact_density.py", "f1 * (f1 - 1) / 2 if f2 == 0 else f1 * f1 / (2 * f2)", "f1 * (f1 - 1) / 2 if f2 == 0 else f1 * f1 / f2")],
+     ED, "exact_density: Chao1 without the factor 2"),
     # Broken test inputs: each must make its own test fail for the reason the test names.
     ("wrong-network-noop", [("tests/test_stability.cpp", "wrong.contacts[0] = Contact<D>{q.i, q.j, q.n, 0.0};",
                              "wrong.contacts[0] = wrong.contacts[0];")],

@@ -17,6 +17,7 @@ add_executable(jamfam_tests
   test_catalogue.cpp
   test_stats.cpp
   test_families.cpp
+  test_graph_tables.cpp
   test_protocol2.cpp
   test_survival.cpp
   test_ensemble.cpp
@@ -33,6 +34,10 @@ catch_discover_tests(jamfam_tests)
 add_test(NAME cli_bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:jamfam>)
 add_test(NAME cli_enumerate COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_enumerate_test.sh $<TARGET_FILE:jamfam>)
 add_test(NAME cli_faults COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_fault_test.sh $<TARGET_FILE:jamfam>)
+# scripts/exact_density.py (every number of results/graph/exact) against independent computations.
+add_test(NAME exact_density_py COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+         ${CMAKE_CURRENT_SOURCE_DIR}/test_exact_density.py)
+set_tests_properties(exact_density_py PROPERTIES LABELS python ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 # Round 2 (issue 32): directory outputs, damaged family tables, one family writer at a time.
 add_test(NAME cli_fault_graph COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_fault_graph_test.sh $<TARGET_FILE:jamfam>)
 # bench/compare_hits.py (chi-square of two catalogues' hit frequencies) on a null case and a

@@ -284,7 +284,7 @@ expect 2 "continuations is not a list" explore "$T/c8p" --plan "$T/plan.jsonl" -
 # [11] [10] A full disk leaves nothing behind: no plan temporary, no 0-byte catalogue, no empty
 # results file, no part of a directory output (needs mount permission, else skipped).
 mkdir "$T/small"
-if mount -t tmpfs -o size=256k tmpfs "$T/small" 2>/dev/null; then
+if mount -t tmpfs -o size=256k tmpfs "$T/small" 2>/dev/null; then  # ~150 KiB free after the fill below
   trap 'umount "$T/small" 2>/dev/null; rm -rf "$T"' EXIT
   dd if=/dev/zero of="$T/small/fill" bs=1k count=236 2>/dev/null  # ~20 KiB left: some tables fit
   expect 4 "write failed\|disk full\|No space" stats "$C" --out "$T/small/s" --no-plot
@@ -292,6 +292,10 @@ if mount -t tmpfs -o size=256k tmpfs "$T/small" 2>/dev/null; then
   dd if=/dev/zero of="$T/small/fill2" bs=1k count=64 2>/dev/null  # now full
   expect 4 "full\|No space\|I/O" enumerate --n 6 --gamma 0.1 --seeds 0:10 -c "$T/small/new.sqlite" -q
   expect 4 "full\|No space\|I/O" trace "$C8" --shard 1/2 --out "$T/small/sh.sqlite" -q
+  expect 4 "full\|No space\|I/O" explore-work "$T/plan.keep" --shard 1/1 --out "$T/small/r.sqlite" -q
+  # room for the results file's schema (~90 KiB) but not for its first commit
+  rm -f "$T/small/fill" "$T/small/fill2"
+  dd if=/dev/zero of="$T/small/fill" bs=1k count=100 2>/dev/null
   expect 4 "full\|No space\|I/O" explore-work "$T/plan.keep" --shard 1/1 --out "$T/small/r.sqlite" -q
   left=$(find "$T/small" ! -name 'fill*' ! -path "$T/small" ! -path "$T/small/s")
   [ -z "$left" ] && [ -z "$(ls -A "$T/small/s" 2>/dev/null)" ] || { echo "FAIL: a full disk left: $left $(ls -A "$T/small/s")"; fail=1; }

@@ -205,6 +205,17 @@ TEMPLATE_TEST_CASE_SIG(
       REQUIRE(min_noncontact_gap(br.end_cfg, on.net) >= -kTouchTol);
       if (br.end == EndType::ForceZero) {
         REQUIRE(std::abs(e.min_force) <= 1e-10);
+        {
+          // The contact the end names is the one whose force vanishes there: the smallest.
+          Configuration<D> at = br.end_cfg;
+          ContactNetwork<D> m = on.net;
+          REQUIRE(solve_self_stress(at, m));
+          const auto lo = std::min_element(m.contacts.begin(), m.contacts.end(),
+                                           [](const auto& a, const auto& b) { return a.force < b.force; });
+          REQUIRE(std::abs(lo->force) <= 1e-10);
+          REQUIRE(br.end_detail ==
+                  "contact (" + std::to_string(lo->i) + "," + std::to_string(lo->j) + ") force -> 0");
+        }
         auto c = solve_at(br.end_cfg, on.net, beyond);
         ContactNetwork<D> n = on.net;
         REQUIRE(solve_self_stress(c, n));

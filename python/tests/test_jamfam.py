@@ -229,17 +229,29 @@ def test_trace_equals_cli_points(traced):
     cat, fam = traced
     with open(fam / "points.csv") as f:
         rows = list(csv.DictReader(f))
+    compared_links = 0
     with jamfam.Catalogue(cat) as c:
-        for f in c.families()[:3]:
+        for f in c.families():
             family = jamfam.trace(c.packing(f["start_packing_id"]))
             stored = c.points(f["family_id"])
             assert np.array_equal(family.gamma, stored["gamma"]) and np.array_equal(family.phi, stored["phi"])
-            assert np.array_equal(family.min_force, stored["min_force"])
+            # every column of the curve, not only gamma and phi (a swapped pair of columns in
+            # the binding or the reader must fail here)
+            for col in ("dphi_dgamma", "sxy_over_p", "tau_over_p", "min_force", "min_gap"):
+                assert np.array_equal(getattr(family, col), stored[col]), col
+            assert not np.array_equal(family.sxy_over_p, family.tau_over_p)  # the check can tell them apart
+            links = c.links(f["family_id"])
+            mine_links = sorted((l["side"], l["gamma"], l["network_key"], l["direction"], l["is_self"])
+                                for l in family.links)
+            assert mine_links == sorted((str(r["side"]), float(r["gamma"]), str(r["network_key"]),
+                                         int(r["direction"]), bool(r["is_self"])) for r in links)
+            compared_links += len(links)
             mine = [r for r in rows if int(r["family_id"]) == f["family_id"]]
             assert len(mine) == len(family)
             assert np.allclose([float(r["phi"]) for r in mine], family.phi, rtol=0, atol=1e-15)
             assert family.ends[0].type == f["end_low"] and family.ends[1].type == f["end_high"]
             assert family.network_key == f["network_key"]
+    assert compared_links > 0  # some family of the fixture has links to compare
 
 
 def test_family_end_packings_lie_in_their_cell(n6):
@@ -311,6 +323,32 @@ def test_damaged_catalogue_is_os_error(traced, tmp_path):
         with jamfam.Catalogue(bad) as c:
             c.packings()
             c.families()
+
+
+def test_stats_ks_against_scipy(tmp_path):
+    """The KS test of stats (phi_J at one gamma against all others) against scipy on the same
+    samples: D exactly, and the p-value from scipy's Kolmogorov distribution at the documented
+    argument (sqrt(ne) + 0.12 + 0.11 / sqrt(ne)) D (stats.hpp), away from the limits 0 and 1."""
+    scipy_stats = pytest.importorskip("scipy.stats")
+    cat = tmp_path / "ks.sqlite"
+    cli("enumerate", "--n", 6, "--gamma", "0,0.13,0.25", "--seeds", "0:80", "-c", cat, "-q")
+    cli("stats", cat, "--out", tmp_path / "st", "--no-plot")
+    with open(tmp_path / "st" / "gamma_independence.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["test"] == "ks_vs_rest"]
+    with jamfam.Catalogue(cat) as c:
+        pk = c.packings()
+    interior = 0
+    assert len(rows) == 3
+    for r in rows:
+        g = float(r["gamma"])
+        a, rest = pk["phi"][pk["gamma"] == g], pk["phi"][pk["gamma"] != g]
+        d = scipy_stats.ks_2samp(a, rest).statistic
+        ne = len(a) * len(rest) / (len(a) + len(rest))
+        p = scipy_stats.kstwobign.sf((math.sqrt(ne) + 0.12 + 0.11 / math.sqrt(ne)) * d)
+        assert float(r["statistic"]) == pytest.approx(d, abs=1e-12)
+        assert float(r["p_value"]) == pytest.approx(p, rel=1e-6, abs=1e-12)
+        interior += 1e-3 < p < 0.999
+    assert interior > 0  # not only the limits
 
 
 def test_catalogue_refuses_bad_meta_and_ids(traced, tmp_path):
