@@ -124,7 +124,7 @@ expect_fail 2 "catalogue itself" explore "$T/d8.sqlite" --results "$T/d8.sqlite"
 expect_fail 2 "holds packings"  explore "$T/d8.sqlite" --results "$T/e8.sqlite"
 expect_fail 2 "no explore results" explore "$T/d8.sqlite" --results "$T/sh1.sqlite"
 expect_fail 4 "does not exist"  explore-work "$T/none.jsonl" --shard 1/2 --out "$T/r.sqlite"
-printf '{"format":"jamfam-explore-plan-1","dim":3,"N":8,"params":{},"items":2}\n{"kind":"trace","input":{}}\n' >"$T/cut.jsonl"
+printf '{"format":"jamfam-explore-plan-1","dim":3,"N":8,"params":{},"items":2}\n' >"$T/cut.jsonl"  # the items lost
 expect_fail 2 "cut short"       explore-work "$T/cut.jsonl" --shard 1/2 --out "$T/r.sqlite"
 expect_fail 2 "k/K"             explore-work "$T/cut.jsonl" --shard 2 --out "$T/r.sqlite"
 "$J" explore "$T/e8.sqlite" -q 2>/dev/null || { echo "FAIL: explore e8"; fail=1; }
