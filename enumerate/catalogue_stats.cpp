@@ -42,7 +42,7 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
   OutputSet files({cat.path()});  // a table linked to the catalogue is refused
   nlohmann::json summary;
   summary["N"] = cat.N();
-  summary["catalogue"] = cat.path();
+  summary["catalogue"] = utf8_text(cat.path());
 
   // Per gamma: saturation, coverage.
   auto& sat = open_csv(files, d / "saturation.csv", "gamma,seeds_tried,distinct");

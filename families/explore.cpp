@@ -695,7 +695,7 @@ ExploreProgress explore_catalogue(Catalogue& cat, const ExploreParams& p,
     if (!is_explore_plan(work->plan))
       throw InvalidArgument("explore: the plan file '" + work->plan +
                             "' exists and is not an explore plan (not overwritten)");
-    std::filesystem::remove(work->plan);
+    std::filesystem::remove(std::filesystem::canonical(work->plan));  // a link's file: the link is kept
   }
   return explore_dim(cat, p, report, nullptr, nullptr, "explore", work);
 }

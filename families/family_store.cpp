@@ -346,6 +346,51 @@ void set_mirrors(Catalogue& cat, const std::vector<std::pair<long, long>>& pairs
   });
 }
 
+long remove_duplicate_families(Catalogue& cat) {
+  sqlite3* db = cat.sql();
+  struct Row {
+    long id;
+    double lo, hi;
+  };
+  std::map<std::string, std::vector<Row>> by_key;
+  {
+    SqlStatement s(db,
+                   "SELECT family_id, network_key, gamma_min, gamma_max FROM families WHERE end_low != "
+                   "'trace-error' ORDER BY family_id");
+    while (s.step()) by_key[s.s(1)].push_back({static_cast<long>(s.i(0)), s.d(2), s.d(3)});
+  }
+  constexpr double kSameRange = 1e-9;  // ends located to event_tol = 1e-12 agree far better
+  std::map<long, long> dup;            // removed id -> the id kept
+  for (const auto& [key, v] : by_key)
+    for (std::size_t b = 1; b < v.size(); ++b)
+      for (std::size_t a = 0; a < b; ++a)
+        if (!dup.count(v[a].id) && std::abs(v[a].lo - v[b].lo) <= kSameRange &&
+            std::abs(v[a].hi - v[b].hi) <= kSameRange) {
+          dup[v[b].id] = v[a].id;
+          break;
+        }
+  if (dup.empty()) return 0;
+  sql_transaction(db, [&] {
+    const char* moves[] = {"UPDATE OR IGNORE family_members SET family_id = ?1 WHERE family_id = ?2",
+                           "UPDATE families SET mirror_family_id = ?1 WHERE mirror_family_id = ?2",
+                           "UPDATE families SET origin_family_id = ?1 WHERE origin_family_id = ?2",
+                           "DELETE FROM family_points WHERE family_id = ?2 AND ?1 = ?1",
+                           "DELETE FROM family_keys WHERE family_id = ?2 AND ?1 = ?1",
+                           "DELETE FROM family_links WHERE family_id = ?2 AND ?1 = ?1",
+                           "DELETE FROM family_snapshots WHERE family_id = ?2 AND ?1 = ?1",
+                           "DELETE FROM families WHERE family_id = ?2 AND ?1 = ?1"};
+    for (const char* sql : moves) {
+      SqlStatement s(db, sql);
+      for (const auto& [gone, kept] : dup) {
+        s.bind(1, static_cast<long long>(kept)).bind(2, static_cast<long long>(gone));
+        s.step();
+        s.reset();
+      }
+    }
+  });
+  return static_cast<long>(dup.size());
+}
+
 std::set<std::string> explored_vertices(const Catalogue& cat) {
   std::set<std::string> out;
   SqlStatement t(cat.sql(),

@@ -33,6 +33,12 @@ class FamilyWriterLock {
   std::string key_;
 };
 
+// Removes families stored twice (the same key over the same range, to 1e-9: what two writers
+// at once left before FamilyWriterLock; `check` reports them): the lowest id is kept, the
+// members, mirror and origin references of the others moved to it, their rows deleted, in one
+// transaction. Returns how many were removed. trace and explore run it under the lock.
+long remove_duplicate_families(Catalogue& cat);
+
 // Families stored per commit when trace and explore store them in groups (SqlBatch): 64
 // families of ~1-3 ms each hold the write lock well under a second, and make a commit's cost
 // small against the families' inserts; a kill loses at most the group in progress.

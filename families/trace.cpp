@@ -10,6 +10,7 @@
 
 #include "family_store.hpp"
 #include "jamfam/base/errors.hpp"
+#include "jamfam/base/output_file.hpp"
 #include "jamfam/base/parallel.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/network/network_key.hpp"
@@ -380,7 +381,9 @@ FamilyRecord trace_packing(const PackingRow& r, const std::string& catalogue, in
 // Stored params are read as this jamfam reads params (fields an older run lacked: defaults).
 void require_family_params(const Catalogue& cat, const ContinuationParams& now, const char* what) {
   const nlohmann::json want = continuation_json(now);
-  SqlStatement s(cat.sql(), "SELECT MIN(family_id), params FROM families WHERE end_low != 'trace-error' GROUP BY params");
+  SqlStatement s(
+      cat.sql(),
+      "SELECT MIN(family_id), params FROM families WHERE end_low != 'trace-error' GROUP BY params");
   while (s.step()) {
     const std::string fam = std::to_string(s.i(0));
     const auto j = nlohmann::json::parse(s.s(1), nullptr, false);
@@ -395,8 +398,9 @@ void require_family_params(const Catalogue& cat, const ContinuationParams& now, 
     }
     const nlohmann::json was = continuation_json(old);
     if (was != want)
-      throw InvalidArgument(std::string(what) + ": catalogue '" + cat.path() + "' holds families traced with " +
-                            "other continuation params (family " + fam + ": " + params_difference(was, want) +
+      throw InvalidArgument(std::string(what) + ": catalogue '" + cat.path() +
+                            "' holds families traced with " + "other continuation params (family " + fam +
+                            ": " + params_difference(was, want) +
                             "): give the options they were traced with, or trace into a copy");
   }
 }
@@ -427,6 +431,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   check_pass_args(cat, p, threads, "trace");
   const FamilyWriterLock lock(cat, "trace");
   require_family_params(cat, p.continuation, "trace");
+  const long removed = remove_duplicate_families(cat);
   const int dim = cat.dim();
   const auto t0 = std::chrono::steady_clock::now();
   PassStart st(cat, p);
@@ -435,6 +440,7 @@ TraceProgress trace_catalogue(Catalogue& cat, const TraceParams& p,
   auto& fams = st.fams;
   auto& index = st.index;
   TraceProgress pr;
+  pr.removed = removed;
   add_members(cat, st.attach);
   pr.attached = static_cast<long>(st.attach.size());
   pr.vertices = st.vertices;
@@ -574,7 +580,7 @@ TraceProgress trace_shard(const Catalogue& src, Catalogue& out, const TraceParam
   pr.vertices = st.vertices;
   const long run = out.begin_run({{"command", "trace --shard"},
                                   {"shard", std::to_string(k) + "/" + std::to_string(K)},
-                                  {"source", src.path()},
+                                  {"source", utf8_text(src.path())},
                                   {"source_packings", st.rows.size()},
                                   {"params", params_to_json(p)}});
   const std::size_t batch = batch_size(threads);

@@ -50,6 +50,9 @@ struct TraceProgress {
   long vertices = 0;
   // reused: traces taken from trace shards (a merge, TraceShards), not made by this pass.
   long reused = 0;
+  // removed: families stored twice (two writers at once, before the writer lock), removed
+  // by this pass before it traced (remove_duplicate_families).
+  long removed = 0;
   double elapsed_s = 0.0;
 };
 

@@ -131,6 +131,11 @@ origin_side FROM families WHERE family_id = 5; INSERT INTO family_keys SELECT (S
 k, network_key FROM family_keys WHERE family_id = 5; INSERT INTO family_points SELECT (SELECT MAX(family_id) FROM \
 families), k, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, min_force, min_gap FROM family_points WHERE \
 family_id = 5" "stored twice"
+# a resumed writer removes what two writers at once left (the family stored twice), and check passes
+"$J" trace "$T/e" -q 2>"$T/tr.err" || { echo "FAIL: trace on a catalogue with a duplicate: $(cat "$T/tr.err")"; fail=1; }
+grep -q "removed 1 families stored twice" "$T/tr.err" || { echo "FAIL: trace did not remove the duplicate: $(cat "$T/tr.err")"; fail=1; }
+expect 0 "family tables ok" check "$T/e"
+[ "$(families "$T/e")" = "$(families "$T/c6.copy")" ] || { echo "FAIL: the duplicate's removal left $(families "$T/e") families"; fail=1; }
 # a member moved onto another family (it does not lie on it)
 edited "UPDATE family_members SET family_id = (SELECT MIN(family_id) FROM families WHERE family_id != \
 (SELECT family_id FROM family_members LIMIT 1)) WHERE packing_id = (SELECT packing_id FROM family_members LIMIT 1)" \
@@ -280,6 +285,21 @@ expect 0 "" explore-work "$T/plan.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
 cp "$T/plan.jsonl" "$T/plan.keep"  # explore --plan removes a stale plan before it runs
 sqlite3 "$T/res.sqlite" "UPDATE explore_results SET continuations = 'garbage' WHERE continuations IS NOT NULL"
 expect 2 "continuations is not a list" explore "$T/c8p" --plan "$T/plan.jsonl" --results "$T/res.sqlite" -q
+
+# [18] --plan a link: the plan it names is replaced, the link kept.
+ln -s plan.keep "$T/plink"
+expect 0 "plan written" explore "$T/c8p" --plan "$T/plink" -q
+[ -L "$T/plink" ] && [ -s "$T/plan.keep" ] || { echo "FAIL: explore --plan LINK replaced the link"; fail=1; }
+
+# [9] A catalogue path that is not UTF-8 (a file name need not be): the JSON that names it
+# (summary.json, run rows) says so with U+FFFD, never exit 5.
+B="$T/bad"$'\xff'".sqlite"
+cp "$T/c6.copy" "$B"
+expect 0 "" stats "$B" --out "$T/bs" --no-plot
+expect 0 "" paths "$B" --out "$T/bp" -q
+expect 0 "" merge "$B" -o "$T/bm.sqlite"
+expect 0 "" trace "$B" --shard 1/2 --out "$T/bsh.sqlite" -q
+grep -q "bad"$'\xef\xbf\xbd'".sqlite" "$T/bs/summary.json" || { echo "FAIL: summary.json does not name the catalogue"; fail=1; }
 
 # [11] [10] A full disk leaves nothing behind: no plan temporary, no 0-byte catalogue, no empty
 # results file, no part of a directory output (needs mount permission, else skipped).

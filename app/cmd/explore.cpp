@@ -85,6 +85,10 @@ int cmd_explore(const ExploreArgs& a, bool span_given, bool step_given) {
                      e.elapsed_s);
       },
       with_work ? &work : nullptr);
+  if (r.seeded.removed > 0)
+    std::fprintf(stderr,
+                 "explore: removed %ld families stored twice (two writers at once, before the writer lock)\n",
+                 r.seeded.removed);
   if (with_work)
     std::fprintf(stderr, "explore: %ld items taken from %zu results files (of the %zu results they hold)\n",
                  r.from_results, result_files.size(), results.size());

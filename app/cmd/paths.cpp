@@ -46,7 +46,7 @@ int cmd_paths(const PathArgs& a) {
   });
   nlohmann::json s;
   s["params"] = params_to_json(p);
-  s["catalogue"] = a.cat;
+  s["catalogue"] = utf8_text(a.cat);
   s["paths"] = r.seeds.size();
   s["branches"] = r.branches;
   s["steps"] = r.steps.size();

@@ -111,6 +111,10 @@ int cmd_trace(const TraceArgs& a, std::optional<double> max_step) {
   const auto r =
       trace_catalogue(cat, p, progress(a.quiet, "trace"), threads, a.merge.empty() ? nullptr : &shards);
   if (tty) std::fprintf(stderr, "\n");
+  if (r.removed > 0)
+    std::fprintf(stderr,
+                 "trace: removed %ld families stored twice (two writers at once, before the writer lock)\n",
+                 r.removed);
   std::fprintf(stderr,
                "trace: %ld new families (%ld catalogued packings on them, %ld with a failure end or a trace "
                "error); %ld new packings on families traced before; %ld seeds on an already stored curve; "

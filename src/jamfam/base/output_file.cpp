@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <nlohmann/json.hpp>
 #include <system_error>
 
 #include "jamfam/base/errors.hpp"
@@ -109,6 +110,11 @@ void OutputSet::commit() {
   // only then any renamed: a failure leaves none of the set.
   for (const auto& f : files_) f->finish();
   for (const auto& f : files_) f->publish();
+}
+
+std::string utf8_text(const std::string& s) {
+  const std::string quoted = nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return nlohmann::json::parse(quoted).get<std::string>();
 }
 
 void refuse_same_file(const fs::path& output, const std::vector<fs::path>& inputs) {

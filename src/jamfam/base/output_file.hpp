@@ -70,6 +70,10 @@ class OutputSet {
   std::vector<std::unique_ptr<OutputFile>> files_;
 };
 
+// s as valid UTF-8, each invalid byte replaced by U+FFFD: for a path or other OS text written
+// into JSON (a summary's "catalogue"), which must be UTF-8 (a file name need not be).
+std::string utf8_text(const std::string& s);
+
 // Throws InvalidArgument if `output` is the same file as one of `inputs` (a command would
 // otherwise overwrite what it reads). Paths that do not exist are never the same file.
 void refuse_same_file(const std::filesystem::path& output, const std::vector<std::filesystem::path>& inputs);

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "jamfam/base/errors.hpp"
+#include "jamfam/base/output_file.hpp"
 #include "jamfam/geometry/model.hpp"
 #include "jamfam/storage/sql.hpp"
 
@@ -363,7 +364,8 @@ Catalogue Catalogue::open_impl(const std::string& path, int dim, int N, bool cre
   if (sdim != "2" && sdim != "3")
     throw FormatError("catalogue '" + path + "': meta.dim must be 2 or 3, got '" + sdim + "'");
   const std::string sN = meta["N"];
-  const bool digits = !sN.empty() && sN.size() <= 6 && sN.find_first_not_of("0123456789") == std::string::npos;
+  const bool digits =
+      !sN.empty() && sN.size() <= 6 && sN.find_first_not_of("0123456789") == std::string::npos;
   const int fdim = sdim == "3" ? 3 : 2, fN = digits ? std::stoi(sN) : -1;
   if (!is_valid_particle_count(fN))
     throw FormatError("catalogue '" + path + "': meta.N must be an even number of particles in [2, " +
@@ -723,7 +725,7 @@ void Catalogue::merge_one(const Catalogue& other) {
     if (dup) continue;
     Stmt s(impl_->db, "INSERT INTO runs(info, started, ended, summary) VALUES (?, ?, ?, ?)");
     nlohmann::json info = run["info"];
-    if (!info.contains("merged_from")) info["merged_from"] = other.path_;
+    if (!info.contains("merged_from")) info["merged_from"] = utf8_text(other.path_);
     s.bind(1, info.dump()).bind(2, run["started"].get<std::string>());
     if (run["ended"].is_null())
       s.bind_null(3);
