@@ -11,17 +11,8 @@ fail=0
 for tool in sqlite3 flock timeout; do
   command -v "$tool" >/dev/null || { echo "FAIL: $tool is needed (scripts/install-deps.sh)"; exit 1; }
 done
-expect() {  # expect CODE "pattern" args...   (stdout or stderr must match the pattern)
-  local want="$1" pat="$2"; shift 2
-  local out rc
-  out=$("$J" "$@" 2>&1); rc=$?
-  if [ $rc -ne "$want" ] || ! grep -qi -- "$pat" <<<"$out"; then
-    echo "FAIL: jamfam $* -> rc=$rc, output: $(head -c 600 <<<"$out") (wanted exit $want and /$pat/)"; fail=1
-  fi
-}
-unchanged() {  # unchanged LABEL FILE COPY
-  cmp -s "$2" "$3" || { echo "FAIL: $1 modified $2"; fail=1; }
-}
+# shellcheck source=tests/cli_expect.sh
+. "$(dirname "$0")/cli_expect.sh"  # expect_out CODE PATTERN ARGS..., same_bytes LABEL FILE COPY
 families() { sqlite3 "$1" "SELECT COUNT(*) FROM families"; }
 
 C="$T/c6"
@@ -39,38 +30,38 @@ cp "$C" "$T/c6.copy"
 cp "$T/ens/p1.csv" "$T/p1.copy"
 for f in hits.csv saturation.csv summary.json; do
   rm -rf "$T/o" && mkdir "$T/o" && ln -s "$C" "$T/o/$f"
-  expect 2 "is the input" stats "$C" --out "$T/o" --no-plot
-  unchanged "stats through a link $f" "$C" "$T/c6.copy"
+  expect_out 2 "is the input" stats "$C" --out "$T/o" --no-plot
+  same_bytes "stats through a link $f" "$C" "$T/c6.copy"
   [ "$(ls "$T/o")" = "$f" ] || { echo "FAIL: a refused stats wrote $(ls "$T/o")"; fail=1; }
 done
 for f in families.csv points.csv links.csv summary.json; do
   rm -rf "$T/o" && mkdir "$T/o" && ln -s "$C" "$T/o/$f"
-  expect 2 "is the input" families "$C" --out "$T/o" --no-plot
-  unchanged "families through a link $f" "$C" "$T/c6.copy"
+  expect_out 2 "is the input" families "$C" --out "$T/o" --no-plot
+  same_bytes "families through a link $f" "$C" "$T/c6.copy"
 done
 rm -rf "$T/o" "$T/o2" && mkdir "$T/o" "$T/o2" && ln -s "$C" "$T/o2/points.csv"
-expect 2 "is the input" families "$C" --out "$T/o" --csv "$T/o2" --no-plot
-unchanged "families --csv through a link" "$C" "$T/c6.copy"
+expect_out 2 "is the input" families "$C" --out "$T/o" --csv "$T/o2" --no-plot
+same_bytes "families --csv through a link" "$C" "$T/c6.copy"
 for f in paths.csv summary.json; do
   rm -rf "$T/o" && mkdir "$T/o" && ln -s "$C" "$T/o/$f"
-  expect 2 "is the input" paths "$C" --out "$T/o" -q
-  unchanged "paths through a link $f" "$C" "$T/c6.copy"
+  expect_out 2 "is the input" paths "$C" --out "$T/o" -q
+  same_bytes "paths through a link $f" "$C" "$T/c6.copy"
 done
 rm -rf "$T/o" && mkdir "$T/o" && ln -s "$T/ens/p1.csv" "$T/o/p1_summary.csv"
-expect 2 "is the input" theory "$T/ens" --out "$T/o" --no-plot
-unchanged "theory through a link" "$T/ens/p1.csv" "$T/p1.copy"
+expect_out 2 "is the input" theory "$T/ens" --out "$T/o" --no-plot
+same_bytes "theory through a link" "$T/ens/p1.csv" "$T/p1.copy"
 
 # [10] A directory output is all or nothing: a FIFO among its targets leaves none of the tables.
 rm -rf "$T/o" && mkdir "$T/o" && mkfifo "$T/o/summary.json"
-expect 4 "not a regular file" stats "$C" --out "$T/o" --no-plot
+expect_out 4 "not a regular file" stats "$C" --out "$T/o" --no-plot
 [ "$(ls -A "$T/o")" = "summary.json" ] || { echo "FAIL: a failed stats left $(ls -A "$T/o")"; fail=1; }
 rm -rf "$T/o" && mkdir "$T/o" && mkfifo "$T/o/summary.json"
-expect 4 "not a regular file" paths "$C" --out "$T/o" -q
+expect_out 4 "not a regular file" paths "$C" --out "$T/o" -q
 [ "$(ls -A "$T/o")" = "summary.json" ] || { echo "FAIL: a failed paths left $(ls -A "$T/o")"; fail=1; }
 
 # [20] One directory for --out and --csv: the tables are written once, exit 0.
 rm -rf "$T/o" && mkdir "$T/o"
-expect 0 "families" families "$C" --out "$T/o" --csv "$T/o" --no-plot
+expect_out 0 "families" families "$C" --out "$T/o" --csv "$T/o" --no-plot
 
 # [18] -o a dangling symlink: the file it names is created, the link stays a link.
 ln -s "$T/made.jsonl" "$T/dangling"
@@ -88,7 +79,7 @@ damaged() {  # damaged LABEL SQL "check pattern"
     out=$("$J" $cmd 2>&1); rc=$?
     case $rc in 0|4) ;; *) echo "FAIL: $1: jamfam $cmd -> rc=$rc: $(head -c 300 <<<"$out")"; fail=1 ;; esac
   done
-  expect 1 "$3" check "$T/d"
+  expect_out 1 "$3" check "$T/d"
 }
 damaged "orphan member" "INSERT INTO family_members VALUES (999999, 99999)" "naming a family not in families"
 damaged "orphan points" "INSERT INTO family_points SELECT 77777, k, gamma, phi, dphi_dgamma, sxy_over_p, tau_over_p, \
@@ -102,17 +93,17 @@ damaged "no points" "DELETE FROM family_points WHERE family_id = 3" "family 3 ha
 damaged "unknown start" "UPDATE families SET start_packing_id = 99999 WHERE family_id = 2" \
   "starting from a packing not in packings"
 cp "$T/c6.copy" "$T/d" && sqlite3 "$T/d" "INSERT INTO family_members VALUES (999999, 99999)"
-expect 4 "family_members has rows of family 99999" families "$T/d" --out "$T/do" --no-plot
+expect_out 4 "family_members has rows of family 99999" families "$T/d" --out "$T/do" --no-plot
 cp "$T/c6.copy" "$T/d" && sqlite3 "$T/d" "DELETE FROM family_points WHERE family_id = 3"
-expect 4 "family 3 has 0 points" paths "$T/d" --out "$T/dp" -q
+expect_out 4 "family 3 has 0 points" paths "$T/d" --out "$T/dp" -q
 cp "$T/c6.copy" "$T/d" && sqlite3 "$T/d" "UPDATE families SET start_packing_id = 99999 WHERE family_id = 2"
-expect 4 "starts from packing 99999" paths "$T/d" --out "$T/dp" -q
+expect_out 4 "starts from packing 99999" paths "$T/d" --out "$T/dp" -q
 
 # [4] Edited family rows: check re-derives what the tables claim and names the family.
 edited() {  # edited SQL "pattern"
   cp "$T/c6.copy" "$T/e"
   sqlite3 "$T/e" "$1"
-  expect 1 "$2" check "$T/e"
+  expect_out 1 "$2" check "$T/e"
 }
 edited "UPDATE families SET gamma_max = gamma_max + 0.01 WHERE family_id = 5" "family 5: gamma range"
 edited "UPDATE families SET phi_min = phi_min - 0.001 WHERE family_id = 5" "family 5: phi range"
@@ -134,7 +125,7 @@ family_id = 5" "stored twice"
 # a resumed writer removes what two writers at once left (the family stored twice), and check passes
 "$J" trace "$T/e" -q 2>"$T/tr.err" || { echo "FAIL: trace on a catalogue with a duplicate: $(cat "$T/tr.err")"; fail=1; }
 grep -q "removed 1 families stored twice" "$T/tr.err" || { echo "FAIL: trace did not remove the duplicate: $(cat "$T/tr.err")"; fail=1; }
-expect 0 "family tables ok" check "$T/e"
+expect_out 0 "family tables ok" check "$T/e"
 [ "$(families "$T/e")" = "$(families "$T/c6.copy")" ] || { echo "FAIL: the duplicate's removal left $(families "$T/e") families"; fail=1; }
 # a member moved onto another family (it does not lie on it)
 edited "UPDATE family_members SET family_id = (SELECT MIN(family_id) FROM families WHERE family_id != \
@@ -142,7 +133,7 @@ edited "UPDATE family_members SET family_id = (SELECT MIN(family_id) FROM famili
   "does not lie on it"
 # a snapshot moved along its curve: the re-derived packing is not on the stored curve
 edited "UPDATE family_points SET phi = phi + 1e-4 WHERE family_id = 7" "family 7"
-expect 0 "family tables ok" check "$T/c6.copy"
+expect_out 0 "family tables ok" check "$T/c6.copy"
 
 # [3] One writer of families at a time: a second trace, explore or paths beside one that holds
 # the lock is refused at once (exit 4), the file untouched; the lock dies with its holder.
@@ -156,9 +147,9 @@ exec 9>>"$C8.lock"  # this shell holds the lock (jamfam inherits the descriptor,
 flock -n 9 || { echo "FAIL: cannot take the lock for the test"; fail=1; }
 for cmd in "trace $C8 -q" "explore $C8 -q" "paths $C8 --out $T/p8 -q"; do
   # shellcheck disable=SC2086
-  expect 4 "in use by another writer" $cmd
+  expect_out 4 "in use by another writer" $cmd
 done
-unchanged "a refused family writer" "$C8" "$T/c8.before"
+same_bytes "a refused family writer" "$C8" "$T/c8.before"
 exec 9>&-
 # two traces at once: each exits 0 or 4, and the families are those of one run
 "$J" trace "$C8" -q 2>/dev/null & a=$!
@@ -170,7 +161,7 @@ for rc in $ra $rb; do [ "$rc" -eq 0 ] || [ "$rc" -eq 4 ] || { echo "FAIL: concur
 # a writer killed with -9 leaves no lock behind
 "$J" explore "$C8" -q 2>/dev/null & k=$!
 sleep 0.3; kill -9 $k 2>/dev/null; wait $k 2>/dev/null
-expect 0 "explore" explore "$C8" -q
+expect_out 0 "explore" explore "$C8" -q
 
 # [8] A plan that is not a regular file (a FIFO would block the read forever): exit 4.
 mkfifo "$T/pf"
@@ -180,12 +171,12 @@ out=$(timeout 20 "$J" explore-work "$T/pf" --shard 1/1 --out "$T/r.sqlite" -q 2>
 [ $rc -eq 4 ] && grep -q "not a regular file" <<<"$out" || { echo "FAIL: explore-work FIFO -> rc=$rc: $out"; fail=1; }
 # [14] directories where files belong are I/O errors (exit 4)
 mkdir "$T/pd"
-expect 4 "is a directory" explore "$C" --plan "$T/pd" -q
+expect_out 4 "is a directory" explore "$C" --plan "$T/pd" -q
 
 # [12] Integers beyond their range, or not plain integers, are refused by value, never clamped.
-expect 2 "99999999999999999999" jam --n 6 --gamma 0.1 --seed 99999999999999999999
-expect 2 "1e20" jam --n 6 --gamma 0.1 --seed 0 --count 1e20
-expect 2 "takes an integer" jam --n 6 --gamma 0.1 --seed +1
+expect_out 2 "99999999999999999999" jam --n 6 --gamma 0.1 --seed 99999999999999999999
+expect_out 2 "1e20" jam --n 6 --gamma 0.1 --seed 0 --count 1e20
+expect_out 2 "takes an integer" jam --n 6 --gamma 0.1 --seed +1
 
 # [16] --help and --version to a full device: exit 4.
 if [ -w /dev/full ]; then
@@ -203,31 +194,31 @@ fi
 "$J" enumerate --n 6 --gamma 0.1 --seeds 0:20 -c "$T/m1" -q 2>/dev/null
 "$J" enumerate --n 6 --gamma 0.1 --seeds 20:40 -c "$T/m2" -q --protocol '{"dphi0": 0.002}' 2>/dev/null
 "$J" enumerate --n 6 --gamma 1.1 --seeds 0:20 -c "$T/m3" -q 2>/dev/null
-expect 2 "protocol/dphi0" merge "$T/m1" "$T/m2" -o "$T/mm"
-expect 2 "same cell" merge "$T/m1" "$T/m3" -o "$T/mm"
+expect_out 2 "protocol/dphi0" merge "$T/m1" "$T/m2" -o "$T/mm"
+expect_out 2 "same cell" merge "$T/m1" "$T/m3" -o "$T/mm"
 [ ! -e "$T/mm" ] || { echo "FAIL: a refused merge wrote its output"; fail=1; }
 cp "$T/m1" "$T/m1.copy"
-expect 2 "protocol/dphi0" merge "$T/m2" -o "$T/m1"
-unchanged "a refused merge into an existing output" "$T/m1" "$T/m1.copy"
-expect 0 "merge" merge "$T/m1" "$T/m1.copy" -o "$T/mm"
+expect_out 2 "protocol/dphi0" merge "$T/m2" -o "$T/m1"
+same_bytes "a refused merge into an existing output" "$T/m1" "$T/m1.copy"
+expect_out 0 "merge" merge "$T/m1" "$T/m1.copy" -o "$T/mm"
 
 # [15] stats on a catalogue whose every seed failed: tables, exit 0.
 cp "$T/m1" "$T/allfail"
 sqlite3 "$T/allfail" "INSERT INTO failures SELECT gamma, seed, 'planted' FROM hits; DELETE FROM hits; DELETE FROM packings"
-expect 0 "" stats "$T/allfail" --out "$T/af" --no-plot
+expect_out 0 "" stats "$T/allfail" --out "$T/af" --no-plot
 
 # [17] parsing: the same rule on both sides of a separator; a value finer than storage refused.
-for s in " 1/2" "+1/2" "1/2 " "1 /2"; do expect 2 "shard" enumerate --n 6 --gamma 0.1 --seeds 0:2 -c "$T/sh" --shard "$s"; done
-expect 2 "empty item" enumerate --n 6 --gamma 0.1, --seeds 0:2 -c "$T/sh"
-expect 2 "empty item" enumerate --n 6 --gamma ,0.1 --seeds 0:2 -c "$T/sh"
-expect 2 "5e-13' has more than 12 decimals" enumerate --n 6 --gamma 5e-13,0 --seeds 0:2 -c "$T/sh"
+for s in " 1/2" "+1/2" "1/2 " "1 /2"; do expect_out 2 "shard" enumerate --n 6 --gamma 0.1 --seeds 0:2 -c "$T/sh" --shard "$s"; done
+expect_out 2 "empty item" enumerate --n 6 --gamma 0.1, --seeds 0:2 -c "$T/sh"
+expect_out 2 "empty item" enumerate --n 6 --gamma ,0.1 --seeds 0:2 -c "$T/sh"
+expect_out 2 "5e-13' has more than 12 decimals" enumerate --n 6 --gamma 5e-13,0 --seeds 0:2 -c "$T/sh"
 [ ! -e "$T/sh" ] || { echo "FAIL: a refused enumerate created its catalogue"; fail=1; }
 
 # [19] theory refuses a status an ensemble does not write, and a certified row without phi_J.
 for edit in 's/,certified,/,bogus,/' 's/,certified,[^,]*,/,certified,nan,/'; do
   rm -rf "$T/e2" && cp -r "$T/ens" "$T/e2"
   sed -i "3$edit" "$T/e2/p1.csv"  # line 1: the run's params, 2: the header
-  expect 2 "p1.csv' data row 1" theory "$T/e2" --out "$T/th" --no-plot
+  expect_out 2 "p1.csv' data row 1" theory "$T/e2" --out "$T/th" --no-plot
 done
 
 # [4] Impossible meta values are refused by every reader and writer (exit 2, naming the field);
@@ -238,23 +229,23 @@ for kv in "N:7" "N:abc" "dim:5"; do
   for cmd in "stats $T/meta --out $T/ms --no-plot" "export $T/meta -o $T/m.jsonl" "families $T/meta --out $T/mf --no-plot" \
              "trace $T/meta -q" "enumerate --n 6 --gamma 0 --seeds 0:2 -c $T/meta -q"; do
     # shellcheck disable=SC2086
-    expect 2 "meta.${kv%%:*}" $cmd
+    expect_out 2 "meta.${kv%%:*}" $cmd
   done
-  expect 1 "meta.${kv%%:*}" check "$T/meta"
+  expect_out 1 "meta.${kv%%:*}" check "$T/meta"
 done
 
 # [13] One catalogue, one set of continuation params: a trace or explore with others is
 # refused (exit 2, naming the field), the families left as they were.
-expect 2 "max_step = 0.01, now 0.005" trace "$C" --max-step 0.005 -q
-expect 2 "gamma_span = 1.0, now 0.5" explore "$C" --gamma-span 0.5 -q
-unchanged "a refused trace with other params" "$C" "$T/c6.copy"
+expect_out 2 "max_step = 0.01, now 0.005" trace "$C" --max-step 0.005 -q
+expect_out 2 "gamma_span = 1.0, now 0.5" explore "$C" --gamma-span 0.5 -q
+same_bytes "a refused trace with other params" "$C" "$T/c6.copy"
 
 # [9] [14] Malformed plan items are bad input naming the line (exit 2), never exit 5 or a
 # results file; a header N the items do not have is refused too.
 cp "$C8" "$T/c8p" && rm -f "$T/c8p.lock"
 sqlite3 "$T/c8p" "DELETE FROM family_points; DELETE FROM family_keys; DELETE FROM family_links; \
 DELETE FROM family_snapshots; DELETE FROM family_members; DELETE FROM families; DELETE FROM explored_vertices"
-expect 0 "plan written" explore "$T/c8p" --plan "$T/plan.jsonl" -q
+expect_out 0 "plan written" explore "$T/c8p" --plan "$T/plan.jsonl" -q
 [ -s "$T/plan.jsonl" ] || { echo "FAIL: no plan written"; fail=1; }
 plan_edit() {  # plan_edit LABEL PYTHON-EXPRESSION-ON-item "pattern"
   /usr/bin/python3 - "$T/plan.jsonl" "$T/bad.jsonl" "$2" <<'PY'
@@ -268,7 +259,7 @@ items[0] = item
 open(dst, "w").write("\n".join([json.dumps(head)] + [json.dumps(i) for i in items]) + "\n")
 PY
   rm -f "$T/res.sqlite"
-  expect 2 "$3" explore-work "$T/bad.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
+  expect_out 2 "$3" explore-work "$T/bad.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
   [ ! -e "$T/res.sqlite" ] || { echo "FAIL: $1: a refused explore-work left '$T/res.sqlite'"; fail=1; }
 }
 plan_edit "vertex not JSON" "item = {'kind': 'continuations', 'input': {'vertex': '{not json'}}" "line 2"
@@ -280,25 +271,25 @@ lines = open(sys.argv[1]).read().splitlines()
 head = json.loads(lines[0]); head["N"] = 6
 open(sys.argv[2], "w").write("\n".join([json.dumps(head)] + lines[1:]) + "\n")
 PY
-expect 2 "the header says dim = 2, N = 6" explore-work "$T/bad.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
-expect 0 "" explore-work "$T/plan.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
+expect_out 2 "the header says dim = 2, N = 6" explore-work "$T/bad.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
+expect_out 0 "" explore-work "$T/plan.jsonl" --shard 1/1 --out "$T/res.sqlite" -q
 cp "$T/plan.jsonl" "$T/plan.keep"  # explore --plan removes a stale plan before it runs
 sqlite3 "$T/res.sqlite" "UPDATE explore_results SET continuations = 'garbage' WHERE continuations IS NOT NULL"
-expect 2 "continuations is not a list" explore "$T/c8p" --plan "$T/plan.jsonl" --results "$T/res.sqlite" -q
+expect_out 2 "continuations is not a list" explore "$T/c8p" --plan "$T/plan.jsonl" --results "$T/res.sqlite" -q
 
 # [18] --plan a link: the plan it names is replaced, the link kept.
 ln -s plan.keep "$T/plink"
-expect 0 "plan written" explore "$T/c8p" --plan "$T/plink" -q
+expect_out 0 "plan written" explore "$T/c8p" --plan "$T/plink" -q
 [ -L "$T/plink" ] && [ -s "$T/plan.keep" ] || { echo "FAIL: explore --plan LINK replaced the link"; fail=1; }
 
 # [9] A catalogue path that is not UTF-8 (a file name need not be): the JSON that names it
 # (summary.json, run rows) says so with U+FFFD, never exit 5.
 B="$T/bad"$'\xff'".sqlite"
 cp "$T/c6.copy" "$B"
-expect 0 "" stats "$B" --out "$T/bs" --no-plot
-expect 0 "" paths "$B" --out "$T/bp" -q
-expect 0 "" merge "$B" -o "$T/bm.sqlite"
-expect 0 "" trace "$B" --shard 1/2 --out "$T/bsh.sqlite" -q
+expect_out 0 "" stats "$B" --out "$T/bs" --no-plot
+expect_out 0 "" paths "$B" --out "$T/bp" -q
+expect_out 0 "" merge "$B" -o "$T/bm.sqlite"
+expect_out 0 "" trace "$B" --shard 1/2 --out "$T/bsh.sqlite" -q
 grep -q "bad"$'\xef\xbf\xbd'".sqlite" "$T/bs/summary.json" || { echo "FAIL: summary.json does not name the catalogue"; fail=1; }
 
 # [11] [10] A full disk leaves nothing behind: no plan temporary, no 0-byte catalogue, no empty
@@ -307,16 +298,16 @@ mkdir "$T/small"
 if mount -t tmpfs -o size=256k tmpfs "$T/small" 2>/dev/null; then  # ~150 KiB free after the fill below
   trap 'umount "$T/small" 2>/dev/null; rm -rf "$T"' EXIT
   dd if=/dev/zero of="$T/small/fill" bs=1k count=236 2>/dev/null  # ~20 KiB left: some tables fit
-  expect 4 "write failed\|disk full\|No space" stats "$C" --out "$T/small/s" --no-plot
-  expect 4 "write failed\|disk full\|No space" explore "$T/c8p" --plan "$T/small/p.jsonl" -q
+  expect_out 4 "write failed\|disk full\|No space" stats "$C" --out "$T/small/s" --no-plot
+  expect_out 4 "write failed\|disk full\|No space" explore "$T/c8p" --plan "$T/small/p.jsonl" -q
   dd if=/dev/zero of="$T/small/fill2" bs=1k count=64 2>/dev/null  # now full
-  expect 4 "full\|No space\|I/O" enumerate --n 6 --gamma 0.1 --seeds 0:10 -c "$T/small/new.sqlite" -q
-  expect 4 "full\|No space\|I/O" trace "$C8" --shard 1/2 --out "$T/small/sh.sqlite" -q
-  expect 4 "full\|No space\|I/O" explore-work "$T/plan.keep" --shard 1/1 --out "$T/small/r.sqlite" -q
+  expect_out 4 "full\|No space\|I/O" enumerate --n 6 --gamma 0.1 --seeds 0:10 -c "$T/small/new.sqlite" -q
+  expect_out 4 "full\|No space\|I/O" trace "$C8" --shard 1/2 --out "$T/small/sh.sqlite" -q
+  expect_out 4 "full\|No space\|I/O" explore-work "$T/plan.keep" --shard 1/1 --out "$T/small/r.sqlite" -q
   # room for the results file's schema (~90 KiB) but not for its first commit
   rm -f "$T/small/fill" "$T/small/fill2"
   dd if=/dev/zero of="$T/small/fill" bs=1k count=100 2>/dev/null
-  expect 4 "full\|No space\|I/O" explore-work "$T/plan.keep" --shard 1/1 --out "$T/small/r.sqlite" -q
+  expect_out 4 "full\|No space\|I/O" explore-work "$T/plan.keep" --shard 1/1 --out "$T/small/r.sqlite" -q
   left=$(find "$T/small" ! -name 'fill*' ! -path "$T/small" ! -path "$T/small/s")
   [ -z "$left" ] && [ -z "$(ls -A "$T/small/s" 2>/dev/null)" ] || { echo "FAIL: a full disk left: $left $(ls -A "$T/small/s")"; fail=1; }
   umount "$T/small"

@@ -120,17 +120,8 @@ for v in nan 0 -0.01 inf; do expect 2 "max-step" trace "$T/c.sqlite" --max-step 
 for v in 0 -1 1000000; do expect 2 "phi-bins" stats "$T/c.sqlite" --out "$T/st" --no-plot --phi-bins "$v"; done
 
 # ---- Catalogues ----
-expect_out() {  # like expect, the pattern in stdout or stderr (check reports on stdout)
-  local want="$1" pat="$2"; shift 2
-  local out rc
-  out=$("$J" "$@" 2>&1); rc=$?
-  if [ $rc -ne "$want" ] || ! grep -qi -- "$pat" <<<"$out"; then
-    echo "FAIL: jamfam $* -> rc=$rc, output: $(head -c 600 <<<"$out") (wanted exit $want and /$pat/)"; fail=1
-  fi
-}
-same_bytes() {  # same_bytes LABEL FILE COPY
-  cmp -s "$2" "$3" || { echo "FAIL: $1 modified $2"; fail=1; }
-}
+# shellcheck source=tests/cli_expect.sh
+. "$(dirname "$0")/cli_expect.sh"  # expect_out (the pattern in stdout or stderr), same_bytes
 expect_out 0 "46/46\|/.* re-derived" check "$T/c.sqlite"
 expect_out 0 "3/3 re-derived" check "$T/c.sqlite" --sample 3
 expect 2 "sample must be" check "$T/c.sqlite" --sample 0
