@@ -1,3 +1,4 @@
+# shellcheck shell=bash disable=SC2034  # fail is the sourcing script's
 # Shared by the CLI fault scripts (sourced; they set J, the jamfam binary, and fail=0).
 # expect_out CODE PATTERN ARGS...: run jamfam ARGS; the exit code must be CODE and PATTERN
 # (grep, case-insensitive) must occur in its standard output or error; else a FAIL line, fail=1.
