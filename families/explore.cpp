@@ -245,14 +245,15 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
   for (const auto& f : fams)
     for (const char* side : {"low", "high"})
       if (explored.count(vertex_name(f.id, side))) expanded.insert({f.id, side});
-  // Families are committed in groups (SqlBatch), each phase's rest at its end: a kill loses
-  // at most the group in progress, which a rerun traces again. With a plan (ExploreWork) a
-  // round is one transaction instead, which a plan stop within it rolls back: the next run
-  // replays the round from its start (its earlier batches from the results), as one run would
-  // do it. (A round stopped half stored would not resume as one run goes on: the vertices its
-  // edges failed at would be expanded after the next round's edges, not before.)
+  // Each round (and each phase before the rounds) is one transaction (SqlBatch): a run killed
+  // at any moment loses at most the round in progress, which the rerun replays from its start
+  // as one run would do it, and --max-families is checked between rounds, so a run stopped
+  // by it and resumed gives the families and ids of one run. (A round stored in part would
+  // not resume as one run goes on: the rest of its edges would be traced together with the
+  // next round's, in family-id order, and the vertices its edges failed at expanded after
+  // them, not before: other ids.) A plan stop within a round rolls the round back the same way.
   const bool planning = work && !work->plan.empty();
-  SqlBatch batch(cat.sql(), planning ? std::numeric_limits<int>::max() : kFamiliesPerCommit);
+  SqlBatch batch(cat.sql(), std::numeric_limits<int>::max());
   // A duplicate is a curve a stored family holds whole (find_containing): a trace of the
   // same network cut short elsewhere does not hold this one's points.
   auto store = [&](FamilyRecord g, long from_id, const std::string& side, long start_packing = 0) {
@@ -468,7 +469,6 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
       if (left[i] == 0 && !failed[i]) done.push_back("packing:" + std::to_string(ids[i]));
     trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
       const std::size_t k = from[static_cast<std::size_t>(i)];
-      if (!budget_left()) return;
       if (!t.value) {
         pr.failures.push_back({0, "", "", "a continuation of a hyperstatic packing: " + t.error, 0, ids[k]});
         failed[k] = 1;
@@ -507,7 +507,8 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
       // not stored (each tried once per run), whose own edges the next rounds follow.
       std::vector<Configuration<D>> starts;
       std::vector<long> from;
-      if (p.mirror && !fwd && budget_left()) {
+      if (p.mirror && !fwd) {
+        if (!budget_left()) break;  // the mirror round not started: not closed
         batch.commit();
         resolve_mirrors(cat, fams, index, tol);
         // A family's mirror image is stored when a family of its mirror key through its
@@ -533,7 +534,6 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
       ++pr.mirror_rounds;
       trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
         const long id = from[static_cast<std::size_t>(i)];
-        if (!budget_left()) return;
         if (!t.value) {
           pr.failures.push_back({id, "mirror", "", "its mirror image: " + t.error, 0});
           return;
@@ -545,12 +545,12 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
       batch.commit();
       continue;
     }
-    if (p.max_families > 0 && pr.families >= p.max_families) break;
+    if (!budget_left()) break;  // between rounds only: a resumed run goes on as one run
     ++pr.rounds;
     // Link edges: traced on p.threads threads, stored in edge order (ids do not depend on the
     // thread count). An edge whose link a family stored earlier in this round now carries is
     // skipped, as a serial run would skip it before tracing.
-    if (planning) batch.tick();  // the round's transaction, which the vertices' links join
+    batch.tick();  // the round's transaction, which the vertices' links join
     const auto vertex_of = [](const Edge& e) -> const std::string& {
       return e.side == "low" ? e.from->end_low_record : e.from->end_high_record;
     };
@@ -568,7 +568,7 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
         [&](long i, Attempt<FamilyRecord>&& t) {
           const auto& e = edges[static_cast<std::size_t>(i)];
           const auto& l = e.from->links[e.link];
-          if (!budget_left() || index.find_link(*e.from, l, tol)) return;
+          if (index.find_link(*e.from, l, tol)) return;
           tried.insert({e.family_id, e.side, e.link});
           if (!t.value) {
             failed_at[{e.family_id, e.side}].push_back({e.family_id, e.side, e.key, t.error, e.direction});
@@ -576,7 +576,6 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
           }
           store(std::move(*t.value), e.family_id, e.side);
         });
-    if (!planning) batch.commit();
     // Vertices whose link did not continue (several pairs closing at once, or a force zero
     // there too) and lone vertices: their continuations decided directly (in parallel), what
     // they showed stored as links, and the continuations not stored yet traced (in parallel,
@@ -584,7 +583,6 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
     std::vector<std::pair<long, std::string>> todo;
     for (const auto& [v, fails] : failed_at)
       if (!expanded.count(v)) todo.push_back(v);
-    if (!budget_left()) todo.clear();
     std::vector<std::string> records;
     for (const auto& [id, side] : todo)
       records.push_back(side == "low" ? by_id.at(id)->end_low_record : by_id.at(id)->end_high_record);
@@ -644,7 +642,6 @@ void explore_d(Catalogue& cat, const ExploreParams& p,
     }
     trace_starts(starts, [&](long i, Attempt<FamilyRecord>&& t) {
       const auto& v = todo[from[static_cast<std::size_t>(i)]];
-      if (!budget_left()) return;
       if (!t.value) {
         pr.failures.push_back({v.first, v.second, "", "a direct continuation: " + t.error, 0});
         return;

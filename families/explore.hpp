@@ -10,7 +10,8 @@
 //
 // Order: rounds; each round takes the untraced edges present at its start in (family id,
 // side, link) order, so the families added and their ids depend only on the catalogue.
-// Each family is one transaction: a run killed at any moment resumes where it stopped.
+// Each round is one transaction: a run killed at any moment loses at most the round in
+// progress and resumes with it, giving the families and ids of one run.
 #pragma once
 #include <functional>
 #include <string>
@@ -22,7 +23,9 @@ namespace jamfam {
 
 struct ExploreParams {
   TraceParams trace;
-  // Stop after this many families reached from vertices (0: no limit).
+  // Stop after the round (or phase) in which the families reached from vertices reach this
+  // many (0: no limit). Checked between rounds only, so a run may add more than this; a rerun
+  // then goes on as one run would (the same families and ids).
   long max_families = 0;
   // The continuation starts an edge this far in gamma from its vertex, on the continuing
   // network (Newton): far enough that the dropped pair's gap (~1e-7 times its opening rate)

@@ -143,6 +143,34 @@ cp "$C8" "$T/c8.solo"
 "$J" trace "$T/c8.solo" -q 2>/dev/null
 solo=$(families "$T/c8.solo")
 cp "$C8" "$T/c8.before"
+
+# [6] A resumed explore is one run, ids included: stopped by --max-families (checked between
+# rounds), and killed with SIGKILL at moments inside its rounds, each then run again to the end.
+fam_rows() { sqlite3 "$1" "SELECT family_id, network_key, gamma_min, gamma_max, origin_family_id, origin_side,
+  mirror_family_id FROM families ORDER BY family_id"; }
+cp "$T/c8.before" "$T/c8one" && "$J" explore "$T/c8one" -q 2>/dev/null
+fam_rows "$T/c8one" >"$T/rows.one"
+[ -s "$T/rows.one" ] || { echo "FAIL: no family rows read"; fail=1; }
+cp "$T/c8.before" "$T/c8b"
+expect_out 0 "stopped by --max-families" explore "$T/c8b" --max-families 100
+expect_out 0 "the graph is closed" explore "$T/c8b"
+fam_rows "$T/c8b" >"$T/rows.b"
+cmp -s "$T/rows.one" "$T/rows.b" || { echo "FAIL: N = 8: explore --max-families 100, then explore: other families or ids"; fail=1; }
+cp "$T/c8.before" "$T/c8k" && "$J" trace "$T/c8k" -q 2>/dev/null
+seeded=$(families "$T/c8k")
+for more in 15 60 150; do  # kill once this many families beyond the seeded ones are committed
+  "$J" explore "$T/c8k" -q 2>/dev/null & pid=$!
+  for _ in $(seq 400); do
+    [ "$(families "$T/c8k")" -ge $((seeded + more)) ] && break
+    kill -0 $pid 2>/dev/null || break
+    sleep 0.02
+  done
+  kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+done
+expect_out 0 "" explore "$T/c8k" -q
+fam_rows "$T/c8k" >"$T/rows.k"
+cmp -s "$T/rows.one" "$T/rows.k" || { echo "FAIL: explore killed 3 times, then run again: other families or ids"; fail=1; }
+
 exec 9>>"$C8.lock"  # this shell holds the lock (jamfam inherits the descriptor, not the lock)
 flock -n 9 || { echo "FAIL: cannot take the lock for the test"; fail=1; }
 for cmd in "trace $C8 -q" "explore $C8 -q" "paths $C8 --out $T/p8 -q"; do

@@ -313,3 +313,48 @@ TEST_CASE("explore: the mirror pass closes the map under x -> -x, gamma -> -gamm
   const auto again = explore(cat, 0, 1, true);
   REQUIRE((again.closed && again.families == 0 && again.mirror_families == 0));
 }
+
+TEST_CASE("explore: stopped by a budget again and again, then resumed, gives the families and ids of one run",
+          "[explore][families]") {
+  // The budget is checked between rounds (each round one transaction), so every resumed run
+  // starts at a round boundary and goes on as one run does: same ids, origins, links and
+  // members, the mirror rounds included. (A round stored in part permuted ids: the rest of
+  // its edges were traced with the next round's.)
+  Dir dir;
+  EnumerateParams ep;
+  ep.N = 6, ep.seed_hi = 150, ep.gammas = {0.0, 0.25};
+  auto whole = Catalogue::open(dir.file("whole.sqlite"), 2, 6, true);
+  auto parts = Catalogue::open(dir.file("parts.sqlite"), 2, 6, true);
+  enumerate(whole, ep, [](const EnumerateProgress&) {});
+  enumerate(parts, ep, [](const EnumerateProgress&) {});
+  const auto one = explore(whole, 0, 1, true);
+  REQUIRE(one.closed);
+  long runs = 0;
+  for (;;) {
+    const auto r = explore(parts, 5, 1, true);
+    ++runs;
+    if (r.closed) break;
+    REQUIRE(r.families >= 5);  // a run stops only once the budget is reached
+    REQUIRE(runs < 1000);
+  }
+  INFO("families " << one.families << " in one run, resumed " << runs << " times");
+  REQUIRE(runs >= 3);  // the test needs stops in several rounds
+  const auto fa = read_families(whole, true), fb = read_families(parts, true);
+  REQUIRE(fa.size() == fb.size());
+  for (std::size_t k = 0; k < fa.size(); ++k) {
+    CAPTURE(k, fa[k].id, fb[k].id);
+    REQUIRE(fa[k].id == fb[k].id);
+    REQUIRE(fa[k].network_key == fb[k].network_key);
+    REQUIRE(fa[k].gamma_min == fb[k].gamma_min);
+    REQUIRE(fa[k].gamma_max == fb[k].gamma_max);
+    REQUIRE(fa[k].origin_family_id == fb[k].origin_family_id);
+    REQUIRE(fa[k].origin_side == fb[k].origin_side);
+    REQUIRE(fa[k].mirror_family_id == fb[k].mirror_family_id);
+    REQUIRE(fa[k].members == fb[k].members);
+    REQUIRE(fa[k].links.size() == fb[k].links.size());
+    for (std::size_t l = 0; l < fa[k].links.size(); ++l) {
+      REQUIRE(fa[k].links[l].network_key == fb[k].links[l].network_key);
+      REQUIRE(fa[k].links[l].continues == fb[k].links[l].continues);
+    }
+  }
+}

@@ -149,7 +149,8 @@ Command add_explore(CLI::App& app) {
       "until none is left or a budget is spent (resumable)");
   sub->add_option("CATALOGUE", a->cat, "catalogue file")->required();
   sub->add_option("--max-families", a->max_families,
-                  "stop after this many families reached from vertices (default 0: no limit)");
+                  "stop after the round in which this many families reached from vertices are stored "
+                  "(checked between rounds; default 0: no limit)");
   auto* span = sub->add_option("--gamma-span", a->gamma_span,
                                "trace each family at most this far in gamma from its start, in (0, 10] "
                                "(default " +

@@ -175,9 +175,18 @@ class Packing:
         """Backbone contacts as a structured array: i, j (int32), image (int32, (D,)), force (float64).
 
         r_c = x_j - x_i + image[0] a1 + image[1] a2 (+ image[2] a3); force: the P = 1 self-stress.
+
+        A family's end (``Family.ends``: a vertex, a force zero, a rattler touching its cage)
+        stores positions only: its contacts are read off them as the explore reads a vertex
+        (pairs within 1e-11 of touching, rattlers removed), with force NaN, since the network
+        there is not isostatic (at a new-contact vertex it is hyperstatic by one contact and
+        its forces are a one-parameter family).
         """
         def make():
             dt = np.dtype([("i", np.int32), ("j", np.int32), ("image", np.int32, (self.dim,)), ("force", np.float64)])
+            if self._get("family_end") is not None and "contacts" not in self._rec:
+                return np.array([(i, j, tuple(im), np.nan) for i, j, im in _jamfam.touching(self._text)],
+                                dtype=dt)
             cs = self._get("contacts", [])
             return np.array([(c["i"], c["j"], tuple(c["image"]), c["force"]) for c in cs], dtype=dt)
         return self._array("contacts", make)
@@ -196,8 +205,8 @@ class Packing:
                     "rattler-cage": "a vertex: a rattler touches its cage",
                     "force-zero": "a contact force is 0: it unjams past here"}.get(end.get("type"), "an end")
             return (f"<Packing dim={self.dim} N={self.n} gamma={self.gamma:g} phi={self.phi:.12f} "
-                    f"family end {end.get('type')} ({what}; {end.get('detail')}); positions only, "
-                    f"no contacts stored>")
+                    f"family end {end.get('type')} ({what}; {end.get('detail')}); "
+                    f"contacts={len(self.contacts)} touching (forces not unique there)>")
         return (f"<Packing dim={self.dim} N={self.n} gamma={self.gamma:g} phi={self.phi:.12f} "
                 f"contacts={len(self._get('contacts', []))} certified={bool(c.get('certified', False))}>")
 

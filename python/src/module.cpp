@@ -351,6 +351,27 @@ py::tuple contact_matrix(const std::string& text) {
   return record_dim(rec) == 2 ? contact_matrix_d<2>(rec) : contact_matrix_d<3>(rec);
 }
 
+// The contacts a configuration's positions show (pairs within the touch tolerance kTouchTol
+// of contact, rattlers removed recursively), as read_network reads a family's vertex: a list of
+// (i, j, image). No forces: at a family's end the network is not isostatic (a vertex is
+// hyperstatic by one contact, its forces a one-parameter family).
+template <int D>
+py::list touching_d(const json& rec) {
+  const ContactNetwork<D> net = read_network(configuration_from_json<D>(rec), ContactParams{kTouchTol});
+  py::list out;
+  for (const auto& c : net.contacts) {
+    py::list image;
+    for (int k = 0; k < D; ++k) image.append(c.n[k]);
+    out.append(py::make_tuple(c.i, c.j, image));
+  }
+  return out;
+}
+
+py::list touching(const std::string& text) {
+  const json rec = parse_json(text, "record");
+  return record_dim(rec) == 2 ? touching_d<2>(rec) : touching_d<3>(rec);
+}
+
 // The family through a certified record, as plain data for the Python layer.
 py::dict trace(const std::string& text, const std::string& params_text) {
   const json rec = parse_json(text, "record");
@@ -442,6 +463,7 @@ PYBIND11_MODULE(_jamfam, m) {
   m.def("energy", &energy, py::arg("positions"), py::arg("diameters"), py::arg("gamma"), py::arg("L"));
   m.def("hessian", &hessian, py::arg("positions"), py::arg("diameters"), py::arg("gamma"), py::arg("L"));
   m.def("contact_matrix", &contact_matrix, py::arg("record"));
+  m.def("touching", &touching, py::arg("record"));
   m.def("trace", &trace, py::arg("record"), py::arg("params"));
   m.def("defaults", &defaults, py::arg("which"));
 }

@@ -387,9 +387,22 @@ def test_catalogue_refuses_bad_meta_and_ids(traced, tmp_path):
 
 
 def test_end_packing_says_what_it_is(n6):
-    lo, hi = jamfam.trace(n6.packings[0]).ends
-    for e in (lo, hi):
-        assert f"family end {e.type}" in repr(e.packing) and "certified=False" not in repr(e.packing)
+    # An end's contacts are read off its positions: at a new-contact vertex the family's
+    # network plus the closing pair (hyperstatic by one), at a force zero the family's network
+    # (the contact whose force vanished still touches); forces NaN (not unique there).
+    kinds = set()
+    for p in n6.packings[:6]:
+        for e in jamfam.trace(p).ends:
+            r = repr(e.packing)
+            assert f"family end {e.type}" in r and "certified=False" not in r
+            c = e.packing.contacts
+            assert f"contacts={len(c)} touching" in r
+            assert np.isnan(c["force"]).all()
+            want = {"new-contact": len(p.contacts) + 1, "force-zero": len(p.contacts)}.get(e.type)
+            if want is not None:
+                kinds.add(e.type)
+                assert len(c) == want, (e.type, e.detail)
+    assert kinds == {"new-contact", "force-zero"}  # the test needs both
 
 
 def test_catalogue_errors(tmp_path):
