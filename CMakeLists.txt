@@ -123,7 +123,7 @@ target_compile_options(jamfam_theory PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(jamfam_theory PUBLIC jamfam_core PRIVATE Threads::Threads)
 
 # Continuation of geometrical families (issue 4).
-add_library(jamfam_families families/continuation.cpp families/trace.cpp families/explore.cpp families/explore_work.cpp families/paths.cpp families/family_store.cpp
+add_library(jamfam_families families/continuation.cpp families/trace.cpp families/explore.cpp families/explore_work.cpp families/paths.cpp families/walk.cpp families/family_store.cpp
   families/family_tables.cpp families/family_check.cpp)
 target_include_directories(jamfam_families PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/families)
 target_compile_options(jamfam_families PRIVATE -Wall -Wextra -Wpedantic)

@@ -9,6 +9,7 @@ add_executable(jamfam_tests
   test_self_stress.cpp
   test_hyperstatic.cpp
   test_explore.cpp
+  test_walk.cpp
   test_paths.cpp
   test_trace_shards.cpp
   test_explore_work.cpp

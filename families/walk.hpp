@@ -1,0 +1,183 @@
+// The landscape at fixed gamma (physics.md sec. 4c): jammed packings are the strict local
+// maxima of the diameter scale a over configurations without overlaps, an isostatic one a
+// vertex of that feasible set whose multipliers are its contact forces. This module moves
+// between such vertices exactly:
+//
+//   follow_edge  drop one active contact (and, if that leaves a particle with D contacts or
+//                fewer, that particle's other contacts: it is released as a rattler) and
+//                follow the curve the remaining contacts define, with a as the parameter,
+//                until another pair closes (located by bisection, then Newton on the new
+//                square network: the vertex to round-off);
+//   ascend       from a vertex, pivot on the most negative multiplier (Dantzig's rule: the
+//                steepest rising edge) until every multiplier is positive, then certify the
+//                packing as `jamfam check` would (exact_onset);
+//   neighbours   the jammed packings reached from a packing by descending each of its edges
+//                to the first vertex and climbing every rising edge there other than back.
+//
+// Units and signs: a in units of L (sigma_i = a shat_i); gaps g_c = |r_c| - a shat_c in units
+// of L; multipliers are the self-stress f with J^T f = (0, ..., 0, -D L^D / a) (P = 1, as
+// network.hpp), so f_c > 0 means dropping c lowers a (da/ds = -lambda_c along the edge that
+// opens c at unit rate), f_c < 0 means that edge rises.
+//
+// Rattlers stay obstacles: after every accepted step they are re-placed in their cages if a
+// pair with a rattler overlaps (settle_rattlers, backbone frozen); a rattler that no longer
+// fits ends the edge (RattlerCage, reported: not yet turned into a vertex).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "jamfam/base/params.hpp"
+#include "jamfam/network/network.hpp"
+#include "jamfam/network/sparse_lu.hpp"
+#include "jamfam/solvers/fire.hpp"
+
+namespace jamfam {
+
+struct WalkParams {
+  // Corrector at each step along an edge: every accepted point satisfies max |g_c| <=
+  // residual_tol (the onsets' tolerance); an update above max_step L is a failed step.
+  NewtonParams corrector{1e-13, 10, 0.05};
+  double initial_step = 1e-4;  // first |delta a| / a along an edge
+  double max_step = 2e-2;      // largest |delta a| / a (N = 6 edges span ~1e-3 to 5e-2 in a / a)
+  double min_step = 1e-14;     // below this a failing corrector ends the edge (an extremum of a)
+  double step_grow = 1.5;      // after an easy step (<= 3 Newton iterations) the next may be longer
+  // A closing pair is bracketed in a to this relative width before Newton on the new network
+  // (Newton converges from ~1e-8 away in 2-3 iterations).
+  double locate_tol = 1e-9;
+  // |f_c| below this (P = 1) is a zero multiplier: CertParams::force_tol, the certificate's.
+  double multiplier_tol = 1e-10;
+  // Another pair within this gap (units of its sigma) of touching at a located vertex closes
+  // at the same time (a hyperstatic vertex): 100 x the touch tolerance.
+  double coincide_gap = 1e-9;
+  int max_pivots = 500;    // an ascent that pivots more often is stopped (PivotLimit)
+  int max_steps = 100000;  // steps along one edge
+  LuBackend lu = LuBackend::Klu;
+  // Rattlers re-placed as the tracer places them (ContinuationParams' defaults).
+  FireParams rattler_fire = [] {
+    FireParams f;
+    f.max_iterations = 20'000;
+    return f;
+  }();
+  double rattler_skin = 0.15;
+  double rattler_margin = 1e-9;
+
+  static constexpr const char* kName = "WalkParams";
+  template <class S, class V>
+  static void fields(S& s, V&& v) {
+    v.nested("corrector", s.corrector);
+    v.num("initial_step", s.initial_step, open(0, 1));
+    v.num("max_step", s.max_step, open(0, 1));
+    v.num("min_step", s.min_step, gt(0));
+    v.num("step_grow", s.step_grow, gt(1));
+    v.num("locate_tol", s.locate_tol, open(0, 1e-3));
+    v.num("multiplier_tol", s.multiplier_tol, gt(0));
+    v.num("coincide_gap", s.coincide_gap, open(0, 1e-3));
+    v.integer("max_pivots", s.max_pivots, ge(1));
+    v.integer("max_steps", s.max_steps, ge(1));
+    v.choice(
+        "lu", s.lu, [](LuBackend b) { return to_string(b); }, lu_backend_from_string);
+    v.nested("rattler_fire", s.rattler_fire);
+    v.num("rattler_skin", s.rattler_skin, open(0, 1));
+    v.num("rattler_margin", s.rattler_margin, gt(0));
+  }
+  void relations(const Require& need) const {
+    need(min_step <= initial_step && initial_step <= max_step, "need min_step <= initial_step <= max_step");
+  }
+  void validate() const { params_validate(*this); }
+};
+
+// A point of the feasible set with a square active network (Nc = D N' - D + 1 contacts on
+// its backbone N'), every active pair touching to round-off and every other pair open.
+template <int D>
+struct WalkVertex {
+  Configuration<D> cfg;
+  ContactNetwork<D> net;  // the active contacts; rattler flags for the rest
+  std::vector<double> f;  // multipliers (self-stress at P = 1) in net.contacts order
+  int closed = -1;        // the contact (index) that closed last: going back drops it
+};
+
+// The vertex of a square network at a configuration that satisfies it (a certified
+// packing's, or one Newton put there): its multipliers. NumericError if J is singular or
+// the network not square.
+template <int D>
+WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu);
+
+enum class EdgeStatus {
+  Vertex,       // a pair closed: the next vertex
+  Extremum,     // a reached an extremum along the edge before any pair closed
+  RattlerCage,  // a rattler no longer fits its cage (not handled yet: reported)
+  Coincident,   // two pairs closed at once (a hyperstatic vertex: reported)
+  Failure       // a singular system, a step limit, or the dropped pair not opening
+};
+std::string to_string(EdgeStatus s);
+
+template <int D>
+struct EdgeResult {
+  EdgeStatus status = EdgeStatus::Failure;
+  WalkVertex<D> at;    // the vertex reached (status Vertex)
+  std::string detail;  // which pair closed, or why not
+  long steps = 0;      // accepted steps
+  int released = 0;    // particles released as rattlers when the contact was dropped
+};
+
+// Follow the edge of v that drops v.net.contacts[drop], with a moving in `direction` (+1 up,
+// -1 down), to the next vertex. The dropped pair must open in that direction (it does when
+// direction = -sign(f_drop)).
+template <int D>
+EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const WalkParams& p);
+
+enum class AscentStatus {
+  Jammed,          // every multiplier positive and certified: a jammed packing
+  ZeroMultiplier,  // no negative multiplier but a zero one: a degenerate vertex (reported)
+  Uncertified,     // every multiplier positive but exact_onset does not certify it
+  EdgeFailed,      // an edge on the way ended otherwise than at a vertex (EdgeStatus in detail)
+  PivotLimit       // WalkParams::max_pivots reached
+};
+std::string to_string(AscentStatus s);
+
+template <int D>
+struct Ascent {
+  AscentStatus status = AscentStatus::EdgeFailed;
+  EdgeStatus edge = EdgeStatus::Vertex;  // the failing edge's status (EdgeFailed)
+  Onset<D> packing;                      // the certified packing (Jammed)
+  int pivots = 0;
+  long steps = 0;
+  std::string detail;
+};
+
+// Climb from v to a jammed packing: first along the edge that drops `first` (-1: the most
+// negative multiplier), then at each vertex along the most negative multiplier's edge.
+template <int D>
+Ascent<D> ascend(const WalkVertex<D>& v, const WalkParams& p, int first = -1);
+
+template <int D>
+struct Neighbours {
+  std::vector<Onset<D>> packings;     // one per (descended edge, rising edge) that certified
+  std::vector<std::string> failures;  // edges and climbs that ended otherwise, and why
+  long edges_down = 0, climbs = 0;
+};
+
+// The neighbours of a certified isostatic packing (physics.md sec. 4c).
+template <int D>
+Neighbours<D> neighbours(const Onset<D>& packing, const WalkParams& p);
+
+// The set of jammed packings at one gamma closed under neighbours, from `start` (certified
+// packings at that gamma): breadth first, level by level, each level's packings expanded on
+// `threads` threads and their neighbours taken in (packing, edge) order, so the set, its order
+// and every count do not depend on the thread count. One packing per network key (the first
+// reached); hyperstatic packings are kept but not expanded (their vertex is not square).
+// Stops when no packing is unexpanded (closed) or max_packings are held (0: no limit).
+template <int D>
+struct Closure {
+  std::vector<Onset<D>> packings;  // in the order found (the start first)
+  std::vector<std::string> keys;   // their network keys
+  std::vector<int> depth;          // BFS level: 0 for the start
+  std::vector<std::string> failures;
+  long edges_down = 0, climbs = 0, expanded = 0;
+  bool closed = false;
+};
+template <int D>
+Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p, long max_packings = 0,
+                        int threads = 1);
+
+}  // namespace jamfam

@@ -1,0 +1,119 @@
+// The landscape walk at fixed gamma (families/walk.hpp): edges, multipliers, ascent, closure.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <set>
+
+#include "jamfam/network/network_key.hpp"
+#include "jamfam/protocols/protocol.hpp"
+#include "walk.hpp"
+
+using namespace jamfam;
+
+namespace {
+// Certified isostatic protocol-1 packings (no hyperstatic ones) at N, gamma.
+template <int D>
+std::vector<Onset<D>> seeded(int N, double gamma, int count, std::uint64_t seed0 = 0) {
+  std::vector<Onset<D>> out;
+  for (std::uint64_t s = seed0; static_cast<int>(out.size()) < count && s < seed0 + 10 * count; ++s) {
+    const auto r = protocol1<D>(N, gamma, s, Protocol1Params{});
+    if (r.certified && !r.onset.cert.hyperstatic) out.push_back(r.onset);
+  }
+  REQUIRE(static_cast<int>(out.size()) == count);
+  return out;
+}
+template <int D>
+std::string key_of(const Onset<D>& on) {
+  return network_key(on.net, on.cfg.shat, on.cfg.gamma);
+}
+}  // namespace
+
+TEST_CASE("walk: the multipliers are the certificate's self-stress", "[walk]") {
+  for (const auto& on : seeded<2>(6, 0.1, 5)) {
+    const auto v = walk_vertex<2>(on.cfg, on.net, LuBackend::Klu);
+    REQUIRE(v.f.size() == on.net.contacts.size());
+    for (std::size_t k = 0; k < v.f.size(); ++k) {
+      CAPTURE(k, v.f[k], on.net.contacts[k].force);
+      REQUIRE(v.f[k] > 0.0);
+      REQUIRE(std::abs(v.f[k] - on.net.contacts[k].force) <
+              1e-10 * std::abs(on.net.contacts[k].force) + 1e-13);
+    }
+  }
+}
+
+TEST_CASE("walk: along an edge a falls at the rate of the dropped contact's force (finite differences)",
+          "[walk]") {
+  // J^T f = -(D L^D / a) e_a and J t' = e_k give da/dg_k = e_a . t' = -f_k a / (D L^D): the
+  // edge's slope in (g_k, a) from the multiplier, against two points a short way down it.
+  const auto on = seeded<2>(6, 0.0, 1).front();
+  const auto v = walk_vertex<2>(on.cfg, on.net, LuBackend::Klu);
+  long tested = 0;
+  for (int k = 0; k < static_cast<int>(v.f.size()); ++k) {
+    const double slope = -v.f[k] * v.cfg.a / (2.0 * v.cfg.L * v.cfg.L);  // da / dg_k
+    REQUIRE(slope < 0.0);                                                // a nonzero derivative
+    const double delta = 1e-7 * v.cfg.a;
+    // a on the edge where g_k = gk, the other contacts closed: dense Newton on the square
+    // system with contact k's residual shifted by gk (independent of walk.cpp's curve).
+    auto point_at = [&](double gk) {
+      Configuration<2> c = on.cfg;
+      const ContactSystem<2> sys(on.net, c.shat);
+      Eigen::VectorXd u = sys.pack(c.x, c.a);
+      for (int it = 0; it < 20; ++it) {
+        sys.unpack(u, c.x, c.a);
+        Eigen::VectorXd g = sys.residual(c.cell(), c.x, c.a);
+        g[k] -= gk;
+        if (g.cwiseAbs().maxCoeff() < 1e-15) break;
+        const Eigen::MatrixXd J(sys.jacobian(c.cell(), c.x, c.a));
+        u -= J.partialPivLu().solve(g);
+      }
+      return c.a;
+    };
+    const double h = delta;  // g_k steps of the order of the a-steps
+    const double fd = (point_at(h) - point_at(-h)) / (2.0 * h);
+    CAPTURE(k, slope, fd);
+    REQUIRE(std::abs(fd - slope) < 1e-6 * std::abs(slope));
+    ++tested;
+  }
+  REQUIRE(tested >= 3);
+}
+
+TEST_CASE("walk: down an edge to the next vertex, and back up the edge that closes it, is the packing again",
+          "[walk]") {
+  WalkParams p;
+  long back = 0, edges = 0;
+  for (const auto& on : seeded<2>(6, 0.1, 12)) {
+    const auto v = walk_vertex<2>(on.cfg, on.net, p.lu);
+    for (int k = 0; k < static_cast<int>(v.f.size()); ++k) {
+      const auto down = follow_edge(v, k, -1, p);
+      ++edges;
+      if (down.status != EdgeStatus::Vertex) continue;
+      const auto& q = down.at;
+      // (An edge leaves descending, but it may pass a minimum of a and close its pair above.)
+      // An edge that passed a minimum of a before its pair closed goes back down first (the
+      // closing pair's multiplier is positive there), and one that released a rattler goes
+      // back through a cage: only the plain ones climb straight back.
+      if (down.released || !(q.f[q.closed] < 0.0)) continue;
+      const auto up = ascend(q, p, q.closed);  // back along the same edge: the packing
+      CAPTURE(k, to_string(up.status), up.detail);
+      REQUIRE(up.status == AscentStatus::Jammed);
+      REQUIRE(up.pivots == 1);
+      REQUIRE(key_of(up.packing) == key_of(on));
+      REQUIRE(std::abs(up.packing.phi - on.phi) < 1e-12);
+      ++back;
+    }
+  }
+  INFO("edges " << edges << ", climbed back " << back);
+  REQUIRE(back >= 10);
+}
+
+TEST_CASE("walk: the neighbours of a packing are certified packings with other networks and phi", "[walk]") {
+  WalkParams p;
+  const auto on = seeded<2>(6, 0.0, 1).front();
+  const auto nb = neighbours(on, p);
+  for (const auto& f : nb.failures) UNSCOPED_INFO(f);
+  REQUIRE(nb.edges_down == static_cast<long>(on.net.contacts.size()));
+  REQUIRE(!nb.packings.empty());
+  for (const auto& q : nb.packings) {
+    REQUIRE(q.cert.certified);
+    REQUIRE(std::abs(q.cfg.gamma - on.cfg.gamma) < 1e-15);
+  }
+}
