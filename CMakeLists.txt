@@ -123,7 +123,7 @@ target_compile_options(jamfam_theory PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(jamfam_theory PUBLIC jamfam_core PRIVATE Threads::Threads)
 
 # Continuation of geometrical families (issue 4).
-add_library(jamfam_families families/continuation.cpp families/trace.cpp families/explore.cpp families/explore_work.cpp families/paths.cpp families/walk.cpp families/family_store.cpp
+add_library(jamfam_families families/continuation.cpp families/trace.cpp families/explore.cpp families/explore_work.cpp families/paths.cpp families/walk.cpp families/walk_store.cpp families/family_store.cpp
   families/family_tables.cpp families/family_check.cpp)
 target_include_directories(jamfam_families PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/families)
 target_compile_options(jamfam_families PRIVATE -Wall -Wextra -Wpedantic)
@@ -131,7 +131,7 @@ target_link_libraries(jamfam_families PUBLIC jamfam_core PRIVATE jamfam_suitespa
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
 add_executable(jamfam app/main.cpp app/cmd/jam.cpp app/cmd/check.cpp app/cmd/relax.cpp app/cmd/enumerate.cpp
-  app/cmd/merge.cpp app/cmd/stats.cpp app/cmd/export.cpp app/cmd/trace.cpp app/cmd/explore.cpp app/cmd/paths.cpp app/cmd/families.cpp
+  app/cmd/merge.cpp app/cmd/stats.cpp app/cmd/export.cpp app/cmd/trace.cpp app/cmd/explore.cpp app/cmd/paths.cpp app/cmd/walk.cpp app/cmd/families.cpp
   app/cmd/shear.cpp app/cmd/ensemble.cpp app/cmd/theory.cpp)
 target_include_directories(jamfam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(jamfam PRIVATE jamfam_core jamfam_enumerate jamfam_theory jamfam_families CLI11::CLI11 fmt::fmt Threads::Threads)

@@ -28,6 +28,7 @@ Command add_trace(CLI::App& app);
 Command add_explore(CLI::App& app);
 Command add_explore_work(CLI::App& app);  // in cmd/explore.cpp
 Command add_paths(CLI::App& app);
+Command add_walk(CLI::App& app);
 Command add_families(CLI::App& app);
 Command add_shear(CLI::App& app);
 Command add_ensemble(CLI::App& app);

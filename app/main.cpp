@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   const std::vector<cli::Command> commands = {
       cli::add_jam(app),     cli::add_check(app),        cli::add_relax(app),  cli::add_enumerate(app),
       cli::add_merge(app),   cli::add_stats(app),        cli::add_export(app), cli::add_trace(app),
-      cli::add_explore(app), cli::add_explore_work(app), cli::add_paths(app),  cli::add_families(app),
+      cli::add_explore(app), cli::add_explore_work(app), cli::add_paths(app), cli::add_walk(app),  cli::add_families(app),
       cli::add_shear(app),   cli::add_ensemble(app),     cli::add_theory(app)};
   try {
     app.parse(argc, argv);

@@ -4,7 +4,9 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <optional>
 #include <set>
 #include <thread>
 #include <tuple>
@@ -152,7 +154,7 @@ class EdgeCurve {
     if (!factor(c, prev)) return false;
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n());
     rhs[n() - 1] = 1.0;
-    if (lu_.solve(rhs, t) != LuStatus::Ok || !t.allFinite() || t.norm() == 0.0) return false;
+    if (!solve(rhs, t) || t.norm() == 0.0) return false;
     t.normalize();
     if (t.dot(prev) < 0.0) t = -t;
     return true;
@@ -175,7 +177,7 @@ class EdgeCurve {
       F.head(n() - 1) = g;
       F[n() - 1] = along;
       Eigen::VectorXd du;
-      if (lu_.solve(-F, du) != LuStatus::Ok || !du.allFinite()) return -1;
+      if (!solve(-F, du)) return -1;
       if (du.cwiseAbs().maxCoeff() > p_.corrector.max_step * c.L) return -1;
       u += du;
     }
@@ -183,6 +185,9 @@ class EdgeCurve {
   }
 
  private:
+  bool solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+    return lu_.solve(b, x) == LuStatus::Ok && x.allFinite();
+  }
   bool factor(const Configuration<D>& c, const Eigen::VectorXd& w) {
     const Eigen::SparseMatrix<double> A = with_row(sys_.jacobian(c.cell(), c.x, c.a), w);
     if (!analysed_ || A.nonZeros() != nnz_) {  // the extra row's pattern can change
@@ -203,75 +208,71 @@ class EdgeCurve {
 template <int D>
 WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu) {
   const ContactSystem<D> sys(net, cfg.shat);
+  WalkVertex<D> v;
+  v.cfg = cfg;
+  v.net = net;
+  if (sys.n_equations() > sys.n_unknowns()) return v;  // hyperstatic: multipliers not unique
   if (sys.n_unknowns() != sys.n_equations())
-    throw NumericError("walk: the network is not square (" + std::to_string(sys.n_equations()) +
-                       " contacts, " + std::to_string(sys.n_unknowns()) + " unknowns)");
+    throw NumericError("walk: the network has fewer contacts than unknowns (" +
+                       std::to_string(sys.n_equations()) + " < " + std::to_string(sys.n_unknowns()) + ")");
   const Eigen::SparseMatrix<double> J = sys.jacobian(cfg.cell(), cfg.x, cfg.a);
   SparseLU f(lu);
   Eigen::VectorXd y;
   if (f.analyse(J) != LuStatus::Ok || f.factorise(J) != LuStatus::Ok || !(f.rcond() > 1e-15) ||
       f.solve(sys.self_stress_rhs(cfg.cell(), cfg.a), y, true) != LuStatus::Ok || !y.allFinite())
     throw NumericError("walk: the contact Jacobian is singular at the vertex");
-  WalkVertex<D> v;
-  v.cfg = cfg;
-  v.net = net;
   v.f.assign(y.data(), y.data() + y.size());
   for (std::size_t k = 0; k < v.net.contacts.size(); ++k) v.net.contacts[k].force = v.f[k];
   return v;
 }
 
 namespace {
-// The vertex where a rattler's cage closes (lo: the last point where it fits, placed): the
-// rattler whose (D+1)-th smallest gap to the backbone is smallest joins the backbone with
-// those D + 1 contacts (the network is square again), Newton puts it there exactly.
+// The pairs of backbone particles, not in net, within rel (units of their sigma) of touching.
 template <int D>
-EdgeResult<D> cage_vertex(const Configuration<D>& lo, const ContactNetwork<D>& e, const WalkParams& p,
-                          EdgeResult<D>& out) {
-  const auto pairs = all_image_pairs<D>(lo.cell(), lo.x, [&](int i, int j) { return 1.5 * lo.sigma(i, j); });
-  int best = -1;
-  double best_gap = INFINITY;
-  std::vector<Contact<D>> best_contacts;
-  for (int r = 0; r < e.N; ++r) {
-    if (!e.rattler[r]) continue;
-    std::vector<std::pair<double, Contact<D>>> near;
-    for (const auto& q : pairs) {
-      if (q.i == q.j) continue;
-      const int other = q.i == r ? q.j : (q.j == r ? q.i : -1);
-      if (other < 0 || e.rattler[other]) continue;
-      near.push_back({q.r.norm() - lo.sigma(q.i, q.j), Contact<D>{q.i, q.j, q.n, 0.0}});
+std::vector<Contact<D>> touching_pairs(const Configuration<D>& c, const ContactNetwork<D>& net, double rel) {
+  std::set<PairKey<D>> active;
+  for (const auto& k : net.contacts) active.insert(pair_key<D>(k.i, k.j, k.n));
+  std::vector<Contact<D>> out;
+  for (const auto& q : all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return 1.5 * c.sigma(i, j); })) {
+    if ((q.i == q.j && q.n == IVec<D>{}) || net.rattler[q.i] || net.rattler[q.j]) continue;
+    if (active.count(pair_key<D>(q.i, q.j, q.n))) continue;
+    if ((q.r.norm() - c.sigma(q.i, q.j)) / c.sigma(q.i, q.j) < rel) out.push_back({q.i, q.j, q.n, 0.0});
+  }
+  return out;
+}
+
+// The vertex at `at` on the square network `plus` (Newton has put it there), or, if other
+// pairs touch there too (closing at the same point: symmetric cells make it common), on plus
+// with them (hyperstatic, multipliers not unique), when Gauss-Newton finds every pair of it
+// touching at once. closed: the indices of the pairs that closed.
+template <int D>
+EdgeResult<D> vertex_result(Configuration<D> at, ContactNetwork<D> plus, std::vector<int> closed,
+                            const ContactNetwork<D>& e, const WalkParams& p, EdgeResult<D>& out) {
+  const auto also = touching_pairs(at, plus, p.coincide_gap);
+  if (!also.empty()) {
+    ContactNetwork<D> hyper = plus;
+    for (const auto& c : also)
+      closed.push_back(static_cast<int>(hyper.contacts.size())), hyper.contacts.push_back(c);
+    const int extra = static_cast<int>(hyper.contacts.size()) - hyper.isostatic_count();
+    const auto nr = newton_onset(at, hyper, p.corrector);
+    if (extra > 2 || nr.status != NewtonStatus::Converged) {
+      out.status = EdgeStatus::Coincident;
+      out.detail = std::to_string(also.size() + 1) + " pairs close at once (" + std::to_string(extra) +
+                   " beyond isostatic; Newton: " + to_string(nr.status) + ")";
+      return out;
     }
-    if (static_cast<int>(near.size()) < D + 1) continue;
-    std::sort(near.begin(), near.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    if (near[D].first < best_gap) {
-      best_gap = near[D].first, best = r;
-      best_contacts.clear();
-      for (int k = 0; k <= D; ++k) best_contacts.push_back(near[k].second);
-    }
+    at.x = nr.x, at.a = nr.a;
+    plus = std::move(hyper);
   }
-  out.status = EdgeStatus::RattlerCage;
-  if (best < 0) {
-    out.detail = "a rattler's cage closed but no rattler has D + 1 backbone neighbours";
-    return out;
-  }
-  ContactNetwork<D> plus = e;
-  plus.rattler[best] = 0;
-  const int first = static_cast<int>(plus.contacts.size());
-  for (const auto& c : best_contacts) plus.contacts.push_back(c);
-  const auto nr = newton_onset(lo, plus, p.corrector);
-  if (nr.status != NewtonStatus::Converged) {
-    out.detail = "Newton at the closed cage of rattler " + std::to_string(best) + ": " + to_string(nr.status);
-    return out;
-  }
-  Configuration<D> at = lo;
-  at.x = nr.x, at.a = nr.a;
   const GapScan<D> sv = scan_gaps(at, plus);
-  if (sv.backbone_rel < p.coincide_gap) {
-    out.status = EdgeStatus::Coincident;
-    out.detail = "rattler " + std::to_string(best) + " caged while another pair closes";
+  if (sv.backbone < 0.0) {
+    out.status = EdgeStatus::Failure;
+    out.detail = "a pair overlaps at the vertex";
     return out;
   }
   if (sv.rattler < 0.0 && !settle_rattlers(at, plus, p.rattler_fire, p.rattler_skin, p.rattler_margin)) {
-    out.detail = "another rattler does not fit where rattler " + std::to_string(best) + " is caged";
+    out.status = EdgeStatus::RattlerCage;
+    out.detail = "a rattler does not fit at the vertex";
     return out;
   }
   try {
@@ -281,24 +282,83 @@ EdgeResult<D> cage_vertex(const Configuration<D>& lo, const ContactNetwork<D>& e
     out.detail = err.what();
     return out;
   }
-  out.at.closed = first;
+  (void)e;
+  out.at.closed = std::move(closed);
   out.status = EdgeStatus::Vertex;
-  out.detail = "rattler " + std::to_string(best) + " caged (joins the backbone)";
+  return out;
+}
+
+// The vertex where a rattler's cage closes (lo: the last point where the rattlers fit,
+// placed with margin rattler_margin, bracketed to locate_tol): the pairs with a rattler that
+// are tight there (gap below kCageTight sigma; the others are far looser) are the cage, and
+// the rattlers in them join the backbone with them. They must make the network square again
+// (k rattlers, D k + 1 contacts: two released rattlers that touch join together); Newton puts
+// the vertex there exactly.
+template <int D>
+EdgeResult<D> cage_vertex(const Configuration<D>& lo, const ContactNetwork<D>& e, const WalkParams& p,
+                          EdgeResult<D>& out) {
+  constexpr double kCageTight = 1e-6;  // 1000 x the bracket width locate_tol, far below a loose gap
+  const auto pairs = all_image_pairs<D>(lo.cell(), lo.x, [&](int i, int j) { return 1.5 * lo.sigma(i, j); });
+  std::vector<Contact<D>> tight;
+  std::set<int> joining;
+  for (const auto& q : pairs) {
+    if (q.i == q.j && q.n == IVec<D>{}) continue;
+    if (!e.rattler[q.i] && !e.rattler[q.j]) continue;
+    if ((q.r.norm() - lo.sigma(q.i, q.j)) / lo.sigma(q.i, q.j) >= kCageTight) continue;
+    tight.push_back(Contact<D>{q.i, q.j, q.n, 0.0});
+    if (e.rattler[q.i]) joining.insert(q.i);
+    if (e.rattler[q.j]) joining.insert(q.j);
+  }
+  out.status = EdgeStatus::RattlerCage;
+  const int k = static_cast<int>(joining.size()), nt = static_cast<int>(tight.size());
+  if (k == 0 || nt != D * k + 1) {
+    out.detail = "a cage closed with " + std::to_string(nt) + " tight contacts on " + std::to_string(k) +
+                 " rattlers (D k + 1 needed)";
+    if (nt > D * k + 1) out.status = EdgeStatus::Coincident;
+    return out;
+  }
+  ContactNetwork<D> plus = e;
+  std::vector<int> closed;
+  for (int r : joining) plus.rattler[r] = 0;
+  for (const auto& c : tight)
+    closed.push_back(static_cast<int>(plus.contacts.size())), plus.contacts.push_back(c);
+  const auto nr = newton_onset(lo, plus, p.corrector);
+  if (nr.status != NewtonStatus::Converged) {
+    out.detail = "Newton at a closed cage: " + to_string(nr.status);
+    return out;
+  }
+  Configuration<D> at = lo;
+  at.x = nr.x, at.a = nr.a;
+  vertex_result(at, plus, closed, e, p, out);
+  if (out.status == EdgeStatus::Vertex)
+    out.detail = std::to_string(k) + " rattler(s) caged (joining the backbone)";
   return out;
 }
 }  // namespace
 
 template <int D>
-EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const WalkParams& p) {
+EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, int direction,
+                          const WalkParams& p) {
   EdgeResult<D> out;
   const auto fail = [&](EdgeStatus s, std::string why) {
     out.status = s;
     out.detail = std::move(why);
     return out;
   };
-  if (drop < 0 || drop >= static_cast<int>(v.net.contacts.size()) || (direction != 1 && direction != -1))
-    throw InvalidArgument("follow_edge: drop must index a contact and direction be +1 or -1");
-  const ContactNetwork<D> e = drop_contacts<D>(v.net, {drop}, out.released);
+  if (drop.empty() || (direction != 1 && direction != -1))
+    throw InvalidArgument("follow_edge: drop must name contacts and direction be +1 or -1");
+  for (int k : drop)
+    if (k < 0 || k >= static_cast<int>(v.net.contacts.size()))
+      throw InvalidArgument("follow_edge: contact " + std::to_string(k) + " is not in the vertex's network");
+  ContactNetwork<D> e;
+  if (p.release_rattlers) {
+    e = drop_contacts<D>(v.net, drop, out.released);
+  } else {  // the edge of the active set: every other contact stays closed
+    e = v.net;
+    e.contacts.clear();
+    for (int c = 0; c < static_cast<int>(v.net.contacts.size()); ++c)
+      if (std::find(drop.begin(), drop.end(), c) == drop.end()) e.contacts.push_back(v.net.contacts[c]);
+  }
   EdgeCurve<D> curve(e, p, v.cfg.shat);
   if (!curve.square_minus_one())
     return fail(EdgeStatus::Failure, "the edge network is not one contact short");
@@ -326,10 +386,15 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const
     }
     Eigen::VectorXd tn;
     if (!curve.tangent(next, t, tn)) return fail(EdgeStatus::Failure, "singular edge Jacobian");
-    // Climbing: a maximum of a along the edge before any pair closes ends the climb there.
-    if (direction > 0 && tn[curve.n() - 1] <= 0.0)
-      return fail(EdgeStatus::Extremum,
-                  "a reached a maximum along the edge at a = " + std::to_string(next.a));
+    // An extremum of a along the edge: counted; the edge goes on to its closing pair (a
+    // climbing edge that passes a maximum comes down to a vertex, where the climb resumes)
+    // unless stop_at_maximum.
+    if ((tn[curve.n() - 1] > 0.0) != (t[curve.n() - 1] > 0.0)) {
+      ++out.extrema;
+      if (p.stop_at_maximum && direction > 0 && tn[curve.n() - 1] <= 0.0)
+        return fail(EdgeStatus::Extremum,
+                    "a reached a maximum along the edge at a = " + std::to_string(next.a));
+    }
     GapScan<D> s = scan_gaps(next, e);
     if (!place_rattlers(next, s.rattler)) {
       // A rattler's cage closed within this step: bracket where (it still fits at lo), then
@@ -355,7 +420,7 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const
     }
     // A pair closed within this step: bracket the first crossing in arclength from cur.
     double s_lo = 0.0, s_hi = h;
-    Configuration<D> lo = cur, hi = next;
+    Configuration<D> lo = cur;
     GapScan<D> shi = s;
     for (int it = 0; it < 200 && s_hi - s_lo > p.locate_tol * a0; ++it) {
       const double sm = 0.5 * (s_lo + s_hi);
@@ -363,7 +428,7 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const
       if (curve.step(cur, t, sm, mid) < 0) break;
       const GapScan<D> smid = scan_gaps(mid, e);
       if (smid.backbone < 0.0)
-        hi = mid, shi = smid, s_hi = sm;
+        shi = smid, s_hi = sm;
       else
         lo = mid, s_lo = sm;
     }
@@ -376,49 +441,123 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const
     Configuration<D> at = lo;
     at.x = nr.x, at.a = nr.a;
     if (out.steps == 0 && std::abs(at.a - a0) <= p.locate_tol * a0)
-      return fail(EdgeStatus::Failure, "the dropped pair does not open in this direction");
-    const GapScan<D> sv = scan_gaps(at, plus);
-    if (sv.backbone_rel < p.coincide_gap)
-      return fail(EdgeStatus::Coincident, "pairs (" + std::to_string(shi.i) + "," + std::to_string(shi.j) +
-                                              ") and (" + std::to_string(sv.i) + "," + std::to_string(sv.j) +
-                                              ") close at once (a hyperstatic vertex)");
-    if (!place_rattlers(at, sv.rattler))
-      return fail(EdgeStatus::RattlerCage, "a rattler does not fit at the vertex");
-    try {
-      out.at = walk_vertex<D>(at, plus, p.lu);
-    } catch (const NumericError& err) {
-      return fail(EdgeStatus::Failure, err.what());
-    }
-    out.at.closed = static_cast<int>(plus.contacts.size()) - 1;
-    out.status = EdgeStatus::Vertex;
-    out.detail = "pair (" + std::to_string(shi.i) + "," + std::to_string(shi.j) + ") closed";
+      return fail(EdgeStatus::Failure,
+                  "pair (" + std::to_string(shi.i) + "," + std::to_string(shi.j) +
+                      ") closes at once: the edge does not leave the vertex in this direction");
+    vertex_result(at, plus, {static_cast<int>(plus.contacts.size()) - 1}, e, p, out);
+    if (out.status == EdgeStatus::Vertex)
+      out.detail = "pair (" + std::to_string(shi.i) + "," + std::to_string(shi.j) + ") closed";
     return out;
   }
 }
 
 template <int D>
-Ascent<D> ascend(const WalkVertex<D>& v0, const WalkParams& p, int first) {
+EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const WalkParams& p) {
+  return follow_edge(v, std::vector<int>{drop}, direction, p);
+}
+
+namespace {
+// Which contacts of v may be pivoted on: not those of a particle with D contacts or fewer
+// (force balance makes their multipliers zero: they bind nothing, the particle is a rattler).
+template <int D>
+std::vector<char> pivotable(const WalkVertex<D>& v) {
+  std::vector<int> z(v.net.N, 0);
+  for (const auto& c : v.net.contacts) ++z[c.i], ++z[c.j];
+  std::vector<char> ok(v.net.contacts.size(), 1);
+  for (std::size_t k = 0; k < ok.size(); ++k)
+    ok[k] = z[v.net.contacts[k].i] > D && z[v.net.contacts[k].j] > D;
+  return ok;
+}
+
+// The packing at a vertex that no edge leaves upwards: particles with D contacts or fewer
+// released as rattlers and placed in their cages, then certified as `jamfam check` would
+// (exact_onset re-reads the network at the touch tolerance).
+template <int D>
+Onset<D> jammed_at(const WalkVertex<D>& v, const WalkParams& p) {
+  int released = 0;
+  const ContactNetwork<D> net = drop_contacts<D>(v.net, {}, released);
+  Configuration<D> c = v.cfg;
+  if (released > 0 && !settle_rattlers(c, net, p.rattler_fire, p.rattler_skin, p.rattler_margin)) {
+    Onset<D> none;
+    none.cert.reason = "a released rattler does not fit its cage";
+    return none;
+  }
+  return exact_onset(c, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+}
+}  // namespace
+
+template <int D>
+std::vector<WalkEdge> edges_of(const WalkVertex<D>& v, int direction, const WalkParams& p) {
+  std::vector<WalkEdge> out;
+  const auto ok = pivotable(v);
+  if (!v.hyperstatic()) {
+    // da/ds = -lambda_k along the edge that opens k at unit rate: it moves a in `direction`
+    // when -direction f_k > 0.
+    for (int k = 0; k < static_cast<int>(v.f.size()); ++k)
+      if (ok[k] && -direction * v.f[k] > p.multiplier_tol)
+        out.push_back({{k}, direction, -direction * v.f[k]});
+  } else {
+    // A hyperstatic vertex (m contacts beyond square): drop m + 1, leaving an edge; it leaves
+    // in `direction` when its tangent, oriented so, opens every dropped pair.
+    const ContactSystem<D> sys(v.net, v.cfg.shat);
+    const Eigen::MatrixXd J(sys.jacobian(v.cfg.cell(), v.cfg.x, v.cfg.a));
+    const int nc = static_cast<int>(J.rows()), n = static_cast<int>(J.cols()), m = nc - (n - 1);
+    if (m < 2 || m > 3) return out;
+    std::vector<int> drop(m);
+    for (int q = 0; q < m; ++q) drop[q] = q;
+    for (;;) {
+      Eigen::MatrixXd R(nc - m, n);
+      for (int c = 0, r = 0; c < nc; ++c)
+        if (std::find(drop.begin(), drop.end(), c) == drop.end()) R.row(r++) = J.row(c);
+      Eigen::FullPivLU<Eigen::MatrixXd> lu(R);
+      if (lu.rank() == n - 1) {
+        Eigen::VectorXd t = lu.kernel().col(0).normalized();
+        if (t[n - 1] * direction < 0.0) t = -t;
+        bool opens = std::abs(t[n - 1]) > 1e-9;
+        for (int k : drop) opens = opens && ok[k] && J.row(k).dot(t) > 1e-9;
+        if (opens) out.push_back({drop, direction, std::abs(t[n - 1])});
+      }
+      int q = m - 1;
+      while (q >= 0 && drop[q] == nc - m + q) --q;
+      if (q < 0) break;
+      ++drop[q];
+      for (int r = q + 1; r < m; ++r) drop[r] = drop[r - 1] + 1;
+    }
+  }
+  // Steepest first (Dantzig's rule at a square vertex).
+  std::stable_sort(out.begin(), out.end(),
+                   [](const WalkEdge& x, const WalkEdge& y) { return x.rate > y.rate; });
+  return out;
+}
+
+template <int D>
+Ascent<D> ascend(const WalkVertex<D>& v0, const WalkParams& p, const std::vector<int>& first) {
   Ascent<D> out;
   WalkVertex<D> v = v0;
-  int drop = first;
+  std::vector<int> drop = first;
   for (;;) {
-    if (drop < 0) {
-      // Dantzig's rule: the steepest rising edge (da/ds = -lambda_k at unit opening rate).
-      double fmin = INFINITY;
-      for (int k = 0; k < static_cast<int>(v.f.size()); ++k)
-        if (v.f[k] < fmin) fmin = v.f[k], drop = k;
-      if (fmin > p.multiplier_tol) {
-        const auto on = exact_onset(v.cfg, ContactParams{kTouchTol}, NewtonParams{}, CertParams{});
+    if (drop.empty()) {
+      const auto up = edges_of(v, +1, p);
+      if (up.empty()) {
+        const double fmin = v.hyperstatic() ? INFINITY : [&] {
+          double f = INFINITY;
+          const auto ok = pivotable(v);
+          for (std::size_t k = 0; k < v.f.size(); ++k)
+            if (ok[k]) f = std::min(f, v.f[k]);
+          return f;
+        }();
+        if (fmin <= p.multiplier_tol) {
+          out.status = AscentStatus::ZeroMultiplier;
+          out.detail = "a zero multiplier and no negative one";
+          return out;
+        }
+        const auto on = jammed_at(v, p);
         out.packing = on;
         out.status = on.cert.certified ? AscentStatus::Jammed : AscentStatus::Uncertified;
         if (!on.cert.certified) out.detail = on.cert.reason;
         return out;
       }
-      if (fmin >= -p.multiplier_tol) {
-        out.status = AscentStatus::ZeroMultiplier;
-        out.detail = "a zero multiplier and no negative one";
-        return out;
-      }
+      drop = up.front().drop;
     }
     if (out.pivots >= p.max_pivots) {
       out.status = AscentStatus::PivotLimit;
@@ -434,37 +573,150 @@ Ascent<D> ascend(const WalkVertex<D>& v0, const WalkParams& p, int first) {
       return out;
     }
     v = e.at;
-    drop = -1;
+    drop.clear();
   }
 }
+
+template <int D>
+Ascent<D> ascend(const WalkVertex<D>& v, const WalkParams& p, int first) {
+  return ascend(v, p, first < 0 ? std::vector<int>{} : std::vector<int>{first});
+}
+
+namespace {
+// A vertex's identity within one neighbours() call: its network and a (to 1e-10 relative).
+template <int D>
+std::string vertex_id(const WalkVertex<D>& v) {
+  char a[32];
+  std::snprintf(a, sizeof a, "%.10e", v.cfg.a);
+  return network_key(v.net, v.cfg.shat, v.cfg.gamma) + "@" + a;
+}
+
+template <int D>
+struct NeighbourSearch {
+  const WalkParams& p;
+  Neighbours<D>& out;
+  std::set<std::string> seen;  // vertices already climbed from (climb_all)
+  std::string where;           // the edge path, for failure messages
+
+  void fail(const std::string& what, const std::string& why) {
+    out.failures.push_back(where + what + ": " + why);
+  }
+  static std::string name(const std::vector<int>& drop) {
+    std::string s;
+    for (int k : drop) s += (s.empty() ? "" : "+") + std::to_string(k);
+    return s;
+  }
+
+  // Up every rising edge of q but `back` (then Dantzig's single path, or every branch with
+  // climb_all: a rises at each vertex, and vertices are climbed from once).
+  void climb(const WalkVertex<D>& q, const std::vector<int>& back) {
+    for (const auto& edge : edges_of(q, +1, p)) {
+      if (edge.drop == back) continue;
+      ++out.climbs;
+      if (!p.climb_all) {
+        const Ascent<D> up = ascend(q, p, edge.drop);
+        if (up.status == AscentStatus::Jammed)
+          out.packings.push_back(up.packing);
+        else
+          fail(name(edge.drop) + " up", to_string(up.status) + ": " + up.detail);
+        continue;
+      }
+      const EdgeResult<D> e = follow_edge(q, edge.drop, +1, p);
+      if (e.status != EdgeStatus::Vertex) {
+        fail(name(edge.drop) + " up", to_string(e.status) + ": " + e.detail);
+        continue;
+      }
+      if (!seen.insert(vertex_id(e.at)).second) continue;
+      if (edges_of(e.at, +1, p).empty()) {
+        const Ascent<D> top = ascend(e.at, p, std::vector<int>{});
+        if (top.status == AscentStatus::Jammed)
+          out.packings.push_back(top.packing);
+        else
+          fail(name(edge.drop) + " up", to_string(top.status) + ": " + top.detail);
+      } else {
+        climb(e.at, {});
+      }
+    }
+  }
+
+  // Down the edge `drop` of v, then climb; with depth > 1 also down each falling edge of the
+  // vertex reached (but back) before climbing.
+  void descend(const WalkVertex<D>& v, const std::vector<int>& drop, int depth) {
+    const EdgeResult<D> down = follow_edge(v, drop, -1, p);
+    ++out.edges_down;
+    const std::string at = where;
+    where += "edge " + name(drop) + " down, ";
+    if (down.status != EdgeStatus::Vertex) {
+      fail("", to_string(down.status) + ": " + down.detail);
+    } else {
+      climb(down.at, down.at.closed);
+      if (depth > 1)
+        for (const auto& edge : edges_of(down.at, -1, p))
+          if (edge.drop != down.at.closed) descend(down.at, edge.drop, depth - 1);
+    }
+    where = at;
+  }
+};
+}  // namespace
 
 template <int D>
 Neighbours<D> neighbours(const Onset<D>& packing, const WalkParams& p) {
   p.validate();
   Neighbours<D> out;
   const WalkVertex<D> v = walk_vertex<D>(packing.cfg, packing.net, p.lu);
-  for (int k = 0; k < static_cast<int>(v.f.size()); ++k) {
-    const EdgeResult<D> down = follow_edge(v, k, -1, p);
-    ++out.edges_down;
-    if (down.status != EdgeStatus::Vertex) {
-      out.failures.push_back("edge " + std::to_string(k) + " down: " + to_string(down.status) + ": " +
-                             down.detail);
-      continue;
-    }
-    const WalkVertex<D>& q = down.at;
-    for (int m = 0; m < static_cast<int>(q.f.size()); ++m) {
-      if (m == q.closed || !(q.f[m] < -p.multiplier_tol)) continue;
-      const Ascent<D> up = ascend(q, p, m);
-      ++out.climbs;
-      if (up.status == AscentStatus::Jammed)
-        out.packings.push_back(up.packing);
-      else
-        out.failures.push_back("edge " + std::to_string(k) + " down, " + std::to_string(m) +
-                               " up: " + to_string(up.status) + ": " + up.detail);
-    }
-  }
+  NeighbourSearch<D> search{p, out, {}, {}};
+  for (const auto& edge : edges_of(v, -1, p)) search.descend(v, edge.drop, p.depth);
   return out;
 }
+
+namespace {
+// Runs work(i) for i in [0, n) on `threads` threads (each i once; results are the caller's).
+template <class F>
+void parallel_for(std::size_t n, int threads, F&& work) {
+  std::atomic<std::size_t> cursor{0};
+  auto run = [&] {
+    for (std::size_t i; (i = cursor++) < n;) work(i);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads && static_cast<std::size_t>(t) < n; ++t) pool.emplace_back(run);
+  run();
+  for (auto& th : pool) th.join();
+}
+
+// What expanding one vertex gives: the vertices its edges reach, in edge order, and the
+// packing it is if no edge leaves it upwards.
+template <int D>
+struct Expansion {
+  std::vector<WalkVertex<D>> reached;
+  std::optional<Onset<D>> packing;
+  std::vector<std::string> failures;
+  long edges = 0;
+};
+
+template <int D>
+Expansion<D> expand_vertex(const WalkVertex<D>& v, const WalkParams& p) {
+  Expansion<D> out;
+  const auto up = edges_of(v, +1, p), down = edges_of(v, -1, p);
+  if (up.empty()) {
+    const Ascent<D> top = ascend(v, p, std::vector<int>{});
+    if (top.status == AscentStatus::Jammed)
+      out.packing = top.packing;
+    else
+      out.failures.push_back("a vertex no edge leaves upwards: " + to_string(top.status) + ": " + top.detail);
+  }
+  for (const auto* set : {&up, &down})
+    for (const auto& e : *set) {
+      ++out.edges;
+      EdgeResult<D> r = follow_edge(v, e.drop, e.direction, p);
+      if (r.status == EdgeStatus::Vertex)
+        out.reached.push_back(std::move(r.at));
+      else
+        out.failures.push_back("an edge " + std::string(e.direction > 0 ? "up" : "down") + ": " +
+                               to_string(r.status) + ": " + r.detail);
+    }
+  return out;
+}
+}  // namespace
 
 template <int D>
 Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p, long max_packings,
@@ -473,54 +725,90 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
   if (threads < 1) throw InvalidArgument("walk: threads must be >= 1");
   Closure<D> out;
   std::set<std::string> seen;
+  const auto full = [&] {
+    return max_packings > 0 && static_cast<long>(out.packings.size()) >= max_packings;
+  };
   auto add = [&](const Onset<D>& on, int depth) {
-    if (max_packings > 0 && static_cast<long>(out.packings.size()) >= max_packings) return;
+    if (full()) return;
     std::string key = network_key(on.net, on.cfg.shat, on.cfg.gamma);
     if (!seen.insert(key).second) return;
     out.packings.push_back(on);
     out.keys.push_back(std::move(key));
     out.depth.push_back(depth);
   };
-  for (const auto& on : start) add(on, 0);
-  std::size_t next = 0;
-  for (int level = 0; next < out.packings.size(); ++level) {
-    const std::size_t end = out.packings.size();
-    std::vector<Neighbours<D>> found(end - next);
-    std::atomic<std::size_t> cursor{next};
-    auto work = [&] {
-      for (std::size_t i; (i = cursor++) < end;) {
-        const Onset<D>& on = out.packings[i];
-        if (on.cert.hyperstatic) continue;
+  if (!p.all_vertices) {
+    // Jammed packings closed under neighbours (down one edge, up every rising edge).
+    for (const auto& on : start) add(on, 0);
+    std::size_t next = 0;
+    for (int level = 0; next < out.packings.size() && !full(); ++level) {
+      const std::size_t end = out.packings.size();
+      std::vector<Neighbours<D>> found(end - next);
+      parallel_for(end - next, threads, [&](std::size_t i) {
         try {
-          found[i - next] = neighbours(on, p);
+          found[i] = neighbours(out.packings[next + i], p);
         } catch (const NumericError& e) {
-          found[i - next].failures.push_back(std::string("its vertex: ") + e.what());
+          found[i].failures.push_back(std::string("its vertex: ") + e.what());
         }
+      });
+      for (std::size_t i = next; i < end; ++i) {
+        const auto& nb = found[i - next];
+        ++out.expanded;
+        out.edges_down += nb.edges_down, out.climbs += nb.climbs;
+        for (const auto& f : nb.failures) out.failures.push_back("packing " + std::to_string(i) + ": " + f);
+        for (const auto& q : nb.packings) add(q, level + 1);
       }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& th : pool) th.join();
-    for (std::size_t i = next; i < end; ++i) {
-      const auto& nb = found[i - next];
-      if (!out.packings[i].cert.hyperstatic) ++out.expanded;
-      out.edges_down += nb.edges_down, out.climbs += nb.climbs;
-      for (const auto& f : nb.failures) out.failures.push_back("packing " + std::to_string(i) + ": " + f);
-      for (const auto& q : nb.packings) add(q, level + 1);
+      next = end;
     }
-    next = end;
-    if (max_packings > 0 && static_cast<long>(out.packings.size()) >= max_packings) break;
+    out.closed = next == out.packings.size();
+    return out;
   }
-  out.closed = next == out.packings.size();
+  // Every vertex of the feasible set's edge graph at this gamma, breadth first from the
+  // packings' vertices, every edge followed in both directions; the packings are the vertices
+  // that no edge leaves upwards. A vertex is known by its network and a (to 1e-9 relative).
+  std::set<std::string> known;
+  std::vector<WalkVertex<D>> level_now;
+  auto vertex_key = [](const WalkVertex<D>& v) {
+    char a[32];
+    std::snprintf(a, sizeof a, "%.9e", v.cfg.a);
+    return network_key(v.net, v.cfg.shat, v.cfg.gamma) + "@" + a;
+  };
+  for (const auto& on : start) {
+    WalkVertex<D> v = walk_vertex<D>(on.cfg, on.net, p.lu);
+    if (known.insert(vertex_key(v)).second) level_now.push_back(std::move(v));
+  }
+  for (int level = 0; !level_now.empty() && !full(); ++level) {
+    std::vector<Expansion<D>> ex(level_now.size());
+    parallel_for(level_now.size(), threads, [&](std::size_t i) {
+      try {
+        ex[i] = expand_vertex(level_now[i], p);
+      } catch (const NumericError& e) {
+        ex[i].failures.push_back(std::string("a vertex: ") + e.what());
+      }
+    });
+    std::vector<WalkVertex<D>> level_next;
+    for (std::size_t i = 0; i < ex.size(); ++i) {
+      ++out.expanded;
+      out.edges_down += ex[i].edges;
+      for (const auto& f : ex[i].failures) out.failures.push_back(f);
+      if (ex[i].packing) add(*ex[i].packing, level);
+      for (auto& w : ex[i].reached)
+        if (known.insert(vertex_key(w)).second) level_next.push_back(std::move(w));
+    }
+    level_now = std::move(level_next);
+  }
+  out.vertices = static_cast<long>(known.size());
+  out.closed = level_now.empty();
   return out;
 }
 
-#define JAMFAM_INSTANTIATE(D)                                                                       \
-  template WalkVertex<D> walk_vertex(const Configuration<D>&, const ContactNetwork<D>&, LuBackend); \
-  template EdgeResult<D> follow_edge(const WalkVertex<D>&, int, int, const WalkParams&);            \
-  template Ascent<D> ascend(const WalkVertex<D>&, const WalkParams&, int);                          \
-  template Neighbours<D> neighbours(const Onset<D>&, const WalkParams&);                            \
+#define JAMFAM_INSTANTIATE(D)                                                                                \
+  template WalkVertex<D> walk_vertex(const Configuration<D>&, const ContactNetwork<D>&, LuBackend);          \
+  template EdgeResult<D> follow_edge(const WalkVertex<D>&, int, int, const WalkParams&);                     \
+  template EdgeResult<D> follow_edge(const WalkVertex<D>&, const std::vector<int>&, int, const WalkParams&); \
+  template std::vector<WalkEdge> edges_of(const WalkVertex<D>&, int, const WalkParams&);                     \
+  template Ascent<D> ascend(const WalkVertex<D>&, const WalkParams&, const std::vector<int>&);               \
+  template Ascent<D> ascend(const WalkVertex<D>&, const WalkParams&, int);                                   \
+  template Neighbours<D> neighbours(const Onset<D>&, const WalkParams&);                                     \
   template Closure<D> walk_closure(const std::vector<Onset<D>>&, const WalkParams&, long, int);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)

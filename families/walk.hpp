@@ -3,16 +3,19 @@
 // vertex of that feasible set whose multipliers are its contact forces. This module moves
 // between such vertices exactly:
 //
-//   follow_edge  drop one active contact (and, if that leaves a particle with D contacts or
-//                fewer, that particle's other contacts: it is released as a rattler) and
-//                follow the curve the remaining contacts define, with a as the parameter,
-//                until another pair closes (located by bisection, then Newton on the new
-//                square network: the vertex to round-off);
-//   ascend       from a vertex, pivot on the most negative multiplier (Dantzig's rule: the
-//                steepest rising edge) until every multiplier is positive, then certify the
-//                packing as `jamfam check` would (exact_onset);
+//   follow_edge  drop one active contact (or m + 1 at a vertex m contacts beyond square)
+//                and follow the curve the remaining contacts define by pseudo-arclength
+//                continuation in (backbone coordinates, a) - it may pass extrema of a - until
+//                another pair closes (bracketed by bisection, then Newton on the new square
+//                network: the vertex to round-off), several at once (a hyperstatic vertex), or
+//                a rattler's cage closes (it joins the backbone with its D + 1 contacts);
+//   ascend       from a vertex, pivot on the steepest rising edge (Dantzig's rule) until no
+//                edge rises, then certify the packing as `jamfam check` would (exact_onset);
 //   neighbours   the jammed packings reached from a packing by descending each of its edges
-//                to the first vertex and climbing every rising edge there other than back.
+//                to the first vertex and climbing every rising edge there other than back;
+//   walk_closure every vertex of the edge graph at one gamma, breadth first, each edge both
+//                ways; the jammed packings are the vertices no edge leaves upwards (or the
+//                packings closed under neighbours: measured to miss some, docs/walk.md).
 //
 // Units and signs: a in units of L (sigma_i = a shat_i); gaps g_c = |r_c| - a shat_c in units
 // of L; multipliers are the self-stress f with J^T f = (0, ..., 0, -D L^D / a) (P = 1, as
@@ -21,7 +24,8 @@
 //
 // Rattlers stay obstacles: after every accepted step they are re-placed in their cages if a
 // pair with a rattler overlaps (settle_rattlers, backbone frozen); a rattler that no longer
-// fits ends the edge (RattlerCage, reported: not yet turned into a vertex).
+// fits is bracketed and joins the backbone there (a vertex), and a particle left with D
+// contacts at a vertex (its multipliers vanish) is released when the packing is certified.
 #pragma once
 #include <string>
 #include <vector>
@@ -49,8 +53,27 @@ struct WalkParams {
   // Another pair within this gap (units of its sigma) of touching at a located vertex closes
   // at the same time (a hyperstatic vertex): 100 x the touch tolerance.
   double coincide_gap = 1e-9;
+  // Neighbours: descend through this many vertices before climbing (1: the edge's first
+  // vertex; physics.md sec. 4c's depth), and climb every rising edge at every vertex on the way
+  // up (climb_all) rather than the steepest one only (Dantzig's rule).
+  // The closure (walk_closure): over every vertex of the feasible set's edge graph, each edge
+  // followed both ways, the packings being the vertices no edge leaves upwards (true: the
+  // default, complete where measured), or over jammed packings by neighbours (false).
+  bool all_vertices = true;
+  int depth = 1;
+  // Dropping a contact of a particle with D + 1 contacts: release the particle as a rattler at
+  // once (true), or keep its other D contacts closed, the edge of the active set (false: it
+  // slides on its neighbours and may close a pair of its own; a vertex where it still has D
+  // contacts has zero multipliers there and releases it then).
+  bool release_rattlers = false;
+  // A climbing edge that reaches a maximum of a before any pair closes: stop there (Extremum)
+  // or follow it on down to its closing pair and climb again from that vertex.
+  bool stop_at_maximum = false;
+  bool climb_all = false;
   int max_pivots = 500;    // an ascent that pivots more often is stopped (PivotLimit)
   int max_steps = 100000;  // steps along one edge
+  // KLU (the tracer's): at N = 6 a dense partial-pivot LU of the same systems was slower (8.6-9.1 s
+  // against 7.0 s for the gamma = 0 closure, one run each, the machine shared).
   LuBackend lu = LuBackend::Klu;
   // Rattlers re-placed as the tracer places them (ContinuationParams' defaults).
   FireParams rattler_fire = [] {
@@ -72,6 +95,11 @@ struct WalkParams {
     v.num("locate_tol", s.locate_tol, open(0, 1e-3));
     v.num("multiplier_tol", s.multiplier_tol, gt(0));
     v.num("coincide_gap", s.coincide_gap, open(0, 1e-3));
+    v.boolean("all_vertices", s.all_vertices);
+    v.integer("depth", s.depth, closed(1, 4));
+    v.boolean("climb_all", s.climb_all);
+    v.boolean("release_rattlers", s.release_rattlers);
+    v.boolean("stop_at_maximum", s.stop_at_maximum);
     v.integer("max_pivots", s.max_pivots, ge(1));
     v.integer("max_steps", s.max_steps, ge(1));
     v.choice(
@@ -91,22 +119,33 @@ struct WalkParams {
 template <int D>
 struct WalkVertex {
   Configuration<D> cfg;
-  ContactNetwork<D> net;  // the active contacts; rattler flags for the rest
-  std::vector<double> f;  // multipliers (self-stress at P = 1) in net.contacts order
-  int closed = -1;        // the contact (index) that closed last: going back drops it
+  ContactNetwork<D> net;    // the active contacts; rattler flags for the rest
+  std::vector<double> f;    // multipliers (self-stress at P = 1) in net.contacts order; empty
+                            // at a hyperstatic vertex (pairs closing at once: not unique)
+  std::vector<int> closed;  // the contacts (indices) that closed last: going back drops them
+  bool hyperstatic() const { return f.empty(); }
 };
 
-// The vertex of a square network at a configuration that satisfies it (a certified
-// packing's, or one Newton put there): its multipliers. NumericError if J is singular or
-// the network not square.
+// An edge leaving a vertex: the contacts it drops (one at a square vertex; m + 1 at a vertex
+// m contacts beyond square) and the direction of a along it; rate: how steeply a moves (-f_k
+// direction at a square vertex, |t_a| of the unit tangent at a hyperstatic one).
+struct WalkEdge {
+  std::vector<int> drop;
+  int direction;
+  double rate;
+};
+
+// The vertex of a network at a configuration that satisfies it (a certified packing's, or one
+// Newton put there): its multipliers if square; none if hyperstatic. NumericError if J is
+// singular or the network has fewer contacts than unknowns.
 template <int D>
 WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu);
 
 enum class EdgeStatus {
   Vertex,       // a pair closed: the next vertex
   Extremum,     // a reached an extremum along the edge before any pair closed
-  RattlerCage,  // a rattler no longer fits its cage (not handled yet: reported)
-  Coincident,   // two pairs closed at once (a hyperstatic vertex: reported)
+  RattlerCage,  // a rattler's cage closed and could not be made a vertex (reported)
+  Coincident,   // more pairs closed at once than handled (3 or more beyond square: reported)
   Failure       // a singular system, a step limit, or the dropped pair not opening
 };
 std::string to_string(EdgeStatus s);
@@ -118,13 +157,24 @@ struct EdgeResult {
   std::string detail;  // which pair closed, or why not
   long steps = 0;      // accepted steps
   int released = 0;    // particles released as rattlers when the contact was dropped
+  int extrema = 0;     // extrema of a passed along the edge
 };
 
 // Follow the edge of v that drops v.net.contacts[drop], with a moving in `direction` (+1 up,
 // -1 down), to the next vertex. The dropped pair must open in that direction (it does when
 // direction = -sign(f_drop)).
 template <int D>
+EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, int direction,
+                          const WalkParams& p);
+template <int D>
 EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const WalkParams& p);
+
+// The edges that leave v with a moving in `direction`, steepest first: at a square vertex one
+// per contact whose multiplier has the sign -direction (contacts of particles with D contacts
+// or fewer excluded: their multipliers vanish); at a hyperstatic vertex (1 or 2 beyond
+// square) every set of m + 1 contacts whose dropping leaves an edge that opens them all.
+template <int D>
+std::vector<WalkEdge> edges_of(const WalkVertex<D>& v, int direction, const WalkParams& p);
 
 enum class AscentStatus {
   Jammed,          // every multiplier positive and certified: a jammed packing
@@ -149,6 +199,8 @@ struct Ascent {
 // negative multiplier), then at each vertex along the most negative multiplier's edge.
 template <int D>
 Ascent<D> ascend(const WalkVertex<D>& v, const WalkParams& p, int first = -1);
+template <int D>
+Ascent<D> ascend(const WalkVertex<D>& v, const WalkParams& p, const std::vector<int>& first);
 
 template <int D>
 struct Neighbours {
@@ -161,19 +213,22 @@ struct Neighbours {
 template <int D>
 Neighbours<D> neighbours(const Onset<D>& packing, const WalkParams& p);
 
-// The set of jammed packings at one gamma closed under neighbours, from `start` (certified
-// packings at that gamma): breadth first, level by level, each level's packings expanded on
-// `threads` threads and their neighbours taken in (packing, edge) order, so the set, its order
-// and every count do not depend on the thread count. One packing per network key (the first
-// reached); hyperstatic packings are kept but not expanded (their vertex is not square).
-// Stops when no packing is unexpanded (closed) or max_packings are held (0: no limit).
+// The jammed packings at one gamma that the walk reaches from `start` (certified packings at
+// that gamma). WalkParams::all_vertices (the default): every vertex of the feasible set's edge
+// graph breadth first from the packings' vertices, each edge followed both ways, a packing
+// wherever no edge leaves a vertex upwards; otherwise the packings closed under neighbours.
+// Level by level on `threads` threads, merged in order: the set, its order and every count do
+// not depend on the thread count. One packing per network key (the first reached);
+// hyperstatic ones kept. Stops when nothing is left to expand (closed) or max_packings are
+// held (0: no limit).
 template <int D>
 struct Closure {
   std::vector<Onset<D>> packings;  // in the order found (the start first)
   std::vector<std::string> keys;   // their network keys
   std::vector<int> depth;          // BFS level: 0 for the start
   std::vector<std::string> failures;
-  long edges_down = 0, climbs = 0, expanded = 0;
+  long edges_down = 0, climbs = 0, expanded = 0;  // all_vertices: edges followed, vertices expanded
+  long vertices = 0;                              // all_vertices: vertices found
   bool closed = false;
 };
 template <int D>

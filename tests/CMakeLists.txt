@@ -41,6 +41,7 @@ add_test(NAME exact_density_py COMMAND /usr/bin/python3 -m pytest -q -p no:cache
 set_tests_properties(exact_density_py PROPERTIES LABELS python ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 # Round 2 (issue 32): directory outputs, damaged family tables, one family writer at a time.
 add_test(NAME cli_fault_graph COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_fault_graph_test.sh $<TARGET_FILE:jamfam>)
+add_test(NAME cli_walk COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_walk_test.sh $<TARGET_FILE:jamfam>)
 # bench/compare_hits.py (chi-square of two catalogues' hit frequencies) on a null case and a
 # coarser protocol; needs /usr/bin/python3 with scipy (scripts/install-deps.sh).
 add_test(NAME compare_hits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/compare_hits_test.sh $<TARGET_FILE:jamfam>)

@@ -76,12 +76,13 @@ TEST_CASE("walk: along an edge a falls at the rate of the dropped contact's forc
   REQUIRE(tested >= 3);
 }
 
-TEST_CASE("walk: down an edge to the next vertex, and back up the edge that closes it, is the packing again",
-          "[walk]") {
+namespace {
+template <int D>
+void down_and_back(int N, double gamma, int count, long need) {
   WalkParams p;
-  long back = 0, edges = 0;
-  for (const auto& on : seeded<2>(6, 0.1, 12)) {
-    const auto v = walk_vertex<2>(on.cfg, on.net, p.lu);
+  long back = 0, edges = 0, climbed = 0;
+  for (const auto& on : seeded<D>(N, gamma, count)) {
+    const auto v = walk_vertex<D>(on.cfg, on.net, p.lu);
     for (int k = 0; k < static_cast<int>(v.f.size()); ++k) {
       const auto down = follow_edge(v, k, -1, p);
       ++edges;
@@ -91,7 +92,7 @@ TEST_CASE("walk: down an edge to the next vertex, and back up the edge that clos
       // An edge that passed a minimum of a before its pair closed goes back down first (the
       // closing pair's multiplier is positive there), and one that released a rattler goes
       // back through a cage: only the plain ones climb straight back.
-      if (down.released || !(q.f[q.closed] < 0.0)) continue;
+      if (down.released || q.hyperstatic() || q.closed.size() != 1 || !(q.f[q.closed[0]] < 0.0)) continue;
       const auto up = ascend(q, p, q.closed);  // back along the same edge: the packing
       CAPTURE(k, to_string(up.status), up.detail);
       REQUIRE(up.status == AscentStatus::Jammed);
@@ -99,10 +100,25 @@ TEST_CASE("walk: down an edge to the next vertex, and back up the edge that clos
       REQUIRE(key_of(up.packing) == key_of(on));
       REQUIRE(std::abs(up.packing.phi - on.phi) < 1e-12);
       ++back;
+      // A vertex below is rigid but not jammed: the ascent climbs to a certified packing
+      // above it.
+      const auto top = ascend(q, p);
+      CAPTURE(to_string(top.status), top.detail);
+      REQUIRE(top.status == AscentStatus::Jammed);
+      REQUIRE(top.packing.cert.certified);
+      REQUIRE(top.packing.phi > packing_fraction(D, q.cfg.shat, q.cfg.a, q.cfg.L));
+      ++climbed;
     }
   }
-  INFO("edges " << edges << ", climbed back " << back);
-  REQUIRE(back >= 10);
+  INFO("edges " << edges << ", climbed back " << back << ", climbed up " << climbed);
+  REQUIRE(back >= need);
+}
+}  // namespace
+
+TEST_CASE("walk: down an edge to the next vertex, and back up the edge that closes it, is the packing again",
+          "[walk]") {
+  down_and_back<2>(6, 0.1, 12, 10);
+  down_and_back<3>(8, 0.0, 3, 5);
 }
 
 TEST_CASE("walk: the neighbours of a packing are certified packings with other networks and phi", "[walk]") {
@@ -116,4 +132,46 @@ TEST_CASE("walk: the neighbours of a packing are certified packings with other n
     REQUIRE(q.cert.certified);
     REQUIRE(std::abs(q.cfg.gamma - on.cfg.gamma) < 1e-15);
   }
+}
+
+TEST_CASE("walk: the N = 6 closure at gamma = 0 is the exact set's 68 packings and holds every seeded one",
+          "[walk][closure]") {
+  // 68: results/graph/exact (the union of every seeded family map crossing gamma = 0, an
+  // independent method; 20000 protocol-1 seeds find 68 there too). The walk starts from one
+  // protocol-1 packing; 300 seeds' packings must all be in it.
+  const auto start = seeded<2>(6, 0.0, 1);
+  const auto c = walk_closure<2>(start, WalkParams{}, 0, 2);
+  for (const auto& f : c.failures) UNSCOPED_INFO(f);
+  REQUIRE(c.closed);
+  REQUIRE(c.failures.empty());
+  REQUIRE(c.packings.size() == 68);
+  const std::set<std::string> keys(c.keys.begin(), c.keys.end());
+  REQUIRE(keys.size() == 68);
+  for (const auto& on : c.packings) {
+    REQUIRE(on.cert.certified);
+    REQUIRE(on.cfg.gamma == 0.0);
+  }
+  long seeds = 0;
+  for (std::uint64_t s = 0; s < 300; ++s) {
+    const auto r = protocol1<2>(6, 0.0, s, Protocol1Params{});
+    if (!r.certified) continue;
+    CAPTURE(s, r.onset.phi);
+    REQUIRE(keys.count(key_of(r.onset)) == 1);
+    ++seeds;
+  }
+  REQUIRE(seeds >= 290);
+}
+
+TEST_CASE("walk: the closure is the same on 1 and 2 threads (N = 6, gamma = 0.1: the exact set's 55)",
+          "[walk][closure]") {
+  const auto start = seeded<2>(6, 0.1, 1);
+  const auto one = walk_closure<2>(start, WalkParams{}, 0, 1);
+  const auto two = walk_closure<2>(start, WalkParams{}, 0, 2);
+  REQUIRE(one.closed);
+  REQUIRE(one.packings.size() == 55);
+  REQUIRE(one.keys == two.keys);
+  REQUIRE(one.depth == two.depth);
+  REQUIRE(one.vertices == two.vertices);
+  REQUIRE(one.edges_down == two.edges_down);
+  for (std::size_t k = 0; k < one.packings.size(); ++k) REQUIRE(one.packings[k].phi == two.packings[k].phi);
 }

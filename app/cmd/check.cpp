@@ -31,6 +31,7 @@
 #include "jamfam/storage/export.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
+#include "walk_store.hpp"
 
 namespace jamfam::cli {
 namespace {
@@ -165,7 +166,38 @@ int check_catalogue(const std::string& path, int threads, int dim, long sample, 
   std::cout << "check: " << static_cast<long>(rows.size()) - bad << "/" << rows.size()
             << " re-derived packings certified and consistent with their rows (" << all
             << " in the catalogue)\n";
-  return bad > 0 || !fam_problems.empty() ? 1 : 0;
+  // The packings the landscape walk stored (walk_packings), re-derived the same way.
+  auto walked = walk_packings(cat);
+  const std::size_t walked_all = walked.size();
+  if (sample > 0 && static_cast<std::size_t>(sample) < walked.size()) {
+    std::mt19937_64 rng(sample_seed);
+    std::shuffle(walked.begin(), walked.end(), rng);
+    walked.resize(static_cast<std::size_t>(sample));
+    std::sort(walked.begin(), walked.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  }
+  long bad_walk = 0;
+  run_ordered(
+      static_cast<long>(walked.size()), resolve_threads(threads),
+      [&](long k) -> Verdict {
+        const auto& w = walked[static_cast<std::size_t>(k)];
+        const std::string where = path + ": walk packing " + std::to_string(w.id);
+        PackingRow expect;
+        expect.id = w.id, expect.gamma = w.gamma, expect.network_key = w.network_key, expect.phi = w.phi;
+        try {
+          return check_one(parse_record_text(w.record, where), where, 0, &expect);
+        } catch (const FormatError& e) {
+          return {false, "FAIL " + where + ": unreadable record: " + e.what()};
+        }
+      },
+      [&](long, Verdict v) {
+        bad_walk += !v.ok;
+        std::cout << v.text << '\n';
+      });
+  if (walked_all > 0)
+    std::cout << "check: " << static_cast<long>(walked.size()) - bad_walk << "/" << walked.size()
+              << " re-derived walk packings certified and consistent with their rows (" << walked_all
+              << " in the catalogue)\n";
+  return bad > 0 || bad_walk > 0 || !fam_problems.empty() ? 1 : 0;
 }
 
 int cmd_check(const std::string& path, int threads, int dim, std::optional<long> sample_opt,

@@ -24,15 +24,18 @@
 #include "jamfam/storage/check.hpp"
 #include "theory_tables.hpp"
 #include "trace.hpp"
+#include "walk_store.hpp"
 
 namespace jamfam::cli {
 namespace {
 int cmd_export(const std::string& catalogue, const std::string& format, const std::string& gamma_s,
-               const std::string& key, const std::string& outpath, int dim) {
+               const std::string& key, const std::string& outpath, int dim, const std::string& origin) {
   if (!fs::exists(catalogue)) throw ExitError{4, "catalogue '" + catalogue + "' does not exist"};
   refuse_same_file(outpath, {catalogue});
   if (format != "jsonl" && format != "csv" && format != "xyz")
     throw ExitError{2, "--format must be jsonl, csv or xyz, got '" + format + "'"};
+  if (origin != "all" && origin != "seeds" && origin != "walk")
+    throw ExitError{2, "--origin must be all, seeds or walk, got '" + origin + "'"};
   const Catalogue cat = Catalogue::open_read_only(catalogue);
   require_dim(cat, dim, catalogue);
   std::optional<double> gamma;
@@ -42,7 +45,12 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
     gamma = g.front();
   }
   const ReadSnapshot view(cat);  // the numbers as of one moment, whoever writes meanwhile
-  const auto rows = cat.packings(gamma, key);
+  const auto rows = origin == "walk" ? std::vector<PackingRow>{} : cat.packings(gamma, key);
+  // Packings the landscape walk found (no hits): after the seeded ones, packing_id "w<id>".
+  std::vector<WalkPackingRow> walked;
+  if (origin != "seeds")
+    for (auto& w : walk_packings(cat, gamma))
+      if (key.empty() || w.network_key == key) walked.push_back(std::move(w));
   Output out(outpath);
   if (format == "csv")
     out.line("gamma,packing_id,key_digest,phi,hits,first_seed,tau_over_p,sxy_over_p,flagged,network_key");
@@ -63,15 +71,32 @@ int cmd_export(const std::string& catalogue, const std::string& format, const st
       out.line(frame);
     }
   }
+  for (const auto& w : walked) {
+    const std::string where = "catalogue '" + catalogue + "' walk packing " + std::to_string(w.id);
+    if (format == "jsonl") {
+      parse_record_text(w.record, where);
+      out.line(w.record);
+    } else if (format == "csv") {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "%.17g,w%ld,%s,%.17g,0,,%.17g,%.17g,0,", w.gamma, w.id,
+                    key_digest(w.network_key).c_str(), w.phi, w.tau_over_p, w.sxy_over_p);
+      out.line(buf + ("\"" + w.network_key + "\""));
+    } else {
+      std::string frame = extxyz_frame(parse_record_text(w.record, where));
+      frame.pop_back();
+      out.line(frame);
+    }
+  }
   out.commit();
-  std::fprintf(stderr, "export: %zu packings as %s\n", rows.size(), format.c_str());
+  std::fprintf(stderr, "export: %zu packings as %s (%zu seeded, %zu found by the walk)\n",
+               rows.size() + walked.size(), format.c_str(), rows.size(), walked.size());
   return 0;
 }
 }  // namespace
 
 Command add_export(CLI::App& app) {
   struct Args {
-    std::string cat, fmt = "jsonl", gamma, key, out;
+    std::string cat, fmt = "jsonl", gamma, key, out, origin = "all";
     int dim = 0;
   };
   auto a = std::make_shared<Args>();
@@ -83,7 +108,10 @@ Command add_export(CLI::App& app) {
   ex->add_option("--key", a->key, "only this network key");
   ex->add_option("--dim", a->dim, "dimension the catalogue must hold: 2 or 3 (default: the catalogue's own)");
   ex->add_option("-o,--output", a->out, "output file (default stdout)");
-  return {ex, [a] { return cmd_export(a->cat, a->fmt, a->gamma, a->key, a->out, a->dim); }};
+  ex->add_option("--origin", a->origin,
+                 "all (default) | seeds | walk: the seeded packings, those `jamfam walk` found (CSV "
+                 "packing_id w<id>, hits 0), or both");
+  return {ex, [a] { return cmd_export(a->cat, a->fmt, a->gamma, a->key, a->out, a->dim, a->origin); }};
 }
 
 }  // namespace jamfam::cli

@@ -100,6 +100,35 @@ CREATE TABLE IF NOT EXISTS family_snapshots(family_id INTEGER NOT NULL, gamma RE
 CREATE TABLE IF NOT EXISTS explored_vertices(vertex TEXT PRIMARY KEY);
 )SQL";
 
+// The landscape walk's tables (families/walk_store.cpp), created by the first `jamfam walk`
+// on a catalogue (CREATE IF NOT EXISTS: older files stay readable without them). A walk
+// packing is a certified packing found by the walk, not by a seed: no hits, so basin
+// statistics never see it; one row per (gamma, network key), a seeded packing's key not
+// repeated. walks: one row per gamma walked, its params and outcome.
+const char* kWalkSchema = R"SQL(
+CREATE TABLE IF NOT EXISTS walk_packings(
+  walk_packing_id INTEGER PRIMARY KEY,
+  gamma REAL NOT NULL,
+  network_key TEXT NOT NULL,
+  phi REAL NOT NULL,
+  tau_over_p REAL NOT NULL,
+  sxy_over_p REAL NOT NULL,
+  hyperstatic INTEGER NOT NULL,
+  n_self_stresses INTEGER NOT NULL,
+  record TEXT NOT NULL,         -- the jamfam.packing/1 record (provenance.protocol "walk")
+  UNIQUE(gamma, network_key));
+CREATE TABLE IF NOT EXISTS walks(
+  gamma REAL PRIMARY KEY,
+  params TEXT NOT NULL,         -- WalkParams, resolved (JSON)
+  closed INTEGER NOT NULL,      -- 1: nothing was left to expand
+  packings INTEGER NOT NULL,    -- the closure's packings (seeded ones included)
+  vertices INTEGER NOT NULL,
+  edges INTEGER NOT NULL,
+  failures INTEGER NOT NULL,
+  seconds REAL NOT NULL,
+  version TEXT NOT NULL);
+)SQL";
+
 // v1 -> v3: the family tables. v2 -> v3: families become curves modulo the period (window
 // keys, canonical frame, mirror partner). Version 2 keyed a family by its start window only and
 // stored period images twice; its families are derived data that cannot be converted without
@@ -761,6 +790,14 @@ void Catalogue::fold_journal() {
 
 ReadSnapshot::ReadSnapshot(const Catalogue& cat) : db_(cat.sql()) { exec(db_, "BEGIN DEFERRED"); }
 ReadSnapshot::~ReadSnapshot() { sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr); }
+
+void Catalogue::ensure_walk_tables() { exec(impl_->db, kWalkSchema); }
+
+bool Catalogue::has_walk_tables() const {
+  Stmt q(impl_->db, "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = 'walk_packings'");
+  q.step();
+  return q.i(0) > 0;
+}
 
 std::string Catalogue::canonical_dump() const {
   std::ostringstream os;

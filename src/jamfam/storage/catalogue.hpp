@@ -147,6 +147,10 @@ class Catalogue {
 
   // A canonical text dump of packings, hits and failures (not runs), for comparisons.
   std::string canonical_dump() const;
+  // The landscape walk's tables (walk_packings, walks; docs/catalogue.md): created if missing
+  // (a writer), and whether they exist (older files have none).
+  void ensure_walk_tables();
+  bool has_walk_tables() const;
 
  private:
   struct Impl;
