@@ -102,6 +102,55 @@ GapScan<D> scan_gaps(const Configuration<D>& c, const ContactNetwork<D>& net) {
   return s;
 }
 
+// scan_gaps along one edge, from a candidate list: every image pair (rattler pairs included)
+// within 1.5 sigma when built, rebuilt once twice the largest displacement since plus the
+// growth of sigma could close the margin (0.5 sigma_min): no pair left out can have closed.
+// The same minima as scan_gaps (tests: the closures are unchanged), without the all-pairs
+// search at every step.
+template <int D>
+class GapWatch {
+ public:
+  GapWatch(const ContactNetwork<D>& net, const Configuration<D>& c) : net_(net), cell_(c.cell()) {
+    for (const auto& k : net.contacts) active_.insert(pair_key<D>(k.i, k.j, k.n));
+    smin_ = *std::min_element(c.shat.begin(), c.shat.end());
+    smax_ = *std::max_element(c.shat.begin(), c.shat.end());
+    build(c);
+  }
+  GapScan<D> scan(const Configuration<D>& c) {
+    double d2 = 0.0;
+    for (std::size_t k = 0; k < c.x.size(); ++k) d2 = std::max(d2, (c.x[k] - x_[k]).squaredNorm());
+    if (2.0 * std::sqrt(d2) + std::abs(c.a - a_) * smax_ >= 0.5 * smin_ * std::min(c.a, a_)) build(c);
+    GapScan<D> s;
+    for (const auto& q : cand_) {
+      const double sig = c.sigma(q.i, q.j);
+      const double g = (c.x[q.j] - c.x[q.i] + cell_.lattice(q.n)).norm() - sig;
+      if (net_.rattler[q.i] || net_.rattler[q.j]) {
+        s.rattler = std::min(s.rattler, g);
+        continue;
+      }
+      if (g < s.backbone) s.backbone = g, s.backbone_rel = g / sig, s.i = q.i, s.j = q.j, s.n = q.n;
+    }
+    return s;
+  }
+
+ private:
+  void build(const Configuration<D>& c) {
+    x_ = c.x, a_ = c.a;
+    cand_.clear();
+    for (const auto& q : all_image_pairs<D>(cell_, c.x, [&](int i, int j) { return 1.5 * c.sigma(i, j); })) {
+      if (q.i == q.j && q.n == IVec<D>{}) continue;
+      if (!net_.rattler[q.i] && !net_.rattler[q.j] && active_.count(pair_key<D>(q.i, q.j, q.n))) continue;
+      cand_.push_back(q);
+    }
+  }
+  const ContactNetwork<D>& net_;
+  Cell<D> cell_;
+  std::set<PairKey<D>> active_;
+  std::vector<ImagePair<D>> cand_;
+  std::vector<Vec<D>> x_;
+  double a_ = 0.0, smin_ = 1.0, smax_ = 1.0;
+};
+
 // The network without the contacts in `drop`, and with every particle left with D contacts
 // or fewer released as a rattler (its remaining contacts dropped too, recursively).
 template <int D>
@@ -149,9 +198,20 @@ class EdgeCurve {
   int n() const { return sys_.n_unknowns(); }
   bool square_minus_one() const { return sys_.n_equations() + 1 == sys_.n_unknowns(); }
 
-  // The unit tangent at c on the side of `prev` (t . prev > 0). False if singular.
-  bool tangent(const Configuration<D>& c, const Eigen::VectorXd& prev, Eigen::VectorXd& t) {
-    if (!factor(c, prev)) return false;
+  // Factorises M = [J_E(c); row^T] at c: the tangent there and every chord step from c use it
+  // (one factorisation per accepted step, none for the bisection's trial points). False if
+  // singular.
+  bool at(const Configuration<D>& c, const Eigen::VectorXd& row) {
+    row_ = row;
+    const Eigen::SparseMatrix<double> A = with_row(sys_.jacobian(c.cell(), c.x, c.a), row);
+    if (!analysed_ || A.nonZeros() != nnz_) {  // the extra row's pattern can change
+      if (lu_.analyse(A) != LuStatus::Ok) return false;
+      analysed_ = true, nnz_ = A.nonZeros();
+    }
+    return lu_.factorise(A) == LuStatus::Ok && lu_.rcond() > 1e-15;
+  }
+  // The unit tangent at the factorised point, on the side of `prev` (t . prev > 0).
+  bool tangent(const Eigen::VectorXd& prev, Eigen::VectorXd& t) {
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n());
     rhs[n() - 1] = 1.0;
     if (!solve(rhs, t) || t.norm() == 0.0) return false;
@@ -159,20 +219,24 @@ class EdgeCurve {
     if (t.dot(prev) < 0.0) t = -t;
     return true;
   }
-  // The point h along t from c, corrected onto the curve: Newton iterations, or -1 if failed.
+  // The point h along t from c (the factorised point), corrected onto the curve by chord
+  // iterations on [g_E(u) = 0, row . (u - u_pred) = 0]: iterations, or -1 if they failed.
   int step(const Configuration<D>& c, const Eigen::VectorXd& t, double h, Configuration<D>& out) {
     const Eigen::VectorXd up = sys_.pack(c.x, c.a) + h * t;
     Eigen::VectorXd u = up;
     out = c;
     const Cell<D> cell = c.cell();
+    double last = INFINITY;
     for (int it = 0; it <= p_.corrector.max_iterations; ++it) {
       sys_.unpack(u, out.x, out.a);
       const Eigen::VectorXd g = sys_.residual(cell, out.x, out.a);
       const double err = g.size() ? g.cwiseAbs().maxCoeff() : 0.0;
-      const double along = t.dot(u - up);
+      const double along = row_.dot(u - up);
       if (!std::isfinite(err) || !(out.a > 0.0)) return -1;
       if (err <= p_.corrector.residual_tol && std::abs(along) <= 1e-15 * c.L) return it;
-      if (it == p_.corrector.max_iterations || !factor(out, t)) return -1;
+      // A chord iteration that does not halve the residual is a step too long.
+      if (it == p_.corrector.max_iterations || (it > 1 && !(err < 0.5 * last))) return -1;
+      last = err;
       Eigen::VectorXd F(n());
       F.head(n() - 1) = g;
       F[n() - 1] = along;
@@ -188,17 +252,10 @@ class EdgeCurve {
   bool solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
     return lu_.solve(b, x) == LuStatus::Ok && x.allFinite();
   }
-  bool factor(const Configuration<D>& c, const Eigen::VectorXd& w) {
-    const Eigen::SparseMatrix<double> A = with_row(sys_.jacobian(c.cell(), c.x, c.a), w);
-    if (!analysed_ || A.nonZeros() != nnz_) {  // the extra row's pattern can change
-      if (lu_.analyse(A) != LuStatus::Ok) return false;
-      analysed_ = true, nnz_ = A.nonZeros();
-    }
-    return lu_.factorise(A) == LuStatus::Ok && lu_.rcond() > 1e-15;
-  }
   ContactSystem<D> sys_;
   const WalkParams& p_;
   SparseLU lu_;
+  Eigen::VectorXd row_;
   bool analysed_ = false;
   Eigen::Index nnz_ = 0;
 };
@@ -368,44 +425,35 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
   // The first tangent leaves with a moving in `direction`; later ones keep their orientation.
   Eigen::VectorXd t = Eigen::VectorXd::Zero(curve.n());
   t[curve.n() - 1] = direction;
-  if (!curve.tangent(cur, t, t)) return fail(EdgeStatus::Failure, "singular edge Jacobian at the vertex");
+  if (!curve.at(cur, t) || !curve.tangent(t, t))
+    return fail(EdgeStatus::Failure, "singular edge Jacobian at the vertex");
   if (t[curve.n() - 1] * direction <= 0.0) return fail(EdgeStatus::Failure, "the edge does not move a");
   // Rattlers: the edge's own (released ones included) re-placed when a pair with one overlaps.
   auto place_rattlers = [&](Configuration<D>& c, double g_rattler) {
     if (!(g_rattler < 0.0)) return true;
     return settle_rattlers(c, e, p.rattler_fire, p.rattler_skin, p.rattler_margin);
   };
+  GapWatch<D> watch(e, cur);
   Configuration<D> next;
   for (long step = 0;; ++step) {
     if (step >= p.max_steps) return fail(EdgeStatus::Failure, "max_steps along the edge");
-    const int its = curve.step(cur, t, h, next);
+    const int its = curve.step(cur, t, h, next);  // the factorisation at cur
     if (its < 0) {
       h *= 0.5;
       if (h < p.min_step * a0) return fail(EdgeStatus::Failure, "steps shrank below min_step");
       continue;
     }
-    Eigen::VectorXd tn;
-    if (!curve.tangent(next, t, tn)) return fail(EdgeStatus::Failure, "singular edge Jacobian");
-    // An extremum of a along the edge: counted; the edge goes on to its closing pair (a
-    // climbing edge that passes a maximum comes down to a vertex, where the climb resumes)
-    // unless stop_at_maximum.
-    if ((tn[curve.n() - 1] > 0.0) != (t[curve.n() - 1] > 0.0)) {
-      ++out.extrema;
-      if (p.stop_at_maximum && direction > 0 && tn[curve.n() - 1] <= 0.0)
-        return fail(EdgeStatus::Extremum,
-                    "a reached a maximum along the edge at a = " + std::to_string(next.a));
-    }
-    GapScan<D> s = scan_gaps(next, e);
+    GapScan<D> s = watch.scan(next);
     if (!place_rattlers(next, s.rattler)) {
-      // A rattler's cage closed within this step: bracket where (it still fits at lo), then
-      // the vertex where it touches D + 1 backbone particles and joins the backbone.
+      // A rattler's cage closed within this step: bracket where (it still fits at lo; trial
+      // points from cur, on its factorisation), then the vertex where it joins the backbone.
       double s_lo = 0.0, s_hi = h;
       Configuration<D> lo = cur;
       for (int it = 0; it < 60 && s_hi - s_lo > p.locate_tol * a0; ++it) {
         const double sm = 0.5 * (s_lo + s_hi);
         Configuration<D> mid;
         if (curve.step(cur, t, sm, mid) < 0) break;
-        if (place_rattlers(mid, scan_gaps(mid, e).rattler))
+        if (place_rattlers(mid, watch.scan(mid).rattler))
           lo = mid, s_lo = sm;
         else
           s_hi = sm;
@@ -413,6 +461,18 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
       return cage_vertex(lo, e, p, out);
     }
     if (s.backbone >= 0.0) {
+      Eigen::VectorXd tn;
+      if (!curve.at(next, t) || !curve.tangent(t, tn))
+        return fail(EdgeStatus::Failure, "singular edge Jacobian");
+      // An extremum of a along the edge: counted; the edge goes on to its closing pair (a
+      // climbing edge that passes a maximum comes down to a vertex, where the climb resumes)
+      // unless stop_at_maximum.
+      if ((tn[curve.n() - 1] > 0.0) != (t[curve.n() - 1] > 0.0)) {
+        ++out.extrema;
+        if (p.stop_at_maximum && direction > 0 && tn[curve.n() - 1] <= 0.0)
+          return fail(EdgeStatus::Extremum,
+                      "a reached a maximum along the edge at a = " + std::to_string(next.a));
+      }
       cur = next, t = tn;
       ++out.steps;
       if (its <= 3) h = std::min(p.max_step * a0, h * p.step_grow);
@@ -426,7 +486,7 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
       const double sm = 0.5 * (s_lo + s_hi);
       Configuration<D> mid;
       if (curve.step(cur, t, sm, mid) < 0) break;
-      const GapScan<D> smid = scan_gaps(mid, e);
+      const GapScan<D> smid = watch.scan(mid);
       if (smid.backbone < 0.0)
         shi = smid, s_hi = sm;
       else
