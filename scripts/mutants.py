@@ -202,6 +202,17 @@ MUTANTS = [
      [T, "certificate: a separated contact*"], "an overlapping rattler passes the certificate"),
     ("emit-unjoined", [("src/jamfam/base/parallel.hpp", "        for (auto& t : pool) t.join();\n        throw;\n", "        throw;\n")],
      [T, "run_ordered rethrows*"], "an exception from emit leaves joinable threads (std::terminate)"),
+    # The landscape walk (issue 33): families/walk.cpp, tests/test_walk.cpp, tests/cli_walk_test.sh.
+    ("walk-multiplier-solve", [("families/walk.cpp", "f.solve(sys.self_stress_rhs(cfg.cell(), cfg.a), y, true)",
+                                "f.solve(sys.self_stress_rhs(cfg.cell(), cfg.a), y, false)")],
+     [T, "[walk]"], "the multipliers from J instead of J^T (not the self-stress)"),
+    ("walk-up-only", [("families/walk.cpp", "for (const auto* set : {&up, &down})", "for (const auto* set : {&up})")],
+     [T, "[closure]"], "the vertex walk follows rising edges only"),
+    ("walk-no-cage", [("families/walk.cpp", "      return cage_vertex(lo, e, p, out);\n",
+                       "      return fail(EdgeStatus::RattlerCage, \"cage\");\n")],
+     [T, "walk: a rattler whose cage*"], "a closing rattler cage ends the edge instead of making a vertex"),
+    ("walk-stores-seeded", [("families/walk_store.cpp", "      if (seeded.count(c.keys[k])) {", "      if (false) {")],
+     ["ctest", "--test-dir", "build", "-R", "cli_walk"], "the walk stores seeded packings again"),
 ]
 
 

@@ -1,8 +1,10 @@
 // The landscape walk at fixed gamma (families/walk.hpp): edges, multipliers, ascent, closure.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <optional>
 #include <set>
 
+#include "jamfam/geometry/cell.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/protocols/protocol.hpp"
 #include "walk.hpp"
@@ -174,4 +176,50 @@ TEST_CASE("walk: the closure is the same on 1 and 2 threads (N = 6, gamma = 0.1:
   REQUIRE(one.vertices == two.vertices);
   REQUIRE(one.edges_down == two.edges_down);
   for (std::size_t k = 0; k < one.packings.size(); ++k) REQUIRE(one.packings[k].phi == two.packings[k].phi);
+}
+
+TEST_CASE("walk: a rattler whose cage closes joins the backbone at an exact vertex", "[walk]") {
+  // N = 8, gamma = 0: the first protocol-1 packing with a rattler. Down its edges the cages
+  // grow and shrink again (edges pass minima of a), and up from the vertices below they shrink:
+  // where one closes, the rattler joins with D + 1 contacts. Each such vertex must be exact
+  // (the active contacts are what the positions show at the touch tolerance: touching, and
+  // nothing else touching or overlapping) and climb to a certified packing.
+  WalkParams p;
+  std::optional<Onset<2>> with_rattler;
+  for (std::uint64_t s = 0; s < 200 && !with_rattler; ++s) {
+    const auto r = protocol1<2>(8, 0.0, s, Protocol1Params{});
+    if (r.certified && !r.onset.cert.hyperstatic && r.onset.cert.n_rattlers > 0) with_rattler = r.onset;
+  }
+  REQUIRE(with_rattler);
+  const auto v = walk_vertex<2>(with_rattler->cfg, with_rattler->net, p.lu);
+  long cages = 0;
+  auto check_cage = [&](const EdgeResult<2>& e) {
+    if (e.status != EdgeStatus::Vertex || e.detail.find("caged") == std::string::npos) return;
+    ++cages;
+    const auto& q = e.at;
+    // Brute force over every image pair: the touching ones (|r / sigma - 1| < 1e-9, round-off
+    // being ~1e-15) are exactly the active contacts, and none overlaps.
+    long touching = 0, overlapping = 0;
+    for (const auto& pr :
+         all_image_pairs<2>(q.cfg.cell(), q.cfg.x, [&](int i, int j) { return 1.5 * q.cfg.sigma(i, j); })) {
+      if (pr.i == pr.j && pr.n == IVec<2>{}) continue;
+      const double g = pr.r.norm() / q.cfg.sigma(pr.i, pr.j) - 1.0;
+      touching += std::abs(g) < 1e-9;
+      overlapping += g <= -1e-9;
+    }
+    CAPTURE(e.detail, touching, overlapping, q.net.contacts.size());
+    REQUIRE(overlapping == 0);
+    REQUIRE(touching == static_cast<long>(q.net.contacts.size()));
+    const auto top = ascend(q, p);
+    CAPTURE(to_string(top.status), top.detail);
+    REQUIRE(top.status == AscentStatus::Jammed);
+  };
+  for (const auto& down : edges_of(v, -1, p)) {
+    const auto d = follow_edge(v, down.drop, -1, p);
+    check_cage(d);
+    if (d.status != EdgeStatus::Vertex) continue;
+    for (const auto& up : edges_of(d.at, +1, p)) check_cage(follow_edge(d.at, up.drop, +1, p));
+  }
+  INFO("cage vertices " << cages);
+  REQUIRE(cages >= 3);
 }
