@@ -10,6 +10,7 @@
 #include "jamfam/base/errors.hpp"
 #include "jamfam/base/output_file.hpp"
 #include "jamfam/network/network.hpp"
+#include "jamfam/storage/sql.hpp"
 #include "jamfam/network/network_key.hpp"
 #include "jamfam/statistics/stats.hpp"
 #include "jamfam/storage/packing.hpp"
@@ -97,6 +98,34 @@ nlohmann::json write_stats(const Catalogue& cat, const std::string& dir, const S
                          {"coverage", cv.good_turing}});
   }
   summary["per_gamma"] = per_gamma;
+  // The landscape walk's closures (`jamfam walk`, table walks): the packings it holds at each
+  // gamma walked beside what the seeds found there. Its packings have no hits: none of the
+  // basin statistics above counts them.
+  nlohmann::json walks = nlohmann::json::array();
+  if (cat.has_walk_tables()) {
+    SqlStatement q(cat.sql(),
+                   "SELECT w.gamma, w.closed, w.packings, w.vertices, w.edges, w.failures, w.seconds, "
+                   "(SELECT COUNT(*) FROM walk_packings p WHERE p.gamma = w.gamma) FROM walks w ORDER BY w.gamma");
+    while (q.step()) {
+      const double g = q.d(0);
+      std::vector<long> counts;
+      const auto it = by_gamma.find(g);
+      if (it != by_gamma.end())
+        for (const auto* p : it->second) counts.push_back(p->hits);
+      const Coverage cv = coverage(counts);
+      walks.push_back({{"gamma", g},
+                       {"closed", q.i(1) != 0},
+                       {"packings", q.i(2)},
+                       {"walk_only", q.i(7)},
+                       {"seeded_distinct", cv.distinct},
+                       {"seeded_chao1", cv.chao1},
+                       {"vertices", q.i(3)},
+                       {"edges", q.i(4)},
+                       {"failures", q.i(5)},
+                       {"seconds", q.d(6)}});
+    }
+  }
+  summary["walk"] = walks;
 
   // P(phi_J) (hit-weighted) and the density of distinct packings per (phi, gamma) bin.
   long total_distinct = static_cast<long>(packings.size());

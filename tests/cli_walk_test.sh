@@ -46,6 +46,17 @@ expect_out 0 "68 packings as csv ($seeded seeded, $((68 - seeded)) found by the 
 expect_out 0 "$((68 - seeded)) packings as jsonl" export "$T/c" --origin walk -o "$T/w.jsonl"
 grep -q '"protocol":"walk"' "$T/w.jsonl" || { echo "FAIL: a walk record does not say it is one"; fail=1; }
 expect_out 0 "$seeded packings as jsonl" export "$T/c" --origin seeds -o "$T/s.jsonl"
+# stats: the walk's closure beside the seeds' count (summary.json "walk"); the basin statistics
+# are the seeds' (30 hits)
+"$J" stats "$T/c" --out "$T/st" --no-plot 2>/dev/null || { echo "FAIL: stats"; fail=1; }
+/usr/bin/python3 - "$T/st/summary.json" $((68 - seeded)) "$seeded" <<'PY' || { echo "FAIL: stats summary.json walk"; fail=1; }
+import json, sys
+s = json.load(open(sys.argv[1]))
+w = s["walk"]
+assert len(w) == 1 and w[0]["gamma"] == 0 and w[0]["closed"] and w[0]["packings"] == 68, w
+assert w[0]["walk_only"] == int(sys.argv[2]) and w[0]["seeded_distinct"] == int(sys.argv[3]), w
+assert s["per_gamma"][0]["seeds"] == 30, s["per_gamma"]
+PY
 # check re-derives every walk packing
 expect_out 0 "$((68 - seeded))/$((68 - seeded)) re-derived walk packings certified" check "$T/c"
 # a damaged walk record fails check
