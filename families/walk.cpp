@@ -312,7 +312,7 @@ EdgeResult<D> vertex_result(Configuration<D> at, ContactNetwork<D> plus, std::ve
       closed.push_back(static_cast<int>(hyper.contacts.size())), hyper.contacts.push_back(c);
     const int extra = static_cast<int>(hyper.contacts.size()) - hyper.isostatic_count();
     const auto nr = newton_onset(at, hyper, p.corrector);
-    if (extra > 2 || nr.status != NewtonStatus::Converged) {
+    if (extra > 3 || nr.status != NewtonStatus::Converged) {
       out.status = EdgeStatus::Coincident;
       out.detail = std::to_string(also.size() + 1) + " pairs close at once (" + std::to_string(extra) +
                    " beyond isostatic; Newton: " + to_string(nr.status) + ")";
@@ -492,10 +492,23 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
       else
         lo = mid, s_lo = sm;
     }
-    // The vertex: Newton on the square network E + the closing pair, from lo.
+    // The vertex: Newton on the square network E + the closing pair, from lo. If it does not
+    // converge from there, bracket 1e4 times tighter and try once more.
     ContactNetwork<D> plus = e;
     plus.contacts.push_back({shi.i, shi.j, shi.n, 0.0});
-    const auto nr = newton_onset(lo, plus, p.corrector);
+    auto nr = newton_onset(lo, plus, p.corrector);
+    if (nr.status != NewtonStatus::Converged) {
+      for (int it = 0; it < 200 && s_hi - s_lo > 1e-4 * p.locate_tol * a0; ++it) {
+        const double sm = 0.5 * (s_lo + s_hi);
+        Configuration<D> mid;
+        if (curve.step(cur, t, sm, mid) < 0) break;
+        if (watch.scan(mid).backbone < 0.0)
+          s_hi = sm;
+        else
+          lo = mid, s_lo = sm;
+      }
+      nr = newton_onset(lo, plus, p.corrector);
+    }
     if (nr.status != NewtonStatus::Converged)
       return fail(EdgeStatus::Failure, "Newton on the vertex network: " + to_string(nr.status));
     Configuration<D> at = lo;
@@ -562,7 +575,7 @@ std::vector<WalkEdge> edges_of(const WalkVertex<D>& v, int direction, const Walk
     const ContactSystem<D> sys(v.net, v.cfg.shat);
     const Eigen::MatrixXd J(sys.jacobian(v.cfg.cell(), v.cfg.x, v.cfg.a));
     const int nc = static_cast<int>(J.rows()), n = static_cast<int>(J.cols()), m = nc - (n - 1);
-    if (m < 2 || m > 3) return out;
+    if (m < 2 || m > 4) return out;
     std::vector<int> drop(m);
     for (int q = 0; q < m; ++q) drop[q] = q;
     for (;;) {

@@ -145,7 +145,7 @@ enum class EdgeStatus {
   Vertex,       // a pair closed: the next vertex
   Extremum,     // a reached an extremum along the edge before any pair closed
   RattlerCage,  // a rattler's cage closed and could not be made a vertex (reported)
-  Coincident,   // more pairs closed at once than handled (3 or more beyond square: reported)
+  Coincident,   // more pairs closed at once than handled (4 or more beyond square: reported)
   Failure       // a singular system, a step limit, or the dropped pair not opening
 };
 std::string to_string(EdgeStatus s);
@@ -171,7 +171,7 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, int drop, int direction, const
 
 // The edges that leave v with a moving in `direction`, steepest first: at a square vertex one
 // per contact whose multiplier has the sign -direction (contacts of particles with D contacts
-// or fewer excluded: their multipliers vanish); at a hyperstatic vertex (1 or 2 beyond
+// or fewer excluded: their multipliers vanish); at a hyperstatic vertex (1 to 3 beyond
 // square) every set of m + 1 contacts whose dropping leaves an edge that opens them all.
 template <int D>
 std::vector<WalkEdge> edges_of(const WalkVertex<D>& v, int direction, const WalkParams& p);
