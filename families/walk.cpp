@@ -794,6 +794,12 @@ Expansion<D> expand_vertex(const WalkVertex<D>& v, const WalkParams& p) {
 template <int D>
 Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p, long max_packings,
                         int threads) {
+  return walk_closure<D>(start, p, max_packings, threads, [](const WalkLevel&) {});
+}
+
+template <int D>
+Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p, long max_packings,
+                        int threads, const std::function<void(const WalkLevel&)>& report) {
   p.validate();
   if (threads < 1) throw InvalidArgument("walk: threads must be >= 1");
   Closure<D> out;
@@ -868,6 +874,8 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
         if (known.insert(vertex_key(w)).second) level_next.push_back(std::move(w));
     }
     level_now = std::move(level_next);
+    report({level + 1, static_cast<long>(known.size()), static_cast<long>(level_now.size()),
+            static_cast<long>(out.packings.size())});
   }
   out.vertices = static_cast<long>(known.size());
   out.closed = level_now.empty();
@@ -882,7 +890,9 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
   template Ascent<D> ascend(const WalkVertex<D>&, const WalkParams&, const std::vector<int>&);               \
   template Ascent<D> ascend(const WalkVertex<D>&, const WalkParams&, int);                                   \
   template Neighbours<D> neighbours(const Onset<D>&, const WalkParams&);                                     \
-  template Closure<D> walk_closure(const std::vector<Onset<D>>&, const WalkParams&, long, int);
+  template Closure<D> walk_closure(const std::vector<Onset<D>>&, const WalkParams&, long, int);              \
+  template Closure<D> walk_closure(const std::vector<Onset<D>>&, const WalkParams&, long, int,               \
+                                   const std::function<void(const WalkLevel&)>&);
 JAMFAM_INSTANTIATE(2)
 JAMFAM_INSTANTIATE(3)
 #undef JAMFAM_INSTANTIATE

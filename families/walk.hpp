@@ -27,6 +27,7 @@
 // fits is bracketed and joins the backbone there (a vertex), and a particle left with D
 // contacts at a vertex (its multipliers vanish) is released when the packing is certified.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -234,5 +235,15 @@ struct Closure {
 template <int D>
 Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p, long max_packings = 0,
                         int threads = 1);
+
+// Progress of a closure after each level: levels done, vertices known, vertices queued for the
+// next level, packings held.
+struct WalkLevel {
+  int level = 0;
+  long vertices = 0, queued = 0, packings = 0;
+};
+template <int D>
+Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p, long max_packings,
+                        int threads, const std::function<void(const WalkLevel&)>& report);
 
 }  // namespace jamfam

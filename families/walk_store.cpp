@@ -42,7 +42,8 @@ Onset<D> onset_of(const std::string& record, const std::string& where) {
 }
 
 template <int D>
-WalkRun walk_d(Catalogue& cat, double gamma, const WalkParams& p, long max_packings, int threads) {
+WalkRun walk_d(Catalogue& cat, double gamma, const WalkParams& p, long max_packings, int threads,
+               const std::function<void(const WalkLevel&)>& report) {
   const auto t0 = std::chrono::steady_clock::now();
   WalkRun run;
   run.gamma = gamma;
@@ -69,7 +70,7 @@ WalkRun walk_d(Catalogue& cat, double gamma, const WalkParams& p, long max_packi
                          " from seeds 0-99 to start from");
   }
   run.starts = static_cast<long>(start.size());
-  const Closure<D> c = walk_closure<D>(start, p, max_packings, threads);
+  const Closure<D> c = walk_closure<D>(start, p, max_packings, threads, report);
   run.packings = static_cast<long>(c.packings.size());
   run.vertices = c.vertices, run.edges = c.edges_down, run.closed = c.closed, run.failures = c.failures;
   const std::set<std::string> in(c.keys.begin(), c.keys.end());
@@ -129,7 +130,8 @@ WalkRun walk_d(Catalogue& cat, double gamma, const WalkParams& p, long max_packi
 }
 }  // namespace
 
-WalkRun walk_catalogue(Catalogue& cat, double gamma, const WalkParams& p, long max_packings, int threads) {
+WalkRun walk_catalogue(Catalogue& cat, double gamma, const WalkParams& p, long max_packings, int threads,
+                       const std::function<void(const WalkLevel&)>& report) {
   p.validate();
   if (!std::isfinite(gamma)) throw InvalidArgument("walk: gamma must be finite");
   if (max_packings < 0) throw InvalidArgument("walk: max_packings must be >= 0 (0: no limit)");
@@ -137,8 +139,8 @@ WalkRun walk_catalogue(Catalogue& cat, double gamma, const WalkParams& p, long m
   const int dim = cat.dim();
   if (dim != 2 && dim != 3)
     throw InvalidArgument("walk: catalogue dim must be 2 or 3, got " + std::to_string(dim));
-  return dim == 2 ? walk_d<2>(cat, gamma, p, max_packings, threads)
-                  : walk_d<3>(cat, gamma, p, max_packings, threads);
+  return dim == 2 ? walk_d<2>(cat, gamma, p, max_packings, threads, report)
+                  : walk_d<3>(cat, gamma, p, max_packings, threads, report);
 }
 
 }  // namespace jamfam

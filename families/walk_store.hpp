@@ -46,6 +46,8 @@ struct WalkRun {
 // seeds 0, 1, ...), stores the new packings and the run in one transaction (a kill loses the
 // run in progress, nothing stored before; rerunning is the resume), and says how the closure
 // compares with the seeded packings at gamma. max_packings: 0 for no limit.
-WalkRun walk_catalogue(Catalogue& cat, double gamma, const WalkParams& p, long max_packings, int threads);
+WalkRun walk_catalogue(
+    Catalogue& cat, double gamma, const WalkParams& p, long max_packings, int threads,
+    const std::function<void(const WalkLevel&)>& report = [](const WalkLevel&) {});
 
 }  // namespace jamfam

@@ -1,6 +1,7 @@
 // `jamfam walk`: every jammed packing at one gamma, by the landscape walk (docs/walk.md)
 // Binds the options to the library's params, validates, makes one library call, prints.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <memory>
 
 #include "cli.hpp"
@@ -37,7 +38,16 @@ int cmd_walk(const WalkArgs& a) {
     require_dim(ro, a.dim, a.cat);
   }
   Catalogue cat = Catalogue::open(a.cat, 0, 0, false);
-  const WalkRun r = walk_catalogue(cat, g.front(), p, a.max_packings, resolve_threads(a.threads));
+  const auto t0 = std::chrono::steady_clock::now();
+  double last = 0.0;
+  const WalkRun r =
+      walk_catalogue(cat, g.front(), p, a.max_packings, resolve_threads(a.threads), [&](const WalkLevel& l) {
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (a.quiet || s - last < 10.0) return;
+        last = s;
+        std::fprintf(stderr, "walk: level %d, %ld vertices (%ld queued), %ld packings, %.0f s\n", l.level,
+                     l.vertices, l.queued, l.packings, s);
+      });
   if (!a.quiet) {
     std::fprintf(
         stderr,
