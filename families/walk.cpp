@@ -71,6 +71,14 @@ PairKey<D> pair_key(int i, int j, const IVec<D>& n) {
   return {i, j, m};
 }
 
+// The network's contacts as pair keys.
+template <int D>
+std::set<PairKey<D>> active_pairs(const ContactNetwork<D>& net) {
+  std::set<PairKey<D>> active;
+  for (const auto& k : net.contacts) active.insert(pair_key<D>(k.i, k.j, k.n));
+  return active;
+}
+
 // The smallest gap g = |r| - sigma (units of L) over the pairs of backbone particles that are
 // not active, and over the pairs with a rattler; with the backbone pair that has it.
 template <int D>
@@ -81,37 +89,15 @@ struct GapScan {
   double rattler = INFINITY;  // smallest g over pairs with a rattler
 };
 
-template <int D>
-GapScan<D> scan_gaps(const Configuration<D>& c, const ContactNetwork<D>& net) {
-  std::set<PairKey<D>> active;
-  for (const auto& k : net.contacts) active.insert(pair_key<D>(k.i, k.j, k.n));
-  const Cell<D> cell = c.cell();
-  GapScan<D> s;
-  // Pairs within 1.5 sigma: nothing farther can close within one step (max_step 2e-2 in a).
-  const auto pairs = all_image_pairs<D>(cell, c.x, [&](int i, int j) { return 1.5 * c.sigma(i, j); });
-  for (const auto& q : pairs) {
-    if (q.i == q.j && q.n == IVec<D>{}) continue;
-    const double sig = c.sigma(q.i, q.j), g = q.r.norm() - sig;
-    if (net.rattler[q.i] || net.rattler[q.j]) {
-      s.rattler = std::min(s.rattler, g);
-      continue;
-    }
-    if (active.count(pair_key<D>(q.i, q.j, q.n))) continue;
-    if (g < s.backbone) s.backbone = g, s.backbone_rel = g / sig, s.i = q.i, s.j = q.j, s.n = q.n;
-  }
-  return s;
-}
-
-// scan_gaps along one edge, from a candidate list: every image pair (rattler pairs included)
-// within 1.5 sigma when built, rebuilt once twice the largest displacement since plus the
-// growth of sigma could close the margin (0.5 sigma_min): no pair left out can have closed.
-// The same minima as scan_gaps (tests: the closures are unchanged), without the all-pairs
-// search at every step.
+// GapScans along one edge, from a candidate list: every image pair (rattler pairs included)
+// within 1.5 sigma when built (nothing farther can close within one step), rebuilt once twice
+// the largest displacement since plus the growth of sigma could close the margin (0.5
+// sigma_min): no pair left out can have closed, so each scan is what the all-pairs search gives.
 template <int D>
 class GapWatch {
  public:
-  GapWatch(const ContactNetwork<D>& net, const Configuration<D>& c) : net_(net), cell_(c.cell()) {
-    for (const auto& k : net.contacts) active_.insert(pair_key<D>(k.i, k.j, k.n));
+  GapWatch(const ContactNetwork<D>& net, const Configuration<D>& c)
+      : net_(net), cell_(c.cell()), active_(active_pairs(net)) {
     smin_ = *std::min_element(c.shat.begin(), c.shat.end());
     smax_ = *std::max_element(c.shat.begin(), c.shat.end());
     build(c);
@@ -151,16 +137,23 @@ class GapWatch {
   double a_ = 0.0, smin_ = 1.0, smax_ = 1.0;
 };
 
-// The network without the contacts in `drop`, and with every particle left with D contacts
-// or fewer released as a rattler (its remaining contacts dropped too, recursively).
+// One scan at c (a vertex): the same as an edge's first.
 template <int D>
-ContactNetwork<D> drop_contacts(const ContactNetwork<D>& net, const std::vector<int>& drop, int& released) {
+GapScan<D> scan_gaps(const Configuration<D>& c, const ContactNetwork<D>& net) {
+  return GapWatch<D>(net, c).scan(c);
+}
+
+// The network without the contacts in `drop`; with `release`, every particle left with D
+// contacts or fewer also released as a rattler (its remaining contacts dropped too, recursively).
+template <int D>
+ContactNetwork<D> drop_contacts(const ContactNetwork<D>& net, const std::vector<int>& drop, bool release,
+                                int& released) {
   ContactNetwork<D> e = net;
   e.contacts.clear();
   for (int c = 0; c < static_cast<int>(net.contacts.size()); ++c)
     if (std::find(drop.begin(), drop.end(), c) == drop.end()) e.contacts.push_back(net.contacts[c]);
   released = 0;
-  for (;;) {
+  while (release) {
     std::vector<int> z(e.N, 0);
     for (const auto& k : e.contacts) ++z[k.i], ++z[k.j];
     int r = -1;
@@ -170,6 +163,7 @@ ContactNetwork<D> drop_contacts(const ContactNetwork<D>& net, const std::vector<
     e.rattler[r] = 1, ++released;
     std::erase_if(e.contacts, [&](const Contact<D>& k) { return k.i == r || k.j == r; });
   }
+  return e;
 }
 
 // [J; w^T]: the edge's Jacobian (Nc - 1 rows over the unknowns) with one more row w.
@@ -287,8 +281,7 @@ namespace {
 // The pairs of backbone particles, not in net, within rel (units of their sigma) of touching.
 template <int D>
 std::vector<Contact<D>> touching_pairs(const Configuration<D>& c, const ContactNetwork<D>& net, double rel) {
-  std::set<PairKey<D>> active;
-  for (const auto& k : net.contacts) active.insert(pair_key<D>(k.i, k.j, k.n));
+  const auto active = active_pairs(net);
   std::vector<Contact<D>> out;
   for (const auto& q : all_image_pairs<D>(c.cell(), c.x, [&](int i, int j) { return 1.5 * c.sigma(i, j); })) {
     if ((q.i == q.j && q.n == IVec<D>{}) || net.rattler[q.i] || net.rattler[q.j]) continue;
@@ -304,7 +297,7 @@ std::vector<Contact<D>> touching_pairs(const Configuration<D>& c, const ContactN
 // touching at once. closed: the indices of the pairs that closed.
 template <int D>
 EdgeResult<D> vertex_result(Configuration<D> at, ContactNetwork<D> plus, std::vector<int> closed,
-                            const ContactNetwork<D>& e, const WalkParams& p, EdgeResult<D>& out) {
+                            const WalkParams& p, EdgeResult<D>& out) {
   const auto also = touching_pairs(at, plus, p.coincide_gap);
   if (!also.empty()) {
     ContactNetwork<D> hyper = plus;
@@ -339,7 +332,6 @@ EdgeResult<D> vertex_result(Configuration<D> at, ContactNetwork<D> plus, std::ve
     out.detail = err.what();
     return out;
   }
-  (void)e;
   out.at.closed = std::move(closed);
   out.status = EdgeStatus::Vertex;
   return out;
@@ -386,7 +378,7 @@ EdgeResult<D> cage_vertex(const Configuration<D>& lo, const ContactNetwork<D>& e
   }
   Configuration<D> at = lo;
   at.x = nr.x, at.a = nr.a;
-  vertex_result(at, plus, closed, e, p, out);
+  vertex_result(at, plus, closed, p, out);
   if (out.status == EdgeStatus::Vertex)
     out.detail = std::to_string(k) + " rattler(s) caged (joining the backbone)";
   return out;
@@ -407,15 +399,8 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
   for (int k : drop)
     if (k < 0 || k >= static_cast<int>(v.net.contacts.size()))
       throw InvalidArgument("follow_edge: contact " + std::to_string(k) + " is not in the vertex's network");
-  ContactNetwork<D> e;
-  if (p.release_rattlers) {
-    e = drop_contacts<D>(v.net, drop, out.released);
-  } else {  // the edge of the active set: every other contact stays closed
-    e = v.net;
-    e.contacts.clear();
-    for (int c = 0; c < static_cast<int>(v.net.contacts.size()); ++c)
-      if (std::find(drop.begin(), drop.end(), c) == drop.end()) e.contacts.push_back(v.net.contacts[c]);
-  }
+  // Without release_rattlers the edge of the active set: every other contact stays closed.
+  const ContactNetwork<D> e = drop_contacts<D>(v.net, drop, p.release_rattlers, out.released);
   EdgeCurve<D> curve(e, p, v.cfg.shat);
   if (!curve.square_minus_one())
     return fail(EdgeStatus::Failure, "the edge network is not one contact short");
@@ -434,6 +419,19 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
     return settle_rattlers(c, e, p.rattler_fire, p.rattler_skin, p.rattler_margin);
   };
   GapWatch<D> watch(e, cur);
+  // Bisects the arclength in [s_lo, s_hi] from cur (on cur's factorisation) down to `tol`: lo
+  // ends at the last trial point where ok(point) held.
+  auto bisect = [&](double& s_lo, double& s_hi, double tol, Configuration<D>& lo, auto&& ok) {
+    for (int it = 0; it < 200 && s_hi - s_lo > tol; ++it) {
+      const double sm = 0.5 * (s_lo + s_hi);
+      Configuration<D> mid;
+      if (curve.step(cur, t, sm, mid) < 0) break;
+      if (ok(mid))
+        lo = mid, s_lo = sm;
+      else
+        s_hi = sm;
+    }
+  };
   Configuration<D> next;
   for (long step = 0;; ++step) {
     if (step >= p.max_steps) return fail(EdgeStatus::Failure, "max_steps along the edge");
@@ -449,15 +447,8 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
       // points from cur, on its factorisation), then the vertex where it joins the backbone.
       double s_lo = 0.0, s_hi = h;
       Configuration<D> lo = cur;
-      for (int it = 0; it < 60 && s_hi - s_lo > p.locate_tol * a0; ++it) {
-        const double sm = 0.5 * (s_lo + s_hi);
-        Configuration<D> mid;
-        if (curve.step(cur, t, sm, mid) < 0) break;
-        if (place_rattlers(mid, watch.scan(mid).rattler))
-          lo = mid, s_lo = sm;
-        else
-          s_hi = sm;
-      }
+      bisect(s_lo, s_hi, p.locate_tol * a0, lo,
+             [&](Configuration<D>& m) { return place_rattlers(m, watch.scan(m).rattler); });
       return cage_vertex(lo, e, p, out);
     }
     if (s.backbone >= 0.0) {
@@ -481,32 +472,21 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
     // A pair closed within this step: bracket the first crossing in arclength from cur.
     double s_lo = 0.0, s_hi = h;
     Configuration<D> lo = cur;
-    GapScan<D> shi = s;
-    for (int it = 0; it < 200 && s_hi - s_lo > p.locate_tol * a0; ++it) {
-      const double sm = 0.5 * (s_lo + s_hi);
-      Configuration<D> mid;
-      if (curve.step(cur, t, sm, mid) < 0) break;
-      const GapScan<D> smid = watch.scan(mid);
-      if (smid.backbone < 0.0)
-        shi = smid, s_hi = sm;
-      else
-        lo = mid, s_lo = sm;
-    }
+    GapScan<D> shi = s;  // the scan past the crossing: its closest pair is the one that closed
+    const auto open = [&](Configuration<D>& m) {
+      const GapScan<D> g = watch.scan(m);
+      if (g.backbone < 0.0) shi = g;
+      return g.backbone >= 0.0;
+    };
+    bisect(s_lo, s_hi, p.locate_tol * a0, lo, open);
     // The vertex: Newton on the square network E + the closing pair, from lo. If it does not
     // converge from there, bracket 1e4 times tighter and try once more.
     ContactNetwork<D> plus = e;
     plus.contacts.push_back({shi.i, shi.j, shi.n, 0.0});
     auto nr = newton_onset(lo, plus, p.corrector);
     if (nr.status != NewtonStatus::Converged) {
-      for (int it = 0; it < 200 && s_hi - s_lo > 1e-4 * p.locate_tol * a0; ++it) {
-        const double sm = 0.5 * (s_lo + s_hi);
-        Configuration<D> mid;
-        if (curve.step(cur, t, sm, mid) < 0) break;
-        if (watch.scan(mid).backbone < 0.0)
-          s_hi = sm;
-        else
-          lo = mid, s_lo = sm;
-      }
+      bisect(s_lo, s_hi, 1e-4 * p.locate_tol * a0, lo,
+             [&](Configuration<D>& m) { return watch.scan(m).backbone >= 0.0; });
       nr = newton_onset(lo, plus, p.corrector);
     }
     if (nr.status != NewtonStatus::Converged)
@@ -517,7 +497,7 @@ EdgeResult<D> follow_edge(const WalkVertex<D>& v, const std::vector<int>& drop, 
       return fail(EdgeStatus::Failure,
                   "pair (" + std::to_string(shi.i) + "," + std::to_string(shi.j) +
                       ") closes at once: the edge does not leave the vertex in this direction");
-    vertex_result(at, plus, {static_cast<int>(plus.contacts.size()) - 1}, e, p, out);
+    vertex_result(at, plus, {static_cast<int>(plus.contacts.size()) - 1}, p, out);
     if (out.status == EdgeStatus::Vertex)
       out.detail = "pair (" + std::to_string(shi.i) + "," + std::to_string(shi.j) + ") closed";
     return out;
@@ -548,7 +528,7 @@ std::vector<char> pivotable(const WalkVertex<D>& v) {
 template <int D>
 Onset<D> jammed_at(const WalkVertex<D>& v, const WalkParams& p) {
   int released = 0;
-  const ContactNetwork<D> net = drop_contacts<D>(v.net, {}, released);
+  const ContactNetwork<D> net = drop_contacts<D>(v.net, {}, true, released);
   Configuration<D> c = v.cfg;
   if (released > 0 && !settle_rattlers(c, net, p.rattler_fire, p.rattler_skin, p.rattler_margin)) {
     Onset<D> none;
@@ -676,7 +656,10 @@ struct NeighbourSearch {
   }
   static std::string name(const std::vector<int>& drop) {
     std::string s;
-    for (int k : drop) s += (s.empty() ? "" : "+") + std::to_string(k);
+    for (int k : drop) {
+      if (!s.empty()) s += '+';
+      s += std::to_string(k);
+    }
     return s;
   }
 

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "continuation.hpp"
 #include "jamfam/base/params.hpp"
 #include "jamfam/network/network.hpp"
 #include "jamfam/network/sparse_lu.hpp"
@@ -77,13 +78,9 @@ struct WalkParams {
   // against 7.0 s for the gamma = 0 closure, one run each, the machine shared).
   LuBackend lu = LuBackend::Klu;
   // Rattlers re-placed as the tracer places them (ContinuationParams' defaults).
-  FireParams rattler_fire = [] {
-    FireParams f;
-    f.max_iterations = 20'000;
-    return f;
-  }();
-  double rattler_skin = 0.15;
-  double rattler_margin = 1e-9;
+  FireParams rattler_fire = ContinuationParams{}.rattler_fire;
+  double rattler_skin = ContinuationParams{}.rattler_skin;
+  double rattler_margin = ContinuationParams{}.rattler_margin_tight;
 
   static constexpr const char* kName = "WalkParams";
   template <class S, class V>

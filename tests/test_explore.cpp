@@ -68,6 +68,28 @@ struct Graph {
   }
 };
 
+// Two catalogues' families are the same rows: ids, networks, ranges, origins, mirror partners,
+// members and links.
+void require_same_families(const std::vector<FamilyRecord>& fa, const std::vector<FamilyRecord>& fb) {
+  REQUIRE(fa.size() == fb.size());
+  for (std::size_t k = 0; k < fa.size(); ++k) {
+    CAPTURE(k, fa[k].id, fb[k].id);
+    REQUIRE(fa[k].id == fb[k].id);
+    REQUIRE(fa[k].network_key == fb[k].network_key);
+    REQUIRE(fa[k].gamma_min == fb[k].gamma_min);
+    REQUIRE(fa[k].gamma_max == fb[k].gamma_max);
+    REQUIRE(fa[k].origin_family_id == fb[k].origin_family_id);
+    REQUIRE(fa[k].origin_side == fb[k].origin_side);
+    REQUIRE(fa[k].mirror_family_id == fb[k].mirror_family_id);
+    REQUIRE(fa[k].members == fb[k].members);
+    REQUIRE(fa[k].links.size() == fb[k].links.size());
+    for (std::size_t l = 0; l < fa[k].links.size(); ++l) {
+      REQUIRE(fa[k].links[l].network_key == fb[k].links[l].network_key);
+      REQUIRE(fa[k].links[l].continues == fb[k].links[l].continues);
+    }
+  }
+}
+
 // Closed under the vertices only by default (mirror = false): a component is then what one
 // seeded family reaches; the mirror pass has its own test.
 ExploreProgress explore(Catalogue& cat, long max_families = 0, int threads = 1, bool mirror = false) {
@@ -215,19 +237,8 @@ TEST_CASE("explore: N = 8 vertices where two pairs close at once are expanded di
   enumerate(twin, ep, [](const EnumerateProgress&) {});
   const auto r = explore(cat);
   const auto r2 = explore(twin, 0, 2);
-  const auto fa = read_families(cat, true), fb = read_families(twin, true);
-  REQUIRE(fa.size() == fb.size());
-  for (std::size_t k = 0; k < fa.size(); ++k) {
-    CAPTURE(k);
-    REQUIRE(fa[k].id == fb[k].id);
-    REQUIRE(fa[k].network_key == fb[k].network_key);
-    REQUIRE(fa[k].gamma_min == fb[k].gamma_min);
-    REQUIRE(fa[k].gamma_max == fb[k].gamma_max);
-    REQUIRE(fa[k].origin_family_id == fb[k].origin_family_id);
-    REQUIRE(fa[k].origin_side == fb[k].origin_side);
-    REQUIRE(fa[k].links.size() == fb[k].links.size());
-    REQUIRE(fa[k].members == fb[k].members);
-  }
+  const auto fa = read_families(cat, true);
+  require_same_families(fa, read_families(twin, true));
   REQUIRE(r2.families == r.families);
   REQUIRE((r2.seeded.families == r.seeded.families && r2.seeded.duplicates == r.seeded.duplicates));
   CAPTURE(r.families, r.vertices_expanded, r.links_superseded);
@@ -339,22 +350,5 @@ TEST_CASE("explore: stopped by a budget again and again, then resumed, gives the
   }
   INFO("families " << one.families << " in one run, resumed " << runs << " times");
   REQUIRE(runs >= 3);  // the test needs stops in several rounds
-  const auto fa = read_families(whole, true), fb = read_families(parts, true);
-  REQUIRE(fa.size() == fb.size());
-  for (std::size_t k = 0; k < fa.size(); ++k) {
-    CAPTURE(k, fa[k].id, fb[k].id);
-    REQUIRE(fa[k].id == fb[k].id);
-    REQUIRE(fa[k].network_key == fb[k].network_key);
-    REQUIRE(fa[k].gamma_min == fb[k].gamma_min);
-    REQUIRE(fa[k].gamma_max == fb[k].gamma_max);
-    REQUIRE(fa[k].origin_family_id == fb[k].origin_family_id);
-    REQUIRE(fa[k].origin_side == fb[k].origin_side);
-    REQUIRE(fa[k].mirror_family_id == fb[k].mirror_family_id);
-    REQUIRE(fa[k].members == fb[k].members);
-    REQUIRE(fa[k].links.size() == fb[k].links.size());
-    for (std::size_t l = 0; l < fa[k].links.size(); ++l) {
-      REQUIRE(fa[k].links[l].network_key == fb[k].links[l].network_key);
-      REQUIRE(fa[k].links[l].continues == fb[k].links[l].continues);
-    }
-  }
+  require_same_families(read_families(whole, true), read_families(parts, true));
 }

@@ -41,6 +41,17 @@ struct Verdict {
   std::string text;
 };
 
+// --sample: keep `sample` rows drawn with sample_seed (all if 0 or more than there are), in id
+// order.
+template <class Row>
+void sample_rows(std::vector<Row>& rows, long sample, std::uint64_t sample_seed) {
+  if (sample <= 0 || static_cast<std::size_t>(sample) >= rows.size()) return;
+  std::mt19937_64 rng(sample_seed);
+  std::shuffle(rows.begin(), rows.end(), rng);
+  rows.resize(static_cast<std::size_t>(sample));
+  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.id < b.id; });
+}
+
 // Re-derives one record (`where` names it in the report); `expect` is what the catalogue row
 // says of it (key and phi), when checking a catalogue.
 Verdict check_one(const nlohmann::json& rec, const std::string& where, int dim,
@@ -146,12 +157,7 @@ int check_catalogue(const std::string& path, int threads, int dim, long sample, 
   std::cout << "check: " << path << ": family tables " << (fam_problems.empty() ? "ok" : "FAILED") << '\n';
   auto rows = cat.packings();
   const std::size_t all = rows.size();
-  if (sample > 0 && static_cast<std::size_t>(sample) < rows.size()) {
-    std::mt19937_64 rng(sample_seed);
-    std::shuffle(rows.begin(), rows.end(), rng);
-    rows.resize(static_cast<std::size_t>(sample));
-    std::sort(rows.begin(), rows.end(), [](const PackingRow& a, const PackingRow& b) { return a.id < b.id; });
-  }
+  sample_rows(rows, sample, sample_seed);
   long bad = 0;
   run_ordered(
       static_cast<long>(rows.size()), resolve_threads(threads),
@@ -169,12 +175,7 @@ int check_catalogue(const std::string& path, int threads, int dim, long sample, 
   // The packings the landscape walk stored (walk_packings), re-derived the same way.
   auto walked = walk_packings(cat);
   const std::size_t walked_all = walked.size();
-  if (sample > 0 && static_cast<std::size_t>(sample) < walked.size()) {
-    std::mt19937_64 rng(sample_seed);
-    std::shuffle(walked.begin(), walked.end(), rng);
-    walked.resize(static_cast<std::size_t>(sample));
-    std::sort(walked.begin(), walked.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
-  }
+  sample_rows(walked, sample, sample_seed);
   long bad_walk = 0;
   run_ordered(
       static_cast<long>(walked.size()), resolve_threads(threads),
