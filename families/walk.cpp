@@ -1,5 +1,6 @@
 #include "walk.hpp"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -28,6 +29,8 @@ std::string to_string(EdgeStatus s) {
       return "rattler-cage";
     case EdgeStatus::Coincident:
       return "coincident";
+    case EdgeStatus::Degenerate:
+      return "degenerate";
     case EdgeStatus::Failure:
       return "failure";
   }
@@ -257,7 +260,8 @@ class EdgeCurve {
 }  // namespace
 
 template <int D>
-WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu) {
+WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu,
+                          double singular_tol) {
   const ContactSystem<D> sys(net, cfg.shat);
   WalkVertex<D> v;
   v.cfg = cfg;
@@ -267,6 +271,13 @@ WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& 
     throw NumericError("walk: the network has fewer contacts than unknowns (" +
                        std::to_string(sys.n_equations()) + " < " + std::to_string(sys.n_unknowns()) + ")");
   const Eigen::SparseMatrix<double> J = sys.jacobian(cfg.cell(), cfg.x, cfg.a);
+  // KLU's rcond (its pivots' ratio) misses a square network with a floppy mode and a
+  // self-stress; the singular values do not (N = 8: such points have ratio <= 1e-15, vertices
+  // >= 1e-9), at a dense SVD's cost (~2N + 1 unknowns, a fraction of one edge's).
+  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(J)).singularValues();
+  if (!(sv[sv.size() - 1] >= singular_tol * sv[0]))
+    throw DegenerateVertex("walk: the contact Jacobian is singular (smallest / largest singular value " +
+                           std::to_string(sv[sv.size() - 1] / sv[0]) + "): not a vertex");
   SparseLU f(lu);
   Eigen::VectorXd y;
   if (f.analyse(J) != LuStatus::Ok || f.factorise(J) != LuStatus::Ok || !(f.rcond() > 1e-15) ||
@@ -326,7 +337,11 @@ EdgeResult<D> vertex_result(Configuration<D> at, ContactNetwork<D> plus, std::ve
     return out;
   }
   try {
-    out.at = walk_vertex<D>(at, plus, p.lu);
+    out.at = walk_vertex<D>(at, plus, p.lu, p.singular_tol);
+  } catch (const DegenerateVertex& err) {
+    out.status = EdgeStatus::Degenerate;
+    out.detail = err.what();
+    return out;
   } catch (const NumericError& err) {
     out.status = EdgeStatus::Failure;
     out.detail = err.what();
@@ -719,7 +734,7 @@ template <int D>
 Neighbours<D> neighbours(const Onset<D>& packing, const WalkParams& p) {
   p.validate();
   Neighbours<D> out;
-  const WalkVertex<D> v = walk_vertex<D>(packing.cfg, packing.net, p.lu);
+  const WalkVertex<D> v = walk_vertex<D>(packing.cfg, packing.net, p.lu, p.singular_tol);
   NeighbourSearch<D> search{p, out, {}, {}};
   for (const auto& edge : edges_of(v, -1, p)) search.descend(v, edge.drop, p.depth);
   return out;
@@ -835,7 +850,7 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
     return network_key(v.net, v.cfg.shat, v.cfg.gamma) + "@" + a;
   };
   for (const auto& on : start) {
-    WalkVertex<D> v = walk_vertex<D>(on.cfg, on.net, p.lu);
+    WalkVertex<D> v = walk_vertex<D>(on.cfg, on.net, p.lu, p.singular_tol);
     if (known.insert(vertex_key(v)).second) level_now.push_back(std::move(v));
   }
   for (int level = 0; !level_now.empty() && !full(); ++level) {
@@ -866,7 +881,7 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
 }
 
 #define JAMFAM_INSTANTIATE(D)                                                                                \
-  template WalkVertex<D> walk_vertex(const Configuration<D>&, const ContactNetwork<D>&, LuBackend);          \
+  template WalkVertex<D> walk_vertex(const Configuration<D>&, const ContactNetwork<D>&, LuBackend, double);  \
   template EdgeResult<D> follow_edge(const WalkVertex<D>&, int, int, const WalkParams&);                     \
   template EdgeResult<D> follow_edge(const WalkVertex<D>&, const std::vector<int>&, int, const WalkParams&); \
   template std::vector<WalkEdge> edges_of(const WalkVertex<D>&, int, const WalkParams&);                     \

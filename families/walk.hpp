@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "continuation.hpp"
+#include "jamfam/base/errors.hpp"
 #include "jamfam/base/params.hpp"
 #include "jamfam/network/network.hpp"
 #include "jamfam/network/sparse_lu.hpp"
@@ -55,6 +56,10 @@ struct WalkParams {
   // Another pair within this gap (units of its sigma) of touching at a located vertex closes
   // at the same time (a hyperstatic vertex): 100 x the touch tolerance.
   double coincide_gap = 1e-9;
+  // A square network whose J has smallest / largest singular value below this is degenerate
+  // (a floppy mode beside a self-stress: its solutions form a curve, not a vertex). At N = 8,
+  // gamma = 0 such points have <= 1e-15 and true vertices >= 1e-9 (docs/walk.md).
+  double singular_tol = 1e-12;
   // Neighbours: descend through this many vertices before climbing (1: the edge's first
   // vertex; physics.md sec. 4c's depth), and climb every rising edge at every vertex on the way
   // up (climb_all) rather than the steepest one only (Dantzig's rule).
@@ -93,6 +98,7 @@ struct WalkParams {
     v.num("locate_tol", s.locate_tol, open(0, 1e-3));
     v.num("multiplier_tol", s.multiplier_tol, gt(0));
     v.num("coincide_gap", s.coincide_gap, open(0, 1e-3));
+    v.num("singular_tol", s.singular_tol, open(0, 1e-3));
     v.boolean("all_vertices", s.all_vertices);
     v.integer("depth", s.depth, closed(1, 4));
     v.boolean("climb_all", s.climb_all);
@@ -133,17 +139,26 @@ struct WalkEdge {
   double rate;
 };
 
+// A square network whose Jacobian is singular at the point (smallest / largest singular value
+// below WalkParams::singular_tol): the point lies on a curve of such points, not at a vertex.
+struct DegenerateVertex : NumericError {
+  using NumericError::NumericError;
+};
+
 // The vertex of a network at a configuration that satisfies it (a certified packing's, or one
-// Newton put there): its multipliers if square; none if hyperstatic. NumericError if J is
-// singular or the network has fewer contacts than unknowns.
+// Newton put there): its multipliers if square; none if hyperstatic. DegenerateVertex if J is
+// singular (singular_tol), NumericError if the LU fails or the network has fewer contacts than
+// unknowns.
 template <int D>
-WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu);
+WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu,
+                          double singular_tol = WalkParams{}.singular_tol);
 
 enum class EdgeStatus {
   Vertex,       // a pair closed: the next vertex
   Extremum,     // a reached an extremum along the edge before any pair closed
   RattlerCage,  // a rattler's cage closed and could not be made a vertex (reported)
   Coincident,   // more pairs closed at once than handled (4 or more beyond square: reported)
+  Degenerate,   // the pair closed onto a singular square network (DegenerateVertex: reported)
   Failure       // a singular system, a step limit, or the dropped pair not opening
 };
 std::string to_string(EdgeStatus s);

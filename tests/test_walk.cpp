@@ -6,12 +6,15 @@
 
 #include "jamfam/geometry/cell.hpp"
 #include "jamfam/network/network_key.hpp"
+#include "jamfam/network/sparse_lu.hpp"
 #include "jamfam/protocols/protocol.hpp"
 #include "walk.hpp"
 
 using namespace jamfam;
 
 namespace {
+#include "degenerate_vertex.inc"
+
 // Certified isostatic protocol-1 packings (no hyperstatic ones) at N, gamma.
 template <int D>
 std::vector<Onset<D>> seeded(int N, double gamma, int count, std::uint64_t seed0 = 0) {
@@ -40,6 +43,32 @@ TEST_CASE("walk: the multipliers are the certificate's self-stress", "[walk]") {
               1e-10 * std::abs(on.net.contacts[k].force) + 1e-13);
     }
   }
+}
+
+TEST_CASE("walk: a square network with a floppy mode and a self-stress is not a vertex", "[walk]") {
+  // The recorded point: every contact touches and J is square, so only its rank says it is on a
+  // curve of solutions (the N = 8 walk met ~1e5 such points, one network at a continuum of a,
+  // until walk_vertex tested singular values).
+  Configuration<2> c;
+  c.gamma = kDegenerateGamma, c.a = kDegenerateA, c.shat = bidisperse_shat(kDegenerateN);
+  for (const auto& x : kDegenerateX) c.x.push_back(Vec<2>(x[0], x[1]));
+  ContactNetwork<2> net;
+  net.N = kDegenerateN;
+  for (int r : kDegenerateRattler) net.rattler.push_back(static_cast<char>(r));
+  for (const auto& k : kDegenerateContacts) net.contacts.push_back({k[0], k[1], IVec<2>{k[2], k[3]}, 0.0});
+  const ContactSystem<2> sys(net, c.shat);
+  REQUIRE(sys.n_equations() == sys.n_unknowns());
+  REQUIRE(sys.residual(c.cell(), c.x, c.a).cwiseAbs().maxCoeff() < 1e-13);  // NewtonParams' residual_tol
+  // KLU's pivot-ratio rcond does not see it (the old test):
+  const Eigen::SparseMatrix<double> J = sys.jacobian(c.cell(), c.x, c.a);
+  SparseLU lu(LuBackend::Klu);
+  REQUIRE(lu.analyse(J) == LuStatus::Ok);
+  REQUIRE(lu.factorise(J) == LuStatus::Ok);
+  CHECK(lu.rcond() > 1e-15);
+  REQUIRE_THROWS_AS(walk_vertex<2>(c, net, LuBackend::Klu), DegenerateVertex);
+  // A true vertex is still one: the same check passes a certified packing.
+  const auto on = seeded<2>(8, 0.0, 1).front();
+  REQUIRE_NOTHROW(walk_vertex<2>(on.cfg, on.net, LuBackend::Klu));
 }
 
 TEST_CASE("walk: along an edge a falls at the rate of the dropped contact's force (finite differences)",
