@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <optional>
 #include <set>
 #include <thread>
@@ -754,6 +755,19 @@ void parallel_for(std::size_t n, int threads, F&& work) {
   for (auto& th : pool) th.join();
 }
 
+// An edge as seen from one of its ends: the key of the network left when `drop` is dropped at
+// v, and a there. The same edge from its other end has the same network; a copy of v under a
+// relabelling or the inversion gives the same key (network_key), and so does an edge v's
+// automorphisms map onto this one (it leads to a copy of the same vertex).
+template <int D>
+std::string edge_key(const WalkVertex<D>& v, const std::vector<int>& drop) {
+  int released = 0;
+  const ContactNetwork<D> e = drop_contacts<D>(v.net, drop, false, released);
+  char a[32];
+  std::snprintf(a, sizeof a, "%.9e", v.cfg.a);
+  return network_key(e, v.cfg.shat, v.cfg.gamma) + "@" + a;
+}
+
 // What expanding one vertex gives: the vertices its edges reach, in edge order, and the
 // packing it is if no edge leaves it upwards.
 template <int D>
@@ -761,11 +775,11 @@ struct Expansion {
   std::vector<WalkVertex<D>> reached;
   std::optional<Onset<D>> packing;
   std::vector<std::string> failures;
-  long edges = 0;
+  long edges = 0, skipped = 0;
 };
 
 template <int D>
-Expansion<D> expand_vertex(const WalkVertex<D>& v, const WalkParams& p) {
+Expansion<D> expand_vertex(const WalkVertex<D>& v, const WalkParams& p, const std::set<std::string>& known) {
   Expansion<D> out;
   const auto up = edges_of(v, +1, p), down = edges_of(v, -1, p);
   if (up.empty()) {
@@ -777,6 +791,10 @@ Expansion<D> expand_vertex(const WalkVertex<D>& v, const WalkParams& p) {
   }
   for (const auto* set : {&up, &down})
     for (const auto& e : *set) {
+      if (known.count(edge_key(v, e.drop))) {
+        ++out.skipped;
+        continue;
+      }
       ++out.edges;
       EdgeResult<D> r = follow_edge(v, e.drop, e.direction, p);
       if (r.status == EdgeStatus::Vertex)
@@ -787,6 +805,7 @@ Expansion<D> expand_vertex(const WalkVertex<D>& v, const WalkParams& p) {
     }
   return out;
 }
+
 }  // namespace
 
 template <int D>
@@ -844,6 +863,12 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
   // that no edge leaves upwards. A vertex is known by its network and a (to 1e-9 relative).
   std::set<std::string> known;
   std::vector<WalkVertex<D>> level_now;
+  // Each edge once: when an edge is followed to a vertex, its key there (edge_key) is recorded
+  // and that vertex's expansion skips it. A level is expanded in chunks of a fixed size, each
+  // merged before the next, so that edges within a level are skipped too; the set of edges
+  // followed still does not depend on the thread count.
+  constexpr std::size_t kChunk = 64;
+  std::set<std::string> followed;
   auto vertex_key = [](const WalkVertex<D>& v) {
     char a[32];
     std::snprintf(a, sizeof a, "%.9e", v.cfg.a);
@@ -854,22 +879,27 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
     if (known.insert(vertex_key(v)).second) level_now.push_back(std::move(v));
   }
   for (int level = 0; !level_now.empty() && !full(); ++level) {
-    std::vector<Expansion<D>> ex(level_now.size());
-    parallel_for(level_now.size(), threads, [&](std::size_t i) {
-      try {
-        ex[i] = expand_vertex(level_now[i], p);
-      } catch (const NumericError& e) {
-        ex[i].failures.push_back(std::string("a vertex: ") + e.what());
-      }
-    });
     std::vector<WalkVertex<D>> level_next;
-    for (std::size_t i = 0; i < ex.size(); ++i) {
-      ++out.expanded;
-      out.edges_down += ex[i].edges;
-      for (const auto& f : ex[i].failures) out.failures.push_back(f);
-      if (ex[i].packing) add(*ex[i].packing, level);
-      for (auto& w : ex[i].reached)
-        if (known.insert(vertex_key(w)).second) level_next.push_back(std::move(w));
+    for (std::size_t c0 = 0; c0 < level_now.size(); c0 += kChunk) {
+      const std::size_t nc = std::min(kChunk, level_now.size() - c0);
+      std::vector<Expansion<D>> ex(nc);
+      parallel_for(nc, threads, [&](std::size_t i) {
+        try {
+          ex[i] = expand_vertex(level_now[c0 + i], p, followed);
+        } catch (const NumericError& e) {
+          ex[i].failures.push_back(std::string("a vertex: ") + e.what());
+        }
+      });
+      for (std::size_t i = 0; i < nc; ++i) {
+        ++out.expanded;
+        out.edges_down += ex[i].edges, out.edges_skipped += ex[i].skipped;
+        for (const auto& f : ex[i].failures) out.failures.push_back(f);
+        if (ex[i].packing) add(*ex[i].packing, level);
+        for (auto& w : ex[i].reached) {
+          if (p.each_edge_once) followed.insert(edge_key(w, w.closed));
+          if (known.insert(vertex_key(w)).second) level_next.push_back(std::move(w));
+        }
+      }
     }
     level_now = std::move(level_next);
     report({level + 1, static_cast<long>(known.size()), static_cast<long>(level_now.size()),

@@ -205,6 +205,16 @@ TEST_CASE("walk: the closure is the same on 1 and 2 threads (N = 6, gamma = 0.1:
   REQUIRE(one.vertices == two.vertices);
   REQUIRE(one.edges_down == two.edges_down);
   for (std::size_t k = 0; k < one.packings.size(); ++k) REQUIRE(one.packings[k].phi == two.packings[k].phi);
+  // Each edge from one end only: the vertices and packings of following every edge from both.
+  WalkParams both;
+  both.each_edge_once = false;
+  const auto all = walk_closure<2>(start, both, 0, 2);
+  REQUIRE(all.edges_skipped == 0);
+  REQUIRE(one.edges_skipped > 0);
+  REQUIRE(one.edges_down + one.edges_skipped == all.edges_down);
+  REQUIRE(one.vertices == all.vertices);
+  REQUIRE(std::set<std::string>(one.keys.begin(), one.keys.end()) ==
+          std::set<std::string>(all.keys.begin(), all.keys.end()));
 }
 
 TEST_CASE("walk: a rattler whose cage closes joins the backbone at an exact vertex", "[walk]") {
