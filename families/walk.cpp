@@ -260,6 +260,23 @@ class EdgeCurve {
 
 }  // namespace
 
+double singular_ratio(const Eigen::SparseMatrix<double>& J, const SparseLU& lu) {
+  // Inverse iteration on J^T J from a fixed start: |(J^T J)^-1 x| -> 1 / sigma_min^2; three
+  // steps suffice (a degenerate point shows at the first, its sigma_min ~1e-17 against a
+  // next one ~1e-3).
+  constexpr int kSteps = 3;
+  Eigen::VectorXd x = Eigen::VectorXd::Ones(J.cols()) / std::sqrt(static_cast<double>(J.cols())), y, z;
+  double grow = 0.0;
+  for (int k = 0; k < kSteps; ++k) {
+    if (lu.solve(x, y, true) != LuStatus::Ok || lu.solve(y, z, false) != LuStatus::Ok || !z.allFinite())
+      return 0.0;
+    grow = z.norm();
+    if (!(grow > 0.0) || !std::isfinite(grow)) return 0.0;
+    x = z / grow;
+  }
+  return 1.0 / (std::sqrt(grow) * J.norm());
+}
+
 template <int D>
 WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& net, LuBackend lu,
                           double singular_tol) {
@@ -273,16 +290,17 @@ WalkVertex<D> walk_vertex(const Configuration<D>& cfg, const ContactNetwork<D>& 
                        std::to_string(sys.n_equations()) + " < " + std::to_string(sys.n_unknowns()) + ")");
   const Eigen::SparseMatrix<double> J = sys.jacobian(cfg.cell(), cfg.x, cfg.a);
   // KLU's rcond (its pivots' ratio) misses a square network with a floppy mode and a
-  // self-stress; the singular values do not (N = 8: such points have ratio <= 1e-15, vertices
-  // >= 1e-9), at a dense SVD's cost (~2N + 1 unknowns, a fraction of one edge's).
-  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(J)).singularValues();
-  if (!(sv[sv.size() - 1] >= singular_tol * sv[0]))
-    throw DegenerateVertex("walk: the contact Jacobian is singular (smallest / largest singular value " +
-                           std::to_string(sv[sv.size() - 1] / sv[0]) + "): not a vertex");
+  // self-stress; the smallest singular value does not (N = 8: such points have sigma_min /
+  // sigma_max <= 1e-15, vertices >= 1e-9).
   SparseLU f(lu);
   Eigen::VectorXd y;
-  if (f.analyse(J) != LuStatus::Ok || f.factorise(J) != LuStatus::Ok || !(f.rcond() > 1e-15) ||
-      f.solve(sys.self_stress_rhs(cfg.cell(), cfg.a), y, true) != LuStatus::Ok || !y.allFinite())
+  if (f.analyse(J) != LuStatus::Ok || f.factorise(J) != LuStatus::Ok || !(f.rcond() > 0.0))
+    throw DegenerateVertex("walk: the contact Jacobian is singular (no LU factorisation): not a vertex");
+  const double ratio = singular_ratio(J, f);
+  if (!(ratio >= singular_tol))
+    throw DegenerateVertex("walk: the contact Jacobian is singular (sigma_min / |J|_F ~ " +
+                           std::to_string(ratio) + "): not a vertex");
+  if (f.solve(sys.self_stress_rhs(cfg.cell(), cfg.a), y, true) != LuStatus::Ok || !y.allFinite())
     throw NumericError("walk: the contact Jacobian is singular at the vertex");
   v.f.assign(y.data(), y.data() + y.size());
   for (std::size_t k = 0; k < v.net.contacts.size(); ++k) v.net.contacts[k].force = v.f[k];

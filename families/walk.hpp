@@ -56,9 +56,9 @@ struct WalkParams {
   // Another pair within this gap (units of its sigma) of touching at a located vertex closes
   // at the same time (a hyperstatic vertex): 100 x the touch tolerance.
   double coincide_gap = 1e-9;
-  // A square network whose J has smallest / largest singular value below this is degenerate
+  // A square network whose J has sigma_min / |J|_F below this (singular_ratio) is degenerate
   // (a floppy mode beside a self-stress: its solutions form a curve, not a vertex). At N = 8,
-  // gamma = 0 such points have <= 1e-15 and true vertices >= 1e-9 (docs/walk.md).
+  // gamma = 0 such points have sigma_min / sigma_max <= 1e-15 and true vertices >= 1e-9.
   double singular_tol = 1e-12;
   // Neighbours: descend through this many vertices before climbing (1: the edge's first
   // vertex; physics.md sec. 4c's depth), and climb every rising edge at every vertex on the way
@@ -143,11 +143,16 @@ struct WalkEdge {
   double rate;
 };
 
-// A square network whose Jacobian is singular at the point (smallest / largest singular value
-// below WalkParams::singular_tol): the point lies on a curve of such points, not at a vertex.
+// A square network whose Jacobian is singular at the point (singular_ratio below
+// WalkParams::singular_tol): the point lies on a curve of such points, not at a vertex.
 struct DegenerateVertex : NumericError {
   using NumericError::NumericError;
 };
+
+// An estimate of sigma_min(J) / |J|_F for a square J factorised by `lu` (inverse iteration on
+// J^T J, three steps; >= the true ratio / sqrt(n) once converged); 0 if a solve fails. The
+// test of walk_vertex's singular_tol (tested against a dense SVD).
+double singular_ratio(const Eigen::SparseMatrix<double>& J, const SparseLU& lu);
 
 // The vertex of a network at a configuration that satisfies it (a certified packing's, or one
 // Newton put there): its multipliers if square; none if hyperstatic. DegenerateVertex if J is

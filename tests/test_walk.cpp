@@ -1,4 +1,5 @@
 // The landscape walk at fixed gamma (families/walk.hpp): edges, multipliers, ascent, closure.
+#include <Eigen/SVD>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <optional>
@@ -66,9 +67,38 @@ TEST_CASE("walk: a square network with a floppy mode and a self-stress is not a 
   REQUIRE(lu.factorise(J) == LuStatus::Ok);
   CHECK(lu.rcond() > 1e-15);
   REQUIRE_THROWS_AS(walk_vertex<2>(c, net, LuBackend::Klu), DegenerateVertex);
-  // A true vertex is still one: the same check passes a certified packing.
-  const auto on = seeded<2>(8, 0.0, 1).front();
-  REQUIRE_NOTHROW(walk_vertex<2>(on.cfg, on.net, LuBackend::Klu));
+  // The estimate against the dense SVD's sigma_min / sigma_max, here and at true vertices (the
+  // packings of 5 seeds and the vertices one edge below them): >= the ratio / sqrt(n) (|J|_F
+  // <= sqrt(n) sigma_max) and, converged, <= 10 x it.
+  auto dense_ratio = [](const Eigen::SparseMatrix<double>& A) {
+    const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(A)).singularValues();
+    return sv[sv.size() - 1] / sv[0];
+  };
+  REQUIRE(dense_ratio(J) < 1e-15);
+  REQUIRE(singular_ratio(J, lu) < 1e-12);  // WalkParams::singular_tol
+  long compared = 0;
+  for (const auto& on : seeded<2>(8, 0.0, 5)) {
+    const auto v = walk_vertex<2>(on.cfg, on.net, LuBackend::Klu);  // a true vertex is still one
+    std::vector<WalkVertex<2>> at{v};
+    for (const auto& e : edges_of(v, -1, WalkParams{})) {
+      auto r = follow_edge(v, e.drop, e.direction, WalkParams{});
+      if (r.status == EdgeStatus::Vertex && !r.at.hyperstatic()) at.push_back(std::move(r.at));
+    }
+    for (const auto& w : at) {
+      const ContactSystem<2> s(w.net, w.cfg.shat);
+      const Eigen::SparseMatrix<double> Jw = s.jacobian(w.cfg.cell(), w.cfg.x, w.cfg.a);
+      SparseLU f(LuBackend::Klu);
+      REQUIRE(f.analyse(Jw) == LuStatus::Ok);
+      REQUIRE(f.factorise(Jw) == LuStatus::Ok);
+      const double est = singular_ratio(Jw, f), exact = dense_ratio(Jw);
+      CAPTURE(est, exact);
+      REQUIRE(exact > 1e-12);
+      REQUIRE(est >= exact / std::sqrt(static_cast<double>(Jw.cols())) * (1 - 1e-9));
+      REQUIRE(est <= 10.0 * exact);
+      ++compared;
+    }
+  }
+  REQUIRE(compared > 20);
 }
 
 TEST_CASE("walk: along an edge a falls at the rate of the dropped contact's force (finite differences)",
