@@ -213,6 +213,11 @@ MUTANTS = [
      [T, "walk: a rattler whose cage*"], "a closing rattler cage ends the edge instead of making a vertex"),
     ("walk-stores-seeded", [("families/walk_store.cpp", "      if (seeded.count(c.keys[k])) {", "      if (false) {")],
      ["ctest", "--test-dir", "build", "-R", "cli_walk"], "the walk stores seeded packings again"),
+    ("walk-no-degenerate-test", [("families/walk.cpp", "  if (!(ratio >= singular_tol))", "  if (false)")],
+     [T, "walk: a square network with a floppy*"], "a singular square network taken for a vertex (KLU's rcond only)"),
+    ("walk-skip-wrong-edge", [("families/walk.cpp", "followed.insert(edge_key(w, w.closed));",
+                               "followed.insert(edge_key(w, std::vector<int>{0}));")],
+     [T, "walk: the closure is the same*"], "the edge recorded at the vertex reached is not the one followed"),
 ]
 
 
