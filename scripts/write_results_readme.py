@@ -95,7 +95,7 @@ new-contact and rattler-cage vertices: {fs[6]['graph']['unresolved_links']} untr
 (degree distribution {fs[6]['graph']['degree_distribution']}), {fs[6]['graph']['components']} connected components, the largest
 with {fs[6]['graph']['largest_component']} families (most families end at a force zero on both sides: isolated
 edges); {fs[6]['graph'].get('rattler_cage_vertices', 0)} rattler-cage ends are vertices (made exact and expanded),
-{fs[6]['graph']['rattler_cage_ends_not_followed']} could not be made exact. Whether a closure is complete: results/graph/completeness.md; the exact sets of N = 6, 8 and what they say about F(phi, gamma): results/graph/exact/README.md (`scripts/exact_counts.sh`). `graph_map.png`: seeded
+{fs[6]['graph']['rattler_cage_ends_not_followed']} could not be made exact. Whether a closure is complete: results/graph/completeness.md; the exact sets of N = 6, 8 and what they say about F(phi, gamma): results/graph/exact/README.md (`scripts/exact_counts.sh`). The landscape walk's closures at one gamma from one packing (N = 6, 8), against 10^5 protocol-1 seeds: results/walk/README.md (`scripts/walk_results.sh`). `graph_map.png`: seeded
 families black, vertex-found ones orange, vertices blue, and a zoom on the paper's family with
 its parabola; tables `vertices.csv`, `edges.csv`, `components.csv`.
 
