@@ -1,13 +1,11 @@
 #include "walk.hpp"
 
-#include <Eigen/SVD>
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <map>
 #include <optional>
 #include <set>
 #include <thread>
@@ -777,13 +775,19 @@ void parallel_for(std::size_t n, int threads, F&& work) {
 // v, and a there. The same edge from its other end has the same network; a copy of v under a
 // relabelling or the inversion gives the same key (network_key), and so does an edge v's
 // automorphisms map onto this one (it leads to a copy of the same vertex).
+// A network's key at v's point, with a to 1e-9 relative: a vertex's own network names the
+// vertex (walk_closure), an edge's network names the edge at that end (edge_key).
+template <int D>
+std::string key_at(const ContactNetwork<D>& net, const WalkVertex<D>& v) {
+  char a[32];
+  std::snprintf(a, sizeof a, "%.9e", v.cfg.a);
+  return network_key(net, v.cfg.shat, v.cfg.gamma) + "@" + a;
+}
+
 template <int D>
 std::string edge_key(const WalkVertex<D>& v, const std::vector<int>& drop) {
   int released = 0;
-  const ContactNetwork<D> e = drop_contacts<D>(v.net, drop, false, released);
-  char a[32];
-  std::snprintf(a, sizeof a, "%.9e", v.cfg.a);
-  return network_key(e, v.cfg.shat, v.cfg.gamma) + "@" + a;
+  return key_at(drop_contacts<D>(v.net, drop, false, released), v);
 }
 
 // What expanding one vertex gives: the vertices its edges reach, in edge order, and the
@@ -809,7 +813,7 @@ Expansion<D> expand_vertex(const WalkVertex<D>& v, const WalkParams& p, const st
   }
   for (const auto* set : {&up, &down})
     for (const auto& e : *set) {
-      if (known.count(edge_key(v, e.drop))) {
+      if (!known.empty() && known.count(edge_key(v, e.drop))) {  // empty: each_edge_once off
         ++out.skipped;
         continue;
       }
@@ -887,11 +891,7 @@ Closure<D> walk_closure(const std::vector<Onset<D>>& start, const WalkParams& p,
   // followed still does not depend on the thread count.
   constexpr std::size_t kChunk = 64;
   std::set<std::string> followed;
-  auto vertex_key = [](const WalkVertex<D>& v) {
-    char a[32];
-    std::snprintf(a, sizeof a, "%.9e", v.cfg.a);
-    return network_key(v.net, v.cfg.shat, v.cfg.gamma) + "@" + a;
-  };
+  auto vertex_key = [](const WalkVertex<D>& v) { return key_at(v.net, v); };
   for (const auto& on : start) {
     WalkVertex<D> v = walk_vertex<D>(on.cfg, on.net, p.lu, p.singular_tol);
     if (known.insert(vertex_key(v)).second) level_now.push_back(std::move(v));
